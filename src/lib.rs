@@ -1,0 +1,15 @@
+//! Drill-string torsional-vibration active damping.
+//!
+//! Direction of dependencies (checked by `tests/architecture.rs`):
+//! - [`geometry`], [`plant`], [`control`] are physics and control: they know nothing of FMI.
+//! - [`fmi2`] is a generic FMI 2.0 co-simulation layer: it knows nothing of drill strings.
+//! - [`fmus`] binds the two: one variable table per FMU (the single source of truth for each
+//!   variable's name, value reference, unit, start value).
+#![allow(non_snake_case)] // names follow the paper's symbols: J_1, K_R, Omega_02, ...
+
+pub mod control;
+pub mod fmi2;
+pub mod fmus;
+pub mod geometry;
+pub mod plant;
+pub mod state_io;
