@@ -93,6 +93,17 @@ impl<'a> StateReader<'a> {
             b => Err(format!("state: invalid boolean byte {b}")),
         }
     }
+    /// The next `n` raw bytes.
+    pub fn slice(&mut self, n: u64) -> StateResult<&'a [u8]> {
+        let n = usize::try_from(n).map_err(|_| "state: length overflow")?;
+        let end = self.pos.checked_add(n).ok_or("state: length overflow")?;
+        let s = self
+            .bytes
+            .get(self.pos..end)
+            .ok_or_else(|| format!("state: truncated at byte {}", self.pos))?;
+        self.pos = end;
+        Ok(s)
+    }
     /// Fails unless every byte was consumed.
     pub fn finish(&self) -> StateResult<()> {
         if self.pos == self.bytes.len() {

@@ -1,1 +1,17 @@
-//! Generic FMI 2.0 co-simulation layer. Knows nothing of drill strings.
+//! Generic FMI 2.0 co-simulation layer. Knows nothing of drill strings: a model implements
+//! [`Fmi2Model`] (one variable table plus life-cycle hooks) and a cdylib calls
+//! [`export_fmi2!`](crate::export_fmi2) to get every FMI 2.0 C function.
+
+pub mod api;
+pub mod instance;
+pub mod logging;
+pub mod model;
+pub mod serialization;
+pub mod state_machine;
+pub mod xml;
+
+pub use fmi_sys;
+pub use model::{
+    Causality, DefaultExperiment, Fmi2Model, Initial, Kind, UnitDef, ValueType, Variability,
+    Variable,
+};

@@ -1,0 +1,429 @@
+//! One FMU instance: life-cycle state, time, logger and the model. All operations are safe
+//! Rust; `api.rs` converts the C arguments. Every refusal returns an error message that names
+//! the call (and the state or variable), which the API layer logs.
+
+use super::logging::{Logger, LOG_CALLS, LOG_EVENTS};
+use super::model::{Causality, Fmi2Model, Initial, Kind, ValueType, Variability, Variable};
+use super::serialization;
+use super::state_machine::{is_allowed, Func, State};
+
+/// Marks a live instance; checked on every call before the instance is used.
+pub const INSTANCE_MAGIC: u64 = 0x4653_4d55_3249_4e53; // "FSMU2INS"
+/// Written over the magic on free, so a freed instance is recognized while its memory lingers.
+pub const FREED_MAGIC: u64 = 0xdead_dead_dead_dead;
+
+pub struct Instance<M: Fmi2Model> {
+    pub magic: u64,
+    pub model: M,
+    pub state: State,
+    pub time: f64,
+    pub start_time: f64,
+    pub stop_time: Option<f64>,
+    pub logger: Logger,
+    pub guid: String,
+    /// the model's initialize() has run since the last change of a parameter
+    pub initialized: bool,
+    /// status of the last fmi2DoStep (for fmi2GetStatus)
+    pub last_step_ok: bool,
+}
+
+/// A snapshot from fmi2GetFMUstate.
+#[derive(Clone)]
+pub struct Snapshot<M: Fmi2Model> {
+    pub magic: u64,
+    pub model: M,
+    pub state: State,
+    pub time: f64,
+    pub start_time: f64,
+    pub stop_time: Option<f64>,
+    pub initialized: bool,
+}
+
+pub const SNAPSHOT_MAGIC: u64 = 0x4653_4d55_3253_4e50; // "FSMU2SNP"
+
+/// Relative tolerance used to compare communication points with the FMU's own time.
+fn time_tolerance(t: f64) -> f64 {
+    1e-9 * t.abs().max(1.0)
+}
+
+pub type OpResult = Result<(), String>;
+
+impl<M: Fmi2Model> Instance<M> {
+    pub fn new(logger: Logger, guid: String) -> Self {
+        let mut inst = Instance {
+            magic: INSTANCE_MAGIC,
+            model: M::blank(),
+            state: State::Instantiated,
+            time: 0.0,
+            start_time: 0.0,
+            stop_time: None,
+            logger,
+            guid,
+            initialized: false,
+            last_step_ok: true,
+        };
+        inst.apply_start_values();
+        inst
+    }
+
+    /// Every declared start value, through the declared setter: the declaration is the only
+    /// place a start value is written down.
+    fn apply_start_values(&mut self) {
+        for v in M::variables() {
+            match v.kind {
+                Kind::Real {
+                    start: Some(s),
+                    set: Some(f),
+                    ..
+                } => f(&mut self.model, s),
+                Kind::Integer {
+                    start: Some(s),
+                    set: Some(f),
+                    ..
+                } => f(&mut self.model, s),
+                Kind::Boolean {
+                    start: Some(s),
+                    set: Some(f),
+                    ..
+                } => f(&mut self.model, s),
+                _ => {}
+            }
+        }
+    }
+
+    pub fn check_state(&self, func: Func, name: &str) -> OpResult {
+        if is_allowed(func, self.state) {
+            Ok(())
+        } else {
+            Err(format!(
+                "{name}: illegal call sequence in state {}",
+                self.state.name()
+            ))
+        }
+    }
+
+    pub fn log_event(&self, msg: &str) {
+        self.logger
+            .log(fmi_sys::fmi2::fmi2Status_fmi2OK, LOG_EVENTS, msg);
+    }
+
+    pub fn log_call(&self, msg: &str) {
+        if self.logger.is_enabled(LOG_CALLS) {
+            self.logger
+                .log(fmi_sys::fmi2::fmi2Status_fmi2OK, LOG_CALLS, msg);
+        }
+    }
+
+    pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> OpResult {
+        self.check_state(Func::SetupExperiment, "fmi2SetupExperiment")?;
+        if !start.is_finite() {
+            return Err(format!(
+                "fmi2SetupExperiment: startTime {start} is not finite"
+            ));
+        }
+        if let Some(s) = stop {
+            if s.is_nan() || s < start {
+                return Err(format!(
+                    "fmi2SetupExperiment: stopTime {s} is before startTime {start}"
+                ));
+            }
+        }
+        self.start_time = start;
+        self.time = start;
+        self.stop_time = stop;
+        Ok(())
+    }
+
+    pub fn enter_initialization_mode(&mut self) -> OpResult {
+        self.check_state(Func::EnterInitializationMode, "fmi2EnterInitializationMode")?;
+        self.state = State::InitializationMode;
+        self.initialized = false;
+        Ok(())
+    }
+
+    fn ensure_initialized(&mut self, call: &str) -> OpResult {
+        if !self.initialized {
+            self.model
+                .initialize()
+                .map_err(|e| format!("{call}: {e}"))?;
+            self.initialized = true;
+        }
+        Ok(())
+    }
+
+    pub fn exit_initialization_mode(&mut self) -> OpResult {
+        self.check_state(Func::ExitInitializationMode, "fmi2ExitInitializationMode")?;
+        self.ensure_initialized("fmi2ExitInitializationMode")?;
+        self.time = self.start_time;
+        self.state = State::StepComplete;
+        self.log_event("initialization complete");
+        Ok(())
+    }
+
+    pub fn terminate(&mut self) -> OpResult {
+        self.check_state(Func::Terminate, "fmi2Terminate")?;
+        self.state = State::Terminated;
+        Ok(())
+    }
+
+    pub fn reset(&mut self) -> OpResult {
+        self.check_state(Func::Reset, "fmi2Reset")?;
+        self.model = M::blank();
+        self.apply_start_values();
+        self.state = State::Instantiated;
+        self.time = 0.0;
+        self.start_time = 0.0;
+        self.stop_time = None;
+        self.initialized = false;
+        self.last_step_ok = true;
+        self.log_event("reset to start values");
+        Ok(())
+    }
+
+    fn variable(vr: u32, call: &str, ty: ValueType) -> Result<&'static Variable<M>, String> {
+        let v = M::variables()
+            .get(vr as usize)
+            .ok_or_else(|| format!("{call}: unknown value reference {vr}"))?;
+        if v.value_type() != ty {
+            return Err(format!(
+                "{call}: value reference {vr} ('{}') is not of type {:?}",
+                v.name, ty
+            ));
+        }
+        Ok(v)
+    }
+
+    /// May `v` be set in the current state? (FMI 2.0, section 2.2.7 / 4.2.4)
+    fn check_settable(&self, v: &Variable<M>, call: &str) -> OpResult {
+        let has_setter = match v.kind {
+            Kind::Real { set, .. } => set.is_some(),
+            Kind::Integer { set, .. } => set.is_some(),
+            Kind::Boolean { set, .. } => set.is_some(),
+        };
+        let initial = v.initial();
+        let exact_or_approx = matches!(initial, Some(Initial::Exact) | Some(Initial::Approx));
+        let input = v.causality == Causality::Input;
+        let ok = has_setter
+            && v.variability != Variability::Constant
+            && match self.state {
+                State::Instantiated => exact_or_approx || input,
+                State::InitializationMode => initial == Some(Initial::Exact) || input,
+                State::StepComplete => {
+                    input
+                        || (v.causality == Causality::Parameter
+                            && v.variability == Variability::Tunable)
+                }
+                _ => false,
+            };
+        if ok {
+            Ok(())
+        } else {
+            Err(format!(
+                "{call}: variable '{}' ({:?}, {:?}) may not be set in state {}",
+                v.name,
+                v.causality,
+                v.variability,
+                self.state.name()
+            ))
+        }
+    }
+
+    /// After any successful set: a parameter change invalidates the initialization, and a
+    /// tunable parameter changed while stepping is passed on to the model.
+    fn after_set(&mut self, vrs: &[u32], call: &str) -> OpResult {
+        let vars = M::variables();
+        let params = vrs
+            .iter()
+            .any(|&vr| vars[vr as usize].causality == Causality::Parameter);
+        if params {
+            match self.state {
+                State::InitializationMode | State::Instantiated => self.initialized = false,
+                State::StepComplete => self
+                    .model
+                    .tunable_changed()
+                    .map_err(|e| format!("{call}: {e}"))?,
+                _ => {}
+            }
+        }
+        Ok(())
+    }
+
+    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> OpResult {
+        const CALL: &str = "fmi2GetReal";
+        self.check_state(Func::GetValues, CALL)?;
+        if self.state == State::InitializationMode {
+            self.ensure_initialized(CALL)?;
+        }
+        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
+            match Self::variable(*vr, CALL, ValueType::Real)?.kind {
+                Kind::Real { get, .. } => *o = get(&self.model),
+                _ => unreachable!("type checked"),
+            }
+        }
+        Ok(())
+    }
+
+    pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> OpResult {
+        const CALL: &str = "fmi2GetInteger";
+        self.check_state(Func::GetValues, CALL)?;
+        if self.state == State::InitializationMode {
+            self.ensure_initialized(CALL)?;
+        }
+        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
+            match Self::variable(*vr, CALL, ValueType::Integer)?.kind {
+                Kind::Integer { get, .. } => *o = get(&self.model),
+                _ => unreachable!("type checked"),
+            }
+        }
+        Ok(())
+    }
+
+    pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [i32]) -> OpResult {
+        const CALL: &str = "fmi2GetBoolean";
+        self.check_state(Func::GetValues, CALL)?;
+        if self.state == State::InitializationMode {
+            self.ensure_initialized(CALL)?;
+        }
+        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
+            match Self::variable(*vr, CALL, ValueType::Boolean)?.kind {
+                Kind::Boolean { get, .. } => *o = get(&self.model) as i32,
+                _ => unreachable!("type checked"),
+            }
+        }
+        Ok(())
+    }
+
+    /// All values are checked before any is applied: a refused call changes nothing.
+    pub fn set_real(&mut self, vrs: &[u32], vals: &[f64]) -> OpResult {
+        const CALL: &str = "fmi2SetReal";
+        self.check_state(Func::SetValues, CALL)?;
+        for (vr, &x) in vrs.iter().zip(vals) {
+            let v = Self::variable(*vr, CALL, ValueType::Real)?;
+            self.check_settable(v, CALL)?;
+            if let Kind::Real { min, max, .. } = v.kind {
+                if !x.is_finite() {
+                    return Err(format!("{CALL}: value {x} for '{}' is not finite", v.name));
+                }
+                if min.is_some_and(|m| x < m) || max.is_some_and(|m| x > m) {
+                    return Err(format!(
+                        "{CALL}: value {x} for '{}' is outside [{}, {}]",
+                        v.name,
+                        min.map_or("-inf".into(), |m| m.to_string()),
+                        max.map_or("inf".into(), |m| m.to_string())
+                    ));
+                }
+            }
+        }
+        for (vr, &x) in vrs.iter().zip(vals) {
+            if let Kind::Real { set: Some(f), .. } = M::variables()[*vr as usize].kind {
+                f(&mut self.model, x);
+            }
+        }
+        self.after_set(vrs, CALL)
+    }
+
+    pub fn set_integer(&mut self, vrs: &[u32], vals: &[i32]) -> OpResult {
+        const CALL: &str = "fmi2SetInteger";
+        self.check_state(Func::SetValues, CALL)?;
+        for (vr, &x) in vrs.iter().zip(vals) {
+            let v = Self::variable(*vr, CALL, ValueType::Integer)?;
+            self.check_settable(v, CALL)?;
+            if let Kind::Integer { min, max, .. } = v.kind {
+                if min.is_some_and(|m| x < m) || max.is_some_and(|m| x > m) {
+                    return Err(format!(
+                        "{CALL}: value {x} for '{}' is outside [{}, {}]",
+                        v.name,
+                        min.unwrap_or(i32::MIN),
+                        max.unwrap_or(i32::MAX)
+                    ));
+                }
+            }
+        }
+        for (vr, &x) in vrs.iter().zip(vals) {
+            if let Kind::Integer { set: Some(f), .. } = M::variables()[*vr as usize].kind {
+                f(&mut self.model, x);
+            }
+        }
+        self.after_set(vrs, CALL)
+    }
+
+    pub fn set_boolean(&mut self, vrs: &[u32], vals: &[i32]) -> OpResult {
+        const CALL: &str = "fmi2SetBoolean";
+        self.check_state(Func::SetValues, CALL)?;
+        for vr in vrs {
+            let v = Self::variable(*vr, CALL, ValueType::Boolean)?;
+            self.check_settable(v, CALL)?;
+        }
+        for (vr, &x) in vrs.iter().zip(vals) {
+            if let Kind::Boolean { set: Some(f), .. } = M::variables()[*vr as usize].kind {
+                f(&mut self.model, x != 0);
+            }
+        }
+        self.after_set(vrs, CALL)
+    }
+
+    pub fn do_step(&mut self, t: f64, h: f64) -> OpResult {
+        const CALL: &str = "fmi2DoStep";
+        self.check_state(Func::DoStep, CALL)?;
+        if !(h.is_finite() && h > 0.0) {
+            return Err(format!(
+                "{CALL}: communicationStepSize {h} must be finite and > 0"
+            ));
+        }
+        if !t.is_finite() || (t - self.time).abs() > time_tolerance(self.time) {
+            return Err(format!(
+                "{CALL}: currentCommunicationPoint {t} does not match the FMU's time {}",
+                self.time
+            ));
+        }
+        if let Some(stop) = self.stop_time {
+            if t + h > stop + time_tolerance(stop) {
+                return Err(format!(
+                    "{CALL}: step to {} would pass the stop time {stop}",
+                    t + h
+                ));
+            }
+        }
+        match self.model.do_step(self.time, h) {
+            Ok(()) => {
+                // adopt the master's time so that rounding never accumulates
+                self.time = t + h;
+                self.last_step_ok = true;
+                Ok(())
+            }
+            Err(e) => {
+                self.last_step_ok = false;
+                Err(format!("{CALL}: {e}"))
+            }
+        }
+    }
+
+    pub fn snapshot(&self) -> Snapshot<M> {
+        Snapshot {
+            magic: SNAPSHOT_MAGIC,
+            model: self.model.clone(),
+            state: self.state,
+            time: self.time,
+            start_time: self.start_time,
+            stop_time: self.stop_time,
+            initialized: self.initialized,
+        }
+    }
+
+    pub fn restore(&mut self, s: &Snapshot<M>) {
+        self.model = s.model.clone();
+        self.state = s.state;
+        self.time = s.time;
+        self.start_time = s.start_time;
+        self.stop_time = s.stop_time;
+        self.initialized = s.initialized;
+    }
+
+    pub fn serialize(&self, s: &Snapshot<M>) -> Vec<u8> {
+        serialization::serialize(&self.guid, s)
+    }
+
+    pub fn deserialize(&self, bytes: &[u8]) -> Result<Snapshot<M>, String> {
+        serialization::deserialize(&self.guid, &self.model, bytes)
+    }
+}

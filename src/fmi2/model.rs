@@ -1,0 +1,335 @@
+//! What a model provides to the generic FMI 2.0 layer: one declaration of its variables and a
+//! small set of life-cycle hooks. Nothing here knows what the model simulates.
+
+use crate::state_io::{StateReader, StateWriter};
+
+/// FMI 2.0 causality (subset used by co-simulation slaves).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Causality {
+    Parameter,
+    CalculatedParameter,
+    Input,
+    Output,
+    Local,
+}
+
+/// FMI 2.0 variability.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Variability {
+    Constant,
+    Fixed,
+    Tunable,
+    Discrete,
+    Continuous,
+}
+
+/// FMI 2.0 `initial` attribute.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Initial {
+    Exact,
+    Approx,
+    Calculated,
+}
+
+/// Type-specific part of a variable declaration: start value, range, unit and the accessors
+/// into the model (the accessors are how the single declaration reaches the model's fields).
+pub enum Kind<M> {
+    Real {
+        start: Option<f64>,
+        min: Option<f64>,
+        max: Option<f64>,
+        unit: Option<&'static str>,
+        display_unit: Option<&'static str>,
+        get: fn(&M) -> f64,
+        set: Option<fn(&mut M, f64)>,
+    },
+    Integer {
+        start: Option<i32>,
+        min: Option<i32>,
+        max: Option<i32>,
+        get: fn(&M) -> i32,
+        set: Option<fn(&mut M, i32)>,
+    },
+    Boolean {
+        start: Option<bool>,
+        get: fn(&M) -> bool,
+        set: Option<fn(&mut M, bool)>,
+    },
+}
+
+/// One variable, declared once. Its value reference is its position in the model's table.
+pub struct Variable<M> {
+    pub name: &'static str,
+    pub description: &'static str,
+    pub causality: Causality,
+    pub variability: Variability,
+    pub kind: Kind<M>,
+}
+
+/// The value type of a variable, for the API's type checks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ValueType {
+    Real,
+    Integer,
+    Boolean,
+}
+
+impl<M> Variable<M> {
+    /// A Real variable; refine with the builder methods below.
+    pub const fn real(
+        name: &'static str,
+        description: &'static str,
+        causality: Causality,
+        variability: Variability,
+        get: fn(&M) -> f64,
+    ) -> Self {
+        Variable {
+            name,
+            description,
+            causality,
+            variability,
+            kind: Kind::Real {
+                start: None,
+                min: None,
+                max: None,
+                unit: None,
+                display_unit: None,
+                get,
+                set: None,
+            },
+        }
+    }
+
+    pub const fn integer(
+        name: &'static str,
+        description: &'static str,
+        causality: Causality,
+        variability: Variability,
+        get: fn(&M) -> i32,
+    ) -> Self {
+        Variable {
+            name,
+            description,
+            causality,
+            variability,
+            kind: Kind::Integer {
+                start: None,
+                min: None,
+                max: None,
+                get,
+                set: None,
+            },
+        }
+    }
+
+    pub const fn boolean(
+        name: &'static str,
+        description: &'static str,
+        causality: Causality,
+        variability: Variability,
+        get: fn(&M) -> bool,
+    ) -> Self {
+        Variable {
+            name,
+            description,
+            causality,
+            variability,
+            kind: Kind::Boolean {
+                start: None,
+                get,
+                set: None,
+            },
+        }
+    }
+
+    /// Real: start value and setter.
+    pub const fn start_real(mut self, v: f64, setter: fn(&mut M, f64)) -> Self {
+        if let Kind::Real {
+            ref mut start,
+            ref mut set,
+            ..
+        } = self.kind
+        {
+            *start = Some(v);
+            *set = Some(setter);
+        }
+        self
+    }
+
+    /// Real: range `[lo, hi]` (use `f64::INFINITY` etc. for an open side).
+    pub const fn range(mut self, lo: f64, hi: f64) -> Self {
+        if let Kind::Real {
+            ref mut min,
+            ref mut max,
+            ..
+        } = self.kind
+        {
+            if lo.is_finite() {
+                *min = Some(lo);
+            }
+            if hi.is_finite() {
+                *max = Some(hi);
+            }
+        }
+        self
+    }
+
+    /// Real: unit and (optional) display unit.
+    pub const fn unit(mut self, u: &'static str, display: Option<&'static str>) -> Self {
+        if let Kind::Real {
+            ref mut unit,
+            ref mut display_unit,
+            ..
+        } = self.kind
+        {
+            *unit = Some(u);
+            *display_unit = display;
+        }
+        self
+    }
+
+    /// Integer: start value, range and setter.
+    pub const fn start_integer(
+        mut self,
+        v: i32,
+        lo: i32,
+        hi: i32,
+        setter: fn(&mut M, i32),
+    ) -> Self {
+        if let Kind::Integer {
+            ref mut start,
+            ref mut min,
+            ref mut max,
+            ref mut set,
+            ..
+        } = self.kind
+        {
+            *start = Some(v);
+            *min = Some(lo);
+            *max = Some(hi);
+            *set = Some(setter);
+        }
+        self
+    }
+
+    /// Integer output range (no start: calculated).
+    pub const fn integer_range(mut self, lo: i32, hi: i32) -> Self {
+        if let Kind::Integer {
+            ref mut min,
+            ref mut max,
+            ..
+        } = self.kind
+        {
+            *min = Some(lo);
+            *max = Some(hi);
+        }
+        self
+    }
+
+    /// Boolean: start value and setter.
+    pub const fn start_boolean(mut self, v: bool, setter: fn(&mut M, bool)) -> Self {
+        if let Kind::Boolean {
+            ref mut start,
+            ref mut set,
+            ..
+        } = self.kind
+        {
+            *start = Some(v);
+            *set = Some(setter);
+        }
+        self
+    }
+
+    pub fn value_type(&self) -> ValueType {
+        match self.kind {
+            Kind::Real { .. } => ValueType::Real,
+            Kind::Integer { .. } => ValueType::Integer,
+            Kind::Boolean { .. } => ValueType::Boolean,
+        }
+    }
+
+    pub fn has_start(&self) -> bool {
+        match self.kind {
+            Kind::Real { start, .. } => start.is_some(),
+            Kind::Integer { start, .. } => start.is_some(),
+            Kind::Boolean { start, .. } => start.is_some(),
+        }
+    }
+
+    /// The FMI `initial` attribute implied by causality and the presence of a start value
+    /// (FMI 2.0 table of section 2.2.7): parameters and inputs with a start are exact,
+    /// calculated parameters and outputs are calculated.
+    pub fn initial(&self) -> Option<Initial> {
+        match self.causality {
+            Causality::Parameter => Some(Initial::Exact),
+            Causality::Input => None,
+            Causality::CalculatedParameter | Causality::Output => Some(Initial::Calculated),
+            Causality::Local => {
+                if self.has_start() {
+                    Some(Initial::Exact)
+                } else {
+                    Some(Initial::Calculated)
+                }
+            }
+        }
+    }
+}
+
+/// Default experiment of the modelDescription.
+#[derive(Clone, Copy, Debug)]
+pub struct DefaultExperiment {
+    pub start_time: f64,
+    pub stop_time: f64,
+    pub step_size: f64,
+}
+
+/// A unit definition: SI base-unit exponents and display units (name, factor, offset).
+pub struct UnitDef {
+    pub name: &'static str,
+    /// exponents (kg, m, s, rad) of the SI base units
+    pub kg: i32,
+    pub m: i32,
+    pub s: i32,
+    pub rad: i32,
+    /// display units: (name, factor) with `display = factor * value`
+    pub display: &'static [(&'static str, f64)],
+}
+
+/// A co-simulation model as the generic layer sees it.
+///
+/// The layer owns the life cycle: it applies every declared start value through the setters
+/// on instantiation and reset, calls [`Fmi2Model::initialize`] on leaving initialization mode
+/// (and lazily before reading values in initialization mode), and [`Fmi2Model::do_step`] for
+/// each communication step.
+pub trait Fmi2Model: Clone + Send + 'static {
+    const MODEL_IDENTIFIER: &'static str;
+    const MODEL_NAME: &'static str;
+    const DESCRIPTION: &'static str;
+    /// Format version of the model's serialized state (bump on any layout change).
+    const STATE_VERSION: u32;
+
+    /// The one declaration of the model's variables; value reference = index.
+    fn variables() -> &'static [Variable<Self>];
+    fn units() -> &'static [UnitDef];
+    fn default_experiment() -> DefaultExperiment;
+    /// HTML fragment documenting equations and defaults (for `documentation/index.html`).
+    fn documentation() -> &'static str;
+
+    /// A model with all fields at neutral values; the layer then applies the start values.
+    fn blank() -> Self;
+    /// Build the internal model from the parameters (validating them) and compute the
+    /// calculated parameters and initial outputs. Called once per initialization; must be
+    /// idempotent until the first step.
+    fn initialize(&mut self) -> Result<(), String>;
+    /// Advance from `t` by `h > 0` (the layer has checked the communication point).
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), String>;
+    /// A tunable parameter was changed after initialization.
+    fn tunable_changed(&mut self) -> Result<(), String> {
+        Ok(())
+    }
+    /// Serialize the complete model state (parameters and internal states).
+    fn write_state(&self, w: &mut StateWriter);
+    /// Restore a state written by [`Fmi2Model::write_state`]; must either fully succeed or
+    /// return an error (the layer then keeps the previous state).
+    fn read_state(&mut self, r: &mut StateReader) -> Result<(), String>;
+}

@@ -1,0 +1,274 @@
+//! modelDescription.xml generated from the model's one variable declaration.
+//!
+//! Written with `quick-xml` events (never by string concatenation). `fmi-schema` 0.8 was the
+//! first choice but its FMI 2.0 `Real` element has no `unit`, `displayUnit`, `min` or `max`
+//! attributes, and it has no `CoSimulation` capability flags we need, so it cannot express this
+//! interface; the integration tests use it to read the generated file back instead.
+//!
+//! The GUID is derived from the content: SHA-256 of the document written with an empty GUID.
+
+use super::logging::CATEGORIES;
+use super::model::{Causality, Fmi2Model, Initial, Kind, Variability};
+use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
+use quick_xml::Writer;
+use sha2::{Digest, Sha256};
+
+fn causality(c: Causality) -> &'static str {
+    match c {
+        Causality::Parameter => "parameter",
+        Causality::CalculatedParameter => "calculatedParameter",
+        Causality::Input => "input",
+        Causality::Output => "output",
+        Causality::Local => "local",
+    }
+}
+
+fn variability(v: Variability) -> &'static str {
+    match v {
+        Variability::Constant => "constant",
+        Variability::Fixed => "fixed",
+        Variability::Tunable => "tunable",
+        Variability::Discrete => "discrete",
+        Variability::Continuous => "continuous",
+    }
+}
+
+fn num(x: f64) -> String {
+    // Rust's shortest round-trip representation: deterministic and exact
+    format!("{x:?}")
+}
+
+struct Doc {
+    w: Writer<Vec<u8>>,
+}
+
+impl Doc {
+    fn open(&mut self, tag: &str, attrs: &[(&str, String)]) {
+        let mut e = BytesStart::new(tag);
+        for (k, v) in attrs {
+            e.push_attribute((*k, v.as_str()));
+        }
+        self.w.write_event(Event::Start(e)).expect("write to Vec");
+    }
+    fn empty(&mut self, tag: &str, attrs: &[(&str, String)]) {
+        let mut e = BytesStart::new(tag);
+        for (k, v) in attrs {
+            e.push_attribute((*k, v.as_str()));
+        }
+        self.w.write_event(Event::Empty(e)).expect("write to Vec");
+    }
+    fn close(&mut self, tag: &str) {
+        self.w
+            .write_event(Event::End(BytesEnd::new(tag)))
+            .expect("write to Vec");
+    }
+}
+
+fn write<M: Fmi2Model>(guid: &str) -> Vec<u8> {
+    let mut d = Doc {
+        w: Writer::new_with_indent(Vec::new(), b' ', 2),
+    };
+    d.w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))
+        .expect("write to Vec");
+    d.open(
+        "fmiModelDescription",
+        &[
+            ("fmiVersion", "2.0".into()),
+            ("modelName", M::MODEL_NAME.into()),
+            ("guid", guid.into()),
+            ("description", M::DESCRIPTION.into()),
+            ("version", env!("CARGO_PKG_VERSION").into()),
+            (
+                "generationTool",
+                concat!("drillstring ", env!("CARGO_PKG_VERSION")).into(),
+            ),
+            ("variableNamingConvention", "flat".into()),
+            ("numberOfEventIndicators", "0".into()),
+        ],
+    );
+    d.empty(
+        "CoSimulation",
+        &[
+            ("modelIdentifier", M::MODEL_IDENTIFIER.into()),
+            ("needsExecutionTool", "false".into()),
+            ("canHandleVariableCommunicationStepSize", "true".into()),
+            ("canInterpolateInputs", "false".into()),
+            ("maxOutputDerivativeOrder", "0".into()),
+            ("canRunAsynchronuously", "false".into()),
+            ("canBeInstantiatedOnlyOncePerProcess", "false".into()),
+            ("canNotUseMemoryManagementFunctions", "true".into()),
+            ("canGetAndSetFMUstate", "true".into()),
+            ("canSerializeFMUstate", "true".into()),
+            ("providesDirectionalDerivative", "false".into()),
+        ],
+    );
+    d.open("UnitDefinitions", &[]);
+    for u in M::units() {
+        d.open("Unit", &[("name", u.name.into())]);
+        let mut base = Vec::new();
+        for (k, e) in [("kg", u.kg), ("m", u.m), ("s", u.s), ("rad", u.rad)] {
+            if e != 0 {
+                base.push((k, e.to_string()));
+            }
+        }
+        d.empty("BaseUnit", &base);
+        for (name, factor) in u.display {
+            d.empty(
+                "DisplayUnit",
+                &[("name", (*name).into()), ("factor", num(*factor))],
+            );
+        }
+        d.close("Unit");
+    }
+    d.close("UnitDefinitions");
+    d.open("LogCategories", &[]);
+    for (name, desc) in CATEGORIES {
+        d.empty(
+            "Category",
+            &[("name", (*name).into()), ("description", (*desc).into())],
+        );
+    }
+    d.close("LogCategories");
+    let de = M::default_experiment();
+    d.empty(
+        "DefaultExperiment",
+        &[
+            ("startTime", num(de.start_time)),
+            ("stopTime", num(de.stop_time)),
+            ("stepSize", num(de.step_size)),
+        ],
+    );
+    d.open("ModelVariables", &[]);
+    for (vr, v) in M::variables().iter().enumerate() {
+        d.w.write_event(Event::Comment(quick_xml::events::BytesText::new(&format!(
+            " index {} ",
+            vr + 1
+        ))))
+        .expect("write to Vec");
+        let mut attrs = vec![
+            ("name", v.name.to_string()),
+            ("valueReference", vr.to_string()),
+            ("description", v.description.to_string()),
+            ("causality", causality(v.causality).into()),
+            ("variability", variability(v.variability).into()),
+        ];
+        if v.causality == Causality::Output || v.causality == Causality::CalculatedParameter {
+            attrs.push(("initial", "calculated".into()));
+        }
+        d.open("ScalarVariable", &attrs);
+        match v.kind {
+            Kind::Real {
+                start,
+                min,
+                max,
+                unit,
+                display_unit,
+                ..
+            } => {
+                let mut a = Vec::new();
+                if let Some(u) = unit {
+                    a.push(("unit", u.to_string()));
+                }
+                if let Some(u) = display_unit {
+                    a.push(("displayUnit", u.to_string()));
+                }
+                if let Some(x) = start {
+                    a.push(("start", num(x)));
+                }
+                if let Some(x) = min {
+                    a.push(("min", num(x)));
+                }
+                if let Some(x) = max {
+                    a.push(("max", num(x)));
+                }
+                d.empty("Real", &a);
+            }
+            Kind::Integer {
+                start, min, max, ..
+            } => {
+                let mut a = Vec::new();
+                if let Some(x) = start {
+                    a.push(("start", x.to_string()));
+                }
+                if let Some(x) = min {
+                    a.push(("min", x.to_string()));
+                }
+                if let Some(x) = max {
+                    a.push(("max", x.to_string()));
+                }
+                d.empty("Integer", &a);
+            }
+            Kind::Boolean { start, .. } => {
+                let a: Vec<(&str, String)> = start
+                    .map(|b| ("start", b.to_string()))
+                    .into_iter()
+                    .collect();
+                d.empty("Boolean", &a);
+            }
+        }
+        d.close("ScalarVariable");
+    }
+    d.close("ModelVariables");
+    d.open("ModelStructure", &[]);
+    let vars = M::variables();
+    let outputs: Vec<usize> = (0..vars.len())
+        .filter(|&i| vars[i].causality == Causality::Output)
+        .collect();
+    if !outputs.is_empty() {
+        d.open("Outputs", &[]);
+        // Outputs change only inside fmi2DoStep: no direct feedthrough from any input.
+        for i in &outputs {
+            d.empty(
+                "Unknown",
+                &[
+                    ("index", (i + 1).to_string()),
+                    ("dependencies", String::new()),
+                ],
+            );
+        }
+        d.close("Outputs");
+    }
+    let initial_unknowns: Vec<usize> = (0..vars.len())
+        .filter(|&i| {
+            let v = &vars[i];
+            v.causality == Causality::CalculatedParameter
+                || (v.causality == Causality::Output
+                    && matches!(
+                        v.initial(),
+                        Some(Initial::Calculated) | Some(Initial::Approx)
+                    ))
+        })
+        .collect();
+    if !initial_unknowns.is_empty() {
+        d.open("InitialUnknowns", &[]);
+        // dependencies omitted: each may depend on every parameter (conservative and valid)
+        for i in initial_unknowns {
+            d.empty("Unknown", &[("index", (i + 1).to_string())]);
+        }
+        d.close("InitialUnknowns");
+    }
+    d.close("ModelStructure");
+    d.close("fmiModelDescription");
+    let mut out = d.w.into_inner();
+    out.push(b'\n');
+    out
+}
+
+/// The GUID: SHA-256 of the document written with an empty GUID, formatted as a UUID.
+pub fn guid<M: Fmi2Model>() -> String {
+    let digest = Sha256::digest(write::<M>(""));
+    let h: String = digest.iter().take(16).map(|b| format!("{b:02x}")).collect();
+    format!(
+        "{{{}-{}-{}-{}-{}}}",
+        &h[0..8],
+        &h[8..12],
+        &h[12..16],
+        &h[16..20],
+        &h[20..32]
+    )
+}
+
+/// The complete modelDescription.xml.
+pub fn model_description<M: Fmi2Model>() -> String {
+    String::from_utf8(write::<M>(&guid::<M>())).expect("quick-xml writes UTF-8")
+}
