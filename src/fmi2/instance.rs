@@ -195,11 +195,7 @@ impl<M: Fmi2Model> Instance<M> {
 
     /// May `v` be set in the current state? (FMI 2.0, section 2.2.7 / 4.2.4)
     fn check_settable(&self, v: &Variable<M>, call: &str) -> OpResult {
-        let has_setter = match v.kind {
-            Kind::Real { set, .. } => set.is_some(),
-            Kind::Integer { set, .. } => set.is_some(),
-            Kind::Boolean { set, .. } => set.is_some(),
-        };
+        let has_setter = v.has_setter();
         let initial = v.initial();
         let exact_or_approx = matches!(initial, Some(Initial::Exact) | Some(Initial::Approx));
         let input = v.causality == Causality::Input;

@@ -1,4 +1,4 @@
-//! Generic FMI 2.0 co-simulation layer. Knows nothing of drill strings: a model implements
+//! Generic FMI 2.0 co-simulation layer. Knows nothing of the models it serves: a model implements
 //! [`Fmi2Model`] (one variable table plus life-cycle hooks) and a cdylib calls
 //! [`export_fmi2!`](crate::export_fmi2) to get every FMI 2.0 C function.
 

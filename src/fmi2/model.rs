@@ -248,6 +248,15 @@ impl<M> Variable<M> {
         }
     }
 
+    /// Declared with a setter (parameters and inputs).
+    pub fn has_setter(&self) -> bool {
+        match self.kind {
+            Kind::Real { set, .. } => set.is_some(),
+            Kind::Integer { set, .. } => set.is_some(),
+            Kind::Boolean { set, .. } => set.is_some(),
+        }
+    }
+
     pub fn has_start(&self) -> bool {
         match self.kind {
             Kind::Real { start, .. } => start.is_some(),
@@ -291,6 +300,8 @@ pub struct UnitDef {
     pub m: i32,
     pub s: i32,
     pub rad: i32,
+    /// `value_in_SI = factor * value` (1 for coherent SI units)
+    pub factor: f64,
     /// display units: (name, factor) with `display = factor * value`
     pub display: &'static [(&'static str, f64)],
 }
@@ -327,9 +338,10 @@ pub trait Fmi2Model: Clone + Send + 'static {
     fn tunable_changed(&mut self) -> Result<(), String> {
         Ok(())
     }
-    /// Serialize the complete model state (parameters and internal states).
+    /// Serialize the internal states (the layer has already written every settable variable).
     fn write_state(&self, w: &mut StateWriter);
-    /// Restore a state written by [`Fmi2Model::write_state`]; must either fully succeed or
-    /// return an error (the layer then keeps the previous state).
+    /// Restore the internal states written by [`Fmi2Model::write_state`]. The settable
+    /// variables are already restored (the model rebuilds from them as needed). Either fully
+    /// succeeds or returns an error (the layer then keeps the previous state).
     fn read_state(&mut self, r: &mut StateReader) -> Result<(), String>;
 }

@@ -7,13 +7,15 @@
 //! model       u64      Fmi2Model::STATE_VERSION
 //! guid        u64 length + bytes (must equal the instance's GUID)
 //! layer       state code u64, time f64, start f64, has-stop bool, stop f64, initialized bool
-//! payload     u64 length + the model's own bytes
+//! variables   u64 count + the value of every settable variable (parameters and inputs),
+//!             in declaration order: Real f64, Integer i64, Boolean u8
+//! payload     u64 length + the model's own bytes (its internal states)
 //! checksum    u64 FNV-1a of every byte before it
 //! ```
 //! Anything else (foreign, truncated, corrupt, other model version) is refused with a message.
 
 use super::instance::{Snapshot, SNAPSHOT_MAGIC};
-use super::model::Fmi2Model;
+use super::model::{Fmi2Model, Kind};
 use super::state_machine::State;
 use crate::state_io::{StateReader, StateWriter};
 
@@ -43,6 +45,15 @@ pub fn serialize<M: Fmi2Model>(guid: &str, s: &Snapshot<M>) -> Vec<u8> {
     w.bool(s.stop_time.is_some());
     w.f64(s.stop_time.unwrap_or(0.0));
     w.bool(s.initialized);
+    let settable: Vec<_> = M::variables().iter().filter(|v| v.has_setter()).collect();
+    w.u64(settable.len() as u64);
+    for v in settable {
+        match v.kind {
+            Kind::Real { get, .. } => w.f64(get(&s.model)),
+            Kind::Integer { get, .. } => w.i64(get(&s.model) as i64),
+            Kind::Boolean { get, .. } => w.bool(get(&s.model)),
+        }
+    }
     let mut payload = StateWriter::default();
     s.model.write_state(&mut payload);
     w.u64(payload.bytes.len() as u64);
@@ -95,10 +106,25 @@ pub fn deserialize<M: Fmi2Model>(
     let has_stop = r.bool()?;
     let stop = r.f64()?;
     let initialized = r.bool()?;
+    let mut model = template.clone();
+    let settable: Vec<_> = M::variables().iter().filter(|v| v.has_setter()).collect();
+    if r.u64()? != settable.len() as u64 {
+        return Err("serialized state has another set of variables".into());
+    }
+    for v in settable {
+        match v.kind {
+            Kind::Real { set: Some(f), .. } => f(&mut model, r.finite()?),
+            Kind::Integer { set: Some(f), .. } => {
+                let x = i32::try_from(r.i64()?).map_err(|_| "serialized integer out of range")?;
+                f(&mut model, x)
+            }
+            Kind::Boolean { set: Some(f), .. } => f(&mut model, r.bool()?),
+            _ => unreachable!("filtered to settable variables"),
+        }
+    }
     let len = r.u64()?;
     let payload = r.slice(len)?;
     r.finish()?;
-    let mut model = template.clone();
     let mut pr = StateReader::new(payload);
     model.read_state(&mut pr)?;
     pr.finish()?;

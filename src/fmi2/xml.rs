@@ -80,7 +80,7 @@ fn write<M: Fmi2Model>(guid: &str) -> Vec<u8> {
             ("version", env!("CARGO_PKG_VERSION").into()),
             (
                 "generationTool",
-                concat!("drillstring ", env!("CARGO_PKG_VERSION")).into(),
+                concat!(env!("CARGO_PKG_NAME"), " ", env!("CARGO_PKG_VERSION")).into(),
             ),
             ("variableNamingConvention", "flat".into()),
             ("numberOfEventIndicators", "0".into()),
@@ -110,6 +110,9 @@ fn write<M: Fmi2Model>(guid: &str) -> Vec<u8> {
             if e != 0 {
                 base.push((k, e.to_string()));
             }
+        }
+        if u.factor != 1.0 {
+            base.push(("factor", num(u.factor)));
         }
         d.empty("BaseUnit", &base);
         for (name, factor) in u.display {

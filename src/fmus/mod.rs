@@ -1,1 +1,7 @@
-//! The two FMUs: variable tables binding the physics/control to the generic FMI layer.
+//! The two FMUs: each is one variable table (the single source of truth for every variable's
+//! name, value reference, causality, unit, range and start value) binding the physics or the
+//! controller to the generic FMI layer. Nothing here implements physics or FMI mechanics.
+
+// pub mod controller; (enabled once src/control/controller.rs lands)
+pub mod plant;
+pub mod units;

@@ -1,0 +1,56 @@
+# One entry point for everything. On a fresh Debian machine `make test` and `make demo`
+# install what they need (libclang-dev for bindgen, a pinned Python venv).
+
+SHELL := /bin/bash
+VENV := .venv
+PY := $(VENV)/bin/python
+CARGO ?= cargo
+FMU_DIR := target/fmu
+FMUS := $(FMU_DIR)/DrillStringPlant.fmu $(FMU_DIR)/DrillStringController.fmu
+export PYTHONPATH := $(CURDIR)/python
+
+.PHONY: all deps venv fmus xml test test-rust test-python lint demo bench clean
+
+all: fmus
+
+# libclang is needed by bindgen (fmi-sys); install it when missing (CI runs as root)
+deps:
+	@if ! dpkg -s libclang-dev >/dev/null 2>&1; then \
+	  echo "installing libclang-dev (bindgen)"; \
+	  apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q libclang-dev; \
+	fi
+
+$(VENV)/.stamp: requirements.txt
+	python3 -m venv $(VENV)
+	$(VENV)/bin/pip install -q -r requirements.txt
+	touch $@
+
+venv: $(VENV)/.stamp
+
+fmus: deps
+	$(CARGO) run --release --locked -p fmu_build
+
+xml: deps
+	$(CARGO) run --release --locked -p fmu_build -- --xml-only
+
+lint: deps
+	$(CARGO) fmt --all -- --check
+	$(CARGO) clippy --workspace --all-targets --locked -- -D warnings
+
+test-rust: fmus
+	$(CARGO) test --workspace --release --locked
+
+test-python: fmus venv
+	$(PY) -m pytest -q tests/python
+
+test: lint test-rust test-python
+
+demo: fmus venv
+	$(PY) -m drillsim.demo --out out
+
+bench: fmus venv
+	$(CARGO) bench --locked -p drillstring
+	$(PY) -m drillsim.bench --out out
+
+clean:
+	rm -rf target out $(VENV)

@@ -1,0 +1,200 @@
+//! Packaging tool: builds the FMU cdylibs in release mode and writes `target/fmu/<id>.fmu`
+//! (modelDescription.xml, binaries/linux64/<id>.so, documentation/index.html). Also writes
+//! or checks the golden modelDescription files under `modelDescription/`.
+//!
+//! Usage:
+//!   fmu_build                 build both FMUs
+//!   fmu_build --xml-only      only (re)write modelDescription/<id>.xml
+//!   fmu_build --check-xml     fail if modelDescription/<id>.xml is stale
+//!
+//! The archive is byte-identical for identical input: fixed entry order, fixed timestamps and
+//! permissions, no host-dependent metadata.
+
+use drillstring::fmi2::{xml, Fmi2Model, Kind};
+use drillstring::fmus::{controller::ControllerFmu, plant::PlantFmu};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+struct Fmu {
+    id: &'static str,
+    package: &'static str,
+    xml: String,
+    doc: String,
+}
+
+fn fmu<M: Fmi2Model>(package: &'static str) -> Fmu {
+    Fmu {
+        id: M::MODEL_IDENTIFIER,
+        package,
+        xml: xml::model_description::<M>(),
+        doc: documentation::<M>(),
+    }
+}
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+/// documentation/index.html: the equations fragment of the model and a table of every
+/// variable generated from the same declaration as the XML.
+fn documentation<M: Fmi2Model>() -> String {
+    let mut rows = String::new();
+    for (vr, v) in M::variables().iter().enumerate() {
+        let (ty, start, unit, range) = match &v.kind {
+            Kind::Real {
+                start,
+                min,
+                max,
+                unit,
+                display_unit,
+                ..
+            } => (
+                "Real",
+                start.map(|x| format!("{x:?}")).unwrap_or_default(),
+                match (unit, display_unit) {
+                    (Some(u), Some(d)) => format!("{u} (display {d})"),
+                    (Some(u), None) => u.to_string(),
+                    _ => String::new(),
+                },
+                format!(
+                    "{} .. {}",
+                    min.map_or("".into(), |x| format!("{x:?}")),
+                    max.map_or("".into(), |x| format!("{x:?}"))
+                ),
+            ),
+            Kind::Integer {
+                start, min, max, ..
+            } => (
+                "Integer",
+                start.map(|x| x.to_string()).unwrap_or_default(),
+                String::new(),
+                format!(
+                    "{} .. {}",
+                    min.map_or("".into(), |x| x.to_string()),
+                    max.map_or("".into(), |x| x.to_string())
+                ),
+            ),
+            Kind::Boolean { start, .. } => (
+                "Boolean",
+                start.map(|x| x.to_string()).unwrap_or_default(),
+                String::new(),
+                String::new(),
+            ),
+        };
+        rows.push_str(&format!(
+            "<tr><td>{vr}</td><td><code>{}</code></td><td>{:?}</td><td>{:?}</td><td>{ty}</td>\
+             <td>{start}</td><td>{}</td><td>{range}</td><td>{}</td></tr>\n",
+            esc(v.name),
+            v.causality,
+            v.variability,
+            esc(&unit),
+            esc(v.description)
+        ));
+    }
+    format!(
+        "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{id}</title>\
+         <style>body{{font-family:sans-serif;max-width:70em}}td,th{{padding:2px 8px;\
+         border-bottom:1px solid #ddd;text-align:left}}</style></head><body>\n\
+         <h1>{id}</h1>\n<p>{desc}</p>\n{body}\n<h2>Variables</h2>\n<table>\n<tr><th>vr</th>\
+         <th>name</th><th>causality</th><th>variability</th><th>type</th><th>start</th>\
+         <th>unit</th><th>range</th><th>description</th></tr>\n{rows}</table>\n\
+         <p>FMI 2.0 co-simulation; GUID <code>{guid}</code>.</p>\n</body></html>\n",
+        id = M::MODEL_IDENTIFIER,
+        desc = esc(M::DESCRIPTION),
+        body = M::documentation(),
+        guid = xml::guid::<M>(),
+    )
+}
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("workspace root")
+        .to_path_buf()
+}
+
+fn target_dir() -> PathBuf {
+    std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root().join("target"))
+}
+
+fn package(f: &Fmu, so: &Path, out: &Path) -> Result<(), String> {
+    let binary = std::fs::read(so).map_err(|e| format!("{}: {e}", so.display()))?;
+    let file = std::fs::File::create(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let mut z = zip::ZipWriter::new(file);
+    let opts = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated)
+        .last_modified_time(zip::DateTime::default())
+        .unix_permissions(0o644);
+    let entries: [(String, &[u8]); 3] = [
+        ("modelDescription.xml".into(), f.xml.as_bytes()),
+        (format!("binaries/linux64/{}.so", f.id), &binary),
+        ("documentation/index.html".into(), f.doc.as_bytes()),
+    ];
+    for (name, data) in entries {
+        z.start_file(name, opts).map_err(|e| e.to_string())?;
+        z.write_all(data).map_err(|e| e.to_string())?;
+    }
+    z.finish().map_err(|e| e.to_string())?;
+    Ok(())
+}
+
+fn run() -> Result<(), String> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let fmus = [
+        fmu::<PlantFmu>("fmu-plant"),
+        fmu::<ControllerFmu>("fmu-controller"),
+    ];
+    let md_dir = root().join("modelDescription");
+    if args.iter().any(|a| a == "--check-xml") {
+        for f in &fmus {
+            let path = md_dir.join(format!("{}.xml", f.id));
+            let golden = std::fs::read_to_string(&path).unwrap_or_default();
+            if golden != f.xml {
+                return Err(format!(
+                    "{} is stale: run `cargo run -p fmu_build -- --xml-only` and commit it",
+                    path.display()
+                ));
+            }
+        }
+        println!("modelDescription files are up to date");
+        return Ok(());
+    }
+    std::fs::create_dir_all(&md_dir).map_err(|e| e.to_string())?;
+    for f in &fmus {
+        std::fs::write(md_dir.join(format!("{}.xml", f.id)), &f.xml).map_err(|e| e.to_string())?;
+    }
+    if args.iter().any(|a| a == "--xml-only") {
+        return Ok(());
+    }
+    let mut cmd = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
+    cmd.current_dir(root())
+        .args(["build", "--release", "--locked"]);
+    for f in &fmus {
+        cmd.args(["-p", f.package]);
+    }
+    let status = cmd.status().map_err(|e| format!("cargo: {e}"))?;
+    if !status.success() {
+        return Err("cargo build of the FMU libraries failed".into());
+    }
+    let out_dir = target_dir().join("fmu");
+    std::fs::create_dir_all(&out_dir).map_err(|e| e.to_string())?;
+    for f in &fmus {
+        let so = target_dir().join("release").join(format!("lib{}.so", f.id));
+        let out = out_dir.join(format!("{}.fmu", f.id));
+        package(f, &so, &out)?;
+        println!("wrote {}", out.display());
+    }
+    Ok(())
+}
+
+fn main() {
+    if let Err(e) = run() {
+        eprintln!("fmu_build: {e}");
+        std::process::exit(1);
+    }
+}

@@ -1,0 +1,1 @@
+"""Closed-loop co-simulation of the DrillStringController and DrillStringPlant FMUs (fmpy)."""

@@ -1,0 +1,534 @@
+//! DrillStringController FMU: the variable table of SPEC 8 over
+//! [`crate::control::controller::Controller`], and the sample-time scheduling: the controller
+//! runs at its own period `T` inside any communication step (inputs held, outputs held).
+
+use super::units::UNITS;
+use crate::control::controller::{
+    ControlMode, Controller, ControllerInputs, ControllerOutputs, ControllerParams,
+};
+use crate::fmi2::{
+    Causality::*, DefaultExperiment, Fmi2Model, UnitDef, Variability::*, Variable as V,
+};
+use crate::state_io::{StateReader, StateWriter};
+
+#[derive(Clone)]
+pub struct ControllerFmu {
+    pub p: ControllerParams,
+    /// user override of the design J_2 / c (0 = computed from the geometry)
+    pub J_2_override: f64,
+    pub c_override: f64,
+    pub u: ControllerInputs,
+    ctrl: Option<Controller>,
+    /// index of the next controller sample: it runs at `k T`
+    next_sample: Option<u64>,
+}
+
+const INF: f64 = f64::INFINITY;
+const NO_DISPLAY: Option<&str> = None;
+const RAD_S: (&str, Option<&str>) = ("rad/s", Some("rpm"));
+const NM: (&str, Option<&str>) = ("N.m", Some("kN.m"));
+
+macro_rules! param {
+    ($name:literal, $desc:literal, $($field:ident).+, $start:expr, $lo:expr, $hi:expr, $unit:literal) => {
+        V::real($name, $desc, Parameter, Fixed, |m: &ControllerFmu| m.p.$($field).+)
+            .start_real($start, |m: &mut ControllerFmu, v| m.p.$($field).+ = v)
+            .range($lo, $hi)
+            .unit($unit, None)
+    };
+}
+
+macro_rules! input {
+    ($name:literal, $desc:literal, $field:ident, $start:expr, $lo:expr, $hi:expr, $unit:expr) => {
+        V::real($name, $desc, Input, Continuous, |m: &ControllerFmu| {
+            m.u.$field
+        })
+        .start_real($start, |m: &mut ControllerFmu, v| m.u.$field = v)
+        .range($lo, $hi)
+        .unit($unit.0, $unit.1)
+    };
+}
+
+macro_rules! output {
+    ($name:literal, $desc:literal, $field:ident, $unit:expr) => {
+        V::real($name, $desc, Output, Discrete, |m: &ControllerFmu| {
+            m.out().$field
+        })
+        .unit($unit.0, $unit.1)
+    };
+}
+
+static VARIABLES: &[V<ControllerFmu>] = &[
+    // inputs (SPEC 8)
+    input!(
+        "omega_R_op",
+        "Operator's speed reference",
+        omega_R_op,
+        0.0,
+        -100.0,
+        100.0,
+        RAD_S
+    ),
+    input!(
+        "omega_1",
+        "Measured motor speed",
+        omega_1,
+        0.0,
+        -1000.0,
+        1000.0,
+        RAD_S
+    ),
+    input!(
+        "m_1",
+        "Measured motor torque (used if use_measured_torque)",
+        m_1,
+        0.0,
+        -1e7,
+        1e7,
+        NM
+    ),
+    input!(
+        "M_max_op",
+        "Operator's torque limit",
+        M_max_op,
+        50e3,
+        0.0,
+        1e7,
+        NM
+    ),
+    V::boolean(
+        "autotune",
+        "Rising edge starts auto-tuning",
+        Input,
+        Discrete,
+        |m: &ControllerFmu| m.u.autotune,
+    )
+    .start_boolean(false, |m: &mut ControllerFmu, v| m.u.autotune = v),
+    V::boolean(
+        "bit_on_bottom",
+        "Driller's indication: bit on bottom",
+        Input,
+        Discrete,
+        |m: &ControllerFmu| m.u.bit_on_bottom,
+    )
+    .start_boolean(false, |m: &mut ControllerFmu, v| m.u.bit_on_bottom = v),
+    // outputs (SPEC 8)
+    output!("m_1R", "Motor torque command", m_1R, NM),
+    output!("m_hat", "Estimated drill-string torque", m_hat, NM),
+    output!(
+        "omega_R",
+        "Speed reference in use (after back-spin logic)",
+        omega_R,
+        RAD_S
+    ),
+    output!("M_max", "Torque limit in use", M_max, NM),
+    output!(
+        "Omega_01_hat",
+        "Motor-side natural frequency in use",
+        Omega_01_hat,
+        RAD_S
+    ),
+    output!(
+        "Omega_02_hat",
+        "Tool-side natural frequency in use",
+        Omega_02_hat,
+        RAD_S
+    ),
+    output!(
+        "J_2_hat",
+        "Tool-side inertia in use",
+        J_2_hat,
+        ("kg.m2", NO_DISPLAY)
+    ),
+    output!("c_hat", "String stiffness in use", c_hat, ("N.m/rad", NO_DISPLAY)),
+    output!(
+        "K_R",
+        "Speed-controller proportional gain",
+        K_R,
+        ("N.m.s/rad", NO_DISPLAY)
+    ),
+    output!("T_I", "Speed-controller integral time", T_I, ("s", NO_DISPLAY)),
+    output!("K_m", "Torque-feedback gain", K_m, ("1", NO_DISPLAY)),
+    output!("K_1e", "Estimator speed gain", K_1e, ("1/s", NO_DISPLAY)),
+    output!("K_2e", "Estimator torque gain", K_2e, ("N.m/rad", NO_DISPLAY)),
+    output!(
+        "K_3e",
+        "Estimator torque-derivative gain",
+        K_3e,
+        ("N.m/(rad.s)", NO_DISPLAY)
+    ),
+    V::integer(
+        "backspin_state",
+        "0 normal, 1 torque-saturated/holding, 2 controlled release, 3 returning",
+        Output,
+        Discrete,
+        |m: &ControllerFmu| m.out().backspin_state,
+    )
+    .integer_range(0, 3),
+    V::integer(
+        "autotune_state",
+        "0 idle, 1 identifying Omega_02, 2 waiting for bit on bottom, 3 identifying Omega_01, \
+         4 done, 5 waiting for bit off bottom, -1 failed",
+        Output,
+        Discrete,
+        |m: &ControllerFmu| m.out().autotune_state,
+    )
+    .integer_range(-1, 5),
+    // calculated parameters: the design values in use at start (SPEC 2)
+    V::real(
+        "J_2",
+        "Design tool-side inertia",
+        CalculatedParameter,
+        Fixed,
+        |m: &ControllerFmu| m.ctrl.as_ref().map_or(0.0, |c| c.design().J_2),
+    )
+    .unit("kg.m2", NO_DISPLAY),
+    V::real(
+        "c",
+        "Design string stiffness",
+        CalculatedParameter,
+        Fixed,
+        |m: &ControllerFmu| m.ctrl.as_ref().map_or(0.0, |c| c.design().c),
+    )
+    .unit("N.m/rad", NO_DISPLAY),
+    // parameters
+    param!("T", "Controller sample time", T, 0.005, 1e-4, 0.1, "s"),
+    param!(
+        "J_1",
+        "Top-drive inertia (drill-string side)",
+        J_1,
+        3000.0,
+        1e-6,
+        INF,
+        "kg.m2"
+    ),
+    param!(
+        "T_sigma",
+        "Torque-loop lag time constant",
+        T_sigma,
+        0.01,
+        0.0,
+        10.0,
+        "s"
+    ),
+    param!(
+        "l_dp",
+        "Drill-pipe length",
+        geometry.drill_pipe.length,
+        3000.0,
+        0.0,
+        20000.0,
+        "m"
+    ),
+    param!(
+        "d_o_dp",
+        "Drill-pipe outer diameter",
+        geometry.drill_pipe.d_o,
+        0.127,
+        1e-3,
+        2.0,
+        "m"
+    ),
+    param!(
+        "d_i_dp",
+        "Drill-pipe inner diameter",
+        geometry.drill_pipe.d_i,
+        0.1086,
+        0.0,
+        2.0,
+        "m"
+    ),
+    param!(
+        "l_hw",
+        "HWDP length",
+        geometry.hwdp.length,
+        150.0,
+        0.0,
+        20000.0,
+        "m"
+    ),
+    param!(
+        "d_o_hw",
+        "HWDP outer diameter",
+        geometry.hwdp.d_o,
+        0.127,
+        1e-3,
+        2.0,
+        "m"
+    ),
+    param!(
+        "d_i_hw",
+        "HWDP inner diameter",
+        geometry.hwdp.d_i,
+        0.0762,
+        0.0,
+        2.0,
+        "m"
+    ),
+    param!(
+        "l_c",
+        "Drill-collar length",
+        geometry.collars.length,
+        150.0,
+        0.0,
+        20000.0,
+        "m"
+    ),
+    param!(
+        "d_o_c",
+        "Drill-collar outer diameter",
+        geometry.collars.d_o,
+        0.2032,
+        1e-3,
+        2.0,
+        "m"
+    ),
+    param!(
+        "d_i_c",
+        "Drill-collar inner diameter",
+        geometry.collars.d_i,
+        0.0714,
+        0.0,
+        2.0,
+        "m"
+    ),
+    param!(
+        "J_tool",
+        "Tool (bit + BHA lumped) inertia",
+        geometry.J_tool,
+        50.0,
+        1e-6,
+        INF,
+        "kg.m2"
+    ),
+    param!(
+        "G",
+        "Shear modulus of the string",
+        geometry.G,
+        79.3e9,
+        1e6,
+        INF,
+        "Pa"
+    ),
+    param!(
+        "rho",
+        "Density of the string",
+        geometry.rho,
+        7850.0,
+        1.0,
+        INF,
+        "kg/m3"
+    ),
+    V::real(
+        "J_2_override",
+        "Design J_2 if > 0 (0: computed from the geometry)",
+        Parameter,
+        Fixed,
+        |m: &ControllerFmu| m.J_2_override,
+    )
+    .start_real(0.0, |m: &mut ControllerFmu, v| m.J_2_override = v)
+    .range(0.0, INF)
+    .unit("kg.m2", NO_DISPLAY),
+    V::real(
+        "c_override",
+        "Design c if > 0 (0: computed from the geometry)",
+        Parameter,
+        Fixed,
+        |m: &ControllerFmu| m.c_override,
+    )
+    .start_real(0.0, |m: &mut ControllerFmu, v| m.c_override = v)
+    .range(0.0, INF)
+    .unit("N.m/rad", NO_DISPLAY),
+    param!(
+        "D_2",
+        "Damping-optimum ratio D_2 of the speed loop",
+        D_2,
+        0.5,
+        0.05,
+        2.0,
+        "1"
+    ),
+    param!(
+        "D_3",
+        "Damping-optimum ratio D_3 of the speed loop",
+        D_3,
+        0.5,
+        0.05,
+        2.0,
+        "1"
+    ),
+    param!(
+        "D_4",
+        "Damping-optimum ratio D_4 of the speed loop",
+        D_4,
+        0.5,
+        0.05,
+        2.0,
+        "1"
+    ),
+    param!(
+        "D_2o",
+        "Damping-optimum ratio D_2 of the estimator",
+        D_2o,
+        0.5,
+        0.05,
+        2.0,
+        "1"
+    ),
+    param!(
+        "D_3o",
+        "Damping-optimum ratio D_3 of the estimator",
+        D_3o,
+        0.5,
+        0.05,
+        2.0,
+        "1"
+    ),
+    param!(
+        "r_EM",
+        "Estimator-to-drive frequency ratio",
+        r_EM,
+        8.0,
+        0.5,
+        100.0,
+        "1"
+    ),
+    V::integer(
+        "mode",
+        "0 pure PI (stiff), 1 PI + torque feedback, 2 soft-speed baseline",
+        Parameter,
+        Fixed,
+        |m: &ControllerFmu| m.p.mode as i32,
+    )
+    .start_integer(1, 0, 2, |m: &mut ControllerFmu, v| {
+        m.p.mode = match v {
+            0 => ControlMode::StiffPi,
+            1 => ControlMode::PiTorqueFeedback,
+            _ => ControlMode::SoftSpeed,
+        }
+    }),
+    param!(
+        "M_res",
+        "Safe torque reserve kept for holding the string",
+        M_res,
+        5e3,
+        0.0,
+        1e7,
+        "N.m"
+    ),
+    param!(
+        "P_brake_ctrl",
+        "Braking power the controller may use in a controlled release",
+        P_brake_ctrl,
+        120e3,
+        1e-3,
+        INF,
+        "W"
+    ),
+    V::boolean(
+        "backspin_prevention",
+        "Back-spin prevention on",
+        Parameter,
+        Fixed,
+        |m: &ControllerFmu| m.p.backspin_prevention,
+    )
+    .start_boolean(true, |m: &mut ControllerFmu, v| m.p.backspin_prevention = v),
+    V::boolean(
+        "use_measured_torque",
+        "Estimator uses the measured m_1 instead of the modelled command",
+        Parameter,
+        Fixed,
+        |m: &ControllerFmu| m.p.use_measured_torque,
+    )
+    .start_boolean(false, |m: &mut ControllerFmu, v| {
+        m.p.use_measured_torque = v
+    }),
+];
+
+static ZERO_OUT: std::sync::OnceLock<ControllerOutputs> = std::sync::OnceLock::new();
+
+impl ControllerFmu {
+    fn out(&self) -> &ControllerOutputs {
+        match &self.ctrl {
+            Some(c) => c.outputs(),
+            None => ZERO_OUT.get_or_init(ControllerOutputs::default),
+        }
+    }
+}
+
+impl Fmi2Model for ControllerFmu {
+    const MODEL_IDENTIFIER: &'static str = "DrillStringController";
+    const MODEL_NAME: &'static str = "DrillStringController";
+    const DESCRIPTION: &'static str = "Drill-string active damping: PI speed controller with \
+        estimator-based drill-string torque feedback, damping-optimum tuning, back-spin \
+        prevention and auto-tuning";
+    const STATE_VERSION: u32 = 1;
+
+    fn variables() -> &'static [V<Self>] {
+        VARIABLES
+    }
+    fn units() -> &'static [UnitDef] {
+        UNITS
+    }
+    fn default_experiment() -> DefaultExperiment {
+        DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 60.0,
+            step_size: 0.005,
+        }
+    }
+    fn documentation() -> &'static str {
+        include_str!("controller.html")
+    }
+    fn blank() -> Self {
+        ControllerFmu {
+            p: ControllerParams::default(),
+            J_2_override: 0.0,
+            c_override: 0.0,
+            u: ControllerInputs::default(),
+            ctrl: None,
+            next_sample: None,
+        }
+    }
+    fn initialize(&mut self) -> Result<(), String> {
+        self.p.J_2 = (self.J_2_override > 0.0).then_some(self.J_2_override);
+        self.p.c = (self.c_override > 0.0).then_some(self.c_override);
+        self.ctrl = Some(Controller::new(&self.p)?);
+        self.next_sample = None;
+        Ok(())
+    }
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
+        let ctrl = self.ctrl.as_mut().ok_or("controller not initialized")?;
+        let T = self.p.T;
+        // sample instants are k T; tolerance so that a communication grid of multiples of T
+        // hits every sample exactly once despite rounding
+        let eps = 1e-6 * T;
+        let k = self
+            .next_sample
+            .get_or_insert(((t - eps) / T).ceil().max(0.0) as u64);
+        while (*k as f64) * T < t + h - eps {
+            ctrl.sample(&self.u);
+            *k += 1;
+        }
+        Ok(())
+    }
+    fn write_state(&self, w: &mut StateWriter) {
+        w.bool(self.ctrl.is_some());
+        if let Some(c) = &self.ctrl {
+            c.write_state(w);
+        }
+        w.bool(self.next_sample.is_some());
+        w.u64(self.next_sample.unwrap_or(0));
+    }
+    fn read_state(&mut self, r: &mut StateReader) -> Result<(), String> {
+        if r.bool()? {
+            self.initialize()?;
+            self.ctrl.as_mut().expect("just built").read_state(r)?;
+        } else {
+            self.ctrl = None;
+        }
+        let has = r.bool()?;
+        let k = r.u64()?;
+        self.next_sample = has.then_some(k);
+        Ok(())
+    }
+}

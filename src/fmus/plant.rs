@@ -1,0 +1,431 @@
+//! DrillStringPlant FMU: the variable table of SPEC 8 over [`crate::plant::Plant`].
+
+use super::units::UNITS;
+use crate::fmi2::{
+    Causality::*, DefaultExperiment, Fmi2Model, UnitDef, Variability::*, Variable as V,
+};
+use crate::plant::{NaturalFrequencies, Plant, PlantOutputs, PlantParams};
+use crate::state_io::{StateReader, StateWriter};
+
+#[derive(Clone)]
+pub struct PlantFmu {
+    pub p: PlantParams,
+    /// input: motor torque command (N.m)
+    pub m_1R: f64,
+    /// input: weight on bit (t)
+    pub WoB: f64,
+    plant: Option<Plant>,
+    out: PlantOutputs,
+    nf: NaturalFrequencies,
+}
+
+const INF: f64 = f64::INFINITY;
+const NO_DISPLAY: Option<&str> = None;
+const RAD_S: (&str, Option<&str>) = ("rad/s", Some("rpm"));
+const NM: (&str, Option<&str>) = ("N.m", Some("kN.m"));
+
+macro_rules! param {
+    ($name:literal, $desc:literal, $($field:ident).+, $start:expr, $lo:expr, $hi:expr, $unit:literal) => {
+        V::real($name, $desc, Parameter, Fixed, |m: &PlantFmu| m.p.$($field).+)
+            .start_real($start, |m: &mut PlantFmu, v| m.p.$($field).+ = v)
+            .range($lo, $hi)
+            .unit($unit, None)
+    };
+}
+
+macro_rules! count {
+    ($name:literal, $desc:literal, $field:ident, $start:expr) => {
+        V::integer($name, $desc, Parameter, Fixed, |m: &PlantFmu| {
+            m.p.$field as i32
+        })
+        .start_integer($start, 1, 2000, |m: &mut PlantFmu, v| {
+            m.p.$field = v as usize
+        })
+    };
+}
+
+macro_rules! output {
+    ($name:literal, $desc:literal, $field:ident, $unit:expr) => {
+        V::real($name, $desc, Output, Continuous, |m: &PlantFmu| {
+            m.out.$field
+        })
+        .unit($unit.0, $unit.1)
+    };
+}
+
+static VARIABLES: &[V<PlantFmu>] = &[
+    // inputs
+    V::real(
+        "m_1R",
+        "Motor torque command",
+        Input,
+        Continuous,
+        |m: &PlantFmu| m.m_1R,
+    )
+    .start_real(0.0, |m: &mut PlantFmu, v| m.m_1R = v)
+    .range(-1e7, 1e7)
+    .unit(NM.0, NM.1),
+    V::real("WoB", "Weight on bit", Input, Continuous, |m: &PlantFmu| {
+        m.WoB
+    })
+    .start_real(0.0, |m: &mut PlantFmu, v| m.WoB = v)
+    .range(0.0, 500.0)
+    .unit("t", NO_DISPLAY),
+    // outputs
+    output!("omega_1", "Motor (top-drive) speed", omega_1, RAD_S),
+    output!("omega_2", "Bit (tool) speed", omega_2, RAD_S),
+    output!("m", "String torque at the top", m, NM),
+    output!(
+        "m_1",
+        "Delivered motor torque (after torque and braking-power limits)",
+        m_1,
+        NM
+    ),
+    output!("m_f2", "Bit friction torque", m_f2, NM),
+    output!(
+        "delta_alpha",
+        "Total twist theta_1 - theta_2",
+        delta_alpha,
+        ("rad", NO_DISPLAY)
+    ),
+    output!("theta_1", "Motor angle", theta_1, ("rad", NO_DISPLAY)),
+    output!("theta_2", "Bit angle", theta_2, ("rad", NO_DISPLAY)),
+    output!(
+        "P_1",
+        "Motor power m_1 omega_1 (negative when braking)",
+        P_1,
+        ("W", NO_DISPLAY)
+    ),
+    V::boolean(
+        "bit_stuck",
+        "Bit held by static friction",
+        Output,
+        Discrete,
+        |m: &PlantFmu| m.out.bit_stuck,
+    ),
+    // calculated parameters: lumped-chain eigenfrequencies (SPEC 1.6)
+    V::real(
+        "Omega_01",
+        "Motor-side natural frequency (bit fixed)",
+        CalculatedParameter,
+        Fixed,
+        |m: &PlantFmu| m.nf.Omega_01,
+    )
+    .unit(RAD_S.0, RAD_S.1),
+    V::real(
+        "Omega_02",
+        "Tool-side natural frequency (top fixed)",
+        CalculatedParameter,
+        Fixed,
+        |m: &PlantFmu| m.nf.Omega_02,
+    )
+    .unit(RAD_S.0, RAD_S.1),
+    V::real(
+        "Omega_0",
+        "Free-free natural frequency",
+        CalculatedParameter,
+        Fixed,
+        |m: &PlantFmu| m.nf.Omega_0,
+    )
+    .unit(RAD_S.0, RAD_S.1),
+    // parameters: geometry (SPEC 1.1)
+    param!(
+        "l_dp",
+        "Drill-pipe length",
+        geometry.drill_pipe.length,
+        3000.0,
+        0.0,
+        20000.0,
+        "m"
+    ),
+    param!(
+        "d_o_dp",
+        "Drill-pipe outer diameter",
+        geometry.drill_pipe.d_o,
+        0.127,
+        1e-3,
+        2.0,
+        "m"
+    ),
+    param!(
+        "d_i_dp",
+        "Drill-pipe inner diameter",
+        geometry.drill_pipe.d_i,
+        0.1086,
+        0.0,
+        2.0,
+        "m"
+    ),
+    param!(
+        "l_hw",
+        "HWDP length",
+        geometry.hwdp.length,
+        150.0,
+        0.0,
+        20000.0,
+        "m"
+    ),
+    param!(
+        "d_o_hw",
+        "HWDP outer diameter",
+        geometry.hwdp.d_o,
+        0.127,
+        1e-3,
+        2.0,
+        "m"
+    ),
+    param!(
+        "d_i_hw",
+        "HWDP inner diameter",
+        geometry.hwdp.d_i,
+        0.0762,
+        0.0,
+        2.0,
+        "m"
+    ),
+    param!(
+        "l_c",
+        "Drill-collar length",
+        geometry.collars.length,
+        150.0,
+        0.0,
+        20000.0,
+        "m"
+    ),
+    param!(
+        "d_o_c",
+        "Drill-collar outer diameter",
+        geometry.collars.d_o,
+        0.2032,
+        1e-3,
+        2.0,
+        "m"
+    ),
+    param!(
+        "d_i_c",
+        "Drill-collar inner diameter",
+        geometry.collars.d_i,
+        0.0714,
+        0.0,
+        2.0,
+        "m"
+    ),
+    param!(
+        "J_tool",
+        "Tool (bit + BHA lumped) inertia",
+        geometry.J_tool,
+        50.0,
+        1e-6,
+        INF,
+        "kg.m2"
+    ),
+    param!(
+        "G",
+        "Shear modulus of the string",
+        geometry.G,
+        79.3e9,
+        1e6,
+        INF,
+        "Pa"
+    ),
+    param!(
+        "rho",
+        "Density of the string",
+        geometry.rho,
+        7850.0,
+        1.0,
+        INF,
+        "kg/m3"
+    ),
+    // top drive (SPEC 1.3)
+    param!(
+        "J_1",
+        "Top-drive inertia (drill-string side)",
+        J_1,
+        3000.0,
+        1e-6,
+        INF,
+        "kg.m2"
+    ),
+    param!(
+        "T_sigma",
+        "Torque-loop lag time constant",
+        T_sigma,
+        0.01,
+        0.0,
+        10.0,
+        "s"
+    ),
+    param!(
+        "M_max_drive",
+        "Drive torque limit",
+        M_max_drive,
+        50e3,
+        1e-3,
+        INF,
+        "N.m"
+    ),
+    param!(
+        "P_brake",
+        "Converter braking-power limit",
+        P_brake,
+        150e3,
+        1e-3,
+        INF,
+        "W"
+    ),
+    // discretization and damping (SPEC 1.2, 1.5)
+    count!("n_dp", "Number of drill-pipe elements", n_dp, 40),
+    count!("n_hw", "Number of HWDP elements", n_hw, 4),
+    count!("n_c", "Number of drill-collar elements", n_c, 4),
+    param!(
+        "zeta_s",
+        "Structural damping ratio of the first fixed-top mode",
+        zeta_s,
+        0.01,
+        0.0,
+        0.99,
+        "1"
+    ),
+    param!(
+        "h_max",
+        "Upper bound of the fixed internal integration step",
+        h_max,
+        1e-3,
+        1e-6,
+        0.1,
+        "s"
+    ),
+    // bit friction (SPEC 1.4)
+    param!(
+        "mu_s",
+        "Static friction coefficient",
+        mu_s,
+        0.8,
+        0.0,
+        10.0,
+        "1"
+    ),
+    param!(
+        "mu_c",
+        "Coulomb friction coefficient",
+        mu_c,
+        0.5,
+        0.0,
+        10.0,
+        "1"
+    ),
+    param!(
+        "r_bit",
+        "Effective bit radius",
+        r_bit,
+        0.108,
+        1e-4,
+        10.0,
+        "m"
+    ),
+    param!(
+        "omega_str",
+        "Stribeck velocity",
+        omega_str,
+        1.1,
+        1e-6,
+        INF,
+        "rad/s"
+    ),
+    param!(
+        "omega_init",
+        "Initial speed of the whole string",
+        omega_init,
+        0.0,
+        -100.0,
+        100.0,
+        "rad/s"
+    ),
+];
+
+const ZERO_OUT: PlantOutputs = PlantOutputs {
+    omega_1: 0.0,
+    omega_2: 0.0,
+    m: 0.0,
+    m_1: 0.0,
+    m_f2: 0.0,
+    delta_alpha: 0.0,
+    theta_1: 0.0,
+    theta_2: 0.0,
+    P_1: 0.0,
+    bit_stuck: false,
+};
+
+impl Fmi2Model for PlantFmu {
+    const MODEL_IDENTIFIER: &'static str = "DrillStringPlant";
+    const MODEL_NAME: &'static str = "DrillStringPlant";
+    const DESCRIPTION: &'static str = "Distributed (lumped-chain) drill string with top drive, \
+        torque and braking-power limits, and stick-slip bit friction";
+    const STATE_VERSION: u32 = 1;
+
+    fn variables() -> &'static [V<Self>] {
+        VARIABLES
+    }
+    fn units() -> &'static [UnitDef] {
+        UNITS
+    }
+    fn default_experiment() -> DefaultExperiment {
+        DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 60.0,
+            step_size: 0.005,
+        }
+    }
+    fn documentation() -> &'static str {
+        include_str!("plant.html")
+    }
+    fn blank() -> Self {
+        PlantFmu {
+            p: PlantParams::default(),
+            m_1R: 0.0,
+            WoB: 0.0,
+            plant: None,
+            out: ZERO_OUT,
+            nf: NaturalFrequencies {
+                Omega_01: 0.0,
+                Omega_02: 0.0,
+                Omega_0: 0.0,
+            },
+        }
+    }
+    fn initialize(&mut self) -> Result<(), String> {
+        let mut plant = Plant::new(&self.p)?;
+        plant.set_inputs(self.m_1R, self.WoB);
+        self.out = plant.outputs();
+        self.nf = plant.natural_frequencies();
+        self.plant = Some(plant);
+        Ok(())
+    }
+    fn do_step(&mut self, _t: f64, h: f64) -> Result<(), String> {
+        let plant = self.plant.as_mut().ok_or("plant not initialized")?;
+        plant.set_inputs(self.m_1R, self.WoB);
+        plant.advance(h);
+        self.out = plant.outputs();
+        Ok(())
+    }
+    fn write_state(&self, w: &mut StateWriter) {
+        w.bool(self.plant.is_some());
+        if let Some(p) = &self.plant {
+            p.write_state(w);
+        }
+    }
+    fn read_state(&mut self, r: &mut StateReader) -> Result<(), String> {
+        if r.bool()? {
+            let mut plant = Plant::new(&self.p)?;
+            plant.read_state(r)?;
+            self.out = plant.outputs();
+            self.nf = plant.natural_frequencies();
+            self.plant = Some(plant);
+        } else {
+            self.plant = None;
+            self.out = ZERO_OUT;
+        }
+        Ok(())
+    }
+}
