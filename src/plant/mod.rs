@@ -1,1 +1,190 @@
 //! Drill-string plant (SPEC 1): distributed lumped chain, top drive, bit friction. No FMI here.
+//!
+//! - [`chain`]: the lumped element chain (SPEC 1.2) and its eigenfrequencies (SPEC 1.6).
+//! - [`analytic`]: distributed-parameter (wave-equation) frequencies by transfer matrices.
+//! - [`drive`]: top-drive torque loop and drive limits (SPEC 1.3).
+//! - [`friction`]: bit-rock Stribeck friction with Karnopp-type sticking (SPEC 1.4).
+//! - [`model`]: [`Plant`], the time integrator (SPEC 1.5) and state serialization.
+//!
+//! Sign conventions: angles and speeds positive in the drilling direction; the string torque
+//! of an element is `k_e (theta_upper - theta_lower) + d_e (omega_upper - omega_lower)`, so a
+//! string wound up by the top drive carries positive torque; `m_f2` is the torque the rock
+//! exerts against the bit (positive when it opposes positive rotation).
+
+pub mod analytic;
+pub mod chain;
+pub mod drive;
+pub mod friction;
+pub mod model;
+
+#[cfg(test)]
+mod tests;
+
+pub use analytic::analytic_frequencies;
+pub use model::Plant;
+
+use crate::geometry::Geometry;
+
+/// Largest total number of elements accepted: `Plant::new` runs dense O(N^3) eigen-solves.
+pub const MAX_ELEMENTS: usize = 1000;
+
+/// Parameters of the plant FMU (SPEC 8, DrillStringPlant parameters). All SI.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlantParams {
+    /// string geometry (SPEC 1.1)
+    pub geometry: Geometry,
+    /// top-drive inertia `J_1` (kg.m^2), SPEC 1.3
+    pub J_1: f64,
+    /// torque-loop lag `T_sigma` (s), SPEC 1.3; 0 means an ideal torque loop
+    pub T_sigma: f64,
+    /// drive torque limit `M_max_drive` (N.m), SPEC 1.3
+    pub M_max_drive: f64,
+    /// braking power limit `P_brake` (W), SPEC 1.3
+    pub P_brake: f64,
+    /// drill-pipe element count (SPEC 1.2)
+    pub n_dp: usize,
+    /// HWDP element count (SPEC 1.2)
+    pub n_hw: usize,
+    /// collar element count (SPEC 1.2)
+    pub n_c: usize,
+    /// structural damping ratio of the first fixed-top mode `zeta_s` (SPEC 1.2)
+    pub zeta_s: f64,
+    /// static friction coefficient `mu_s` (SPEC 1.4)
+    pub mu_s: f64,
+    /// Coulomb friction coefficient `mu_c` (SPEC 1.4)
+    pub mu_c: f64,
+    /// effective bit radius `r_bit` (m), SPEC 1.4
+    pub r_bit: f64,
+    /// Stribeck velocity `omega_str` (rad/s), SPEC 1.4
+    pub omega_str: f64,
+    /// initial speed of the whole string (rad/s)
+    pub omega_init: f64,
+    /// upper bound of the fixed internal step (s), SPEC 1.5
+    pub h_max: f64,
+}
+
+impl Default for PlantParams {
+    /// The default rig of SPEC 8 with the default plant parameters of SPEC 1.
+    fn default() -> Self {
+        PlantParams {
+            geometry: Geometry::default(),
+            J_1: 3000.0,
+            T_sigma: 0.01,
+            M_max_drive: 50e3,
+            P_brake: 150e3,
+            n_dp: 40,
+            n_hw: 4,
+            n_c: 4,
+            zeta_s: 0.01,
+            mu_s: 0.8,
+            mu_c: 0.5,
+            r_bit: 0.108,
+            omega_str: 1.1,
+            omega_init: 0.0,
+            h_max: 1e-3,
+        }
+    }
+}
+
+fn positive(name: &str, v: f64) -> Result<(), String> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(format!("{name} must be finite and > 0 (got {v})"))
+    }
+}
+
+fn non_negative(name: &str, v: f64) -> Result<(), String> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(format!("{name} must be finite and >= 0 (got {v})"))
+    }
+}
+
+impl PlantParams {
+    /// Rejects non-physical parameters; the message names the offending parameter.
+    pub fn validate(&self) -> Result<(), String> {
+        self.geometry.validate()?;
+        positive("J_1", self.J_1)?;
+        non_negative("T_sigma", self.T_sigma)?;
+        positive("M_max_drive", self.M_max_drive)?;
+        positive("P_brake", self.P_brake)?;
+        for (name, n) in [("n_dp", self.n_dp), ("n_hw", self.n_hw), ("n_c", self.n_c)] {
+            if n == 0 {
+                return Err(format!("{name} (element count) must be >= 1 (got 0)"));
+            }
+        }
+        let total = self.n_dp.saturating_add(self.n_hw).saturating_add(self.n_c);
+        if total > MAX_ELEMENTS {
+            return Err(format!(
+                "n_dp + n_hw + n_c must be <= {MAX_ELEMENTS} (got {total})"
+            ));
+        }
+        non_negative("zeta_s", self.zeta_s)?;
+        if self.zeta_s >= 1.0 {
+            return Err(format!("zeta_s must be < 1 (got {})", self.zeta_s));
+        }
+        non_negative("mu_s", self.mu_s)?;
+        non_negative("mu_c", self.mu_c)?;
+        if self.mu_c > self.mu_s {
+            return Err(format!(
+                "mu_c must not exceed mu_s (got mu_c={}, mu_s={})",
+                self.mu_c, self.mu_s
+            ));
+        }
+        positive("r_bit", self.r_bit)?;
+        positive("omega_str", self.omega_str)?;
+        if !self.omega_init.is_finite() {
+            return Err(format!(
+                "omega_init must be finite (got {})",
+                self.omega_init
+            ));
+        }
+        positive("h_max", self.h_max)?;
+        Ok(())
+    }
+}
+
+/// Outputs of the plant (SPEC 8, DrillStringPlant outputs).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlantOutputs {
+    /// top-drive (motor) speed `omega_1` (rad/s)
+    pub omega_1: f64,
+    /// bit speed `omega_2` (rad/s)
+    pub omega_2: f64,
+    /// string torque at the top `m` (torque in the first element, elastic + damping), N.m
+    pub m: f64,
+    /// delivered motor torque `m_1` (N.m), after the drive limits of SPEC 1.3
+    pub m_1: f64,
+    /// bit friction torque `m_f2` (N.m) of the last internal step
+    pub m_f2: f64,
+    /// total twist `delta_alpha = theta_1 - theta_2` (rad)
+    pub delta_alpha: f64,
+    /// motor angle `theta_1` (rad)
+    pub theta_1: f64,
+    /// bit angle `theta_2` (rad)
+    pub theta_2: f64,
+    /// motor power `P_1 = m_1 omega_1` (W), negative when braking
+    pub P_1: f64,
+    /// bit held by static friction in the last internal step
+    pub bit_stuck: bool,
+}
+
+/// The three natural frequencies of SPEC 1.6 (rad/s).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NaturalFrequencies {
+    /// first mode with the bit fixed (motor-side mode, J_1 at the top)
+    pub Omega_01: f64,
+    /// first mode with the top fixed (tool-side mode)
+    pub Omega_02: f64,
+    /// first non-zero free-free mode
+    pub Omega_0: f64,
+}
+
+/// Modal two-mass equivalent of SPEC 7.2: `c = J_1 Omega_01^2`, `J_2 = c / Omega_02^2`.
+/// Returns `(c, J_2)` in (N.m/rad, kg.m^2).
+pub fn modal_two_mass(nf: &NaturalFrequencies, J_1: f64) -> (f64, f64) {
+    let c = J_1 * nf.Omega_01 * nf.Omega_01;
+    (c, c / (nf.Omega_02 * nf.Omega_02))
+}

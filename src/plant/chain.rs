@@ -1,0 +1,218 @@
+//! The lumped element chain (SPEC 1.2) and its eigenfrequencies (SPEC 1.6).
+//!
+//! Element scheme: each section of length `l` with `n` elements has elements of length
+//! `l_e = l / n`, stiffness `k_e = G I_p / l_e` and inertia `rho I_p l_e`; half of each
+//! element's inertia goes to each of its two end nodes (lumped mass matrix). Node 0 is the
+//! top drive and also carries `J_1`; the last node is the bit and also carries `J_tool`.
+//! A section of zero length contributes no elements. With `N` elements there are `N + 1`
+//! nodes. This scheme under-estimates the frequencies by about `(k l_e)^2 / 24` (wave number
+//! `k`), i.e. it converges with the square of the element length.
+
+use crate::geometry::Geometry;
+use nalgebra::DMatrix;
+
+use super::{NaturalFrequencies, PlantParams};
+
+/// Node inertias and element stiffnesses of the lumped chain.
+#[derive(Clone, Debug)]
+pub struct Chain {
+    /// node inertias, top (index 0) to bit (last), kg.m^2
+    pub J: Vec<f64>,
+    /// element stiffnesses `k_e` between node `e` and `e + 1`, N.m/rad
+    pub k: Vec<f64>,
+}
+
+/// Which node, if any, is held fixed for an eigenvalue problem.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Boundary {
+    FreeFree,
+    /// top node fixed (`theta_1 = 0`): gives `Omega_02`
+    FixedTop,
+    /// bit node fixed: gives `Omega_01`
+    FixedBit,
+}
+
+impl Chain {
+    /// Builds the chain of SPEC 1.2 for the geometry and element counts `[n_dp, n_hw, n_c]`.
+    pub fn new(g: &Geometry, J_1: f64, counts: [usize; 3]) -> Chain {
+        let mut J = vec![J_1];
+        let mut k = Vec::new();
+        for (s, &n) in g.sections().iter().zip(counts.iter()) {
+            if s.length <= 0.0 || n == 0 {
+                continue;
+            }
+            let l_e = s.length / n as f64;
+            let k_e = g.G * s.polar_moment() / l_e;
+            let j_e = g.rho * s.polar_moment() * l_e;
+            for _ in 0..n {
+                *J.last_mut().expect("chain has a top node") += 0.5 * j_e;
+                J.push(0.5 * j_e);
+                k.push(k_e);
+            }
+        }
+        *J.last_mut().expect("chain has a bit node") += g.J_tool;
+        Chain { J, k }
+    }
+
+    /// The chain of a parameter set.
+    pub fn from_params(p: &PlantParams) -> Chain {
+        Chain::new(&p.geometry, p.J_1, [p.n_dp, p.n_hw, p.n_c])
+    }
+
+    pub fn n_nodes(&self) -> usize {
+        self.J.len()
+    }
+
+    /// Stiffness matrix `K` of the free-free chain (N+1 x N+1, tridiagonal).
+    pub fn stiffness_matrix(&self) -> DMatrix<f64> {
+        let n = self.n_nodes();
+        let mut K = DMatrix::zeros(n, n);
+        for (e, &k_e) in self.k.iter().enumerate() {
+            K[(e, e)] += k_e;
+            K[(e + 1, e + 1)] += k_e;
+            K[(e, e + 1)] -= k_e;
+            K[(e + 1, e)] -= k_e;
+        }
+        K
+    }
+
+    /// Mass-normalized stiffness `M^-1/2 K M^-1/2` with the boundary's fixed node removed,
+    /// and the indices of the remaining nodes.
+    pub fn normalized_stiffness(&self, b: Boundary) -> (DMatrix<f64>, Vec<usize>) {
+        let n = self.n_nodes();
+        let keep: Vec<usize> = match b {
+            Boundary::FreeFree => (0..n).collect(),
+            Boundary::FixedTop => (1..n).collect(),
+            Boundary::FixedBit => (0..n - 1).collect(),
+        };
+        let K = self.stiffness_matrix();
+        let m = keep.len();
+        let A = DMatrix::from_fn(m, m, |i, j| {
+            let (a, c) = (keep[i], keep[j]);
+            K[(a, c)] / (self.J[a] * self.J[c]).sqrt()
+        });
+        (A, keep)
+    }
+
+    /// Eigenvalues `omega^2` (ascending) of the chain with the given boundary.
+    pub fn eigenvalues(&self, b: Boundary) -> Vec<f64> {
+        let (A, _) = self.normalized_stiffness(b);
+        let mut ev: Vec<f64> = A.symmetric_eigenvalues().iter().copied().collect();
+        ev.sort_by(|a, c| a.total_cmp(c));
+        ev
+    }
+
+    /// `Omega_01`, `Omega_02`, `Omega_0` of the lumped chain (SPEC 1.6).
+    pub fn natural_frequencies(&self) -> NaturalFrequencies {
+        let first = |ev: Vec<f64>, i: usize| ev.get(i).map_or(f64::NAN, |l| l.max(0.0).sqrt());
+        NaturalFrequencies {
+            Omega_01: first(self.eigenvalues(Boundary::FixedBit), 0),
+            Omega_02: first(self.eigenvalues(Boundary::FixedTop), 0),
+            // index 0 is the rigid-body mode (omega = 0)
+            Omega_0: first(self.eigenvalues(Boundary::FreeFree), 1),
+        }
+    }
+}
+
+/// Spectral radius of one step `h` of the integrator of [`super::model`] (drift h/2,
+/// kick h with the damping evaluated at the old speed, drift h/2) applied to the modal
+/// oscillator `x'' + 2 zeta omega x' + omega^2 x = 0`.
+pub fn step_spectral_radius(omega: f64, zeta: f64, h: f64) -> f64 {
+    // With q = (omega h)^2 and g = 2 zeta omega h the step matrix is
+    //   x' = (1 - q/2) x + h/2 (2 - q/2 - g) v,   h v' = -q x + h (1 - q/2 - g) v,
+    // whose trace is 2 - q - g, determinant 1 - g and discriminant (q + g)^2 - 4 q
+    // (closed forms: no cancellation for the rigid-body mode).
+    let q = (omega * h) * (omega * h);
+    let g = 2.0 * zeta * omega * h;
+    let tr = 2.0 - q - g;
+    let disc = (q + g) * (q + g) - 4.0 * q;
+    if disc >= 0.0 {
+        let s = disc.sqrt();
+        ((tr + s) * 0.5).abs().max(((tr - s) * 0.5).abs())
+    } else {
+        (1.0 - g).abs().sqrt()
+    }
+}
+
+/// Stability limit of the step for a mode `omega` with damping `zeta = beta omega / 2`.
+///
+/// From [`step_spectral_radius`]: the step is stable iff `q + 2 g <= 4`, i.e.
+/// `omega^2 h (h + 2 beta) <= 4`, i.e. `omega h <= 2 (sqrt(1 + zeta^2) - zeta)`. This is
+/// monotone in `omega`, so the highest mode of the chain decides.
+pub fn stability_limit(omega_max: f64, beta: f64) -> f64 {
+    if omega_max <= 0.0 {
+        return f64::INFINITY;
+    }
+    -beta + (beta * beta + 4.0 / (omega_max * omega_max)).sqrt()
+}
+
+/// Internal step: `h_max`, or 80 % of the stability limit of the highest mode if smaller.
+pub fn stable_step(omega_max: f64, beta: f64, h_max: f64) -> f64 {
+    h_max.min(0.8 * stability_limit(omega_max, beta))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn chain_conserves_total_inertia_and_compliance() {
+        let g = Geometry::default();
+        let ch = Chain::new(&g, 3000.0, [40, 4, 4]);
+        assert_eq!(ch.n_nodes(), 49);
+        let J_tot: f64 = ch.J.iter().sum();
+        let expected = 3000.0 + g.J_tool + g.string_inertia();
+        assert!((J_tot / expected - 1.0).abs() < 1e-12);
+        let compliance: f64 = ch.k.iter().map(|k| 1.0 / k).sum();
+        assert!((compliance * g.stiffness_c() - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn zero_length_sections_add_no_elements() {
+        let mut g = Geometry::default();
+        g.hwdp.length = 0.0;
+        let ch = Chain::new(&g, 3000.0, [10, 4, 4]);
+        assert_eq!(ch.k.len(), 14);
+    }
+
+    #[test]
+    fn closed_form_step_matrix_matches_the_scheme() {
+        // apply drift-kick-drift to the unit vectors and compare trace and determinant
+        let (w, z, h) = (30.0, 0.4, 0.01);
+        let step = |x: f64, v: f64| {
+            let xh = x + 0.5 * h * v;
+            let v1 = v + h * (-w * w * xh - 2.0 * z * w * v);
+            (xh + 0.5 * h * v1, v1)
+        };
+        let (a, c) = step(1.0, 0.0);
+        let (b, d) = step(0.0, 1.0);
+        let (tr, det) = (a + d, a * d - b * c);
+        let g = 2.0 * z * w * h;
+        assert!((det - (1.0 - g)).abs() < 1e-12);
+        let q = (w * h) * (w * h);
+        assert!((tr - (2.0 - q - g)).abs() < 1e-12);
+        // complex pair here: radius sqrt(det)
+        assert!((step_spectral_radius(w, z, h) - det.sqrt()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn integrator_stability_limit_is_two_without_damping() {
+        // leapfrog: stable for omega h < 2, unstable above
+        assert!(step_spectral_radius(1.0, 0.0, 1.99) <= 1.0 + 1e-12);
+        assert!(step_spectral_radius(1.0, 0.0, 2.01) > 1.0);
+        // damping shrinks the limit
+        assert!(step_spectral_radius(1.0, 1.0, 1.9) > 1.0);
+        let h = stable_step(100.0, 0.0, 1.0);
+        assert!((h - 0.8 * 0.02).abs() < 1e-12, "h = {h}");
+        // the closed-form limit is where the spectral radius reaches 1
+        let (w, beta) = (170.0, 0.02);
+        let h_s = stability_limit(w, beta);
+        let z = 0.5 * beta * w;
+        assert!(step_spectral_radius(w, z, 0.999 * h_s) <= 1.0);
+        assert!(step_spectral_radius(w, z, 1.001 * h_s) > 1.0);
+        // and lower modes are stable at that step too
+        for w_low in [0.0, 1.0, 30.0, 100.0, 169.0] {
+            assert!(step_spectral_radius(w_low, 0.5 * beta * w_low, h_s) <= 1.0 + 1e-12);
+        }
+    }
+}

@@ -1,0 +1,470 @@
+//! Physical tests of the plant (SPEC 1, 9). Each asserts a physical fact.
+
+use super::chain::{Boundary, Chain};
+use super::*;
+use crate::state_io::{StateReader, StateWriter};
+use std::f64::consts::PI;
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a / b - 1.0).abs()
+}
+
+fn max_rel_err(a: &NaturalFrequencies, b: &NaturalFrequencies) -> [f64; 3] {
+    [
+        rel(a.Omega_01, b.Omega_01),
+        rel(a.Omega_02, b.Omega_02),
+        rel(a.Omega_0, b.Omega_0),
+    ]
+}
+
+/// Sets a static twist carrying torque `m0` in every element, bit angle 0, all at rest.
+fn wind_up(plant: &mut Plant, m0: f64) {
+    let n = plant.n_nodes();
+    plant.theta[n - 1] = 0.0;
+    for e in (0..n - 1).rev() {
+        plant.theta[e] = plant.theta[e + 1] + m0 / plant.k[e];
+    }
+    plant.omega.iter_mut().for_each(|w| *w = 0.0);
+}
+
+// ---- 1. lumped vs. distributed frequencies -------------------------------------------
+
+#[test]
+fn lumped_frequencies_match_analytic_within_1_percent() {
+    for l in [1000.0, 3000.0, 5000.0] {
+        let p = PlantParams {
+            geometry: crate::geometry::Geometry::with_drill_pipe_length(l),
+            ..Default::default()
+        };
+        let lumped = Plant::new(&p).unwrap().natural_frequencies();
+        let exact = analytic_frequencies(&p.geometry, p.J_1);
+        let err = max_rel_err(&lumped, &exact);
+        println!("l_dp = {l} m: lumped {lumped:?}, analytic {exact:?}, rel. errors {err:?}");
+        assert!(err.iter().all(|e| *e < 0.01), "l = {l}: {err:?}");
+    }
+}
+
+#[test]
+fn lumped_frequencies_converge_with_element_count() {
+    let p = PlantParams::default();
+    let exact = analytic_frequencies(&p.geometry, p.J_1);
+    let errs: Vec<[f64; 3]> = [(10, 1), (40, 4), (160, 16)]
+        .iter()
+        .map(|&(n_dp, n)| {
+            let nf = Chain::new(&p.geometry, p.J_1, [n_dp, n, n]).natural_frequencies();
+            max_rel_err(&nf, &exact)
+        })
+        .collect();
+    println!("rel. errors for 10/40/160 drill-pipe elements: {errs:?}");
+    for i in 0..3 {
+        // second-order convergence: 4x more elements, ~16x smaller error (assert > 4x)
+        assert!(errs[1][i] * 4.0 < errs[0][i], "{errs:?}");
+        assert!(errs[2][i] * 4.0 < errs[1][i], "{errs:?}");
+    }
+}
+
+// ---- 3. energy conservation ---------------------------------------------------------
+
+#[test]
+fn undamped_free_oscillation_conserves_energy() {
+    let p = PlantParams {
+        zeta_s: 0.0,
+        ..Default::default()
+    };
+    let mut plant = Plant::new(&p).unwrap();
+    wind_up(&mut plant, 10e3);
+    plant.set_inputs(0.0, 0.0);
+    let E0 = plant.energy();
+    let period = 2.0 * PI / plant.natural_frequencies().Omega_0;
+    let h = 1e-3;
+    let steps = (10.0 * period / h) as usize;
+    let mut worst: f64 = 0.0;
+    for _ in 0..steps {
+        plant.advance(h);
+        worst = worst.max(rel(plant.energy(), E0));
+    }
+    println!("energy drift over 10 periods ({steps} steps): {worst:e}");
+    assert!(worst < 1e-3, "energy error {worst}");
+    // and the twist really oscillated (not a trivial rest state)
+    assert!(E0 > 0.0);
+}
+
+// ---- 4. structural damping ----------------------------------------------------------
+
+#[test]
+fn fixed_top_ring_down_has_damping_ratio_zeta_s() {
+    let p = PlantParams {
+        J_1: 1e9, // top practically fixed
+        ..Default::default()
+    };
+    let mut plant = Plant::new(&p).unwrap();
+    // start in the first fixed-top mode shape
+    let chain = Chain::from_params(&p);
+    let (A, keep) = chain.normalized_stiffness(Boundary::FixedTop);
+    let eig = A.symmetric_eigen();
+    let i0 = (0..eig.eigenvalues.len())
+        .min_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]))
+        .unwrap();
+    let u = eig.eigenvectors.column(i0);
+    let scale = 1.0 / (u[keep.len() - 1] / chain.J[*keep.last().unwrap()].sqrt());
+    for (j, &node) in keep.iter().enumerate() {
+        plant.theta[node] = scale * u[j] / chain.J[node].sqrt();
+    }
+    let h = 1e-3;
+    let (mut prev2, mut prev1) = (f64::NAN, plant.outputs().theta_2);
+    let mut peaks = Vec::new();
+    let T = 2.0 * PI / plant.natural_frequencies().Omega_02;
+    for _ in 0..(8.5 * T / h) as usize {
+        plant.advance(h);
+        let x = plant.outputs().theta_2;
+        if prev1 > prev2 && prev1 >= x {
+            peaks.push(prev1);
+        }
+        prev2 = prev1;
+        prev1 = x;
+    }
+    assert!(peaks.len() >= 7, "peaks {peaks:?}");
+    let n = (peaks.len() - 1) as f64;
+    let delta = (peaks[0] / peaks[peaks.len() - 1]).ln() / n;
+    let zeta = delta / (4.0 * PI * PI + delta * delta).sqrt();
+    println!("measured zeta = {zeta} (zeta_s = {})", p.zeta_s);
+    assert!(rel(zeta, p.zeta_s) < 0.1, "zeta = {zeta}");
+}
+
+// ---- 5. stick and breakaway ---------------------------------------------------------
+
+#[test]
+fn stuck_bit_holds_until_string_torque_exceeds_static_friction() {
+    let p = PlantParams::default();
+    let mut plant = Plant::new(&p).unwrap();
+    let WoB = 10.0;
+    let (M_S, _) = friction::friction_levels(WoB, p.mu_s, p.mu_c, p.r_bit);
+    let h = 1e-3;
+    let last = plant.n_nodes() - 2;
+    let mut breakaway = None;
+    let mut max_held = 0.0f64;
+    let mut t = 0.0;
+    while t < 90.0 {
+        // slow torque ramp, 200 N.m/s
+        plant.set_inputs(200.0 * t, WoB);
+        plant.advance(h);
+        t += h;
+        let y = plant.outputs();
+        let tau_bit = plant.element_torque(last);
+        if breakaway.is_none() {
+            if y.bit_stuck {
+                assert_eq!(y.omega_2, 0.0, "stuck bit must not move (t = {t})");
+                assert!(y.m_f2.abs() <= M_S);
+                max_held = max_held.max(tau_bit);
+            } else {
+                assert!(
+                    tau_bit > 0.99 * M_S,
+                    "broke away at {tau_bit} N.m < M_S = {M_S} (t = {t})"
+                );
+                breakaway = Some(t);
+            }
+        }
+    }
+    let t_b = breakaway.expect("bit never broke away");
+    println!("held up to {max_held} N.m (M_S = {M_S}), breakaway at t = {t_b} s");
+    assert!(max_held > 0.99 * M_S);
+    // after breakaway the bit really turns
+    assert!(plant.outputs().omega_2 > 0.5, "{:?}", plant.outputs());
+}
+
+// ---- 6. limited braking power -------------------------------------------------------
+
+/// Stuck bit, string wound to 30 kN.m, drive releases (m_1R = 0) for 2 s, then a stiff
+/// speed loop tries to stop the motor. Returns (min omega_1, min P_1, omega_1 at brake-on).
+fn release_wound_string(P_brake: f64) -> (f64, f64, f64) {
+    let p = PlantParams {
+        P_brake,
+        ..Default::default()
+    };
+    let mut plant = Plant::new(&p).unwrap();
+    let m0 = 30e3;
+    wind_up(&mut plant, m0);
+    plant.m_1 = m0;
+    let WoB = 40.0; // M_S = 33.9 kN.m > m0: bit stays stuck
+    let h = 1e-3;
+    let (mut min_w, mut min_P, mut w_on) = (0.0f64, 0.0f64, 0.0);
+    for i in 0..25_000 {
+        let t = i as f64 * h;
+        let y = plant.outputs();
+        let m_1R = if t < 1.0 {
+            m0 // holding
+        } else if t < 3.0 {
+            0.0 // released
+        } else {
+            if w_on == 0.0 {
+                w_on = y.omega_1;
+            }
+            (-1e5 * y.omega_1).clamp(-p.M_max_drive, p.M_max_drive) // stop it
+        };
+        plant.set_inputs(m_1R, WoB);
+        plant.advance(h);
+        let y = plant.outputs();
+        min_w = min_w.min(y.omega_1);
+        min_P = min_P.min(y.P_1);
+        assert!(y.bit_stuck, "bit must stay stuck (t = {t})");
+    }
+    (min_w, min_P, w_on)
+}
+
+#[test]
+fn limited_braking_power_lets_the_motor_run_away() {
+    let P_brake = 150e3;
+    let (w_lim, P_lim, w_on) = release_wound_string(P_brake);
+    let (w_free, _, _) = release_wound_string(1e12);
+    println!(
+        "peak reverse speed: {w_lim} rad/s with P_brake = 150 kW, {w_free} rad/s with \
+         unlimited braking; speed at brake-on {w_on}; min P_1 = {P_lim} W"
+    );
+    // the string unwinds backwards once released
+    assert!(w_on < -3.0, "{w_on}");
+    // the converter never absorbs more than P_brake
+    assert!(P_lim >= -P_brake * (1.0 + 1e-12), "P_1 = {P_lim}");
+    assert!(
+        P_lim < -0.9 * P_brake,
+        "braking power was not used: {P_lim}"
+    );
+    // with unlimited power the 50 kN.m drive stops the motor soon after brake-on ...
+    // ... with 150 kW it cannot hold the string torque and runs away
+    assert!(w_free > 1.01 * w_on, "{w_free} vs {w_on}");
+    assert!(w_lim < 1.3 * w_free, "{w_lim} vs {w_free}");
+}
+
+// ---- 7. stick-slip under a stiff speed loop -----------------------------------------
+
+#[test]
+fn stiff_speed_loop_gives_stick_slip_at_60_rpm() {
+    let omega_R = 2.0 * PI;
+    let p = PlantParams {
+        omega_init: omega_R,
+        ..Default::default()
+    };
+    let mut plant = Plant::new(&p).unwrap();
+    // stiff PI speed loop (rigid top): K_R = 2 J_1 / 0.05 s, T_I = 0.5 s
+    let (K_R, T_I) = (2.0 * p.J_1 / 0.05, 0.5);
+    let h = 1e-3;
+    let (t_end, t_win) = (90.0, 30.0);
+    let mut x_I = 0.0; // integral part (N.m)
+    let (mut w_max, mut w_min, mut w_sum, mut n) = (f64::MIN, f64::MAX, 0.0, 0usize);
+    for i in 0..(t_end / h) as usize {
+        let t = i as f64 * h;
+        let y = plant.outputs();
+        let e = omega_R - y.omega_1;
+        let m_1R = K_R * e + x_I;
+        if m_1R.abs() < p.M_max_drive {
+            x_I += K_R * h / T_I * e; // anti-windup: integrate only unsaturated
+        }
+        let WoB = 15.0 * (t / 20.0).min(1.0);
+        plant.set_inputs(m_1R, WoB);
+        plant.advance(h);
+        if t >= t_end - t_win {
+            let w = plant.outputs().omega_2;
+            w_max = w_max.max(w);
+            w_min = w_min.min(w);
+            w_sum += w;
+            n += 1;
+        }
+    }
+    let mean = w_sum / n as f64;
+    let SSS = (w_max - w_min) / (2.0 * mean);
+    println!("SSS = {SSS} (omega_2 in [{w_min}, {w_max}], mean {mean})");
+    assert!(SSS > 0.8, "SSS = {SSS}");
+    assert!(mean > 0.5 * omega_R, "mean bit speed {mean}");
+}
+
+// ---- 8. state round trip ------------------------------------------------------------
+
+#[test]
+fn state_round_trip_continues_bit_identically() {
+    let p = PlantParams {
+        omega_init: 2.0 * PI,
+        ..Default::default()
+    };
+    let mut a = Plant::new(&p).unwrap();
+    let inputs = |t: f64| (9e3 + 1e3 * (t * 3.0).sin(), 15.0);
+    let h = 5e-3;
+    let mut t = 0.0;
+    while t < 10.0 {
+        let (m, w) = inputs(t);
+        a.set_inputs(m, w);
+        a.advance(h);
+        t += h;
+    }
+    let mut wr = StateWriter::default();
+    a.write_state(&mut wr);
+    let mut b = Plant::new(&p).unwrap();
+    let mut rd = StateReader::new(&wr.bytes);
+    b.read_state(&mut rd).unwrap();
+    rd.finish().unwrap();
+    assert_eq!(a.outputs(), b.outputs());
+    let mut saw_stick = false;
+    for _ in 0..2000 {
+        let (m, w) = inputs(t);
+        a.set_inputs(m, w);
+        b.set_inputs(m, w);
+        a.advance(h);
+        b.advance(h);
+        t += h;
+        let (ya, yb) = (a.outputs(), b.outputs());
+        saw_stick |= ya.bit_stuck;
+        for (x, y) in [
+            (ya.omega_1, yb.omega_1),
+            (ya.omega_2, yb.omega_2),
+            (ya.m, yb.m),
+            (ya.m_1, yb.m_1),
+            (ya.m_f2, yb.m_f2),
+            (ya.theta_2, yb.theta_2),
+        ] {
+            assert_eq!(x.to_bits(), y.to_bits());
+        }
+        assert_eq!(ya.bit_stuck, yb.bit_stuck);
+    }
+    assert!(
+        saw_stick,
+        "the round trip should cover the stuck phase of stick-slip"
+    );
+    // truncated bytes and foreign element counts are refused, leaving the plant unchanged
+    let before = b.outputs();
+    assert!(b
+        .read_state(&mut StateReader::new(&wr.bytes[..wr.bytes.len() - 3]))
+        .is_err());
+    assert_eq!(b.outputs(), before);
+    let mut other = Plant::new(&PlantParams { n_dp: 20, ..p }).unwrap();
+    assert!(other.read_state(&mut StateReader::new(&wr.bytes)).is_err());
+}
+
+// ---- 9. parameter validation --------------------------------------------------------
+
+#[test]
+fn bad_parameters_are_refused_by_name() {
+    let d = PlantParams::default();
+    assert!(d.validate().is_ok());
+    let cases: Vec<(PlantParams, &str)> = vec![
+        (PlantParams { J_1: -1.0, ..d }, "J_1"),
+        (PlantParams { J_1: f64::NAN, ..d }, "J_1"),
+        (PlantParams { T_sigma: -0.1, ..d }, "T_sigma"),
+        (
+            PlantParams {
+                M_max_drive: 0.0,
+                ..d
+            },
+            "M_max_drive",
+        ),
+        (
+            PlantParams {
+                P_brake: f64::NAN,
+                ..d
+            },
+            "P_brake",
+        ),
+        (PlantParams { n_dp: 0, ..d }, "n_dp"),
+        (PlantParams { n_hw: 0, ..d }, "n_hw"),
+        (PlantParams { n_c: 0, ..d }, "n_c"),
+        (PlantParams { zeta_s: -0.01, ..d }, "zeta_s"),
+        (
+            PlantParams {
+                mu_s: f64::INFINITY,
+                ..d
+            },
+            "mu_s",
+        ),
+        (PlantParams { mu_c: 0.9, ..d }, "mu_c"),
+        (PlantParams { r_bit: 0.0, ..d }, "r_bit"),
+        (
+            PlantParams {
+                omega_str: -1.0,
+                ..d
+            },
+            "omega_str",
+        ),
+        (
+            PlantParams {
+                omega_init: f64::NAN,
+                ..d
+            },
+            "omega_init",
+        ),
+        (PlantParams { h_max: 0.0, ..d }, "h_max"),
+    ];
+    for (p, name) in cases {
+        let e = p.validate().unwrap_err();
+        assert!(e.contains(name), "{name}: {e}");
+        assert!(Plant::new(&p).is_err());
+    }
+    let mut g = d.geometry;
+    g.collars.d_o = -1.0;
+    let e = PlantParams { geometry: g, ..d }.validate().unwrap_err();
+    assert!(e.contains("collars"), "{e}");
+}
+
+// ---- integrator details -------------------------------------------------------------
+
+#[test]
+fn internal_step_is_stable_for_the_highest_mode() {
+    let plant = Plant::new(&PlantParams::default()).unwrap();
+    assert_eq!(plant.internal_step(), 1e-3);
+    // leapfrog limit omega h < 2; default rig is far inside it
+    assert!(plant.omega_max() * plant.internal_step() < 0.5);
+    // heavy structural damping (zeta ~ 20 at the highest mode) forces a smaller step
+    let p = PlantParams {
+        zeta_s: 0.2,
+        ..Default::default()
+    };
+    let fine = Plant::new(&p).unwrap();
+    assert!(fine.internal_step() < 1e-3, "{}", fine.internal_step());
+    let w = fine.omega_max();
+    let zeta_max = 0.5 * fine.beta() * w;
+    let h = fine.internal_step();
+    assert!(chain::step_spectral_radius(w, zeta_max, h) < 1.0);
+    assert!(chain::step_spectral_radius(w, zeta_max, 1e-3) > 1.0);
+}
+
+#[test]
+fn steady_rotation_without_load_stays_steady() {
+    // no twist, no torque, no friction: rigid rotation at omega_init, exactly
+    let p = PlantParams {
+        omega_init: 3.0,
+        ..Default::default()
+    };
+    let mut plant = Plant::new(&p).unwrap();
+    plant.advance(1.0);
+    let y = plant.outputs();
+    assert_eq!(y.omega_1, 3.0);
+    assert_eq!(y.omega_2, 3.0);
+    assert!((y.theta_2 - 3.0).abs() < 1e-9);
+}
+
+#[test]
+fn partial_communication_steps_are_integrated_exactly() {
+    // one advance of 2.5 ms equals the time of three internal steps of 0.8333 ms
+    let p = PlantParams {
+        omega_init: 1.0,
+        ..Default::default()
+    };
+    let mut plant = Plant::new(&p).unwrap();
+    plant.advance(2.5e-3);
+    assert!((plant.outputs().theta_1 - 2.5e-3).abs() < 1e-15);
+}
+
+/// Throughput of the default rig (run with `--release --ignored --nocapture`).
+#[test]
+#[ignore]
+fn throughput_of_default_rig() {
+    let p = PlantParams {
+        omega_init: 2.0 * PI,
+        ..Default::default()
+    };
+    let mut plant = Plant::new(&p).unwrap();
+    plant.set_inputs(9e3, 15.0);
+    let t0 = std::time::Instant::now();
+    let sim = 200.0;
+    for _ in 0..(sim / 5e-3) as usize {
+        plant.advance(5e-3);
+    }
+    let real = t0.elapsed().as_secs_f64();
+    println!("{sim} s simulated in {real} s: {}x real time", sim / real);
+}
