@@ -7,10 +7,11 @@
 //! dm_hat/dt       = mdot_hat - K_2e e
 //! dmdot_hat/dt    = -K_3e e
 //! ```
-//! Discrete execution: `x(k+1) = Phi x(k) + Gamma [m_1(k), omega_1(k)]` with
-//! `Phi = exp(A T)`, `Gamma = int_0^T exp(A t) dt B` (inputs held over the sample), both from
-//! one matrix exponential of the augmented matrix `[[A, B], [0, 0]] T`, computed once at
-//! construction / retune. `step` is allocation-free (fixed-size nalgebra types).
+//! Discrete execution: `x(k+1) = Phi x(k) + Gamma [m_1(k), omega_1(k)]`, `Phi`, `Gamma`
+//! computed once at construction / retune from exact ZOH models (matrix exponential of the
+//! augmented matrix `[[A, B], [0, 0]] T`), see [`Discretization`] for the two variants
+//! (default: exact ZOH plant model with pole-mapped gains). `step` is allocation-free
+//! (fixed-size nalgebra types).
 
 use nalgebra::{Matrix3, Matrix3x2, SMatrix, Vector2, Vector3};
 
@@ -114,11 +115,68 @@ pub fn zoh(
     (Phi, Gamma)
 }
 
+/// How the continuous observer of SPEC 5 is turned into a sampled one. Both use the exact
+/// ZOH model (matrix exponential, augmented matrix for the input matrix).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Discretization {
+    /// Default. Exact ZOH model of the estimator's plant (rigid `J_1`, ramp disturbance,
+    /// input `m_1`) in prediction form `x(k+1) = Phi_p x(k) + Gamma_p m_1(k) +
+    /// L (omega_1(k) - omega_1_hat(k))`, with `L` placed (Ackermann) so that the discrete
+    /// error poles are `exp(lambda_i T)` of the continuous damping-optimum error polynomial.
+    /// The error dynamics at the samples have exactly the design poles, and the drive
+    /// torque (known to the model over the whole sample) never enters the error.
+    PoleMapped,
+    /// SPEC 5 literally: ZOH of the continuous observer with `omega_1` as a held input.
+    /// Holding `omega_1` delays it by `T/2` against the model, so a fast change of the drive
+    /// torque leaks into `m_hat` (~ `T/2 dm_1/dt`); kept for comparison in the tests.
+    ZohObserver,
+}
+
+/// `(Phi, Gamma)` of [`Discretization::PoleMapped`].
+pub fn pole_mapped(
+    J_1: f64,
+    g: &EstimatorGains,
+    T: f64,
+) -> Result<(Matrix3<f64>, Matrix3x2<f64>), String> {
+    // estimator plant: domega_1/dt = (m_1 - m)/J_1, dm/dt = mdot, dmdot/dt = 0
+    #[rustfmt::skip]
+    let Ap = Matrix3::new(
+        0.0, -1.0 / J_1, 0.0,
+        0.0,  0.0,       1.0,
+        0.0,  0.0,       0.0,
+    );
+    let mut Bp = Matrix3x2::zeros();
+    Bp[(0, 0)] = 1.0 / J_1;
+    let (Phi_p, Gamma_p) = zoh(J_1, &Ap, &Bp, T);
+    // desired discrete error polynomial det(zI - exp(A_e T)) = z^3 + p2 z^2 + p1 z + p0
+    let (A_e, _) = continuous_matrices(J_1, g);
+    let (E, _) = zoh(J_1, &A_e, &Matrix3x2::zeros(), T);
+    let tr = E.trace();
+    let (p2, p1, p0) = (-tr, 0.5 * (tr * tr - (E * E).trace()), -E.determinant());
+    // Ackermann in scaled coordinates z = S x, S = diag(1, T/J_1, T^2/J_1) (entries O(1))
+    let S = Matrix3::from_diagonal(&Vector3::new(1.0, T / J_1, T * T / J_1));
+    let S_inv = Matrix3::from_diagonal(&Vector3::new(1.0, J_1 / T, J_1 / (T * T)));
+    let F = S * Phi_p * S_inv;
+    let C = nalgebra::RowVector3::new(1.0, 0.0, 0.0);
+    let O = Matrix3::from_rows(&[C, C * F, C * F * F]);
+    let O_inv = O
+        .try_inverse()
+        .ok_or("estimator: observability matrix is singular")?;
+    let pF = F * F * F + F * F * p2 + F * p1 + Matrix3::identity() * p0;
+    let L = S_inv * (pF * O_inv * Vector3::new(0.0, 0.0, 1.0));
+    let Phi = Phi_p - L * C;
+    let mut Gamma = Matrix3x2::zeros();
+    Gamma.set_column(0, &Gamma_p.column(0));
+    Gamma.set_column(1, &L);
+    Ok((Phi, Gamma))
+}
+
 /// The sampled torque estimator (SPEC 5).
 #[derive(Clone, Debug, PartialEq)]
 pub struct TorqueEstimator {
     J_1: f64,
     T: f64,
+    method: Discretization,
     gains: EstimatorGains,
     Phi: Matrix3<f64>,
     Gamma: Matrix3x2<f64>,
@@ -127,8 +185,18 @@ pub struct TorqueEstimator {
 }
 
 impl TorqueEstimator {
-    /// Builds the estimator for motor inertia `J_1` and sample time `T`, state zero.
+    /// Builds the estimator for motor inertia `J_1` and sample time `T`, state zero,
+    /// discretized by [`Discretization::PoleMapped`].
     pub fn new(J_1: f64, gains: EstimatorGains, T: f64) -> Result<Self, String> {
+        Self::with_discretization(J_1, gains, T, Discretization::PoleMapped)
+    }
+
+    pub fn with_discretization(
+        J_1: f64,
+        gains: EstimatorGains,
+        T: f64,
+        method: Discretization,
+    ) -> Result<Self, String> {
         if !(J_1.is_finite() && J_1 > 0.0 && T.is_finite() && T > 0.0) {
             return Err(format!(
                 "estimator: need J_1 > 0 and T > 0 (got {J_1}, {T})"
@@ -137,6 +205,7 @@ impl TorqueEstimator {
         let mut e = TorqueEstimator {
             J_1,
             T,
+            method,
             gains,
             Phi: Matrix3::identity(),
             Gamma: Matrix3x2::zeros(),
@@ -154,8 +223,13 @@ impl TorqueEstimator {
         if !ok || !J_1.is_finite() || J_1 <= 0.0 {
             return Err(format!("estimator: invalid gains {gains:?} or J_1 {J_1}"));
         }
-        let (A, B) = continuous_matrices(J_1, &gains);
-        let (Phi, Gamma) = zoh(J_1, &A, &B, self.T);
+        let (Phi, Gamma) = match self.method {
+            Discretization::PoleMapped => pole_mapped(J_1, &gains, self.T)?,
+            Discretization::ZohObserver => {
+                let (A, B) = continuous_matrices(J_1, &gains);
+                zoh(J_1, &A, &B, self.T)
+            }
+        };
         if !(Phi.iter().chain(Gamma.iter()).all(|v| v.is_finite())) {
             return Err("estimator: discretization is not finite".into());
         }
@@ -277,50 +351,88 @@ mod tests {
     /// error follows the analytic error response `[0 1 0] exp(A_e t) [0, M_0, 0]`.
     #[test]
     fn error_response_to_torque_step_matches_error_polynomial() {
-        for T in [0.001, 0.005, 0.01] {
-            let g = default_gains(T);
-            let mut est = TorqueEstimator::new(J_1, g, T).unwrap();
-            let (A, _) = continuous_matrices(J_1, &g);
-            let M_0 = 2.0e4;
-            let omega_0 = 6.0;
-            est.reset(omega_0, 0.0);
-            // continuous plant J_1 domega_1/dt = m_1 - m, m = M_0 from t = 0, m_1 held (ZOH)
-            let (mut omega_1, n_sub) = (omega_0, 50);
-            let (mut worst, mut peak, mut worst2) = (0.0_f64, 0.0_f64, 0.0_f64);
-            let n = (1.0 / T) as usize; // 1 s, several T_eo
-            for k in 0..n {
-                let t = k as f64 * T;
-                let e_analytic = (A * t).exp()[(1, 1)] * M_0;
-                let e_shift = (A * (t - T / 2.0).max(0.0)).exp()[(1, 1)] * M_0;
-                worst2 = worst2.max((M_0 - est.m_hat() - e_shift).abs());
-                let e = M_0 - est.m_hat();
-                worst = worst.max((e - e_analytic).abs());
-                peak = peak.max(e.abs());
-                // a drive torque the observer must not mistake for string torque
-                let m_1 = 5.0e3 * (3.0 * t).sin();
-                est.step(omega_1, m_1); // omega_1 sampled at t_k, m_1 held over the sample
-                let h = T / n_sub as f64;
-                for _ in 0..n_sub {
-                    omega_1 += h * (m_1 - M_0) / J_1; // exact for piecewise-constant torque
+        for method in [Discretization::PoleMapped, Discretization::ZohObserver] {
+            for T in [0.001, 0.005, 0.01, 0.02] {
+                let g = default_gains(T);
+                let mut est = TorqueEstimator::with_discretization(J_1, g, T, method).unwrap();
+                let (A, _) = continuous_matrices(J_1, &g);
+                let M_0 = 2.0e4;
+                let omega_0 = 6.0;
+                est.reset(omega_0, 0.0);
+                // continuous plant J_1 domega_1/dt = m_1 - m, m = M_0 from t = 0, m_1 held
+                let (mut omega_1, n_sub) = (omega_0, 50);
+                let (mut worst, mut worst_shift) = (0.0_f64, 0.0_f64);
+                let n = (2.0 / T) as usize; // 2 s, ~15 T_eo
+                for k in 0..n {
+                    let t = k as f64 * T;
+                    let e = M_0 - est.m_hat();
+                    let e_analytic = (A * t).exp()[(1, 1)] * M_0;
+                    let e_shift = (A * (t - T / 2.0).max(0.0)).exp()[(1, 1)] * M_0;
+                    worst = worst.max((e - e_analytic).abs());
+                    worst_shift = worst_shift.max((e - e_shift).abs());
+                    // a drive torque the observer must not mistake for string torque
+                    let m_1 = 5.0e3 * (3.0 * t).sin() + if k % 40 < 20 { 1.0e4 } else { 0.0 };
+                    est.step(omega_1, m_1); // omega_1 sampled at t_k, m_1 held
+                    let h = T / n_sub as f64;
+                    for _ in 0..n_sub {
+                        omega_1 += h * (m_1 - M_0) / J_1; // exact for held torque
+                    }
+                }
+                let e_end = M_0 - est.m_hat();
+                eprintln!(
+                    "{method:?} T = {:>2.0} ms (T_eo = {:.3} s): max |e - e_analytic| = \
+                     {:.3} % of M_0, against the T/2-delayed response {:.3} %, final {:.2e} %",
+                    T * 1e3,
+                    g.T_eo,
+                    100.0 * worst / M_0,
+                    100.0 * worst_shift / M_0,
+                    100.0 * e_end / M_0
+                );
+                match method {
+                    // exact design poles, drive torque fully rejected; only the numerator of
+                    // the sampled error response differs, by O(T/T_eo): ~0.65 T/T_eo
+                    // (2.5 % at the default 5 ms)
+                    Discretization::PoleMapped => {
+                        assert!(worst < 0.8 * T / g.T_eo * M_0, "T = {T}: deviation {worst}");
+                        assert!(
+                            T > 0.005 || worst < 0.03 * M_0,
+                            "T = {T}: deviation {worst}"
+                        );
+                        assert!(e_end.abs() < 1e-5 * M_0, "not converged: {e_end}");
+                    }
+                    // holding omega_1 delays it by T/2 and lets the drive torque leak into m_hat
+                    Discretization::ZohObserver => {
+                        assert!(worst < 1.0 * T / g.T_eo * M_0, "T = {T}: {worst}");
+                    }
                 }
             }
-            eprintln!(
-                "T = {T}: max |e - e_analytic| = {:.3} % of M_0, shifted {:.3} %",
-                100.0 * worst / M_0,
-                100.0 * worst2 / M_0
-            );
-            // Sampling omega_1 and holding it over the sample delays it by T/2 relative to
-            // the ZOH assumption; against the error response delayed by T/2 the sampled
-            // estimator agrees to well under 1 %, and the undelayed one within T/(2 T_eo)-ish.
-            assert!(
-                worst2 < 0.01 * M_0,
-                "T = {T}: deviation from delayed response {worst2}"
-            );
-            assert!(worst < 0.1 * M_0, "T = {T}: deviation {worst}");
-            assert!(peak <= 1.0001 * M_0);
-            // residual: the same T/2 effect on the varying drive torque, ~ T dm_1/dt
-            let e_end = M_0 - est.m_hat();
-            assert!(e_end.abs() < 1e-2 * M_0, "not converged: {e_end}");
+        }
+    }
+
+    #[test]
+    fn pole_mapped_discretization_has_the_design_poles() {
+        for T in [0.001, 0.005, 0.02] {
+            let g = default_gains(T);
+            let est = TorqueEstimator::new(J_1, g, T).unwrap();
+            let (A, _) = continuous_matrices(J_1, &g);
+            let mut want: Vec<_> = A
+                .complex_eigenvalues()
+                .iter()
+                .map(|l| (l * T).exp())
+                .collect();
+            let mut got: Vec<_> = est
+                .discrete()
+                .0
+                .complex_eigenvalues()
+                .iter()
+                .copied()
+                .collect();
+            let key = |z: &nalgebra::Complex<f64>| (z.im * 1e6).round() as i64;
+            want.sort_by_key(key);
+            got.sort_by_key(key);
+            for (a, b) in want.iter().zip(&got) {
+                assert!((a - b).norm() < 1e-6, "T = {T}: {want:?} vs {got:?}");
+            }
         }
     }
 
@@ -402,39 +514,46 @@ mod tests {
             assert!((g.K_m - 20.0).abs() < 1.0, "K_m = {}", g.K_m);
             let eg = tune_estimator(J_1, m.Omega_0(), 8.0, 0.5, 0.5, T).unwrap();
             let est = TorqueEstimator::new(J_1, eg, T).unwrap();
-            let (Phi, Gamma) = est.discrete();
-            // the estimator alone: discrete eigenvalues inside the unit circle
-            let r_est = Phi
+            let zo = TorqueEstimator::with_discretization(J_1, eg, T, Discretization::ZohObserver)
+                .unwrap();
+            let (A, B) = continuous_matrices(J_1, &eg);
+            let (Phi_eu, Gamma_eu) = (Matrix3::identity() + A * T, B * T);
+            let r_est = est
+                .discrete()
+                .0
                 .complex_eigenvalues()
                 .iter()
                 .map(|l| l.norm())
                 .fold(0.0, f64::max);
-            let (A, B) = continuous_matrices(J_1, &eg);
-            let (Phi_eu, Gamma_eu) = (Matrix3::identity() + A * T, B * T);
-            let r = |avg: bool| {
-                (
-                    loop_radius(&m, T_sigma, T, &g, Phi, Gamma, avg),
-                    loop_radius(&m, T_sigma, T, &g, &Phi_eu, &Gamma_eu, avg),
-                )
+            let r = |(Phi, Gamma): (&Matrix3<f64>, &Matrix3x2<f64>), avg: bool| {
+                loop_radius(&m, T_sigma, T, &g, Phi, Gamma, avg)
             };
-            let ((zoh_s, eul_s), (zoh_a, eul_a)) = (r(false), r(true));
+            let (pm_a, pm_s) = (r(est.discrete(), true), r(est.discrete(), false));
+            let (zo_a, zo_s) = (r(zo.discrete(), true), r(zo.discrete(), false));
+            let (eu_a, eu_s) = (
+                r((&Phi_eu, &Gamma_eu), true),
+                r((&Phi_eu, &Gamma_eu), false),
+            );
             eprintln!(
-                "T = {:>2.0} ms: K_m = {:.2}, T_eo = {:.4}, |z| estimator {r_est:.4}; loop \
-                 |z|max with sampled m_1(k): ZOH {zoh_s:.5}, Euler {eul_s:.5}; with \
-                 interval-average torque: ZOH {zoh_a:.5}, Euler {eul_a:.5}",
+                "T = {:>2.0} ms, K_m = {:.2}, |z| estimator {r_est:.4}; loop |z|max \
+                 [interval-average torque / sampled m_1(k)]: pole-mapped {pm_a:.5}/{pm_s:.5}, \
+                 ZOH observer {zo_a:.5}/{zo_s:.5}, forward Euler {eu_a:.5}/{eu_s:.5}",
                 T * 1e3,
                 g.K_m,
-                eg.T_eo
             );
             assert!(r_est < 1.0);
-            // the controller's feed (interval average of the lagged torque): stable 1..20 ms
-            assert!(zoh_a < 1.0, "T = {T}: unstable ZOH loop ({zoh_a})");
+            // the controller's configuration: stable over 1..20 ms
+            assert!(pm_a < 1.0, "T = {T}: unstable loop ({pm_a})");
+            assert!(zo_a < 1.0, "T = {T}: unstable loop ({zo_a})");
             if T <= 0.01 {
-                // the SPEC 5 setting (sampled torque): ZOH stable, forward Euler is not
-                assert!(zoh_s < 1.0, "T = {T}: unstable ZOH loop ({zoh_s})");
+                // the SPEC 5 setting (sampled torque, ZOH of the continuous observer): ZOH
+                // stable ... (the pole-mapped variant relies on the interval-average torque
+                // and is not meant for the sampled one: it goes unstable from 5 ms)
+                assert!(zo_s < 1.0, "T = {T}: {zo_s}");
             }
             if T == 0.01 {
-                assert!(eul_s > 1.0, "forward Euler unexpectedly stable ({eul_s})");
+                // ... and forward Euler is not
+                assert!(eu_s > 1.0, "forward Euler unexpectedly stable ({eu_s})");
             }
         }
     }

@@ -1,0 +1,973 @@
+//! The composite drill-string controller (SPEC 3-6, 8) that the FMI wrapper drives: design
+//! model, tuning for the selected mode, torque estimator, supervisor hook, sampled PI_m.
+//!
+//! One call of [`Controller::sample`] is one controller sample at period `T` (the wrapper
+//! does the timing). Order within a sample `k`:
+//! 1. supervisor (SPEC 6 hook): `omega_R`, `M_max` from the operator's values;
+//! 2. `m_hat(k)` from the estimator state (data up to `k-1`);
+//! 3. PI_m: `m_1R(k)` from `omega_R - omega_1(k)` and `m_hat(k)`, clipped to `+-M_max`;
+//! 4. estimator advanced to `k+1` with `omega_1(k)` and the motor torque over the coming
+//!    sample: the interval average of the `T_sigma` lag driven by the held, clipped
+//!    `m_1R(k)` from the lag-model state (or from the measured `m_1(k)` when
+//!    `use_measured_torque`). Feeding the interval average instead of the sampled torque is
+//!    what keeps the `K_m ~ 20` loop stable up to `T = 20 ms` (see the estimator tests).
+//!
+//! Sampling is accounted for in the tuning by the sum of small time constants
+//! `T_Sigma = T_sigma + T/2` (the ZOH's half-sample delay), in every mode.
+
+use super::design::TwoMass;
+use super::estimator::{tune_estimator, EstimatorGains, TorqueEstimator};
+use super::pi_controller::PiController;
+use super::tuning::{tune_pi_m, tune_soft_speed, tune_stiff_pi, DampingRatios, PiGains};
+use crate::geometry::Geometry;
+use crate::state_io::{StateReader, StateWriter};
+
+/// Control mode (SPEC 8 parameter `mode`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(i32)]
+pub enum ControlMode {
+    /// 0: pure PI tuned as a stiff speed loop (today's rig default; baseline)
+    StiffPi = 0,
+    /// 1: PI + estimator-based torque feedback, damping-optimum tuning (the paper)
+    PiTorqueFeedback = 1,
+    /// 2: industrial "soft speed" PI (baseline, SPEC 9)
+    SoftSpeed = 2,
+}
+
+impl ControlMode {
+    pub fn from_i32(v: i32) -> Result<Self, String> {
+        match v {
+            0 => Ok(ControlMode::StiffPi),
+            1 => Ok(ControlMode::PiTorqueFeedback),
+            2 => Ok(ControlMode::SoftSpeed),
+            _ => Err(format!("mode must be 0, 1 or 2 (got {v})")),
+        }
+    }
+}
+
+/// Controller parameters (SPEC 8).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ControllerParams {
+    /// sample time (s)
+    pub T: f64,
+    /// top-drive inertia (kg.m^2)
+    pub J_1: f64,
+    /// torque-loop lag (s)
+    pub T_sigma: f64,
+    pub geometry: Geometry,
+    /// design tool-side inertia override (None = from geometry)
+    pub J_2: Option<f64>,
+    /// design stiffness override (None = from geometry)
+    pub c: Option<f64>,
+    pub D_2: f64,
+    pub D_3: f64,
+    pub D_4: f64,
+    pub D_2o: f64,
+    pub D_3o: f64,
+    /// estimator-to-drive frequency ratio
+    pub r_EM: f64,
+    pub mode: ControlMode,
+    /// safe torque reserve (N.m), SPEC 6
+    pub M_res: f64,
+    /// braking power for a controlled release (W), SPEC 6
+    pub P_brake_ctrl: f64,
+    pub backspin_prevention: bool,
+    /// estimator uses the measured `m_1` instead of the modelled command
+    pub use_measured_torque: bool,
+}
+
+impl Default for ControllerParams {
+    fn default() -> Self {
+        ControllerParams {
+            T: 0.005,
+            J_1: 3000.0,
+            T_sigma: 0.01,
+            geometry: Geometry::default(),
+            J_2: None,
+            c: None,
+            D_2: 0.5,
+            D_3: 0.5,
+            D_4: 0.5,
+            D_2o: 0.5,
+            D_3o: 0.5,
+            r_EM: 8.0,
+            mode: ControlMode::PiTorqueFeedback,
+            // 10 % of the default M_max_op = 50 kN.m
+            M_res: 5.0e3,
+            // 80 % of the default drive's 150 kW
+            P_brake_ctrl: 120.0e3,
+            backspin_prevention: true,
+            use_measured_torque: false,
+        }
+    }
+}
+
+fn in_range(name: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), String> {
+    if v.is_finite() && v >= lo && v <= hi {
+        Ok(())
+    } else {
+        Err(format!("{name} = {v} {unit} is out of range [{lo}, {hi}]"))
+    }
+}
+
+fn open_unit(name: &str, v: f64) -> Result<(), String> {
+    if v.is_finite() && v > 0.0 && v < 1.0 {
+        Ok(())
+    } else {
+        Err(format!("{name} = {v} must be in (0, 1)"))
+    }
+}
+
+impl ControllerParams {
+    /// Refuses out-of-range parameters with a message naming them.
+    pub fn validate(&self) -> Result<(), String> {
+        in_range("T", self.T, 1e-4, 0.1, "s")?;
+        if !(self.J_1.is_finite() && self.J_1 > 0.0) {
+            return Err(format!("J_1 = {} kg.m2 must be > 0", self.J_1));
+        }
+        in_range("T_sigma", self.T_sigma, 0.0, 1.0, "s")?;
+        self.geometry
+            .validate()
+            .map_err(|e| format!("geometry: {e}"))?;
+        if let Some(v) = self.J_2 {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("J_2 = {v} kg.m2 must be > 0"));
+            }
+        }
+        if let Some(v) = self.c {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("c = {v} N.m/rad must be > 0"));
+            }
+        }
+        open_unit("D_2", self.D_2)?;
+        open_unit("D_3", self.D_3)?;
+        open_unit("D_4", self.D_4)?;
+        open_unit("D_2o", self.D_2o)?;
+        open_unit("D_3o", self.D_3o)?;
+        in_range("r_EM", self.r_EM, 1.0, 1000.0, "")?;
+        in_range("M_res", self.M_res, 0.0, 1e9, "N.m")?;
+        if !(self.P_brake_ctrl.is_finite() && self.P_brake_ctrl > 0.0) {
+            return Err(format!(
+                "P_brake_ctrl = {} W must be > 0",
+                self.P_brake_ctrl
+            ));
+        }
+        Ok(())
+    }
+
+    /// The design model: geometry values (SPEC 2) with the overrides applied.
+    pub fn design_model(&self) -> TwoMass {
+        let mut m = TwoMass::from_geometry(&self.geometry, self.J_1);
+        if let Some(J_2) = self.J_2 {
+            m.J_2 = J_2;
+        }
+        if let Some(c) = self.c {
+            m.c = c;
+        }
+        m
+    }
+
+    /// Sum of small time constants used by the tuning: `T_Sigma = T_sigma + T/2`.
+    pub fn T_Sigma(&self) -> f64 {
+        self.T_sigma + 0.5 * self.T
+    }
+}
+
+/// Controller inputs (SPEC 8).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ControllerInputs {
+    pub omega_R_op: f64,
+    pub omega_1: f64,
+    pub m_1: f64,
+    pub M_max_op: f64,
+    pub autotune: bool,
+    pub bit_on_bottom: bool,
+}
+
+impl Default for ControllerInputs {
+    fn default() -> Self {
+        ControllerInputs {
+            omega_R_op: 0.0,
+            omega_1: 0.0,
+            m_1: 0.0,
+            M_max_op: 50.0e3,
+            autotune: false,
+            bit_on_bottom: false,
+        }
+    }
+}
+
+/// Controller outputs (SPEC 8).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ControllerOutputs {
+    pub m_1R: f64,
+    pub m_hat: f64,
+    pub omega_R: f64,
+    pub M_max: f64,
+    pub Omega_01_hat: f64,
+    pub Omega_02_hat: f64,
+    pub J_2_hat: f64,
+    pub c_hat: f64,
+    pub K_R: f64,
+    pub T_I: f64,
+    pub K_m: f64,
+    pub K_1e: f64,
+    pub K_2e: f64,
+    pub K_3e: f64,
+    pub backspin_state: i32,
+    pub autotune_state: i32,
+}
+
+/// PI gains of `mode` for design model `model` (pure).
+pub fn mode_gains(
+    p: &ControllerParams,
+    model: &TwoMass,
+    mode: ControlMode,
+) -> Result<PiGains, String> {
+    match mode {
+        ControlMode::StiffPi => tune_stiff_pi(model.J_1, p.T_Sigma(), p.D_2, p.D_3),
+        ControlMode::PiTorqueFeedback => tune_pi_m(
+            model,
+            p.T_Sigma(),
+            &DampingRatios {
+                D_2: p.D_2,
+                D_3: p.D_3,
+                D_4: p.D_4,
+            },
+        ),
+        ControlMode::SoftSpeed => tune_soft_speed(
+            p.geometry.drill_pipe_impedance(),
+            model.J_1,
+            model.Omega_02(),
+        ),
+    }
+}
+
+const STATE_TAG: u64 = 0x4453_4354_524c_0001; // "DSCTRL" v1
+
+#[derive(Clone, Debug)]
+pub struct Controller {
+    p: ControllerParams,
+    model: TwoMass,
+    pi: PiController,
+    est: TorqueEstimator,
+    /// `exp(-T/T_sigma)`: one-sample decay of the torque-lag model
+    a_lag: f64,
+    /// interval-average weight `(T_sigma/T)(1 - exp(-T/T_sigma))` of the lag's initial value
+    a_avg: f64,
+    /// state of the discrete `T_sigma` model driven by the clipped `m_1R`
+    m_1_model: f64,
+    initialized: bool,
+    /// PI inputs and limit of the last sample (for bumpless gain switches)
+    last_e: f64,
+    last_m_hat: f64,
+    last_M_max: f64,
+    out: ControllerOutputs,
+}
+
+impl Controller {
+    pub fn new(p: &ControllerParams) -> Result<Self, String> {
+        p.validate()?;
+        let model = p.design_model();
+        model.validate()?;
+        let gains = mode_gains(p, &model, p.mode)?;
+        let eg = Self::estimator_gains(p, &model)?;
+        let (a_lag, a_avg) = if p.T_sigma > 0.0 {
+            let a = (-p.T / p.T_sigma).exp();
+            (a, p.T_sigma / p.T * (1.0 - a))
+        } else {
+            (0.0, 0.0)
+        };
+        let mut c = Controller {
+            p: p.clone(),
+            model,
+            pi: PiController::new(gains, p.T)?,
+            est: TorqueEstimator::new(p.J_1, eg, p.T)?,
+            a_lag,
+            a_avg,
+            m_1_model: 0.0,
+            initialized: false,
+            last_e: 0.0,
+            last_m_hat: 0.0,
+            last_M_max: 0.0,
+            out: ControllerOutputs::default(),
+        };
+        c.report_design();
+        Ok(c)
+    }
+
+    fn estimator_gains(p: &ControllerParams, model: &TwoMass) -> Result<EstimatorGains, String> {
+        tune_estimator(p.J_1, model.Omega_0(), p.r_EM, p.D_2o, p.D_3o, p.T)
+    }
+
+    /// Design values and gains in use -> outputs.
+    fn report_design(&mut self) {
+        let (m, g, e) = (self.model, *self.pi.gains(), *self.est.gains());
+        let o = &mut self.out;
+        o.Omega_01_hat = m.Omega_01();
+        o.Omega_02_hat = m.Omega_02();
+        o.J_2_hat = m.J_2;
+        o.c_hat = m.c;
+        o.K_R = g.K_R;
+        o.T_I = g.T_I;
+        o.K_m = g.K_m;
+        o.K_1e = e.K_1e;
+        o.K_2e = e.K_2e;
+        o.K_3e = e.K_3e;
+    }
+
+    /// Bumpless start (step 6 of the brief): estimator at the measured speed, torque
+    /// states at the present motor torque `m_0` (0, or the measured `m_1` when it is used),
+    /// integral part at its steady-state value `(1 + K_m) m_0`, so that with
+    /// `omega_R = omega_1` the first `m_1R` equals `m_0`.
+    fn first_sample(&mut self, u: &ControllerInputs) {
+        let m_0 = if self.p.use_measured_torque {
+            u.m_1
+        } else {
+            0.0
+        };
+        self.est.reset(u.omega_1, m_0);
+        self.m_1_model = m_0;
+        self.pi.reinit(m_0, 0.0, m_0);
+        self.initialized = true;
+    }
+
+    /// Supervisor (SPEC 6 hook): the speed reference and torque limit the PI works with.
+    /// Back-spin prevention (another engineer's issue) goes here; for now the operator's
+    /// values pass through and `backspin_state` stays 0 (normal).
+    fn supervisor(&mut self, u: &ControllerInputs) -> (f64, f64) {
+        let M_max = if u.M_max_op.is_finite() {
+            u.M_max_op.max(0.0)
+        } else {
+            0.0
+        };
+        self.out.backspin_state = 0;
+        (u.omega_R_op, M_max)
+    }
+
+    /// One controller sample at period `T`. Allocation-free. Non-finite speed/torque
+    /// inputs hold the previous outputs and leave the state untouched.
+    pub fn sample(&mut self, u: &ControllerInputs) -> &ControllerOutputs {
+        if !(u.omega_R_op.is_finite()
+            && u.omega_1.is_finite()
+            && (!self.p.use_measured_torque || u.m_1.is_finite()))
+        {
+            return &self.out;
+        }
+        if !self.initialized {
+            self.first_sample(u);
+        }
+        let (omega_R, M_max) = self.supervisor(u);
+        // m_hat(k): estimate of the string torque now (SPEC 5)
+        let m_hat = self.est.m_hat();
+        // SPEC 3: m_1R = K_R (1 + 1/(T_I s)) (omega_R - omega_1) - K_m m_hat, clipped
+        let e = omega_R - u.omega_1;
+        let m_1R = self.pi.step(e, m_hat, M_max);
+        // torque over [kT, (k+1)T): T_sigma lag from its present value towards m_1R
+        let m_1_now = if self.p.use_measured_torque {
+            u.m_1
+        } else {
+            self.m_1_model
+        };
+        let m_1_avg = self.a_avg * m_1_now + (1.0 - self.a_avg) * m_1R;
+        self.m_1_model = self.a_lag * m_1_now + (1.0 - self.a_lag) * m_1R;
+        self.est.step(u.omega_1, m_1_avg);
+        self.last_e = e;
+        self.last_m_hat = m_hat;
+        self.last_M_max = M_max;
+        let o = &mut self.out;
+        o.m_1R = m_1R;
+        o.m_hat = m_hat;
+        o.omega_R = omega_R;
+        o.M_max = M_max;
+        o.autotune_state = 0;
+        &self.out
+    }
+
+    pub fn outputs(&self) -> &ControllerOutputs {
+        &self.out
+    }
+
+    /// The design model (`J_1`, `J_2`, `c` in use).
+    pub fn design(&self) -> &TwoMass {
+        &self.model
+    }
+
+    pub fn params(&self) -> &ControllerParams {
+        &self.p
+    }
+
+    pub fn gains(&self) -> &PiGains {
+        self.pi.gains()
+    }
+
+    pub fn estimator(&self) -> &TorqueEstimator {
+        &self.est
+    }
+
+    /// Recomputes all gains (PI for the current mode, estimator) for a new design model
+    /// (auto-tuner, SPEC 7.2 c) and switches bumplessly: the next `m_1R` equals what the old
+    /// gains would have produced for unchanged inputs, `m_hat` is continuous (estimator
+    /// state kept). On error nothing changes.
+    pub fn retune(&mut self, model: TwoMass) -> Result<(), String> {
+        model.validate()?;
+        let gains = mode_gains(&self.p, &model, self.p.mode)?;
+        let eg = Self::estimator_gains(&self.p, &model)?;
+        let mut est = self.est.clone();
+        est.retune(model.J_1, eg)?;
+        if self.initialized {
+            let m_next = self
+                .pi
+                .output(self.last_e, self.last_m_hat)
+                .clamp(-self.last_M_max, self.last_M_max);
+            self.pi
+                .switch_gains(gains, m_next, self.last_e, self.last_m_hat)?;
+        } else {
+            self.pi = PiController::new(gains, self.p.T)?;
+        }
+        self.est = est;
+        self.model = model;
+        self.report_design();
+        Ok(())
+    }
+
+    fn write_outputs(o: &ControllerOutputs, w: &mut StateWriter) {
+        w.f64s(&[
+            o.m_1R,
+            o.m_hat,
+            o.omega_R,
+            o.M_max,
+            o.Omega_01_hat,
+            o.Omega_02_hat,
+            o.J_2_hat,
+            o.c_hat,
+            o.K_R,
+            o.T_I,
+            o.K_m,
+            o.K_1e,
+            o.K_2e,
+            o.K_3e,
+        ]);
+        w.i64(o.backspin_state as i64);
+        w.i64(o.autotune_state as i64);
+    }
+
+    /// Serializes the dynamic state (parameters are not part of it; the design model is,
+    /// since the auto-tuner may have changed it).
+    pub fn write_state(&self, w: &mut StateWriter) {
+        w.u64(STATE_TAG);
+        w.bool(self.initialized);
+        let m = &self.model;
+        w.f64s(&[m.J_1, m.J_2, m.c, m.d]);
+        w.f64s(&[
+            self.pi.x_I(),
+            self.m_1_model,
+            self.last_e,
+            self.last_m_hat,
+            self.last_M_max,
+        ]);
+        w.f64s(&self.est.state());
+        Self::write_outputs(&self.out, w);
+    }
+
+    /// Restores a state written by [`write_state`](Self::write_state) of a controller with
+    /// the same parameters; all-or-nothing (on error the controller is unchanged).
+    pub fn read_state(&mut self, r: &mut StateReader) -> Result<(), String> {
+        if r.u64()? != STATE_TAG {
+            return Err("controller state: wrong tag/version".into());
+        }
+        let initialized = r.bool()?;
+        let mut m = [0.0; 4];
+        r.f64s_into(&mut m)?;
+        let mut s = [0.0; 5];
+        r.f64s_into(&mut s)?;
+        let mut x = [0.0; 3];
+        r.f64s_into(&mut x)?;
+        let mut o = [0.0; 14];
+        r.f64s_into(&mut o)?;
+        let to_i32 = |v: i64| i32::try_from(v).map_err(|_| format!("controller state: {v}"));
+        let backspin_state = to_i32(r.i64()?)?;
+        let autotune_state = to_i32(r.i64()?)?;
+        let model = TwoMass {
+            J_1: m[0],
+            J_2: m[1],
+            c: m[2],
+            d: m[3],
+        };
+        if model.J_1 != self.p.J_1 {
+            return Err("controller state: J_1 differs from the parameters".into());
+        }
+        // rebuild gains and discrete matrices for the stored model (deterministic)
+        let mut c = self.clone();
+        if model != c.model {
+            let gains = mode_gains(&c.p, &model, c.p.mode)?;
+            c.pi = PiController::new(gains, c.p.T)?;
+            c.est
+                .retune(model.J_1, Self::estimator_gains(&c.p, &model)?)?;
+            c.model = model;
+        }
+        c.initialized = initialized;
+        c.pi.set_x_I(s[0]);
+        c.m_1_model = s[1];
+        c.last_e = s[2];
+        c.last_m_hat = s[3];
+        c.last_M_max = s[4];
+        c.est.set_state(x);
+        c.out = ControllerOutputs {
+            m_1R: o[0],
+            m_hat: o[1],
+            omega_R: o[2],
+            M_max: o[3],
+            Omega_01_hat: o[4],
+            Omega_02_hat: o[5],
+            J_2_hat: o[6],
+            c_hat: o[7],
+            K_R: o[8],
+            T_I: o[9],
+            K_m: o[10],
+            K_1e: o[11],
+            K_2e: o[12],
+            K_3e: o[13],
+            backspin_state,
+            autotune_state,
+        };
+        *self = c;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Linear two-mass plant with the T_sigma torque lag (test stand-in for src/plant):
+    /// states `[omega_1, omega_2, dalpha, m_1]`, RK4, off-bottom (`m_f2 = 0`).
+    #[derive(Clone)]
+    struct TwoMassSim {
+        m: TwoMass,
+        T_sigma: f64,
+        x: [f64; 4],
+    }
+
+    impl TwoMassSim {
+        fn new(m: TwoMass, T_sigma: f64, omega_0: f64) -> Self {
+            TwoMassSim {
+                m,
+                T_sigma,
+                x: [omega_0, omega_0, 0.0, 0.0],
+            }
+        }
+        fn f(&self, x: &[f64; 4], m_1R: f64) -> [f64; 4] {
+            let TwoMass { J_1, J_2, c, d } = self.m;
+            let m = c * x[2] + d * (x[0] - x[1]);
+            [
+                (x[3] - m) / J_1,
+                m / J_2,
+                x[0] - x[1],
+                (m_1R - x[3]) / self.T_sigma,
+            ]
+        }
+        fn advance(&mut self, m_1R: f64, T: f64, n: usize) {
+            let h = T / n as f64;
+            let add = |a: &[f64; 4], k: &[f64; 4], s: f64| std::array::from_fn(|i| a[i] + s * k[i]);
+            for _ in 0..n {
+                let x = self.x;
+                let k1 = self.f(&x, m_1R);
+                let k2 = self.f(&add(&x, &k1, h / 2.0), m_1R);
+                let k3 = self.f(&add(&x, &k2, h / 2.0), m_1R);
+                let k4 = self.f(&add(&x, &k3, h), m_1R);
+                self.x = std::array::from_fn(|i| {
+                    x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+                });
+            }
+        }
+        fn string_torque(&self) -> f64 {
+            self.m.c * self.x[2] + self.m.d * (self.x[0] - self.x[1])
+        }
+    }
+
+    struct Run {
+        m: Vec<f64>,
+        m_hat: Vec<f64>,
+        m_1R: Vec<f64>,
+    }
+
+    /// Off-bottom speed step 5 -> 6 rad/s at t = 1 s (SPEC 9 S1) on the linear sim.
+    fn speed_step(p: &ControllerParams, t_end: f64) -> Run {
+        let mut ctrl = Controller::new(p).unwrap();
+        let mut sim = TwoMassSim::new(*ctrl.design(), p.T_sigma, 5.0);
+        let n = (t_end / p.T) as usize;
+        let mut run = Run {
+            m: Vec::with_capacity(n),
+            m_hat: Vec::with_capacity(n),
+            m_1R: Vec::with_capacity(n),
+        };
+        for k in 0..n {
+            let t = k as f64 * p.T;
+            let u = ControllerInputs {
+                omega_R_op: if t >= 1.0 { 6.0 } else { 5.0 },
+                omega_1: sim.x[0],
+                m_1: sim.x[3],
+                ..Default::default()
+            };
+            let o = *ctrl.sample(&u);
+            run.m.push(sim.string_torque());
+            run.m_hat.push(o.m_hat);
+            run.m_1R.push(o.m_1R);
+            sim.advance(o.m_1R, p.T, 4);
+        }
+        run
+    }
+
+    /// Damping ratio from the log decrement of a signal's oscillation about zero:
+    /// extrema after `start`; half-period decrement between the two largest successive
+    /// opposite-sign extrema averaged over up to `n_max` half periods. 1.0 when there is no
+    /// second extremum above 0.1 % of the first (no oscillation to speak of).
+    fn log_decrement_zeta(y: &[f64], start: usize) -> f64 {
+        let y = &y[start..];
+        let peak = y.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
+        let mut ext = Vec::new();
+        for i in 1..y.len() - 1 {
+            let is_ext = (y[i] - y[i - 1]) * (y[i + 1] - y[i]) <= 0.0 && y[i] != y[i - 1];
+            if is_ext && y[i].abs() > 1e-3 * peak {
+                ext.push(y[i]);
+            }
+        }
+        let first = ext
+            .iter()
+            .position(|v| v.abs() == peak)
+            .expect("peak is an extremum");
+        let ext = &ext[first..];
+        if ext.len() < 2 || ext[0] * ext[1] > 0.0 {
+            return 1.0;
+        }
+        let n = (ext.len() - 1).min(6);
+        let delta_half = (ext[0].abs() / ext[n].abs()).ln() / n as f64;
+        delta_half / (std::f64::consts::PI.powi(2) + delta_half * delta_half).sqrt()
+    }
+
+    #[test]
+    fn first_mode_damping_per_mode_on_two_mass_sim() {
+        let mut zetas = Vec::new();
+        for mode in [
+            ControlMode::StiffPi,
+            ControlMode::PiTorqueFeedback,
+            ControlMode::SoftSpeed,
+        ] {
+            let p = ControllerParams {
+                mode,
+                ..Default::default()
+            };
+            let run = speed_step(&p, 40.0);
+            let start = (1.0 / p.T) as usize;
+            let zeta = log_decrement_zeta(&run.m, start);
+            let zeta_hat = log_decrement_zeta(&run.m_hat, start);
+            let peak = run.m[start..].iter().fold(0.0_f64, |a, v| a.max(v.abs()));
+            eprintln!(
+                "mode {}: log-decrement damping of m {zeta:.3}, of m_hat {zeta_hat:.3}, \
+                 peak string torque {peak:.0} N.m",
+                mode as i32
+            );
+            zetas.push(zeta);
+        }
+        assert!(
+            zetas[0] < 0.1,
+            "stiff PI should leave the string mode undamped: {zetas:?}"
+        );
+        assert!(zetas[1] >= 0.5, "PI_m first-mode damping {zetas:?}");
+        assert!(zetas[1] > zetas[2] && zetas[2] > zetas[0], "{zetas:?}");
+    }
+
+    #[test]
+    fn torque_feedback_damps_for_other_sample_times_and_measured_torque() {
+        for (T, measured) in [(0.001, false), (0.02, false), (0.005, true), (0.02, true)] {
+            let p = ControllerParams {
+                T,
+                use_measured_torque: measured,
+                ..Default::default()
+            };
+            let run = speed_step(&p, 30.0);
+            let zeta = log_decrement_zeta(&run.m, (1.0 / T) as usize);
+            eprintln!("T = {T}, measured torque {measured}: damping {zeta:.3}");
+            assert!(zeta >= 0.5, "T = {T}, measured {measured}: {zeta}");
+        }
+    }
+
+    #[test]
+    fn estimator_tracks_string_torque_in_closed_loop() {
+        let p = ControllerParams::default();
+        let run = speed_step(&p, 20.0);
+        let peak = run.m.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
+        let err = run
+            .m
+            .iter()
+            .zip(&run.m_hat)
+            .fold(0.0_f64, |a, (m, h)| a.max((m - h).abs()));
+        eprintln!("max |m - m_hat| = {err:.1} N.m of peak {peak:.0} N.m");
+        assert!(err < 0.1 * peak, "estimator error {err} vs peak {peak}");
+    }
+
+    #[test]
+    fn first_sample_is_bumpless_at_nonzero_speed() {
+        for measured in [false, true] {
+            let p = ControllerParams {
+                use_measured_torque: measured,
+                ..Default::default()
+            };
+            let mut c = Controller::new(&p).unwrap();
+            let m_1 = if measured { 1.0e4 } else { 0.0 };
+            let u = ControllerInputs {
+                omega_R_op: 7.0,
+                omega_1: 7.0,
+                m_1,
+                ..Default::default()
+            };
+            let o = *c.sample(&u);
+            assert!((o.m_1R - m_1).abs() < 1e-9, "first m_1R = {}", o.m_1R);
+            assert_eq!(o.m_hat, m_1);
+            // steady input: the output stays put
+            let o2 = *c.sample(&u);
+            assert!((o2.m_1R - m_1).abs() < 1e-6 * (1.0 + m_1), "{}", o2.m_1R);
+        }
+    }
+
+    #[test]
+    fn retune_is_bumpless_and_reports_new_design() {
+        let p = ControllerParams::default();
+        let mut c = Controller::new(&p).unwrap();
+        let mut sim = TwoMassSim::new(*c.design(), p.T_sigma, 5.0);
+        let mut prev = 0.0;
+        let mut max_step: f64 = 0.0;
+        let mut jump = 0.0;
+        for k in 0..2000 {
+            if k == 1000 {
+                let m = *c.design();
+                c.retune(TwoMass {
+                    J_2: 1.3 * m.J_2,
+                    c: 0.8 * m.c,
+                    ..m
+                })
+                .unwrap();
+                assert!((c.outputs().J_2_hat - 1.3 * m.J_2).abs() < 1e-9);
+                assert!((c.outputs().K_R - c.gains().K_R).abs() == 0.0);
+            }
+            let u = ControllerInputs {
+                omega_R_op: if k >= 200 { 6.0 } else { 5.0 },
+                omega_1: sim.x[0],
+                ..Default::default()
+            };
+            let o = *c.sample(&u);
+            if k > 201 {
+                let d = (o.m_1R - prev).abs();
+                if k == 1000 {
+                    jump = d;
+                } else if k < 1000 {
+                    max_step = max_step.max(d);
+                }
+            }
+            prev = o.m_1R;
+            sim.advance(o.m_1R, p.T, 4);
+        }
+        eprintln!(
+            "m_1R change across retune {jump:.2} N.m, max per-sample change before {max_step:.2}"
+        );
+        assert!(jump <= max_step, "retune bumped m_1R by {jump}");
+        // an impossible model is refused and changes nothing
+        let before = *c.gains();
+        assert!(c
+            .retune(TwoMass {
+                c: -1.0,
+                ..*c.design()
+            })
+            .is_err());
+        assert_eq!(*c.gains(), before);
+    }
+
+    #[test]
+    fn state_round_trip_continues_bit_identically() {
+        let p = ControllerParams::default();
+        let mut c = Controller::new(&p).unwrap();
+        let mut sim = TwoMassSim::new(*c.design(), p.T_sigma, 5.0);
+        let step = |c: &mut Controller, sim: &mut TwoMassSim, k: usize| {
+            let u = ControllerInputs {
+                omega_R_op: if k >= 100 { 6.0 } else { 5.0 },
+                omega_1: sim.x[0],
+                ..Default::default()
+            };
+            let o = *c.sample(&u);
+            sim.advance(o.m_1R, p.T, 4);
+            o
+        };
+        for k in 0..700 {
+            step(&mut c, &mut sim, k);
+        }
+        // a retuned design must travel with the state
+        c.retune(TwoMass {
+            J_2: 400.0,
+            ..*c.design()
+        })
+        .unwrap();
+        let mut w = StateWriter::default();
+        c.write_state(&mut w);
+        let mut c2 = Controller::new(&p).unwrap();
+        let mut r = StateReader::new(&w.bytes);
+        c2.read_state(&mut r).unwrap();
+        r.finish().unwrap();
+        assert_eq!(c2.outputs(), c.outputs());
+        let mut sim2 = sim.clone();
+        for k in 700..1500 {
+            let a = step(&mut c, &mut sim, k);
+            let b = step(&mut c2, &mut sim2, k);
+            assert_eq!(a.m_1R.to_bits(), b.m_1R.to_bits(), "sample {k}");
+            assert_eq!(a, b);
+        }
+        // truncated or foreign bytes are refused and leave the controller as it was
+        let before = *c2.outputs();
+        assert!(c2
+            .read_state(&mut StateReader::new(&w.bytes[..w.bytes.len() - 3]))
+            .is_err());
+        assert!(c2.read_state(&mut StateReader::new(&[0u8; 16])).is_err());
+        assert_eq!(*c2.outputs(), before);
+    }
+
+    #[test]
+    fn validate_names_the_offending_parameter() {
+        let d = ControllerParams::default();
+        d.validate().unwrap();
+        let cases: Vec<(ControllerParams, &str)> = vec![
+            (
+                ControllerParams {
+                    T: 0.0,
+                    ..d.clone()
+                },
+                "T ",
+            ),
+            (
+                ControllerParams {
+                    T: 0.5,
+                    ..d.clone()
+                },
+                "T ",
+            ),
+            (
+                ControllerParams {
+                    J_1: -3.0,
+                    ..d.clone()
+                },
+                "J_1",
+            ),
+            (
+                ControllerParams {
+                    T_sigma: f64::NAN,
+                    ..d.clone()
+                },
+                "T_sigma",
+            ),
+            (
+                ControllerParams {
+                    J_2: Some(0.0),
+                    ..d.clone()
+                },
+                "J_2",
+            ),
+            (
+                ControllerParams {
+                    c: Some(-1.0),
+                    ..d.clone()
+                },
+                "c ",
+            ),
+            (
+                ControllerParams {
+                    D_2: 0.0,
+                    ..d.clone()
+                },
+                "D_2",
+            ),
+            (
+                ControllerParams {
+                    D_3: 1.2,
+                    ..d.clone()
+                },
+                "D_3",
+            ),
+            (
+                ControllerParams {
+                    D_4: -0.5,
+                    ..d.clone()
+                },
+                "D_4",
+            ),
+            (
+                ControllerParams {
+                    D_2o: 1.0,
+                    ..d.clone()
+                },
+                "D_2o",
+            ),
+            (
+                ControllerParams {
+                    D_3o: f64::INFINITY,
+                    ..d.clone()
+                },
+                "D_3o",
+            ),
+            (
+                ControllerParams {
+                    r_EM: 0.5,
+                    ..d.clone()
+                },
+                "r_EM",
+            ),
+            (
+                ControllerParams {
+                    M_res: -1.0,
+                    ..d.clone()
+                },
+                "M_res",
+            ),
+            (
+                ControllerParams {
+                    P_brake_ctrl: 0.0,
+                    ..d.clone()
+                },
+                "P_brake_ctrl",
+            ),
+        ];
+        for (p, name) in cases {
+            let e = p.validate().unwrap_err();
+            assert!(e.contains(name), "expected {name:?} in {e:?}");
+            assert!(Controller::new(&p).is_err());
+        }
+        let mut g = d.clone();
+        g.geometry.hwdp.d_i = 1.0;
+        assert!(g.validate().unwrap_err().contains("HWDP"));
+        // valid parameters whose tuning is infeasible are refused by new() with the reason
+        let slow = ControllerParams {
+            T_sigma: 1.0,
+            geometry: Geometry::with_drill_pipe_length(500.0),
+            ..d.clone()
+        };
+        let e = Controller::new(&slow).unwrap_err();
+        assert!(e.contains("T_sigma"), "{e}");
+        assert_eq!(ControlMode::from_i32(2).unwrap(), ControlMode::SoftSpeed);
+        assert!(ControlMode::from_i32(3).unwrap_err().contains("mode"));
+    }
+
+    #[test]
+    fn non_finite_inputs_hold_the_outputs() {
+        let mut c = Controller::new(&ControllerParams::default()).unwrap();
+        let u = ControllerInputs {
+            omega_R_op: 5.0,
+            omega_1: 4.0,
+            ..Default::default()
+        };
+        let a = *c.sample(&u);
+        let b = *c.sample(&ControllerInputs {
+            omega_1: f64::NAN,
+            ..u
+        });
+        assert_eq!(a, b);
+        assert!(c.sample(&u).m_1R.is_finite());
+    }
+}
