@@ -468,3 +468,42 @@ fn throughput_of_default_rig() {
     let real = t0.elapsed().as_secs_f64();
     println!("{sim} s simulated in {real} s: {}x real time", sim / real);
 }
+
+#[test]
+fn communication_step_size_does_not_change_the_trajectory() {
+    // SPEC 1.5: variable communication steps; 1 ms and 5 ms steps give the same internal
+    // 1 ms grid, so the trajectories agree to round-off
+    let p = PlantParams {
+        omega_init: 2.0 * PI,
+        ..Default::default()
+    };
+    let (mut a, mut b) = (Plant::new(&p).unwrap(), Plant::new(&p).unwrap());
+    a.set_inputs(9e3, 15.0);
+    b.set_inputs(9e3, 15.0);
+    for _ in 0..400 {
+        for _ in 0..5 {
+            a.advance(1e-3);
+        }
+        b.advance(5e-3);
+    }
+    let (ya, yb) = (a.outputs(), b.outputs());
+    assert!((ya.theta_2 - yb.theta_2).abs() < 1e-9, "{ya:?} {yb:?}");
+    assert!((ya.omega_2 - yb.omega_2).abs() < 1e-9, "{ya:?} {yb:?}");
+    assert!((ya.m - yb.m).abs() < 1e-6, "{ya:?} {yb:?}");
+}
+
+#[test]
+fn modal_two_mass_equivalent_is_close_to_the_geometric_design_values() {
+    // SPEC 7.2 / SPEC 2: the modal c and J_2 of the lumped chain against the geometry-based
+    // c = (sum l/(G I_p))^-1 and J_2 = J_tool + J_c + J_hw + J_dp/3
+    let p = PlantParams::default();
+    let nf = Plant::new(&p).unwrap().natural_frequencies();
+    let (c, J_2) = modal_two_mass(&nf, p.J_1);
+    let (c_g, J_2g) = (p.geometry.stiffness_c(), p.geometry.J_2_design());
+    println!("modal c = {c}, J_2 = {J_2}; geometric c = {c_g}, J_2 = {J_2g}");
+    assert!(rel(c, c_g) < 0.1, "{c} vs {c_g}");
+    assert!(rel(J_2, J_2g) < 0.1, "{J_2} vs {J_2g}");
+    // and the two-mass relation Omega_0^2 = Omega_01^2 + Omega_02^2 holds approximately
+    let O0 = (nf.Omega_01.powi(2) + nf.Omega_02.powi(2)).sqrt();
+    assert!(rel(O0, nf.Omega_0) < 0.02, "{O0} vs {}", nf.Omega_0);
+}
