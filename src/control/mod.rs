@@ -2,5 +2,6 @@
 pub mod controller;
 pub mod design;
 pub mod estimator;
+pub mod freq_estimator;
 pub mod pi_controller;
 pub mod tuning;
