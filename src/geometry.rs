@@ -184,8 +184,7 @@ mod tests {
         let mut g = Geometry::default();
         g.drill_pipe.d_i = 0.2;
         assert!(g.validate().unwrap_err().contains("drill pipe"));
-        let mut g = Geometry::default();
-        g.J_tool = f64::NAN;
+        let g = Geometry { J_tool: f64::NAN, ..Geometry::default() };
         assert!(g.validate().is_err());
     }
 }

@@ -27,7 +27,7 @@ pub const FATAL: fmi2Status = fmi2Status_fmi2Fatal;
 /// `c` must be NULL or a pointer returned by `instantiate::<M>` (possibly freed: the magic is
 /// overwritten on free so that a double free is detected while the allocator keeps the page).
 unsafe fn instance<'a, M: Fmi2Model>(c: fmi2Component) -> Option<&'a mut Instance<M>> {
-    if c.is_null() || (c as usize) % std::mem::align_of::<Instance<M>>() != 0 {
+    if c.is_null() || !(c as usize).is_multiple_of(std::mem::align_of::<Instance<M>>()) {
         return None;
     }
     let inst = unsafe { &mut *(c as *mut Instance<M>) };
@@ -482,7 +482,7 @@ pub unsafe fn get_other_status<M: Fmi2Model>(c: fmi2Component, name: &'static st
 /// # Safety
 /// A snapshot pointer must be NULL or one made by this FMU (checked by magic).
 unsafe fn snapshot<'a, M: Fmi2Model>(p: fmi2FMUstate) -> Option<&'a mut Snapshot<M>> {
-    if p.is_null() || (p as usize) % std::mem::align_of::<Snapshot<M>>() != 0 {
+    if p.is_null() || !(p as usize).is_multiple_of(std::mem::align_of::<Snapshot<M>>()) {
         return None;
     }
     let s = unsafe { &mut *(p as *mut Snapshot<M>) };

@@ -2,6 +2,6 @@
 //! name, value reference, causality, unit, range and start value) binding the physics or the
 //! controller to the generic FMI layer. Nothing here implements physics or FMI mechanics.
 
-// pub mod controller; (enabled once src/control/controller.rs lands)
+pub mod controller;
 pub mod plant;
 pub mod units;
