@@ -1,0 +1,311 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="DrillStringController" guid="{5103c9d1-7f3c-3860-34e8-7a3cb55d6387}" description="Drill-string active damping: PI speed controller with estimator-based drill-string torque feedback, damping-optimum tuning, back-spin prevention and auto-tuning" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+  <CoSimulation modelIdentifier="DrillStringController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
+  <UnitDefinitions>
+    <Unit name="rad/s">
+      <BaseUnit s="-1" rad="1"/>
+      <DisplayUnit name="rpm" factor="9.549296585513721"/>
+    </Unit>
+    <Unit name="N.m">
+      <BaseUnit kg="1" m="2" s="-2"/>
+      <DisplayUnit name="kN.m" factor="0.001"/>
+    </Unit>
+    <Unit name="rad">
+      <BaseUnit rad="1"/>
+    </Unit>
+    <Unit name="s">
+      <BaseUnit s="1"/>
+    </Unit>
+    <Unit name="m">
+      <BaseUnit m="1"/>
+    </Unit>
+    <Unit name="kg.m2">
+      <BaseUnit kg="1" m="2"/>
+    </Unit>
+    <Unit name="N.m/rad">
+      <BaseUnit kg="1" m="2" s="-2" rad="-1"/>
+    </Unit>
+    <Unit name="N.m.s/rad">
+      <BaseUnit kg="1" m="2" s="-1" rad="-1"/>
+    </Unit>
+    <Unit name="N.m/(rad.s)">
+      <BaseUnit kg="1" m="2" s="-3" rad="-1"/>
+    </Unit>
+    <Unit name="1/s">
+      <BaseUnit s="-1"/>
+    </Unit>
+    <Unit name="W">
+      <BaseUnit kg="1" m="2" s="-3"/>
+    </Unit>
+    <Unit name="Pa">
+      <BaseUnit kg="1" m="-1" s="-2"/>
+    </Unit>
+    <Unit name="kg/m3">
+      <BaseUnit kg="1" m="-3"/>
+    </Unit>
+    <Unit name="t">
+      <BaseUnit kg="1" factor="1000.0"/>
+    </Unit>
+    <Unit name="1">
+      <BaseUnit/>
+    </Unit>
+  </UnitDefinitions>
+  <LogCategories>
+    <Category name="logEvents" description="Life-cycle events: instantiation, initialization, reset, state handling"/>
+    <Category name="logStatusWarning" description="Calls that return fmi2Warning"/>
+    <Category name="logStatusError" description="Calls that return fmi2Error (refused calls, bad values)"/>
+    <Category name="logStatusFatal" description="Calls that return fmi2Fatal (internal faults)"/>
+    <Category name="logCalls" description="Every API call (verbose)"/>
+  </LogCategories>
+  <DefaultExperiment startTime="0.0" stopTime="60.0" stepSize="0.005"/>
+  <ModelVariables>
+    <!-- index 1 -->
+    <ScalarVariable name="omega_R_op" valueReference="0" description="Operator&apos;s speed reference" causality="input" variability="continuous">
+      <Real unit="rad/s" displayUnit="rpm" start="0.0" min="-100.0" max="100.0"/>
+    </ScalarVariable>
+    <!-- index 2 -->
+    <ScalarVariable name="omega_1" valueReference="1" description="Measured motor speed" causality="input" variability="continuous">
+      <Real unit="rad/s" displayUnit="rpm" start="0.0" min="-1000.0" max="1000.0"/>
+    </ScalarVariable>
+    <!-- index 3 -->
+    <ScalarVariable name="m_1" valueReference="2" description="Measured motor torque (used if use_measured_torque)" causality="input" variability="continuous">
+      <Real unit="N.m" displayUnit="kN.m" start="0.0" min="-10000000.0" max="10000000.0"/>
+    </ScalarVariable>
+    <!-- index 4 -->
+    <ScalarVariable name="M_max_op" valueReference="3" description="Operator&apos;s torque limit" causality="input" variability="continuous">
+      <Real unit="N.m" displayUnit="kN.m" start="50000.0" min="0.0" max="10000000.0"/>
+    </ScalarVariable>
+    <!-- index 5 -->
+    <ScalarVariable name="autotune" valueReference="4" description="Rising edge starts auto-tuning" causality="input" variability="discrete">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <!-- index 6 -->
+    <ScalarVariable name="bit_on_bottom" valueReference="5" description="Driller&apos;s indication: bit on bottom" causality="input" variability="discrete">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <!-- index 7 -->
+    <ScalarVariable name="m_1R" valueReference="6" description="Motor torque command" causality="output" variability="discrete" initial="calculated">
+      <Real unit="N.m" displayUnit="kN.m"/>
+    </ScalarVariable>
+    <!-- index 8 -->
+    <ScalarVariable name="m_hat" valueReference="7" description="Estimated drill-string torque" causality="output" variability="discrete" initial="calculated">
+      <Real unit="N.m" displayUnit="kN.m"/>
+    </ScalarVariable>
+    <!-- index 9 -->
+    <ScalarVariable name="omega_R" valueReference="8" description="Speed reference in use (after back-spin logic)" causality="output" variability="discrete" initial="calculated">
+      <Real unit="rad/s" displayUnit="rpm"/>
+    </ScalarVariable>
+    <!-- index 10 -->
+    <ScalarVariable name="M_max" valueReference="9" description="Torque limit in use" causality="output" variability="discrete" initial="calculated">
+      <Real unit="N.m" displayUnit="kN.m"/>
+    </ScalarVariable>
+    <!-- index 11 -->
+    <ScalarVariable name="Omega_01_hat" valueReference="10" description="Motor-side natural frequency in use" causality="output" variability="discrete" initial="calculated">
+      <Real unit="rad/s" displayUnit="rpm"/>
+    </ScalarVariable>
+    <!-- index 12 -->
+    <ScalarVariable name="Omega_02_hat" valueReference="11" description="Tool-side natural frequency in use" causality="output" variability="discrete" initial="calculated">
+      <Real unit="rad/s" displayUnit="rpm"/>
+    </ScalarVariable>
+    <!-- index 13 -->
+    <ScalarVariable name="J_2_hat" valueReference="12" description="Tool-side inertia in use" causality="output" variability="discrete" initial="calculated">
+      <Real unit="kg.m2"/>
+    </ScalarVariable>
+    <!-- index 14 -->
+    <ScalarVariable name="c_hat" valueReference="13" description="String stiffness in use" causality="output" variability="discrete" initial="calculated">
+      <Real unit="N.m/rad"/>
+    </ScalarVariable>
+    <!-- index 15 -->
+    <ScalarVariable name="K_R" valueReference="14" description="Speed-controller proportional gain" causality="output" variability="discrete" initial="calculated">
+      <Real unit="N.m.s/rad"/>
+    </ScalarVariable>
+    <!-- index 16 -->
+    <ScalarVariable name="T_I" valueReference="15" description="Speed-controller integral time" causality="output" variability="discrete" initial="calculated">
+      <Real unit="s"/>
+    </ScalarVariable>
+    <!-- index 17 -->
+    <ScalarVariable name="K_m" valueReference="16" description="Torque-feedback gain" causality="output" variability="discrete" initial="calculated">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- index 18 -->
+    <ScalarVariable name="K_1e" valueReference="17" description="Estimator speed gain" causality="output" variability="discrete" initial="calculated">
+      <Real unit="1/s"/>
+    </ScalarVariable>
+    <!-- index 19 -->
+    <ScalarVariable name="K_2e" valueReference="18" description="Estimator torque gain" causality="output" variability="discrete" initial="calculated">
+      <Real unit="N.m/rad"/>
+    </ScalarVariable>
+    <!-- index 20 -->
+    <ScalarVariable name="K_3e" valueReference="19" description="Estimator torque-derivative gain" causality="output" variability="discrete" initial="calculated">
+      <Real unit="N.m/(rad.s)"/>
+    </ScalarVariable>
+    <!-- index 21 -->
+    <ScalarVariable name="backspin_state" valueReference="20" description="0 normal, 1 torque-saturated/holding, 2 controlled release, 3 returning" causality="output" variability="discrete" initial="calculated">
+      <Integer min="0" max="3"/>
+    </ScalarVariable>
+    <!-- index 22 -->
+    <ScalarVariable name="autotune_state" valueReference="21" description="0 idle, 1 identifying Omega_02, 2 waiting for bit on bottom, 3 identifying Omega_01, 4 done, 5 waiting for bit off bottom, -1 failed" causality="output" variability="discrete" initial="calculated">
+      <Integer min="-1" max="5"/>
+    </ScalarVariable>
+    <!-- index 23 -->
+    <ScalarVariable name="J_2" valueReference="22" description="Design tool-side inertia" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="kg.m2"/>
+    </ScalarVariable>
+    <!-- index 24 -->
+    <ScalarVariable name="c" valueReference="23" description="Design string stiffness" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="N.m/rad"/>
+    </ScalarVariable>
+    <!-- index 25 -->
+    <ScalarVariable name="T" valueReference="24" description="Controller sample time" causality="parameter" variability="fixed">
+      <Real unit="s" start="0.005" min="0.0001" max="0.1"/>
+    </ScalarVariable>
+    <!-- index 26 -->
+    <ScalarVariable name="J_1" valueReference="25" description="Top-drive inertia (drill-string side)" causality="parameter" variability="fixed">
+      <Real unit="kg.m2" start="3000.0" min="1e-6"/>
+    </ScalarVariable>
+    <!-- index 27 -->
+    <ScalarVariable name="T_sigma" valueReference="26" description="Torque-loop lag time constant" causality="parameter" variability="fixed">
+      <Real unit="s" start="0.01" min="0.0" max="10.0"/>
+    </ScalarVariable>
+    <!-- index 28 -->
+    <ScalarVariable name="l_dp" valueReference="27" description="Drill-pipe length" causality="parameter" variability="fixed">
+      <Real unit="m" start="3000.0" min="0.0" max="20000.0"/>
+    </ScalarVariable>
+    <!-- index 29 -->
+    <ScalarVariable name="d_o_dp" valueReference="28" description="Drill-pipe outer diameter" causality="parameter" variability="fixed">
+      <Real unit="m" start="0.127" min="0.001" max="2.0"/>
+    </ScalarVariable>
+    <!-- index 30 -->
+    <ScalarVariable name="d_i_dp" valueReference="29" description="Drill-pipe inner diameter" causality="parameter" variability="fixed">
+      <Real unit="m" start="0.1086" min="0.0" max="2.0"/>
+    </ScalarVariable>
+    <!-- index 31 -->
+    <ScalarVariable name="l_hw" valueReference="30" description="HWDP length" causality="parameter" variability="fixed">
+      <Real unit="m" start="150.0" min="0.0" max="20000.0"/>
+    </ScalarVariable>
+    <!-- index 32 -->
+    <ScalarVariable name="d_o_hw" valueReference="31" description="HWDP outer diameter" causality="parameter" variability="fixed">
+      <Real unit="m" start="0.127" min="0.001" max="2.0"/>
+    </ScalarVariable>
+    <!-- index 33 -->
+    <ScalarVariable name="d_i_hw" valueReference="32" description="HWDP inner diameter" causality="parameter" variability="fixed">
+      <Real unit="m" start="0.0762" min="0.0" max="2.0"/>
+    </ScalarVariable>
+    <!-- index 34 -->
+    <ScalarVariable name="l_c" valueReference="33" description="Drill-collar length" causality="parameter" variability="fixed">
+      <Real unit="m" start="150.0" min="0.0" max="20000.0"/>
+    </ScalarVariable>
+    <!-- index 35 -->
+    <ScalarVariable name="d_o_c" valueReference="34" description="Drill-collar outer diameter" causality="parameter" variability="fixed">
+      <Real unit="m" start="0.2032" min="0.001" max="2.0"/>
+    </ScalarVariable>
+    <!-- index 36 -->
+    <ScalarVariable name="d_i_c" valueReference="35" description="Drill-collar inner diameter" causality="parameter" variability="fixed">
+      <Real unit="m" start="0.0714" min="0.0" max="2.0"/>
+    </ScalarVariable>
+    <!-- index 37 -->
+    <ScalarVariable name="J_tool" valueReference="36" description="Tool (bit + BHA lumped) inertia" causality="parameter" variability="fixed">
+      <Real unit="kg.m2" start="50.0" min="1e-6"/>
+    </ScalarVariable>
+    <!-- index 38 -->
+    <ScalarVariable name="G" valueReference="37" description="Shear modulus of the string" causality="parameter" variability="fixed">
+      <Real unit="Pa" start="79300000000.0" min="1000000.0"/>
+    </ScalarVariable>
+    <!-- index 39 -->
+    <ScalarVariable name="rho" valueReference="38" description="Density of the string" causality="parameter" variability="fixed">
+      <Real unit="kg/m3" start="7850.0" min="1.0"/>
+    </ScalarVariable>
+    <!-- index 40 -->
+    <ScalarVariable name="J_2_override" valueReference="39" description="Design J_2 if &gt; 0 (0: computed from the geometry)" causality="parameter" variability="fixed">
+      <Real unit="kg.m2" start="0.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 41 -->
+    <ScalarVariable name="c_override" valueReference="40" description="Design c if &gt; 0 (0: computed from the geometry)" causality="parameter" variability="fixed">
+      <Real unit="N.m/rad" start="0.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 42 -->
+    <ScalarVariable name="D_2" valueReference="41" description="Damping-optimum ratio D_2 of the speed loop" causality="parameter" variability="fixed">
+      <Real unit="1" start="0.5" min="0.05" max="2.0"/>
+    </ScalarVariable>
+    <!-- index 43 -->
+    <ScalarVariable name="D_3" valueReference="42" description="Damping-optimum ratio D_3 of the speed loop" causality="parameter" variability="fixed">
+      <Real unit="1" start="0.5" min="0.05" max="2.0"/>
+    </ScalarVariable>
+    <!-- index 44 -->
+    <ScalarVariable name="D_4" valueReference="43" description="Damping-optimum ratio D_4 of the speed loop" causality="parameter" variability="fixed">
+      <Real unit="1" start="0.5" min="0.05" max="2.0"/>
+    </ScalarVariable>
+    <!-- index 45 -->
+    <ScalarVariable name="D_2o" valueReference="44" description="Damping-optimum ratio D_2 of the estimator" causality="parameter" variability="fixed">
+      <Real unit="1" start="0.5" min="0.05" max="2.0"/>
+    </ScalarVariable>
+    <!-- index 46 -->
+    <ScalarVariable name="D_3o" valueReference="45" description="Damping-optimum ratio D_3 of the estimator" causality="parameter" variability="fixed">
+      <Real unit="1" start="0.5" min="0.05" max="2.0"/>
+    </ScalarVariable>
+    <!-- index 47 -->
+    <ScalarVariable name="r_EM" valueReference="46" description="Estimator-to-drive frequency ratio" causality="parameter" variability="fixed">
+      <Real unit="1" start="8.0" min="0.5" max="100.0"/>
+    </ScalarVariable>
+    <!-- index 48 -->
+    <ScalarVariable name="mode" valueReference="47" description="0 pure PI (stiff), 1 PI + torque feedback, 2 soft-speed baseline" causality="parameter" variability="fixed">
+      <Integer start="1" min="0" max="2"/>
+    </ScalarVariable>
+    <!-- index 49 -->
+    <ScalarVariable name="M_res" valueReference="48" description="Safe torque reserve kept for holding the string" causality="parameter" variability="fixed">
+      <Real unit="N.m" start="5000.0" min="0.0" max="10000000.0"/>
+    </ScalarVariable>
+    <!-- index 50 -->
+    <ScalarVariable name="P_brake_ctrl" valueReference="49" description="Braking power the controller may use in a controlled release" causality="parameter" variability="fixed">
+      <Real unit="W" start="120000.0" min="0.001"/>
+    </ScalarVariable>
+    <!-- index 51 -->
+    <ScalarVariable name="backspin_prevention" valueReference="50" description="Back-spin prevention on" causality="parameter" variability="fixed">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <!-- index 52 -->
+    <ScalarVariable name="use_measured_torque" valueReference="51" description="Estimator uses the measured m_1 instead of the modelled command" causality="parameter" variability="fixed">
+      <Boolean start="false"/>
+    </ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs>
+      <Unknown index="7" dependencies=""/>
+      <Unknown index="8" dependencies=""/>
+      <Unknown index="9" dependencies=""/>
+      <Unknown index="10" dependencies=""/>
+      <Unknown index="11" dependencies=""/>
+      <Unknown index="12" dependencies=""/>
+      <Unknown index="13" dependencies=""/>
+      <Unknown index="14" dependencies=""/>
+      <Unknown index="15" dependencies=""/>
+      <Unknown index="16" dependencies=""/>
+      <Unknown index="17" dependencies=""/>
+      <Unknown index="18" dependencies=""/>
+      <Unknown index="19" dependencies=""/>
+      <Unknown index="20" dependencies=""/>
+      <Unknown index="21" dependencies=""/>
+      <Unknown index="22" dependencies=""/>
+    </Outputs>
+    <InitialUnknowns>
+      <Unknown index="7"/>
+      <Unknown index="8"/>
+      <Unknown index="9"/>
+      <Unknown index="10"/>
+      <Unknown index="11"/>
+      <Unknown index="12"/>
+      <Unknown index="13"/>
+      <Unknown index="14"/>
+      <Unknown index="15"/>
+      <Unknown index="16"/>
+      <Unknown index="17"/>
+      <Unknown index="18"/>
+      <Unknown index="19"/>
+      <Unknown index="20"/>
+      <Unknown index="21"/>
+      <Unknown index="22"/>
+      <Unknown index="23"/>
+      <Unknown index="24"/>
+    </InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>
