@@ -9,7 +9,7 @@ FMU_DIR := target/fmu
 FMUS := $(FMU_DIR)/DrillStringPlant.fmu $(FMU_DIR)/DrillStringController.fmu
 export PYTHONPATH := $(CURDIR)/python
 
-.PHONY: all deps venv fmus xml test test-rust test-python lint demo bench clean
+.PHONY: all deps venv fmus xml readme test test-rust test-python lint demo bench clean
 
 all: fmus
 
@@ -33,9 +33,13 @@ fmus: deps
 xml: deps
 	$(CARGO) run --release --locked -p fmu_build -- --xml-only
 
+readme: deps
+	$(CARGO) run --release --locked -p fmu_build -- --readme
+
 lint: deps
 	$(CARGO) fmt --all -- --check
 	$(CARGO) clippy --workspace --all-targets --locked -- -D warnings
+	$(CARGO) run --release --locked -p fmu_build -- --readme --check
 
 test-rust: fmus
 	$(CARGO) test --workspace --release --locked

@@ -10,7 +10,7 @@
 //! The archive is byte-identical for identical input: fixed entry order, fixed timestamps and
 //! permissions, no host-dependent metadata.
 
-use drillstring::fmi2::{xml, Fmi2Model, Kind};
+use drillstring::fmi2::{docs, xml, Fmi2Model};
 use drillstring::fmus::{controller::ControllerFmu, plant::PlantFmu};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -42,65 +42,25 @@ fn esc(s: &str) -> String {
 /// variable generated from the same declaration as the XML.
 fn documentation<M: Fmi2Model>() -> String {
     let mut rows = String::new();
-    for (vr, v) in M::variables().iter().enumerate() {
-        let (ty, start, unit, range) = match &v.kind {
-            Kind::Real {
-                start,
-                min,
-                max,
-                unit,
-                display_unit,
-                ..
-            } => (
-                "Real",
-                start.map(|x| format!("{x:?}")).unwrap_or_default(),
-                match (unit, display_unit) {
-                    (Some(u), Some(d)) => format!("{u} (display {d})"),
-                    (Some(u), None) => u.to_string(),
-                    _ => String::new(),
-                },
-                format!(
-                    "{} .. {}",
-                    min.map_or("".into(), |x| format!("{x:?}")),
-                    max.map_or("".into(), |x| format!("{x:?}"))
-                ),
-            ),
-            Kind::Integer {
-                start, min, max, ..
-            } => (
-                "Integer",
-                start.map(|x| x.to_string()).unwrap_or_default(),
-                String::new(),
-                format!(
-                    "{} .. {}",
-                    min.map_or("".into(), |x| x.to_string()),
-                    max.map_or("".into(), |x| x.to_string())
-                ),
-            ),
-            Kind::Boolean { start, .. } => (
-                "Boolean",
-                start.map(|x| x.to_string()).unwrap_or_default(),
-                String::new(),
-                String::new(),
-            ),
-        };
-        rows.push_str(&format!(
-            "<tr><td>{vr}</td><td><code>{}</code></td><td>{:?}</td><td>{:?}</td><td>{ty}</td>\
-             <td>{start}</td><td>{}</td><td>{range}</td><td>{}</td></tr>\n",
-            esc(v.name),
-            v.causality,
-            v.variability,
-            esc(&unit),
-            esc(v.description)
-        ));
+    for (vr, r) in docs::variable_rows::<M>().iter().enumerate() {
+        rows.push_str(&format!("<tr><td>{vr}</td>"));
+        for (i, cell) in r.iter().enumerate() {
+            let c = esc(cell);
+            rows.push_str(&if i == 0 {
+                format!("<td><code>{c}</code></td>")
+            } else {
+                format!("<td>{c}</td>")
+            });
+        }
+        rows.push_str("</tr>\n");
     }
     format!(
         "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{id}</title>\
          <style>body{{font-family:sans-serif;max-width:70em}}td,th{{padding:2px 8px;\
          border-bottom:1px solid #ddd;text-align:left}}</style></head><body>\n\
          <h1>{id}</h1>\n<p>{desc}</p>\n{body}\n<h2>Variables</h2>\n<table>\n<tr><th>vr</th>\
-         <th>name</th><th>causality</th><th>variability</th><th>type</th><th>start</th>\
-         <th>unit</th><th>range</th><th>description</th></tr>\n{rows}</table>\n\
+         <th>name</th><th>causality</th><th>type</th><th>start</th>\
+         <th>unit (display)</th><th>range</th><th>description</th></tr>\n{rows}</table>\n\
          <p>FMI 2.0 co-simulation; GUID <code>{guid}</code>.</p>\n</body></html>\n",
         id = M::MODEL_IDENTIFIER,
         desc = esc(M::DESCRIPTION),
@@ -150,6 +110,9 @@ fn run() -> Result<(), String> {
         fmu::<ControllerFmu>("fmu-controller"),
     ];
     let md_dir = root().join("modelDescription");
+    if args.iter().any(|a| a == "--readme") {
+        return update_readme(args.iter().any(|a| a == "--check"));
+    }
     if args.iter().any(|a| a == "--check-xml") {
         for f in &fmus {
             let path = md_dir.join(format!("{}.xml", f.id));
@@ -192,9 +155,93 @@ fn run() -> Result<(), String> {
     Ok(())
 }
 
+/// Rewrites (or with `check`, verifies) the variable tables in README.md between the markers
+/// `<!-- variables:<id> -->` and `<!-- /variables -->`.
+fn update_readme(check: bool) -> Result<(), String> {
+    let path = root().join("README.md");
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut out = text.clone();
+    for (id, table) in [
+        (
+            PlantFmu::MODEL_IDENTIFIER,
+            docs::variables_markdown::<PlantFmu>(),
+        ),
+        (
+            ControllerFmu::MODEL_IDENTIFIER,
+            docs::variables_markdown::<ControllerFmu>(),
+        ),
+    ] {
+        let open = format!("<!-- variables:{id} -->\n");
+        let close = "<!-- /variables -->";
+        let a = out
+            .find(&open)
+            .ok_or(format!("README.md lacks the marker {open:?}"))?
+            + open.len();
+        let b = a + out[a..]
+            .find(close)
+            .ok_or("README.md lacks <!-- /variables -->")?;
+        out.replace_range(a..b, &table);
+    }
+    if check {
+        if out != text {
+            return Err("README.md variable tables are stale: run `make readme`".into());
+        }
+        println!("README.md variable tables are up to date");
+    } else {
+        std::fs::write(&path, out).map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
 fn main() {
     if let Err(e) = run() {
         eprintln!("fmu_build: {e}");
         std::process::exit(1);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn packaging_is_byte_identical_and_complete() {
+        let dir = std::env::temp_dir().join(format!("fmu_build_test_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let so = dir.join("fake.so");
+        std::fs::write(&so, b"\x7fELF not really a library").unwrap();
+        let f = fmu::<PlantFmu>("fmu-plant");
+        let (a, b) = (dir.join("a.fmu"), dir.join("b.fmu"));
+        package(&f, &so, &a).unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(1100)); // a later mtime changes nothing
+        package(&f, &so, &b).unwrap();
+        let (ba, bb) = (std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+        assert_eq!(ba, bb);
+        let mut z = zip::ZipArchive::new(std::io::Cursor::new(ba)).unwrap();
+        let names: Vec<String> = (0..z.len())
+            .map(|i| z.by_index(i).unwrap().name().into())
+            .collect();
+        assert_eq!(
+            names,
+            [
+                "modelDescription.xml",
+                "binaries/linux64/DrillStringPlant.so",
+                "documentation/index.html"
+            ]
+        );
+        let mut doc = String::new();
+        std::io::Read::read_to_string(
+            &mut z.by_name("documentation/index.html").unwrap(),
+            &mut doc,
+        )
+        .unwrap();
+        for v in PlantFmu::variables() {
+            assert!(
+                doc.contains(&format!("<code>{}</code>", v.name)),
+                "{} undocumented",
+                v.name
+            );
+        }
+        std::fs::remove_dir_all(&dir).ok();
     }
 }

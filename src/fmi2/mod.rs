@@ -3,6 +3,7 @@
 //! [`export_fmi2!`](crate::export_fmi2) to get every FMI 2.0 C function.
 
 pub mod api;
+pub mod docs;
 pub mod instance;
 pub mod logging;
 pub mod model;
