@@ -132,9 +132,23 @@ def simulate(
     record_every: int = 1,
     plant_fmu: os.PathLike = PLANT_FMU,
     controller_fmu: os.PathLike = CONTROLLER_FMU,
+    scheme: str = "jacobi",
+    feedback: Iterable[str] = (),
 ) -> Result:
     """Closed loop: at each communication point read outputs, pass them along CONNECTIONS and
-    the operator's inputs, then step both FMUs by h (Jacobi; neither FMU has feedthrough)."""
+    the operator's inputs, then step both FMUs by h.
+
+    scheme "jacobi" (default): both FMUs step from the values exchanged at t, so the
+    controller's command reaches the plant one communication step later.
+    scheme "gauss-seidel": the controller steps first and the plant then steps with the
+    controller's fresh output; for h <= T (T a multiple of h) the plant then sees the exact
+    zero-order hold of the controller's samples at k T, the sampled-data loop the controller's
+    estimator models, independent of h.
+    feedback: if given ("inst.var" names), the operator is called as operator(t, values)
+    with those outputs at t, so that it can react to the FMUs (e.g. to autotune_state)."""
+    feedback = list(feedback)
+    if scheme not in ("jacobi", "gauss-seidel"):
+        raise ValueError(f"unknown scheme {scheme!r}")
     slaves = {
         "plant": Slave(plant_fmu, "plant"),
         "controller": Slave(controller_fmu, "controller"),
@@ -151,7 +165,12 @@ def simulate(
             s.fmu.enterInitializationMode()
 
         def exchange(t: float) -> None:
-            for name, value in operator(t).items():
+            if feedback:
+                fb = {f: slaves[f.split(".")[0]].get(f.split(".", 1)[1]) for f in feedback}
+                inputs = operator(t, fb)
+            else:
+                inputs = operator(t)
+            for name, value in inputs.items():
                 inst, var = OPERATOR_INPUTS[name]
                 slaves[inst].set(var, value)
             values = [slaves[a].get(av) for (a, av), _ in CONNECTIONS]
@@ -171,8 +190,16 @@ def simulate(
                 rows.append([float(slaves[r.split(".")[0]].get(r.split(".", 1)[1])) for r in record])
             if k == n:
                 break
-            for s in slaves.values():
-                s.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+            if scheme == "jacobi":
+                for s in slaves.values():
+                    s.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+            else:
+                slaves["controller"].fmu.doStep(currentCommunicationPoint=t,
+                                                communicationStepSize=h)
+                for (a, av), (b, bv) in CONNECTIONS:
+                    if a == "controller":
+                        slaves[b].set(bv, slaves[a].get(av))
+                slaves["plant"].fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
         data = np.array(rows)
         return Result(np.array(ts), {r: data[:, i] for i, r in enumerate(record)})
     finally:

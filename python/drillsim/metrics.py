@@ -1,5 +1,18 @@
-"""Metrics of SPEC 9, each a pure function of sampled signals."""
+"""Metrics of SPEC 9, each a pure function of sampled signals (numpy only).
+
+First-mode damping is computed two ways:
+- `log_decrement_damping`: the SPEC 9 definition, logarithmic decrement of successive peaks.
+  On the distributed plant the raw signal carries wave-propagation components (higher
+  string modes, reflections of the torsional wave) whose wiggles create extra local peaks
+  and bias the decrement; it is kept as the SPEC's figure.
+- `modal_damping` (matrix-pencil modal fit): fits a sum of damped exponentials to the
+  response and returns the dominant oscillatory pair. This separates the first mode from the
+  wave components, so the validation report uses it as "first-mode damping".
+"""
 from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import List, Optional
 
 import numpy as np
 
@@ -12,7 +25,7 @@ def window(t: np.ndarray, x: np.ndarray, t0: float, t1: float | None = None) -> 
 
 
 def stick_slip_severity(omega_2: np.ndarray) -> float:
-    """SSS = (max omega_2 - min omega_2) / (2 mean omega_2) over a settled window."""
+    """SSS = (max omega_2 - min omega_2) / (2 mean omega_2) over a settled window (SPEC 9)."""
     mean = float(np.mean(omega_2))
     if mean == 0.0:
         return float("inf")
@@ -20,14 +33,14 @@ def stick_slip_severity(omega_2: np.ndarray) -> float:
 
 
 def iae(t: np.ndarray, err: np.ndarray) -> float:
-    """Integral of the absolute error (trapezoidal)."""
+    """Integral of the absolute error (trapezoidal), e.g. of omega_R_op - omega_1 (SPEC 9)."""
     a = np.abs(err)
     return float(np.sum(0.5 * (a[1:] + a[:-1]) * np.diff(t)))
 
 
 def log_decrement_damping(t: np.ndarray, x: np.ndarray, n_peaks: int = 4) -> float:
     """Damping ratio of the dominant oscillation of x from the logarithmic decrement of its
-    successive positive peaks (about its final value)."""
+    successive positive peaks (about its final value); 1.0 when there is no oscillation."""
     y = x - x[-1]
     idx = [i for i in range(1, len(y) - 1) if y[i] > y[i - 1] and y[i] >= y[i + 1] and y[i] > 0]
     if len(idx) < 2:
@@ -42,3 +55,133 @@ def log_decrement_damping(t: np.ndarray, x: np.ndarray, n_peaks: int = 4) -> flo
 
 def rms(x: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.square(x))))
+
+
+# --- matrix-pencil modal fit ------------------------------------------------------------
+
+
+@dataclass
+class Mode:
+    s: complex  # continuous-time pole (1/s)
+    amplitude: float  # |residue| of the pair (signal units; both halves of the pair)
+    energy: float  # integral of the pair's squared contribution over the fitted window
+
+    @property
+    def omega_n(self) -> float:
+        """Undamped natural frequency |s| (rad/s)."""
+        return float(abs(self.s))
+
+    @property
+    def omega_d(self) -> float:
+        """Damped frequency Im s (rad/s)."""
+        return float(abs(self.s.imag))
+
+    @property
+    def zeta(self) -> float:
+        """Damping ratio -Re s / |s|."""
+        return float(-self.s.real / abs(self.s)) if self.s != 0 else 1.0
+
+
+def matrix_pencil(y: np.ndarray, dt: float, order: int, pencil: Optional[int] = None
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """Matrix-pencil fit y_k ~ sum_i R_i z_i^k (Hua & Sarkar 1990). Returns the continuous
+    poles s_i = ln(z_i)/dt and residues R_i (complex), `order` of them."""
+    y = np.asarray(y, dtype=float)
+    n = len(y)
+    L = pencil if pencil is not None else n // 3
+    if not (order <= L <= n - order):
+        raise ValueError("pencil parameter out of range")
+    Y = np.lib.stride_tricks.sliding_window_view(y, L + 1)  # (n-L) x (L+1) Hankel
+    _, _, Vh = np.linalg.svd(Y, full_matrices=False)
+    V = Vh[:order].conj().T  # (L+1) x order, dominant right singular vectors
+    V1, V2 = V[:-1], V[1:]
+    z = np.linalg.eigvals(np.linalg.pinv(V1) @ V2)
+    Z = np.vander(z, n, increasing=True).T  # n x order
+    R, *_ = np.linalg.lstsq(Z, y.astype(complex), rcond=None)
+    s = np.log(z.astype(complex)) / dt
+    return s, R
+
+
+def modal_fit(t: np.ndarray, x: np.ndarray, t0: float, t1: float, dt_fit: float = 0.05,
+              order: int = 8, f_max: Optional[float] = None) -> List[Mode]:
+    """Oscillatory modes of x over [t0, t1] by the matrix pencil, after resampling to dt_fit
+    (block mean, which also low-passes the wave components above the fit's Nyquist rate).
+    Returns the oscillatory pairs (Im s > 0, below f_max rad/s if given), most energetic
+    first. The constant (final value) and real poles are fitted but not returned."""
+    sel = (t >= t0) & (t <= t1)
+    tt, xx = t[sel], x[sel]
+    dt = float(np.median(np.diff(tt)))
+    k = max(1, int(round(dt_fit / dt)))
+    m = len(xx) // k
+    y = xx[: m * k].reshape(m, k).mean(axis=1)
+    s, R = matrix_pencil(y, k * dt, order)
+    T_win = m * k * dt
+    modes = []
+    for si, ri in zip(s, R):
+        if si.imag <= 1e-9:
+            continue
+        if f_max is not None and si.imag > f_max:
+            continue
+        a = 2.0 * abs(ri)  # the pair contributes 2 |R| e^{sigma t} cos(...)
+        sig = si.real
+        if abs(sig) < 1e-12:
+            e = 0.5 * a**2 * T_win
+        else:
+            e = 0.5 * a**2 * (np.exp(2 * sig * T_win) - 1.0) / (2 * sig)
+        modes.append(Mode(complex(si), float(a), float(e)))
+    modes.sort(key=lambda md: -md.energy)
+    return modes
+
+
+def modal_damping(t: np.ndarray, x: np.ndarray, t0: float, t1: float, **kw) -> Mode:
+    """The dominant oscillatory pair of x over [t0, t1] (see `modal_fit`); a Mode with
+    zeta 1 and s = -1 when the response has no oscillatory component."""
+    modes = modal_fit(t, x, t0, t1, **kw)
+    return modes[0] if modes else Mode(complex(-1.0, 0.0), 0.0, 0.0)
+
+
+# --- stick-slip, torque, back-spin, estimator ------------------------------------------
+
+
+def suppression_time(t: np.ndarray, omega_2: np.ndarray, t0: float, band: float = 0.1,
+                     t_ref: Optional[float] = None) -> float:
+    """Time after t0 to suppress stick-slip: from t0 to the last instant at which omega_2
+    leaves the band +-band*mean about its mean over the final quarter (the settled speed),
+    or at which the bit is stuck. 0 when it never leaves it after t0; inf when it is still
+    outside the band in the final 10 % of the record (not suppressed)."""
+    sel = t >= t0
+    tt, w = t[sel], omega_2[sel]
+    ref = float(np.mean(w[int(0.75 * len(w)):])) if t_ref is None else t_ref
+    out = np.abs(w - ref) > band * abs(ref)
+    if not out.any():
+        return 0.0
+    t_last = float(tt[np.nonzero(out)[0][-1]])
+    if t_last >= tt[0] + 0.9 * (tt[-1] - tt[0]):
+        return float("inf")
+    return t_last - t0
+
+
+def torque_peak(m: np.ndarray) -> float:
+    """Peak string torque max |m| (N.m)."""
+    return float(np.max(np.abs(m)))
+
+
+def torque_peak_to_peak(m: np.ndarray) -> float:
+    """Peak-to-peak string torque max m - min m (N.m)."""
+    return float(np.max(m) - np.min(m))
+
+
+def backspin_peak_speed(omega_1: np.ndarray) -> float:
+    """Peak reverse motor speed max(0, -min omega_1) (rad/s, >= 0)."""
+    return float(max(0.0, -np.min(omega_1)))
+
+
+def backspin_angle(t: np.ndarray, omega_1: np.ndarray) -> float:
+    """Back-spin angle int min(omega_1, 0) dt (rad, <= 0), trapezoidal (SPEC 9)."""
+    r = np.minimum(omega_1, 0.0)
+    return float(np.sum(0.5 * (r[1:] + r[:-1]) * np.diff(t)))
+
+
+def estimator_rms_error(m_hat: np.ndarray, m: np.ndarray) -> float:
+    """RMS of m_hat - m (N.m)."""
+    return rms(np.asarray(m_hat) - np.asarray(m))
