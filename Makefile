@@ -19,13 +19,21 @@ deps:
 	  echo "installing libclang-dev (bindgen)"; \
 	  apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q libclang-dev; \
 	fi
+	@# libtbb.so.12: needed by ecospy's libecosc.so (importer tests, issue 7)
+	@if ! dpkg -s libtbb12 >/dev/null 2>&1; then \
+	  echo "installing libtbb12 (Ecos)"; \
+	  apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q libtbb12; \
+	fi
 
 $(VENV)/.stamp: requirements.txt
 	python3 -m venv $(VENV)
 	$(VENV)/bin/pip install -q -r requirements.txt
+	@# the ecospy wheel ships its ecos/proxyfmu executables without the exec bit
+	chmod +x $(VENV)/lib/python3*/site-packages/ecospy/binaries/ecos \
+	  $(VENV)/lib/python3*/site-packages/ecospy/binaries/proxyfmu
 	touch $@
 
-venv: $(VENV)/.stamp
+venv: deps $(VENV)/.stamp
 
 fmus: deps
 	$(CARGO) run --release --locked -p fmu_build

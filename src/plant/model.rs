@@ -153,7 +153,10 @@ impl Plant {
         if !(h > 0.0 && h.is_finite()) {
             return;
         }
-        let n = (h / self.h_int).ceil().max(1.0);
+        // a communication step that exceeds a multiple of h_int only by rounding (an importer
+        // computing h = t_(k+1) - t_k, e.g. libcosim's integer-ns clock) must not get one more
+        // sub-step: the result would jump by ~1e-4 for a change of h by one ulp
+        let n = (h / self.h_int * (1.0 - 1e-12)).ceil().max(1.0);
         let dt = h / n;
         let e_half = lag_factor(0.5 * dt, self.p.T_sigma);
         let e_full = lag_factor(dt, self.p.T_sigma);
