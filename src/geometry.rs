@@ -184,7 +184,10 @@ mod tests {
         let mut g = Geometry::default();
         g.drill_pipe.d_i = 0.2;
         assert!(g.validate().unwrap_err().contains("drill pipe"));
-        let g = Geometry { J_tool: f64::NAN, ..Geometry::default() };
+        let g = Geometry {
+            J_tool: f64::NAN,
+            ..Geometry::default()
+        };
         assert!(g.validate().is_err());
     }
 }

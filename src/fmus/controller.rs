@@ -139,17 +139,32 @@ static VARIABLES: &[V<ControllerFmu>] = &[
         J_2_hat,
         ("kg.m2", NO_DISPLAY)
     ),
-    output!("c_hat", "String stiffness in use", c_hat, ("N.m/rad", NO_DISPLAY)),
+    output!(
+        "c_hat",
+        "String stiffness in use",
+        c_hat,
+        ("N.m/rad", NO_DISPLAY)
+    ),
     output!(
         "K_R",
         "Speed-controller proportional gain",
         K_R,
         ("N.m.s/rad", NO_DISPLAY)
     ),
-    output!("T_I", "Speed-controller integral time", T_I, ("s", NO_DISPLAY)),
+    output!(
+        "T_I",
+        "Speed-controller integral time",
+        T_I,
+        ("s", NO_DISPLAY)
+    ),
     output!("K_m", "Torque-feedback gain", K_m, ("1", NO_DISPLAY)),
     output!("K_1e", "Estimator speed gain", K_1e, ("1/s", NO_DISPLAY)),
-    output!("K_2e", "Estimator torque gain", K_2e, ("N.m/rad", NO_DISPLAY)),
+    output!(
+        "K_2e",
+        "Estimator torque gain",
+        K_2e,
+        ("N.m/rad", NO_DISPLAY)
+    ),
     output!(
         "K_3e",
         "Estimator torque-derivative gain",
