@@ -119,3 +119,93 @@ fn stiff_pi_stick_slips_and_the_torque_feedback_controller_does_not() {
     // drilling torque at 15 t: M_C = 0.5 * 15e3 * 9.81 * 0.108 = 7946 N.m
     assert!(rms1 < 0.02 * 7946.0, "estimator RMS error {rms1}");
 }
+
+/// Modes of a free response by the matrix-pencil method: (frequency rad/s, damping ratio,
+/// amplitude), strongest first. `y` sampled at `dt`, `order` = number of exponentials.
+fn matrix_pencil(y: &[f64], dt: f64, order: usize) -> Vec<(f64, f64, f64)> {
+    use nalgebra::{DMatrix, DVector};
+    let n = y.len();
+    let l = n / 2;
+    let hankel = DMatrix::from_fn(n - l, l + 1, |i, j| y[i + j]);
+    let svd = hankel.svd(false, true);
+    let v_t = svd.v_t.expect("right singular vectors");
+    let v = v_t.rows(0, order).transpose(); // (l+1) x order
+    let v1 = v.rows(0, l).into_owned();
+    let v2 = v.rows(1, l).into_owned();
+    let a = v1.pseudo_inverse(1e-12).expect("pseudo-inverse") * v2;
+    let z = a.complex_eigenvalues();
+    // amplitudes by least squares on the Vandermonde system (real and imaginary parts)
+    let mut out = Vec::new();
+    for zi in z.iter() {
+        let s = zi.ln() / dt;
+        if s.im > 0.05 {
+            // project y on the damped cosine/sine pair of this pole
+            let basis = DMatrix::from_fn(n, 2, |k, c| {
+                let e = (s.re * k as f64 * dt).exp();
+                if c == 0 {
+                    e * (s.im * k as f64 * dt).cos()
+                } else {
+                    e * (s.im * k as f64 * dt).sin()
+                }
+            });
+            let coef = basis
+                .clone()
+                .svd(true, true)
+                .solve(&DVector::from_column_slice(y), 1e-12);
+            let amp = coef.map(|c| c.norm()).unwrap_or(0.0);
+            out.push((s.norm(), -s.re / s.norm(), amp));
+        }
+    }
+    out.sort_by(|a, b| b.2.partial_cmp(&a.2).unwrap());
+    out
+}
+
+/// Off-bottom speed-reference step (SPEC 9, S1) through the importer: the dominant
+/// torsional mode of the closed loop, identified from the bit-speed ring-down.
+fn off_bottom_step(mode: i32) -> Vec<(f64, f64, f64)> {
+    let plant_imp = import("DrillStringPlant");
+    let ctrl_imp = import("DrillStringController");
+    let mut plant = Slave::new(&plant_imp, "plant");
+    let mut ctrl = Slave::new(&ctrl_imp, "controller");
+    let w = 2.0 * PI;
+    let (h, t_end) = (0.005, 60.0);
+    plant.start(t_end, &[("omega_init", 0.8 * w)], &[]);
+    ctrl.start(t_end, &[], &[("mode", mode)]);
+    let mut y = Vec::new();
+    for k in 0..(t_end / h).round() as usize {
+        let t = k as f64 * h;
+        ctrl.set("omega_R_op", if t >= 1.0 { w } else { 0.8 * w });
+        ctrl.set("omega_1", plant.get("omega_1"));
+        ctrl.set("m_1", plant.get("m_1"));
+        plant.set("WoB", 0.0);
+        plant.set("m_1R", ctrl.get("m_1R"));
+        if t >= 2.0 && k % 20 == 0 {
+            y.push(plant.get("omega_2") - w);
+        }
+        plant.step(t, h);
+        ctrl.step(t, h);
+    }
+    matrix_pencil(&y, 20.0 * h, 12)
+}
+
+#[test]
+fn first_mode_damping_of_an_off_bottom_speed_step() {
+    let m0 = off_bottom_step(0);
+    let m1 = off_bottom_step(1);
+    let m2 = off_bottom_step(2);
+    eprintln!(
+        "modes (rad/s, zeta, amplitude): mode 0 {:?}\nmode 1 {:?}\nmode 2 {:?}",
+        &m0[..2],
+        &m1[..2],
+        &m2[..2]
+    );
+    // the dominant (largest-amplitude) torsional mode of each loop
+    assert!(m1[0].1 >= 0.5, "mode 1 first-mode damping {:?}", m1[0]);
+    assert!(
+        m0[0].1 < 0.1,
+        "mode 0 rings at the fixed-top mode: {:?}",
+        m0[0]
+    );
+    // mode 0's ringing mode is the string's fixed-top mode (Omega_02 = 0.917 rad/s)
+    assert!((m0[0].0 / 0.9169 - 1.0).abs() < 0.02, "{:?}", m0[0]);
+}
