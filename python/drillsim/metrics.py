@@ -39,17 +39,20 @@ def iae(t: np.ndarray, err: np.ndarray) -> float:
 
 
 def log_decrement_damping(t: np.ndarray, x: np.ndarray, n_peaks: int = 4) -> float:
-    """Damping ratio of the dominant oscillation of x from the logarithmic decrement of its
-    successive positive peaks (about its final value); 1.0 when there is no oscillation."""
-    y = x - x[-1]
-    idx = [i for i in range(1, len(y) - 1) if y[i] > y[i - 1] and y[i] >= y[i + 1] and y[i] > 0]
-    if len(idx) < 2:
+    """Damping ratio of the dominant oscillation of x from the logarithmic decrement over
+    n_peaks periods (SPEC 9). Amplitudes are taken peak to next trough, so the result does
+    not depend on the (possibly not yet reached) final value; 1.0 when x does not
+    oscillate. Every local extremum counts, which is why wiggles of higher modes fool it."""
+    x = np.asarray(x, dtype=float)
+    d = np.diff(x)
+    ext = [i for i in range(1, len(x) - 1) if d[i - 1] * d[i] < 0 or (d[i - 1] != 0 and d[i] == 0)]
+    if len(ext) < 3:
         return 1.0  # no oscillation: aperiodic
-    peaks = y[idx][: n_peaks + 1]
-    peaks = peaks[peaks > 1e-12 * np.max(np.abs(y))]
-    if len(peaks) < 2:
+    amp = np.abs(np.diff(x[ext]))  # half-cycle swings
+    n = min(2 * n_peaks, len(amp) - 1)
+    if n < 2 or amp[n] <= 0 or amp[0] <= 0:
         return 1.0
-    delta = np.log(peaks[0] / peaks[-1]) / (len(peaks) - 1)
+    delta = 2.0 * np.log(amp[0] / amp[n]) / n  # per period (two half-cycles)
     return float(delta / np.sqrt(4 * np.pi**2 + delta**2))
 
 

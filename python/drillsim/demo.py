@@ -1,0 +1,407 @@
+"""`make demo`: run every scenario of scenarios/*.json through the two FMUs, compute the
+SPEC 9 metrics, find the S2 stick-slip-free envelope by bisection, check the communication-
+step invariance, and write out/report.md with tables and PNG plots. Every number in the
+report is computed from the simulations this run made."""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Dict, List, Optional
+
+import numpy as np
+
+from . import scenarios as S
+from .master import CONTROLLER_FMU, PLANT_FMU
+
+RPM = S.RPM
+
+# metric key -> (column title, scale, format)
+COLUMNS = {
+    "zeta_modal": ("zeta mode 1 (modal fit)", 1.0, "{:.3f}"),
+    "Omega_modal": ("its Omega_n (rad/s)", 1.0, "{:.3f}"),
+    "zeta_logdec_m_hat": ("zeta log-decrement m_hat", 1.0, "{:.3f}"),
+    "SSS": ("SSS (settled)", 1.0, "{:.3f}"),
+    "t_suppress": ("t suppress (s)", 1.0, "{:.1f}"),
+    "IAE_omega_1": ("IAE omega_1 (rad)", 1.0, "{:.2f}"),
+    "m_peak": ("peak m (kN.m)", 1e-3, "{:.2f}"),
+    "m_p2p": ("p-p m settled (kN.m)", 1e-3, "{:.3f}"),
+    "estimator_rms": ("RMS m_hat-m (kN.m)", 1e-3, "{:.3f}"),
+    "backspin_speed": ("peak reverse speed (rpm)", 1 / RPM, "{:.1f}"),
+    "backspin_angle": ("reverse angle (turns)", 1 / (2 * math.pi), "{:.2f}"),
+    "P_1_min": ("min P_1 (kW)", 1e-3, "{:.1f}"),
+    "t_release_5pct": ("t to m < 5 % peak (s)", 1.0, "{:.1f}"),
+    "autotune_state_final": ("autotune_state end", 1.0, "{:.0f}"),
+    "Omega_01_hat": ("Omega_01_hat (rad/s)", 1.0, "{:.4f}"),
+    "Omega_02_hat": ("Omega_02_hat (rad/s)", 1.0, "{:.4f}"),
+    "backspin_state_max": ("max backspin_state", 1.0, "{:.0f}"),
+}
+SCENARIO_COLUMNS = {
+    "S1": ["zeta_modal", "Omega_modal", "zeta_logdec_m_hat", "IAE_omega_1", "m_peak",
+           "estimator_rms"],
+    "S2": ["SSS", "t_suppress", "IAE_omega_1", "m_peak", "m_p2p", "estimator_rms"],
+    "S3": ["zeta_modal", "Omega_modal", "SSS", "t_suppress", "autotune_state_final",
+           "Omega_01_hat", "Omega_02_hat", "estimator_rms"],
+    "S4": ["backspin_speed", "backspin_angle", "P_1_min", "m_peak", "t_release_5pct",
+           "backspin_state_max"],
+    "S5": ["zeta_modal", "SSS", "t_suppress", "IAE_omega_1", "m_peak", "estimator_rms"],
+}
+SIGNAL_UNITS = {"omega": ("rpm", 1 / RPM), "Omega": ("rad/s", 1.0), "m": ("kN.m", 1e-3),
+                "M": ("kN.m", 1e-3), "P": ("kW", 1e-3)}
+
+
+def fmt(key: str, v: Optional[float]) -> str:
+    if v is None:
+        return "-"
+    _, scale, f = COLUMNS[key]
+    if isinstance(v, float) and math.isinf(v):
+        return "not reached"
+    return f.format(v * scale)
+
+
+def _run(args):
+    path, idx, kw = args
+    sc = S.load(path)
+    run = S.run_case(sc, S.cases(sc)[idx], **kw)
+    return run
+
+
+def run_all(sc: dict, pool) -> List[S.CaseRun]:
+    jobs = [(sc["_path"], i, {}) for i in range(len(S.cases(sc)))]
+    return list(pool.map(_run, jobs))
+
+
+# --- S2 envelope ------------------------------------------------------------------------
+
+
+def envelope_case(sc: dict, mode: int, rpm: float, wob: float) -> dict:
+    t0, t1 = sc["envelope"]["ramp"]
+    return {"label": f"mode {mode}, {rpm:g} rpm, {wob:.2f} t",
+            "controller": {"mode": mode}, "plant": {"omega_init_rpm": rpm},
+            "operator": {"drill": {
+                "omega_R_op": {"unit": "rpm", "points": [[0, rpm]]},
+                "WoB": [[0, 0.0], [t0, 0.0], [t1, wob]]}}}
+
+
+def slow_ramp_point(args) -> Dict[str, float]:
+    """S2 with a slower WoB ramp (the `slow_ramp` block of the scenario)."""
+    path, mode, wob = args
+    sc = S.load(path)
+    sr = sc["slow_ramp"]
+    sc2 = {**sc, "duration": sr["duration"],
+           "windows": {"settled": {"phase": "drill", "from": sr["settled"][0],
+                                   "to": sr["settled"][1]}}}
+    c = envelope_case(sc, mode, sr["rpm"], wob)
+    c["operator"]["drill"]["WoB"] = [[0, 0.0], [sr["ramp"][0], 0.0], [sr["ramp"][1], wob]]
+    return {"mode": mode, "WoB": wob, "SSS": S.run_case(sc2, c).metrics["SSS"]}
+
+
+def envelope_point(args) -> Dict[str, float]:
+    """Largest final WoB with settled SSS < threshold, by bisection on [0, WoB_max]
+    (assumes one crossing; every probe is reported)."""
+    path, mode, rpm = args
+    sc = S.load(path)
+    env = sc["envelope"]
+    thr, tol, hi = env["SSS_threshold"], env["tol"], env["WoB_max"]
+    probes = []
+
+    def sss(w):
+        m = S.run_case(sc, envelope_case(sc, mode, rpm, w)).metrics["SSS"]
+        probes.append((w, m))
+        return m
+
+    lo = 0.0
+    if sss(hi) < thr:
+        return {"mode": mode, "rpm": rpm, "WoB": hi, "bounded": False, "probes": probes}
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        if sss(mid) < thr:
+            lo = mid
+        else:
+            hi = mid
+    return {"mode": mode, "rpm": rpm, "WoB": lo, "WoB_hi": hi, "bounded": True,
+            "probes": probes}
+
+
+# --- communication-step check -------------------------------------------------------------
+
+
+def comm_step_check(pool) -> List[dict]:
+    """S2, mode 1 and mode 0 at 60 rpm, for several communication steps and schemes."""
+    sc = S.load("S2")
+    base = [c for c in S.cases(sc) if c["label"] in ("mode 1, 60 rpm", "mode 0, 60 rpm")]
+    base.sort(key=lambda c: not c["label"].startswith("mode 1"))
+    variants = []
+    for c in base:
+        if c["label"].startswith("mode 1"):
+            for h in (0.005, 0.0025, 0.00125):
+                variants.append((c, h, "gauss-seidel", 0.000625))
+            for h in (0.005, 0.0025):
+                variants.append((c, h, "gauss-seidel", None))
+                variants.append((c, h, "jacobi", None))
+        for h in (0.01, 0.02):
+            variants.append((c, h, "gauss-seidel", 0.000625))
+    jobs = []
+    for c, h, scheme, hmax in variants:
+        cc = dict(c)
+        if hmax is not None:
+            cc["plant"] = {**c.get("plant", {}), "h_max": hmax}
+        jobs.append((c, h, scheme, hmax, cc))
+    runs = list(pool.map(_run_comm, [(sc["_path"], cc, h, scheme) for _, h, scheme, _, cc in jobs]))
+    return [{"label": c["label"], "h": h, "scheme": scheme, "h_max": hmax or 1e-3, **m}
+            for (c, h, scheme, hmax, _), m in zip(jobs, runs)]
+
+
+def _run_comm(args):
+    path, case, h, scheme = args
+    sc = S.load(path)
+    # T stays 5 ms; h > T is allowed here on purpose (the 2x and 4x rows)
+    run = S.run_case({**sc, "comm_step": h}, {**case, "comm_step": h}, h=h, scheme=scheme,
+                     record_step=0.005 if h <= 0.005 else h)
+    return {k: run.metrics[k] for k in ("SSS", "IAE_omega_1", "m_peak", "estimator_rms")}
+
+
+# --- plots -------------------------------------------------------------------------------
+
+
+def plot_scenario(sc: dict, runs: List[S.CaseRun], out: Path) -> List[str]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    files = []
+    groups = sc.get("plots", [["plant.omega_1", "plant.omega_2"]])
+    # S5 has many cases: plot one panel per variant instead
+    if "variants" in sc:
+        variants = [v["label"] for v in sc["variants"]]
+        ncol = 3
+        nrow = math.ceil(len(variants) / ncol)
+        fig, axes = plt.subplots(nrow, ncol, figsize=(14, 2.6 * nrow), sharex=True)
+        for ax, v in zip(axes.flat, variants):
+            for r in runs:
+                if r.label.startswith(v + ","):
+                    ax.plot(r.result.t, r.result["plant.omega_2"] / RPM, lw=0.8,
+                            label=r.label.split(", ")[-1])
+            ax.set_title(v, fontsize=9)
+            ax.set_ylabel("omega_2 (rpm)", fontsize=8)
+            ax.grid(alpha=0.3)
+        for ax in list(axes.flat)[len(variants):]:
+            ax.axis("off")
+        axes.flat[0].legend(fontsize=7)
+        fig.tight_layout()
+        f = out / f"{sc['id']}_omega_2.png"
+        fig.savefig(f, dpi=90)
+        plt.close(fig)
+        return [f.name]
+    n = len(runs)
+    fig, axes = plt.subplots(len(groups), n, figsize=(4.8 * n, 2.6 * len(groups)),
+                             sharex="col", squeeze=False)
+    for j, r in enumerate(runs):
+        for i, g in enumerate(groups):
+            ax = axes[i][j]
+            for sig in g:
+                short = sig.split(".", 1)[1]
+                unit, scale = SIGNAL_UNITS.get(short.split("_")[0], ("", 1.0))
+                if short.endswith("_state") or short == "bit_stuck":
+                    unit, scale = "", 1.0
+                ax.plot(r.result.t, r.result[sig] * scale, lw=0.8, label=f"{short} {unit}")
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=7, loc="best")
+            if i == 0:
+                ax.set_title(r.label, fontsize=9)
+        axes[-1][j].set_xlabel("t (s)")
+    fig.tight_layout()
+    f = out / f"{sc['id']}.png"
+    fig.savefig(f, dpi=90)
+    plt.close(fig)
+    return [f.name]
+
+
+def plot_envelope(env: List[dict], out: Path) -> str:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    modes = sorted({e["mode"] for e in env})
+    rpms = sorted({e["rpm"] for e in env})
+    w = 0.8 / len(modes)
+    for k, m in enumerate(modes):
+        vals = [next(e["WoB"] for e in env if e["mode"] == m and e["rpm"] == r) for r in rpms]
+        ax.bar(np.arange(len(rpms)) + (k - (len(modes) - 1) / 2) * w, vals, w,
+               label=f"mode {m}")
+    ax.set_xticks(np.arange(len(rpms)), [f"{r:g} rpm" for r in rpms])
+    ax.set_ylabel("largest WoB with SSS < 0.1 (t)")
+    ax.legend()
+    ax.grid(alpha=0.3, axis="y")
+    fig.tight_layout()
+    f = out / "S2_envelope.png"
+    fig.savefig(f, dpi=90)
+    plt.close(fig)
+    return f.name
+
+
+# --- report ------------------------------------------------------------------------------
+
+
+def table(sc: dict, runs: List[S.CaseRun]) -> str:
+    cols = SCENARIO_COLUMNS.get(sc["id"], ["SSS", "IAE_omega_1", "m_peak"])
+    lines = ["| case | " + " | ".join(COLUMNS[c][0] for c in cols) + " |",
+             "|---" * (len(cols) + 1) + "|"]
+    for r in runs:
+        lines.append(f"| {r.label} | " + " | ".join(fmt(c, r.metrics.get(c)) for c in cols)
+                     + " |")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--out", default="out")
+    ap.add_argument("--jobs", type=int, default=max(1, min(2, os.cpu_count() or 1)))
+    ap.add_argument("--only", nargs="*", help="scenario ids to run (default: all)")
+    ap.add_argument("--no-envelope", action="store_true")
+    a = ap.parse_args(argv)
+    for f in (PLANT_FMU, CONTROLLER_FMU):
+        if not Path(f).exists():
+            print(f"{f} missing: run `make fmus`", file=sys.stderr)
+            return 2
+    out = Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    t_all = time.time()
+    md = ["# Validation report (generated by `make demo`)", "",
+          "Every number below was computed from the simulations of this run "
+          "(scenarios/*.json, python/drillsim/demo.py). Closed loop: fmpy FMU2Slave, "
+          "controller first then plant (Gauss-Seidel), communication step 5 ms "
+          "(never above the controller's T). First-mode damping is the dominant pair of a "
+          "matrix-pencil modal fit of omega_2 (docs/validation.md explains why); the SPEC 9 "
+          "log decrement of m_hat is shown beside it.", ""]
+    summary = []
+    with ProcessPoolExecutor(a.jobs) as pool:
+        for sc in S.all_scenarios():
+            if a.only and sc["id"] not in a.only:
+                continue
+            t0 = time.time()
+            n = len(S.cases(sc))
+            print(f"[{sc['id']}] {sc['title']}: {n} cases ...", end="", flush=True)
+            runs = run_all(sc, pool)
+            if n <= 4:  # recordings of the small scenarios
+                for r in runs:
+                    r.result.to_csv(out / f"{sc['id']}_{slug(r.label)}.csv")
+            figs = plot_scenario(sc, runs, out)
+            md += [f"## {sc['id']}: {sc['title']}", "", sc["description"], "",
+                   table(sc, runs), ""] + [f"![{f}]({f})" for f in figs] + [""]
+            print(f" done in {time.time() - t0:.0f} s")
+            summary.append((sc, runs))
+            if sc["id"] == "S2" and not a.no_envelope:
+                t0 = time.time()
+                env_spec = sc["envelope"]
+                pts = [(sc["_path"], m, r) for m in env_spec["modes"] for r in env_spec["rpm"]]
+                print(f"[S2] envelope: bisection for {len(pts)} (mode, rpm) pairs ...",
+                      end="", flush=True)
+                env = list(pool.map(envelope_point, pts))
+                f = plot_envelope(env, out)
+                md += envelope_md(env, env_spec) + [f"![{f}]({f})", ""]
+                sr = sc["slow_ramp"]
+                slow = list(pool.map(slow_ramp_point, [(sc["_path"], m, w) for m in sr["modes"]
+                                                       for w in sr["WoB"]]))
+                md += ["### S2 with a slow WoB ramp", "", sr["description"], "",
+                       "| mode | " + " | ".join(f"SSS at {w:g} t" for w in sr["WoB"]) + " |",
+                       "|---" * (len(sr["WoB"]) + 1) + "|"]
+                md += [f"| {m} | " + " | ".join(f"{p['SSS']:.3f}" for p in slow
+                                                if p["mode"] == m) + " |" for m in sr["modes"]]
+                md += [""]
+                print(f" done in {time.time() - t0:.0f} s")
+                summary.append(("envelope", env))
+        t0 = time.time()
+        print("[h] communication-step check ...", end="", flush=True)
+        cs = comm_step_check(pool)
+        md += comm_md(cs)
+        print(f" done in {time.time() - t0:.0f} s")
+    (out / "report.md").write_text("\n".join(md) + "\n")
+    print()
+    print_summary(summary, cs)
+    print(f"\nreport: {out / 'report.md'}  ({time.time() - t_all:.0f} s)")
+    return 0
+
+
+def slug(s: str) -> str:
+    return "".join(ch if ch.isalnum() else "_" for ch in s).strip("_")
+
+
+def envelope_md(env: List[dict], spec: dict) -> List[str]:
+    modes = sorted({e["mode"] for e in env})
+    rpms = sorted({e["rpm"] for e in env})
+    lines = ["### S2 stick-slip-free envelope", "",
+             f"Largest final WoB (t) with settled SSS < {spec['SSS_threshold']} (window "
+             f"50-70 s, WoB ramp over {spec['ramp'][0]:g}-{spec['ramp'][1]:g} s), bisection on "
+             f"[0, {spec['WoB_max']:g}] t to {spec['tol']:g} t; '>=' means no stick-slip even "
+             "at the upper end of the search.", "",
+             "| mode | " + " | ".join(f"{r:g} rpm" for r in rpms) + " |",
+             "|---" * (len(rpms) + 1) + "|"]
+    for m in modes:
+        cells = []
+        for r in rpms:
+            e = next(e for e in env if e["mode"] == m and e["rpm"] == r)
+            cells.append((">= " if not e["bounded"] else "") + f"{e['WoB']:.2f}")
+        lines.append(f"| {m} | " + " | ".join(cells) + " |")
+    lines += ["", "Probes (WoB t: SSS), in bisection order:", ""]
+    for e in env:
+        lines.append(f"- mode {e['mode']}, {e['rpm']:g} rpm: " +
+                     ", ".join(f"{w:.2f}: {s:.3f}" for w, s in e["probes"]))
+    e60 = {e["mode"]: e["WoB"] for e in env if e["rpm"] == 60}
+    if 1 in e60:
+        ratios = ", ".join(f"mode 1 / mode {m} = {e60[1] / e60[m]:.2f}" if e60[m] > 0
+                           else f"mode {m} envelope 0" for m in sorted(e60) if m != 1)
+        lines += ["", f"At 60 rpm: {ratios}."]
+    return lines + [""]
+
+
+def comm_md(cs: List[dict]) -> List[str]:
+    lines = ["## Communication-step check (S2, 60 rpm)", "",
+             "Controller T = 5 ms in every row. `h_max` is the plant's internal-step bound "
+             "(the plant splits each communication step into ceil(h/h_max) equal steps).", "",
+             "| case | scheme | h (ms) | plant h_max (ms) | SSS | IAE omega_1 | peak m (N.m) "
+             "| rel. diff. vs first row |", "|---|---|---|---|---|---|---|---|"]
+    ref = {}
+    for c in cs:
+        key = c["label"]
+        if key not in ref:
+            ref[key] = c
+        r = ref[key]
+        d = max(abs(c[k] - r[k]) / max(abs(r[k]), 1e-300) for k in ("SSS", "IAE_omega_1",
+                                                                    "m_peak"))
+        lines.append(f"| {c['label']} | {c['scheme']} | {c['h'] * 1e3:g} | "
+                     f"{c['h_max'] * 1e3:g} | {c['SSS']:.10g} | {c['IAE_omega_1']:.10g} | "
+                     f"{c['m_peak']:.10g} | {d:.2e} |")
+    return lines + [""]
+
+
+def print_summary(summary, cs) -> None:
+    print("summary")
+    for sc, runs in summary:
+        if sc == "envelope":
+            e60 = {e["mode"]: e["WoB"] for e in runs if e["rpm"] == 60}
+            print("  S2 envelope @60 rpm (t): " +
+                  ", ".join(f"mode {m} {w:.2f}" for m, w in sorted(e60.items())))
+            continue
+        keys = SCENARIO_COLUMNS[sc["id"]][:3]
+        for r in runs if len(runs) <= 9 else [r for r in runs if r.label.startswith("nominal")]:
+            print(f"  {sc['id']} {r.label:38s} " +
+                  "  ".join(f"{COLUMNS[k][0].split(' (')[0]}={fmt(k, r.metrics.get(k))}"
+                            for k in keys))
+    gs = [c for c in cs if c["label"].startswith("mode 1") and c["scheme"] == "gauss-seidel"
+          and c["h_max"] == 0.000625 and c["h"] <= 0.005]
+    if gs:
+        d = max(abs(c["SSS"] - gs[0]["SSS"]) / gs[0]["SSS"] for c in gs)
+        print(f"  h = 5/2.5/1.25 ms (Gauss-Seidel, plant h_max 0.625 ms): max rel. diff. "
+              f"of SSS {d:.1e}")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
