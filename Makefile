@@ -9,7 +9,7 @@ FMU_DIR := target/fmu
 FMUS := $(FMU_DIR)/DrillStringPlant.fmu $(FMU_DIR)/DrillStringController.fmu
 export PYTHONPATH := $(CURDIR)/python
 
-.PHONY: all deps venv fmus xml readme test test-rust test-python lint demo bench clean
+.PHONY: all deps venv fmus xml readme test test-rust test-python lint demo bench sweep clean
 
 all: fmus
 
@@ -63,6 +63,14 @@ demo: fmus venv
 bench: fmus venv
 	$(CARGO) bench --locked -p drillstring
 	$(PY) -m drillsim.bench --out out
+
+# robustness study on Dask (issue 9): sweeps/default.json, 2000 cases, resumable; e.g.
+# SWEEP_ARGS="--scheduler tcp://host:8786" or SWEEP_ARGS="--sample 400"
+SWEEP ?= sweeps/default.json
+SWEEP_OUT ?= out/sweep
+sweep: fmus venv
+	$(PY) -m drillsim.sweep $(SWEEP) --out $(SWEEP_OUT)/$(basename $(notdir $(SWEEP))).parquet $(SWEEP_ARGS)
+	$(PY) -m drillsim.sweep_report $(SWEEP_OUT)/$(basename $(notdir $(SWEEP))).parquet --out $(SWEEP_OUT)
 
 clean:
 	rm -rf target out $(VENV)

@@ -1,0 +1,640 @@
+"""Robustness studies at scale: parameter sweeps of the closed loop on Dask (issue 9).
+
+    python -m drillsim.sweep sweeps/default.json --out out/sweep/default.parquet \
+        [--scheduler tcp://host:port] [--workers N] [--sample N] [--no-progress]
+
+A sweep file (JSON) holds
+- `base`: the parameters of every case (the case keys below) and the simulation settings;
+- `groups`: named parameter groups, each a `grid` (`{"key": [values...]}`, the cartesian
+  product in the file's key order) or a `random` block (`{"n": N, "seed": S, "params":
+  {"key": {"uniform": [a, b]} | {"loguniform": [a, b]} | {"choice": [...]}}}`), with
+  optional `base` overrides for the group (e.g. a longer run for auto-tuning).
+
+Case keys (SI, names as in the FMUs where they exist):
+  l_dp (m, the real string, plant), l_dp_ctrl (m, the length the controller assumes; null =
+  l_dp), WoB (t, final weight on bit), rpm (drilling speed), mu_s, friction_ratio
+  (mu_c / mu_s, plant), J_1 (plant, kg.m2), J_1_error (relative error of the controller's
+  J_1: J_1_ctrl = J_1 (1 + J_1_error)), T_sigma (plant torque lag, s), T_sigma_ctrl (the
+  controller's model of it; null = T_sigma), T (controller sample time, s), mode (0/1/2),
+  autotune (bool), plant / controller (dicts of further FMU parameters, e.g. n_dp, h_max).
+Settings: duration (s of drilling), comm_step (s; the communication step used is
+  min(comm_step, T)), scheme, wob_ramp ([t0, t1] s after the drilling start: WoB from 0
+  to its final value), settled ([t0, t1] s after the drilling start: the SPEC 9 settled
+  window), record_step (s), autotune_budget (s allowed for the auto-tuning procedure).
+
+Each case is one closed-loop co-simulation of the two FMUs (`drillsim.master.simulate`);
+both FMUs get the case's geometry (plant l_dp = the case's l_dp, controller l_dp = l_dp_ctrl).
+The operator drills at `rpm` with the bit on bottom from t = 0 (plant initial speed = rpm)
+and ramps the WoB. With `autotune`, he first follows the auto-tuning procedure of SPEC 7.2
+(as scenario S3: 60 rpm off bottom, autotune pressed at 2 s, rotation stopped and bit put on
+bottom with 5 t on autotune_state 2, bit lifted on 5) and starts drilling when the tuning
+has ended (4 done, -1 failed; or 0: it never started). The case records the outcome in
+`autotune_result`; a case whose tuning did not complete is marked, never counted as tuned.
+
+Metrics (SPEC 9, `drillsim.metrics`) per case, over the drilling phase: SSS of omega_2 over
+the settled window, IAE of omega_R_op - omega_1 over the drilling phase, peak string torque
+max |m| over the drilling phase and peak-to-peak over the settled window, estimator RMS error
+m_hat - m over the settled window, stuck fraction (share of settled-window samples with
+bit_stuck), mean bit speed, back-spin peak reverse speed.
+
+Results: one row per case in a Parquet file, rewritten atomically (temporary file +
+os.replace) after every batch of completed cases, so that a crash or an interruption loses
+at most the cases in flight. Cases are identified by `case_id`, a stable hash of the case's
+resolved parameters (its group included); rerunning the same command skips the cases already
+in the file. The FMUs' SHA-256 are stored per row; resuming with different FMUs is refused.
+
+Execution: an embedded dask.distributed LocalCluster (one single-threaded worker process per
+core, or --workers N), or an existing cluster (--scheduler). The FMUs travel to the workers
+as bytes in a worker plugin that writes them to a worker-local temporary directory (no
+shared file system), and is re-run by every worker that joins later (e.g. one restarted
+after a crash); with --scheduler the drillsim package itself is uploaded as a zip. A lost
+worker's cases are recomputed by the scheduler; a case that kills its worker repeatedly is
+recorded with status `killed_worker`. `--workers 0` runs serially in this process.
+"""
+from __future__ import annotations
+
+import argparse
+import hashlib
+import io
+import itertools
+import json
+import math
+import os
+import sys
+import tempfile
+import time
+import zipfile
+from pathlib import Path
+from typing import Any, Callable, Dict, Iterable, List, Mapping, Optional
+
+import numpy as np
+
+from . import metrics as M
+from .master import CONTROLLER_FMU, PLANT_FMU, ROOT, simulate
+from .scenarios import RPM, Operator
+
+SWEEP_DIR = ROOT / "sweeps"
+SSS_FREE = 0.1  # SPEC 9 / S2: stick-slip-free means SSS < 0.1
+
+# case keys, their types and defaults (the defaults are the SPEC 8 rig and the S2 drilling)
+CASE_KEYS: Dict[str, Any] = {
+    "l_dp": 3000.0, "l_dp_ctrl": None, "WoB": 15.0, "rpm": 60.0, "mu_s": 0.8,
+    "friction_ratio": 0.625, "J_1": 3000.0, "J_1_error": 0.0, "T_sigma": 0.01,
+    "T_sigma_ctrl": None, "T": 0.005, "mode": 1, "autotune": False,
+}
+SETTINGS: Dict[str, Any] = {
+    "duration": 40.0, "comm_step": 0.005, "scheme": "gauss-seidel", "wob_ramp": [2.0, 12.0],
+    "settled": [25.0, 40.0], "record_step": 0.01, "autotune_budget": 300.0,
+}
+INT_KEYS = ("mode",)
+BOOL_KEYS = ("autotune",)
+RECORD = ["plant.omega_1", "plant.omega_2", "plant.m", "controller.m_hat", "plant.bit_stuck",
+          "controller.autotune_state", "controller.Omega_01_hat", "controller.Omega_02_hat"]
+METRICS = ["SSS", "IAE_omega_1", "m_peak", "m_p2p", "estimator_rms", "stuck_fraction",
+           "omega_2_mean", "backspin_speed", "t_drill", "Omega_01_hat", "Omega_02_hat",
+           "autotune_state_final", "wall_s"]
+
+
+# --- sweep definition -> cases ------------------------------------------------------------
+
+
+def _norm(key: str, v: Any) -> Any:
+    """Canonical types, so that 3000 and 3000.0 give the same case (and the same hash)."""
+    if v is None:
+        return None
+    if key in INT_KEYS:
+        if float(v) != int(v):
+            raise ValueError(f"{key} must be an integer, got {v!r}")
+        return int(v)
+    if key in BOOL_KEYS:
+        if not isinstance(v, bool):
+            raise ValueError(f"{key} must be true/false, got {v!r}")
+        return v
+    if key in ("plant", "controller"):
+        return {k: (float(x) if isinstance(x, (int, float)) and not isinstance(x, bool) else x)
+                for k, x in sorted(dict(v).items())}
+    if key == "scheme":
+        return str(v)
+    if isinstance(v, (list, tuple)):
+        return [float(x) for x in v]
+    return float(v)
+
+
+def _round_sig(x: float, sig: int = 6) -> float:
+    return float(f"{x:.{sig}g}")
+
+
+def _sample(rng: np.random.Generator, spec: Mapping[str, Any]) -> Any:
+    if "uniform" in spec:
+        a, b = spec["uniform"]
+        return _round_sig(rng.uniform(a, b))
+    if "loguniform" in spec:
+        a, b = spec["loguniform"]
+        return _round_sig(math.exp(rng.uniform(math.log(a), math.log(b))))
+    if "choice" in spec:
+        vals = spec["choice"]
+        return vals[int(rng.integers(len(vals)))]
+    raise ValueError(f"unknown distribution {spec!r}")
+
+
+def case_id(case: Mapping[str, Any]) -> str:
+    """Stable hash of the resolved case (sorted-key JSON, exact float repr)."""
+    s = json.dumps(case, sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(s.encode()).hexdigest()[:16]
+
+
+def _resolve(group: str, base: Mapping[str, Any], over: Mapping[str, Any]) -> Dict[str, Any]:
+    unknown = set(over) - set(CASE_KEYS) - set(SETTINGS) - {"plant", "controller"}
+    if unknown:
+        raise ValueError(f"group {group!r}: unknown case keys {sorted(unknown)}")
+    c: Dict[str, Any] = {**CASE_KEYS, **SETTINGS, "plant": {}, "controller": {}}
+    for src in (base, over):
+        for k, v in src.items():
+            if k in ("plant", "controller"):
+                c[k] = {**c[k], **v}
+            else:
+                c[k] = v
+    c = {k: _norm(k, v) for k, v in c.items()}
+    c["group"] = group
+    return c
+
+
+def expand(sweep: Mapping[str, Any]) -> List[Dict[str, Any]]:
+    """All cases of a sweep definition, in file order, each with its `case_id`."""
+    base = dict(sweep.get("base", {}))
+    unknown = set(base) - set(CASE_KEYS) - set(SETTINGS) - {"plant", "controller"}
+    if unknown:
+        raise ValueError(f"base: unknown keys {sorted(unknown)}")
+    out: List[Dict[str, Any]] = []
+    seen = set()
+    for g in sweep["groups"]:
+        name = g["name"]
+        gbase = {**base, **g.get("base", {})}
+        if "plant" in g.get("base", {}) or "controller" in g.get("base", {}):
+            for k in ("plant", "controller"):
+                gbase[k] = {**base.get(k, {}), **g.get("base", {}).get(k, {})}
+        overs: List[Dict[str, Any]] = []
+        if "grid" in g:
+            keys = list(g["grid"])
+            for combo in itertools.product(*(g["grid"][k] for k in keys)):
+                overs.append(dict(zip(keys, combo)))
+        elif "random" in g:
+            r = g["random"]
+            rng = np.random.default_rng(int(r["seed"]))
+            for _ in range(int(r["n"])):
+                overs.append({k: _sample(rng, spec) for k, spec in r["params"].items()})
+        else:
+            raise ValueError(f"group {name!r}: needs `grid` or `random`")
+        for o in overs:
+            c = _resolve(name, gbase, o)
+            c["case_id"] = case_id(c)
+            if c["case_id"] in seen:  # a grid listing a value twice: one case
+                continue
+            seen.add(c["case_id"])
+            out.append(c)
+    return out
+
+
+def load(path: os.PathLike) -> Dict[str, Any]:
+    return json.loads(Path(path).read_text())
+
+
+def subsample(cases: List[Dict[str, Any]], n: int) -> List[Dict[str, Any]]:
+    """n cases evenly spread over the list (every group represented in proportion)."""
+    if n >= len(cases):
+        return list(cases)
+    idx = np.unique(np.round(np.linspace(0, len(cases) - 1, n)).astype(int))
+    return [cases[i] for i in idx]
+
+
+# --- one case -------------------------------------------------------------------------
+
+
+def fmu_params(case: Mapping[str, Any]) -> tuple[Dict[str, Any], Dict[str, Any]]:
+    """Plant and controller parameters of a case (FMU variable names, SI)."""
+    omega_op = case["rpm"] * RPM
+    plant = {
+        "l_dp": case["l_dp"], "J_1": case["J_1"], "T_sigma": case["T_sigma"],
+        "mu_s": case["mu_s"], "mu_c": case["friction_ratio"] * case["mu_s"],
+        "omega_init": (60.0 * RPM) if case["autotune"] else omega_op,
+        **case["plant"],
+    }
+    l_ctrl = case["l_dp"] if case["l_dp_ctrl"] is None else case["l_dp_ctrl"]
+    t_sig_ctrl = case["T_sigma"] if case["T_sigma_ctrl"] is None else case["T_sigma_ctrl"]
+    ctrl = {
+        "l_dp": l_ctrl, "J_1": case["J_1"] * (1.0 + case["J_1_error"]),
+        "T_sigma": t_sig_ctrl, "T": case["T"], "mode": case["mode"],
+        **case["controller"],
+    }
+    return plant, ctrl
+
+
+def operator_phases(case: Mapping[str, Any]) -> List[Dict[str, Any]]:
+    """The driller (scenarios.Operator phases): drill at rpm with a WoB ramp; with
+    autotune, first the SPEC 7.2 procedure as in scenario S3."""
+    t0, t1 = case["wob_ramp"]
+    drill = {"name": "drill",
+             "omega_R_op": {"unit": "rpm", "points": [[0, case["rpm"]]]},
+             "WoB": [[0, 0.0], [t0, 0.0], [t1, case["WoB"]]],
+             "M_max_op": [[0, 50000.0]], "bit_on_bottom": [[0, True]],
+             "autotune": [[0, False]]}
+    if not case["autotune"]:
+        return [{**drill, "start": {"t": 0}}]
+    return [
+        {"name": "off_bottom", "start": {"t": 0},
+         "omega_R_op": {"unit": "rpm", "points": [[0, 60]]}, "WoB": [[0, 0.0]],
+         "M_max_op": [[0, 50000.0]], "bit_on_bottom": [[0, False]],
+         "autotune": [[0, False], [2.0, True]]},
+        {"name": "bit_on_bottom", "start": {"signal": "controller.autotune_state", "in": [2]},
+         "omega_R_op": {"unit": "rpm", "points": [[0, 60], [5.0, 0]]},
+         "WoB": [[0, 0.0], [5.0, 0.0], [7.0, 5.0]],
+         "bit_on_bottom": [[0, False], [7.0, True]]},
+        {"name": "bit_off_bottom", "start": {"signal": "controller.autotune_state", "in": [5]},
+         "WoB": [[0, 0.0]], "bit_on_bottom": [[0, False]]},
+        {**drill, "start": {"signal": "controller.autotune_state", "in": [0, 4, -1],
+                            "not_before": 5.0}},
+    ]
+
+
+def run_case(case: Mapping[str, Any], plant_fmu: os.PathLike = PLANT_FMU,
+             controller_fmu: os.PathLike = CONTROLLER_FMU) -> Dict[str, Any]:
+    """Simulate one case and return its result row (case parameters + metrics + status).
+    A simulation error does not raise: the row carries status 'error' and the message."""
+    t_wall = time.perf_counter()
+    row: Dict[str, Any] = {k: np.nan for k in METRICS}
+    row["status"], row["message"], row["autotune_result"] = "ok", "", "not requested"
+    try:
+        plant, ctrl = fmu_params(case)
+        T = case["T"]
+        h = min(case["comm_step"], T)
+        op = Operator(operator_phases(case), T)
+        t_end = case["duration"] + (case["autotune_budget"] if case["autotune"] else 0.0)
+        every = max(1, int(round(case["record_step"] / h)))
+        res = simulate(op, t_end, h, plant_params=plant, controller_params=ctrl, record=RECORD,
+                       record_every=every, scheme=case["scheme"], feedback=op.feedback,
+                       plant_fmu=plant_fmu, controller_fmu=controller_fmu)
+        row.update(case_metrics(case, res, op.starts))
+        if case["autotune"]:
+            st = res["controller.autotune_state"]
+            if np.any(st == 4):
+                row["autotune_result"] = "done"
+            elif np.any(st == -1):
+                row["autotune_result"] = "failed"
+            elif np.all(st == 0):
+                row["autotune_result"] = "never started"
+            else:
+                row["autotune_result"] = "unfinished"
+            if row["autotune_result"] != "done":
+                row["status"] = "autotune " + row["autotune_result"]
+        if "drill" not in op.starts:  # the tuning outlasted its budget: no metrics
+            row["status"] = "no drilling phase" + (
+                f" (autotune {row['autotune_result']})" if case["autotune"] else "")
+    except Exception as e:  # recorded, not raised: the sweep goes on (deterministic errors)
+        row["status"] = "error"
+        row["message"] = f"{type(e).__name__}: {e}"[:2000]
+    row["wall_s"] = time.perf_counter() - t_wall
+    return row
+
+
+def case_metrics(case: Mapping[str, Any], res, starts: Mapping[str, float]) -> Dict[str, float]:
+    """SPEC 9 metrics of one run over the drilling phase and its settled window."""
+    out: Dict[str, float] = {}
+    t = res.t
+    if "drill" not in starts:
+        return out
+    td = starts["drill"]
+    out["t_drill"] = td
+    w1, w2 = res["plant.omega_1"], res["plant.omega_2"]
+    m, m_hat = res["plant.m"], res["controller.m_hat"]
+    d = t >= td - 1e-9
+    s = (t >= td + case["settled"][0] - 1e-9) & (t <= td + case["settled"][1] + 1e-9)
+    omega_R_op = case["rpm"] * RPM  # constant while drilling
+    out["SSS"] = M.stick_slip_severity(w2[s])
+    out["IAE_omega_1"] = M.iae(t[d], omega_R_op - w1[d])
+    out["m_peak"] = M.torque_peak(m[d])
+    out["m_p2p"] = M.torque_peak_to_peak(m[s])
+    out["estimator_rms"] = M.estimator_rms_error(m_hat[s], m[s])
+    out["stuck_fraction"] = stuck_fraction(res["plant.bit_stuck"][s])
+    out["omega_2_mean"] = float(np.mean(w2[s]))
+    out["backspin_speed"] = M.backspin_peak_speed(w1[d])
+    out["Omega_01_hat"] = float(res["controller.Omega_01_hat"][-1])
+    out["Omega_02_hat"] = float(res["controller.Omega_02_hat"][-1])
+    out["autotune_state_final"] = float(res["controller.autotune_state"][-1])
+    return out
+
+
+def stuck_fraction(bit_stuck: np.ndarray) -> float:
+    """Share of the samples at which the bit is held by static friction (not in metrics.py)."""
+    return float(np.mean(np.asarray(bit_stuck, dtype=float) > 0.5))
+
+
+# --- results file -----------------------------------------------------------------------
+
+
+class ResultStore:
+    """The Parquet file of a sweep: loaded on start, rewritten atomically per batch."""
+
+    def __init__(self, path: os.PathLike):
+        import pyarrow.parquet as pq
+
+        self.path = Path(path)
+        self.rows: List[Dict[str, Any]] = []
+        if self.path.exists():
+            self.rows = pq.read_table(self.path).to_pylist()
+        self.done = {r["case_id"] for r in self.rows}
+        if len(self.done) != len(self.rows):
+            raise RuntimeError(f"{self.path}: duplicate case_id rows")
+
+    def fmu_digests(self) -> set:
+        return {(r["plant_fmu_sha256"], r["controller_fmu_sha256"]) for r in self.rows}
+
+    def add(self, rows: Iterable[Dict[str, Any]]) -> int:
+        """Add rows of cases not yet stored and rewrite the file; returns how many were new."""
+        new = [r for r in rows if r["case_id"] not in self.done]
+        if not new:
+            return 0
+        for r in new:
+            self.done.add(r["case_id"])
+        self.rows.extend(new)
+        self.flush()
+        return len(new)
+
+    def flush(self) -> None:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        table = pa.Table.from_pylist(self.rows, schema=_schema(self.rows))
+        tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
+        pq.write_table(table, tmp)
+        os.replace(tmp, self.path)  # atomic: a crash leaves the previous complete file
+
+
+def _schema(rows: List[Dict[str, Any]]):
+    import pyarrow as pa
+
+    fields = []
+    for k in rows[0]:
+        v = next((r[k] for r in rows if r.get(k) is not None), None)
+        if isinstance(v, bool):
+            ty = pa.bool_()
+        elif isinstance(v, int):
+            ty = pa.int64()
+        elif isinstance(v, str):
+            ty = pa.string()
+        else:
+            ty = pa.float64()
+        fields.append(pa.field(k, ty))
+    return pa.schema(fields)
+
+
+def flat_row(case: Mapping[str, Any], result: Mapping[str, Any],
+             digests: tuple[str, str]) -> Dict[str, Any]:
+    """One Parquet row: case keys, settings as JSON, result, FMU digests."""
+    row: Dict[str, Any] = {"case_id": case["case_id"], "group": case["group"]}
+    for k in CASE_KEYS:
+        row[k] = case[k]
+    row["l_dp_ctrl"] = case["l_dp"] if case["l_dp_ctrl"] is None else case["l_dp_ctrl"]
+    row["T_sigma_ctrl"] = case["T_sigma"] if case["T_sigma_ctrl"] is None else \
+        case["T_sigma_ctrl"]
+    row["case_json"] = json.dumps({k: v for k, v in case.items() if k != "case_id"},
+                                  sort_keys=True)
+    for k in METRICS:
+        row[k] = float(result.get(k, np.nan))
+    for k in ("status", "message", "autotune_result"):
+        row[k] = str(result.get(k, ""))
+    row["plant_fmu_sha256"], row["controller_fmu_sha256"] = digests
+    row["worker_pid"] = int(result.get("worker_pid", os.getpid()))
+    return row
+
+
+# --- Dask -------------------------------------------------------------------------------
+
+_FMU_PATHS: Dict[str, str] = {}  # sha256 -> path of the FMU file on this worker
+
+
+try:
+    from distributed.diagnostics.plugin import WorkerPlugin as _WorkerPluginBase
+except ImportError:  # dask not installed: serial execution only
+    _WorkerPluginBase = object
+
+
+class FMUFiles(_WorkerPluginBase):
+    """Worker plugin carrying the FMU files as bytes; each worker (also one that joins or is
+    restarted later) writes them to its own temporary directory."""
+
+    name = "drillsim-fmus"
+
+    def __init__(self, blobs: Mapping[str, bytes]):
+        self.blobs = dict(blobs)  # sha256 -> bytes
+        self.dir: Optional[str] = None
+
+    def setup(self, worker=None):
+        self.dir = tempfile.mkdtemp(prefix="drillsim-fmus-")
+        for digest, data in self.blobs.items():
+            if hashlib.sha256(data).hexdigest() != digest:
+                raise RuntimeError("FMU bytes corrupted in transfer")
+            p = Path(self.dir) / f"{digest}.fmu"
+            p.write_bytes(data)
+            _FMU_PATHS[digest] = str(p)
+
+    def teardown(self, worker=None):
+        import shutil
+
+        for digest in self.blobs:
+            _FMU_PATHS.pop(digest, None)
+        if self.dir:
+            shutil.rmtree(self.dir, ignore_errors=True)
+
+
+def _run_on_worker(case: Dict[str, Any], digests: tuple[str, str]) -> Dict[str, Any]:
+    missing = [d for d in digests if d not in _FMU_PATHS]
+    if missing:
+        raise RuntimeError(f"FMU files {missing} not installed on this worker")
+    res = run_case(case, _FMU_PATHS[digests[0]], _FMU_PATHS[digests[1]])
+    res["worker_pid"] = os.getpid()
+    return res
+
+
+def _package_zip() -> str:
+    """The drillsim package as a zip (for client.upload_file on a remote cluster)."""
+    pkg = Path(__file__).resolve().parent
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w") as z:
+        for p in sorted(pkg.glob("*.py")):
+            z.write(p, f"drillsim/{p.name}")
+    path = Path(tempfile.mkdtemp(prefix="drillsim-pkg-")) / "drillsim_pkg.zip"
+    path.write_bytes(buf.getvalue())
+    return str(path)
+
+
+class Progress:
+    """Progress bar with rate and ETA (tqdm if available, else a plain line)."""
+
+    def __init__(self, total: int, enabled: bool):
+        self.total, self.n, self.t0 = total, 0, time.perf_counter()
+        self.bar = None
+        self.enabled = enabled
+        if enabled:
+            try:
+                from tqdm import tqdm
+
+                self.bar = tqdm(total=total, unit="case", smoothing=0.05, file=sys.stderr)
+            except ImportError:
+                pass
+
+    def update(self, k: int) -> None:
+        self.n += k
+        if self.bar is not None:
+            self.bar.update(k)
+        elif self.enabled:
+            el = time.perf_counter() - self.t0
+            rate = self.n / el if el > 0 else 0.0
+            eta = (self.total - self.n) / rate if rate > 0 else float("inf")
+            print(f"\r{self.n}/{self.total} cases  {rate:.2f} cases/s  ETA {eta:.0f} s",
+                  end="", file=sys.stderr, flush=True)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+        elif self.enabled:
+            print(file=sys.stderr)
+
+
+def run_sweep(sweep: Mapping[str, Any] | List[Dict[str, Any]], out: os.PathLike,
+              workers: Optional[int] = None, scheduler: Optional[str] = None,
+              plant_fmu: os.PathLike = PLANT_FMU, controller_fmu: os.PathLike = CONTROLLER_FMU,
+              sample: Optional[int] = None, progress: bool = True,
+              on_batch: Optional[Callable[[Any, int], None]] = None,
+              allow_fmu_change: bool = False) -> Dict[str, Any]:
+    """Run the cases of `sweep` (a definition, or a list of cases from `expand`) not yet in
+    `out`; returns a summary (cases total / run / skipped, wall time, cases/s).
+    workers: LocalCluster worker processes (default: all cores); 0 = serial in this process.
+    on_batch(client, n_done): called after each stored batch (tests use it to kill a worker)."""
+    cases = expand(sweep) if isinstance(sweep, Mapping) else list(sweep)
+    if sample is not None:
+        cases = subsample(cases, sample)
+    # the FMUs are read once: every case of this run uses these bytes, even if the files
+    # are rebuilt meanwhile
+    blobs = [Path(plant_fmu).read_bytes(), Path(controller_fmu).read_bytes()]
+    digests = (hashlib.sha256(blobs[0]).hexdigest(), hashlib.sha256(blobs[1]).hexdigest())
+    store = ResultStore(out)
+    old = store.fmu_digests() - {digests}
+    if old and not allow_fmu_change:
+        raise RuntimeError(f"{out} holds results of other FMUs {sorted(old)}; use a new --out "
+                           "(or --allow-fmu-change to mix them)")
+    todo = [c for c in cases if c["case_id"] not in store.done]
+    summary = {"cases": len(cases), "skipped": len(cases) - len(todo), "run": 0}
+    t0 = time.perf_counter()
+    bar = Progress(len(todo), progress)
+    try:
+        if todo and workers == 0 and scheduler is None:
+            local = FMUFiles(dict(zip(digests, blobs)))
+            local.setup()
+            try:
+                for c in todo:
+                    store.add([flat_row(c, _run_on_worker(c, digests), digests)])
+                    summary["run"] += 1
+                    bar.update(1)
+                    if on_batch:
+                        on_batch(None, summary["run"])
+            finally:
+                local.teardown()
+        elif todo:
+            summary["run"] = _run_dask(todo, store, dict(zip(digests, blobs)), digests,
+                                       workers, scheduler, bar, on_batch)
+    finally:
+        bar.close()
+    el = time.perf_counter() - t0
+    summary.update(wall_s=el, cases_per_s=(summary["run"] / el if el > 0 else 0.0),
+                   stored=len(store.rows))
+    return summary
+
+
+def _run_dask(todo, store, blobs, digests, workers, scheduler, bar, on_batch) -> int:
+    import logging
+
+    from distributed import Client, LocalCluster, as_completed
+    from distributed.scheduler import KilledWorker
+
+    cluster = None
+    if scheduler:
+        client = Client(scheduler)
+        client.upload_file(_package_zip())  # the workers need not have drillsim installed
+    else:
+        n = workers or os.cpu_count() or 1
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                               dashboard_address=":0", silence_logs=logging.ERROR)
+        client = Client(cluster)
+    n_run = 0
+    try:
+        client.register_plugin(FMUFiles(blobs), name=FMUFiles.name)
+        by_key = {}
+        futures = []
+        for c in todo:
+            f = client.submit(_run_on_worker, c, digests, key=f"drillsim-case-{c['case_id']}",
+                              pure=False)
+            by_key[f.key] = c
+            futures.append(f)
+        for batch in as_completed(futures).batches():
+            rows = []
+            for f in batch:
+                c = by_key[f.key]
+                try:
+                    res = f.result()
+                except KilledWorker as e:  # this case crashed its worker again and again
+                    res = {"status": "killed_worker", "message": str(e)[:2000]}
+                # any other exception is the machinery's (run_case records simulation
+                # errors itself): it ends the sweep, the stored cases stay
+                rows.append(flat_row(c, res, digests))
+                f.release()
+            k = store.add(rows)
+            n_run += k
+            bar.update(k)
+            if on_batch:
+                on_batch(client, n_run)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    return n_run
+
+
+# --- CLI --------------------------------------------------------------------------------
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m drillsim.sweep", description=__doc__.split(
+        "\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("sweep", help="sweep definition (JSON), e.g. sweeps/default.json")
+    ap.add_argument("--out", required=True, help="results Parquet file (resumed if present)")
+    ap.add_argument("--scheduler", help="address of an existing Dask scheduler")
+    ap.add_argument("--workers", type=int, help="LocalCluster worker processes (default: "
+                    "all cores; 0: serial in this process)")
+    ap.add_argument("--sample", type=int, help="run only N cases spread evenly over the sweep")
+    ap.add_argument("--plant-fmu", default=str(PLANT_FMU))
+    ap.add_argument("--controller-fmu", default=str(CONTROLLER_FMU))
+    ap.add_argument("--no-progress", action="store_true")
+    ap.add_argument("--allow-fmu-change", action="store_true",
+                    help="resume a file whose rows came from other FMU builds")
+    a = ap.parse_args(argv)
+    s = run_sweep(load(a.sweep), a.out, workers=a.workers, scheduler=a.scheduler,
+                  plant_fmu=a.plant_fmu, controller_fmu=a.controller_fmu, sample=a.sample,
+                  progress=not a.no_progress, allow_fmu_change=a.allow_fmu_change)
+    print(f"{a.out}: {s['cases']} cases, {s['skipped']} already done, {s['run']} run in "
+          f"{s['wall_s']:.1f} s ({s['cases_per_s']:.2f} cases/s), {s['stored']} stored")
+    return 0
+
+
+if __name__ == "__main__":
+    # run the imported module's main, not this __main__ copy: the functions sent to the
+    # workers must be pickled by reference to drillsim.sweep (whose _FMU_PATHS the plugin
+    # fills), not by value from __main__
+    from drillsim import sweep as _sweep
+
+    try:
+        sys.exit(_sweep.main())
+    except KeyboardInterrupt:
+        print("\ninterrupted; completed cases are in the results file, rerun to resume",
+              file=sys.stderr)
+        sys.exit(130)
