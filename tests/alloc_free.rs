@@ -1,0 +1,285 @@
+//! The hot paths are allocation-free (issue 8): no heap allocation inside `fmi2DoStep`, nor in
+//! the `fmi2SetReal` / `fmi2GetReal` / `fmi2GetInteger` / `fmi2GetBoolean` calls a master makes
+//! every step, for either FMU.
+//!
+//! A counting `#[global_allocator]` sees every allocation of this test binary. It cannot see
+//! inside a dlopen'ed `.so` (that has its own allocator binding), so the FMUs are driven
+//! in-process through the same generic entry points the `.so` exports
+//! (`drillstring::fmi2::api::*` over the FMU model types): the code under test is the code
+//! `export_fmi2!` wraps. Counting is per thread (the test harness runs tests in parallel).
+#![allow(non_snake_case)]
+
+use drillstring::fmi2::api;
+use drillstring::fmi2::fmi_sys::fmi2 as sys;
+use drillstring::fmi2::instance::Instance;
+use drillstring::fmi2::Fmi2Model;
+use drillstring::fmus::controller::ControllerFmu;
+use drillstring::fmus::plant::PlantFmu;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::f64::consts::PI;
+use std::ffi::CString;
+
+struct Counting;
+
+thread_local! {
+    static ARMED: Cell<bool> = const { Cell::new(false) };
+    static COUNT: Cell<u64> = const { Cell::new(0) };
+}
+
+fn note() {
+    // `try_with`: the thread-locals may already be gone while a thread shuts down
+    let _ = ARMED.try_with(|a| {
+        if a.get() {
+            let _ = COUNT.try_with(|c| c.set(c.get() + 1));
+        }
+    });
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        note();
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn alloc_zeroed(&self, l: Layout) -> *mut u8 {
+        note();
+        unsafe { System.alloc_zeroed(l) }
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
+        note();
+        unsafe { System.realloc(p, l, n) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { System.dealloc(p, l) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Allocations made by `f` on this thread.
+fn allocations(f: impl FnOnce()) -> u64 {
+    COUNT.with(|c| c.set(0));
+    ARMED.with(|a| a.set(true));
+    f();
+    ARMED.with(|a| a.set(false));
+    COUNT.with(|c| c.get())
+}
+
+fn vr<M: Fmi2Model>(name: &str) -> u32 {
+    M::variables()
+        .iter()
+        .position(|v| v.name == name)
+        .unwrap_or_else(|| panic!("{}: no variable {name}", M::MODEL_IDENTIFIER)) as u32
+}
+
+/// One in-process instance driven through the generic C-API functions.
+struct Fmu<M: Fmi2Model> {
+    comp: sys::fmi2Component,
+    _cb: Box<sys::fmi2CallbackFunctions>,
+    _m: std::marker::PhantomData<M>,
+}
+
+impl<M: Fmi2Model> Fmu<M> {
+    fn new(reals: &[(&str, f64)], ints: &[(&str, i32)]) -> Self {
+        let cb = Box::new(sys::fmi2CallbackFunctions {
+            logger: Some(sys::logger::callback_logger_handler),
+            allocateMemory: None,
+            freeMemory: None,
+            stepFinished: None,
+            componentEnvironment: std::ptr::null_mut(),
+        });
+        let guid = CString::new(drillstring::fmi2::xml::guid::<M>()).unwrap();
+        // SAFETY: valid C strings and callbacks that outlive the instance (freed in drop)
+        let comp = unsafe {
+            api::instantiate::<M>(
+                c"alloc_free".as_ptr(),
+                sys::fmi2Type_fmi2CoSimulation,
+                guid.as_ptr(),
+                c"".as_ptr(),
+                &*cb,
+                0,
+                0, // loggingOn = false, as in production runs
+            )
+        };
+        assert!(!comp.is_null(), "instantiate {}", M::MODEL_IDENTIFIER);
+        let f = Fmu {
+            comp,
+            _cb: cb,
+            _m: std::marker::PhantomData,
+        };
+        // SAFETY: `comp` is a live instance of M
+        unsafe {
+            assert_eq!(
+                api::setup_experiment::<M>(comp, 0, 0.0, 0.0, 1, 120.0),
+                api::OK
+            );
+            for (n, v) in reals {
+                f.set(&[vr::<M>(n)], &[*v]);
+            }
+            for (n, v) in ints {
+                let r = vr::<M>(n);
+                assert_eq!(api::set_integer::<M>(comp, &r, 1, v), api::OK, "set {n}");
+            }
+            let s = api::simple::<M>(comp, "init", Instance::<M>::enter_initialization_mode);
+            assert_eq!(s, api::OK);
+            let s = api::simple::<M>(comp, "exit", Instance::<M>::exit_initialization_mode);
+            assert_eq!(s, api::OK, "exit initialization of {}", M::MODEL_IDENTIFIER);
+        }
+        f
+    }
+    fn set(&self, vrs: &[u32], vals: &[f64]) {
+        // SAFETY: live instance, arrays of equal length
+        let s = unsafe { api::set_real::<M>(self.comp, vrs.as_ptr(), vrs.len(), vals.as_ptr()) };
+        assert_eq!(s, api::OK);
+    }
+    fn get(&self, vrs: &[u32], out: &mut [f64]) {
+        // SAFETY: live instance, arrays of equal length
+        let s = unsafe { api::get_real::<M>(self.comp, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+        assert_eq!(s, api::OK);
+    }
+    fn get_int(&self, vrs: &[u32], out: &mut [i32]) {
+        // SAFETY: live instance, arrays of equal length
+        let s =
+            unsafe { api::get_integer::<M>(self.comp, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+        assert_eq!(s, api::OK);
+    }
+    fn get_bool(&self, vrs: &[u32], out: &mut [i32]) {
+        // SAFETY: live instance, arrays of equal length
+        let s =
+            unsafe { api::get_boolean::<M>(self.comp, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+        assert_eq!(s, api::OK);
+    }
+    fn step(&self, t: f64, h: f64) {
+        // SAFETY: live instance
+        let s = unsafe { api::do_step::<M>(self.comp, t, h, 1) };
+        assert_eq!(s, api::OK, "doStep of {} at {t}", M::MODEL_IDENTIFIER);
+    }
+}
+
+impl<M: Fmi2Model> Drop for Fmu<M> {
+    fn drop(&mut self) {
+        // SAFETY: created by api::instantiate, freed once
+        unsafe { api::free_instance::<M>(self.comp) }
+    }
+}
+
+/// Closed loop of S2 (60 rpm, WoB ramped to 15 t over 20 s) and, from `t_stop`, an
+/// operator stop (`omega_R_op = 0`: the back-spin path of SPEC 6), through the api functions;
+/// the master's work between steps is included in the counted region. Returns the number of
+/// allocations during the `n` steps (after a short warm-up outside the counted region) and
+/// the bit speed at the end.
+fn closed_loop(
+    mode: i32,
+    plant_reals: &[(&str, f64)],
+    ctrl_reals: &[(&str, f64)],
+    h: f64,
+    t_end: f64,
+    t_stop: f64,
+) -> (u64, f64) {
+    let w = 2.0 * PI;
+    let mut pr = vec![("omega_init", w)];
+    pr.extend_from_slice(plant_reals);
+    let plant = Fmu::<PlantFmu>::new(&pr, &[]);
+    let ctrl = Fmu::<ControllerFmu>::new(ctrl_reals, &[("mode", mode)]);
+    let p_out = [
+        vr::<PlantFmu>("omega_1"),
+        vr::<PlantFmu>("m_1"),
+        vr::<PlantFmu>("omega_2"),
+        vr::<PlantFmu>("m"),
+    ];
+    let p_in = [vr::<PlantFmu>("m_1R"), vr::<PlantFmu>("WoB")];
+    let p_stuck = [vr::<PlantFmu>("bit_stuck")];
+    let c_in = [
+        vr::<ControllerFmu>("omega_R_op"),
+        vr::<ControllerFmu>("omega_1"),
+        vr::<ControllerFmu>("m_1"),
+    ];
+    let c_out = [vr::<ControllerFmu>("m_1R"), vr::<ControllerFmu>("m_hat")];
+    let c_ints = [
+        vr::<ControllerFmu>("backspin_state"),
+        vr::<ControllerFmu>("autotune_state"),
+    ];
+    let n = (t_end / h).round() as usize;
+    let mut y = [0.0; 4];
+    let mut u = [0.0; 2];
+    let mut ints = [0i32; 2];
+    let mut stuck = [0i32];
+    let mut step = |k: usize| {
+        let t = k as f64 * h;
+        plant.get(&p_out, &mut y);
+        ctrl.get(&c_out, &mut u);
+        ctrl.get_int(&c_ints, &mut ints);
+        plant.get_bool(&p_stuck, &mut stuck);
+        let omega_R_op = if t >= t_stop { 0.0 } else { w };
+        plant.set(&p_in, &[u[0], (15.0 * t / 20.0).min(15.0)]);
+        ctrl.set(&c_in, &[omega_R_op, y[0], y[1]]);
+        plant.step(t, h);
+        ctrl.step(t, h);
+    };
+    let warm = 10;
+    for k in 0..warm {
+        step(k);
+    }
+    let count = allocations(|| {
+        for k in warm..n {
+            step(k);
+        }
+    });
+    plant.get(&p_out, &mut y);
+    (count, y[2])
+}
+
+#[test]
+fn the_counter_sees_allocations() {
+    // the proof below is only worth something if the counter can fail it
+    let n = allocations(|| {
+        let v: Vec<f64> = std::hint::black_box(vec![1.0; 16]);
+        std::hint::black_box(&v);
+    });
+    assert!(n >= 1, "counter saw {n} allocations");
+    // and a refused call (which formats and logs a message) is seen too
+    let plant = Fmu::<PlantFmu>::new(&[], &[]);
+    let n = allocations(|| {
+        // SAFETY: live instance; a wrong communication point is refused with a message
+        let s = unsafe { api::do_step::<PlantFmu>(plant.comp, 5.0, 0.005, 1) };
+        assert_eq!(s, api::ERROR);
+    });
+    assert!(n >= 1, "an error message allocates: counter saw {n}");
+}
+
+#[test]
+fn default_rig_closed_loop_does_not_allocate_in_any_mode() {
+    for mode in [0, 1, 2] {
+        let (n, omega_2) = closed_loop(mode, &[], &[], 0.005, 45.0, 35.0);
+        assert!(omega_2.is_finite());
+        assert_eq!(
+            n, 0,
+            "mode {mode}: {n} heap allocations in the stepping loop"
+        );
+    }
+}
+
+#[test]
+fn other_rigs_and_steps_do_not_allocate() {
+    // 1000 m and 5000 m strings, other J_1; controller sample time 2 ms inside
+    // 5 ms steps and 10 ms samples over 1 ms steps (sub-sampling / holding paths)
+    type Params<'a> = &'a [(&'a str, f64)];
+    let cases: [(Params, Params, f64); 3] = [
+        (
+            &[("l_dp", 1000.0), ("J_1", 2400.0)],
+            &[("l_dp", 1000.0), ("J_1", 2400.0), ("T", 0.002)],
+            0.005,
+        ),
+        (&[("l_dp", 5000.0)], &[("l_dp", 5000.0), ("T", 0.01)], 0.001),
+        (&[("J_1", 3600.0)], &[("J_1", 3600.0)], 0.02),
+    ];
+    for (pr, cr, h) in cases {
+        let (n, omega_2) = closed_loop(1, pr, cr, h, 30.0, 25.0);
+        assert!(omega_2.is_finite());
+        assert_eq!(
+            n, 0,
+            "{pr:?} h = {h}: {n} heap allocations in the stepping loop"
+        );
+    }
+}
