@@ -1,0 +1,1304 @@
+//! Reliability battery (issue 7): the packaged FMUs' shared libraries, loaded like an importer
+//! loads them (extracted from target/fmu/<id>.fmu, symbols through `fmi-sys`'s dlopen
+//! binding), called the ways a careless or hostile importer calls them:
+//!
+//! - every exported function with a NULL or foreign instance, NULL arrays, zero and huge `nvr`,
+//!   unknown or mistyped value references;
+//! - NaN / inf / out-of-range inputs, and the extremes of the declared ranges;
+//! - zero, negative, non-finite and mistimed steps, steps after an error, recovery by reset;
+//! - random call sequences checked call by call against the state table of
+//!   `src/fmi2/state_machine.rs` (the table is the oracle);
+//! - corrupted serialized states;
+//! - 100 instances stepped in parallel threads equal sequential runs bit for bit;
+//! - the libraries link only libc/libm/libgcc_s/ld-linux; the GLIBC versions they need.
+//!
+//! Every message goes through the host's logger with the format "%s" (STYLE), which the
+//! logger here checks.
+#![allow(non_snake_case)]
+
+use drillstring::fmi2::fmi_sys::fmi2 as b;
+use drillstring::fmi2::model::{Causality, Fmi2Model, Kind};
+use drillstring::fmi2::state_machine::{is_allowed, Func, State};
+use drillstring::fmus::{controller::ControllerFmu, plant::PlantFmu};
+use fmi::fmi2::import::Fmi2Import;
+use fmi::traits::FmiImport;
+use std::ffi::{c_char, c_void, CStr, CString};
+use std::path::PathBuf;
+use std::process::Command;
+use std::ptr::{null, null_mut};
+use std::sync::{Arc, Barrier, Mutex};
+
+const OK: b::fmi2Status = b::fmi2Status_fmi2OK;
+const ERROR: b::fmi2Status = b::fmi2Status_fmi2Error;
+
+// ---------------------------------------------------------------------------------------------
+// loading
+
+/// One FMU's library, its GUID (from its modelDescription) and its variable table.
+struct Lib {
+    _imp: Fmi2Import, // owns the extraction directory
+    api: b::Fmi2Binding,
+    guid: CString,
+    id: &'static str,
+    vars: Vec<Var>,
+    so: PathBuf,
+}
+
+#[derive(Clone, Debug)]
+struct Var {
+    name: &'static str,
+    vr: u32,
+    causality: Causality,
+    ty: Ty,
+    min: Option<f64>,
+    max: Option<f64>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Ty {
+    Real,
+    Integer,
+    Boolean,
+}
+
+fn table<M: Fmi2Model>() -> Vec<Var> {
+    M::variables()
+        .iter()
+        .enumerate()
+        .map(|(i, v)| {
+            let (ty, min, max) = match v.kind {
+                Kind::Real { min, max, .. } => (Ty::Real, min, max),
+                Kind::Integer { min, max, .. } => {
+                    (Ty::Integer, min.map(f64::from), max.map(f64::from))
+                }
+                Kind::Boolean { .. } => (Ty::Boolean, None, None),
+            };
+            Var {
+                name: v.name,
+                vr: i as u32,
+                causality: v.causality,
+                ty,
+                min,
+                max,
+            }
+        })
+        .collect()
+}
+
+fn load(id: &'static str) -> Lib {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("target/fmu/{id}.fmu"));
+    assert!(path.exists(), "{} missing: run `make fmus`", path.display());
+    let imp = fmi::import::from_path::<Fmi2Import>(&path).expect("extract the FMU");
+    let api = imp.binding(id).expect("dlopen the FMU's library");
+    let guid = CString::new(imp.model_description().guid.clone()).unwrap();
+    let so = imp
+        .archive_path()
+        .join("binaries/linux64")
+        .join(format!("{id}.so"));
+    let vars = match id {
+        "DrillStringPlant" => table::<PlantFmu>(),
+        _ => table::<ControllerFmu>(),
+    };
+    // the table the test reads ranges from is the one the shipped XML was made from
+    let md = imp.model_description();
+    assert_eq!(
+        md.model_variables.variables.len(),
+        vars.len(),
+        "{id}: stale FMU?"
+    );
+    for (x, v) in md.model_variables.variables.iter().zip(&vars) {
+        assert_eq!((x.name.as_str(), x.value_reference), (v.name, v.vr));
+    }
+    Lib {
+        _imp: imp,
+        api,
+        guid,
+        id,
+        vars,
+        so,
+    }
+}
+
+fn both() -> [Lib; 2] {
+    [load("DrillStringPlant"), load("DrillStringController")]
+}
+
+impl Lib {
+    fn var(&self, name: &str) -> &Var {
+        self.vars
+            .iter()
+            .find(|v| v.name == name)
+            .unwrap_or_else(|| panic!("{}: no {name}", self.id))
+    }
+    fn inputs(&self, ty: Ty) -> Vec<Var> {
+        self.vars
+            .iter()
+            .filter(|v| v.causality == Causality::Input && v.ty == ty)
+            .cloned()
+            .collect()
+    }
+    fn outputs(&self, ty: Ty) -> Vec<Var> {
+        self.vars
+            .iter()
+            .filter(|v| v.causality == Causality::Output && v.ty == ty)
+            .cloned()
+            .collect()
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// the host's logger
+
+#[derive(Default)]
+struct Log {
+    msgs: Mutex<Vec<(b::fmi2Status, String, String)>>,
+    bad_format: Mutex<Vec<String>>,
+}
+
+impl Log {
+    fn text(&self) -> String {
+        let m = self.msgs.lock().unwrap();
+        m.iter()
+            .map(|(_, _, s)| s.as_str())
+            .collect::<Vec<_>>()
+            .join("\n")
+    }
+}
+
+/// The FMU calls `logger(env, name, status, category, "%s", message)`. Stable Rust cannot
+/// define a variadic function; on x86-64 System V (and AArch64) a variadic call with these
+/// pointer/integer arguments passes them exactly as a call of this six-argument function, so
+/// this function is installed as the logger and checks that the format is "%s".
+unsafe extern "C" fn logger6(
+    env: *mut c_void,
+    _name: *const c_char,
+    status: b::fmi2Status,
+    category: *const c_char,
+    fmt: *const c_char,
+    msg: *const c_char,
+) {
+    let log = unsafe { &*(env as *const Log) };
+    let s = |p: *const c_char| {
+        if p.is_null() {
+            "<NULL>".to_string()
+        } else {
+            unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+        }
+    };
+    let f = s(fmt);
+    if f != "%s" {
+        log.bad_format.lock().unwrap().push(f.clone());
+        log.msgs.lock().unwrap().push((status, s(category), f));
+        return;
+    }
+    log.msgs.lock().unwrap().push((status, s(category), s(msg)));
+}
+
+extern "C" {
+    fn calloc(n: usize, size: usize) -> *mut c_void;
+    fn free(p: *mut c_void);
+}
+unsafe extern "C" fn host_calloc(n: usize, size: usize) -> *mut c_void {
+    unsafe { calloc(n, size) }
+}
+unsafe extern "C" fn host_free(p: *mut c_void) {
+    unsafe { free(p) }
+}
+
+fn callbacks(log: &Log) -> Box<b::fmi2CallbackFunctions> {
+    type Six = unsafe extern "C" fn(
+        *mut c_void,
+        *const c_char,
+        b::fmi2Status,
+        *const c_char,
+        *const c_char,
+        *const c_char,
+    );
+    // SAFETY: see logger6 (ABI-compatible for the FMU's calls with format "%s")
+    let logger: b::fmi2CallbackLogger =
+        unsafe { std::mem::transmute::<Option<Six>, b::fmi2CallbackLogger>(Some(logger6 as Six)) };
+    Box::new(b::fmi2CallbackFunctions {
+        logger,
+        allocateMemory: Some(host_calloc),
+        freeMemory: Some(host_free),
+        stepFinished: None,
+        componentEnvironment: log as *const Log as *mut c_void,
+    })
+}
+
+// ---------------------------------------------------------------------------------------------
+// an instance
+
+struct Inst<'a> {
+    lib: &'a Lib,
+    c: b::fmi2Component,
+    log: Box<Log>,
+    _cb: Box<b::fmi2CallbackFunctions>,
+}
+
+impl<'a> Inst<'a> {
+    fn new(lib: &'a Lib, name: &str) -> Self {
+        let log = Box::<Log>::default();
+        let cb = callbacks(&log);
+        let n = CString::new(name).unwrap();
+        let c = unsafe {
+            lib.api.fmi2Instantiate(
+                n.as_ptr(),
+                b::fmi2Type_fmi2CoSimulation,
+                lib.guid.as_ptr(),
+                c"file:///nonexistent".as_ptr(),
+                &*cb,
+                0,
+                1,
+            )
+        };
+        assert!(!c.is_null(), "{}: fmi2Instantiate failed", lib.id);
+        Inst {
+            lib,
+            c,
+            log,
+            _cb: cb,
+        }
+    }
+    /// Instantiated, initialized, in stepComplete at t = 0 (no stop time).
+    fn stepping(lib: &'a Lib) -> Self {
+        let i = Inst::new(lib, "inst");
+        assert_eq!(i.setup(None), OK);
+        assert_eq!(i.enter(), OK);
+        assert_eq!(i.exit(), OK, "{}", i.log.text());
+        i
+    }
+    fn setup(&self, stop: Option<f64>) -> b::fmi2Status {
+        unsafe {
+            self.lib.api.fmi2SetupExperiment(
+                self.c,
+                0,
+                0.0,
+                0.0,
+                stop.is_some() as i32,
+                stop.unwrap_or(0.0),
+            )
+        }
+    }
+    fn enter(&self) -> b::fmi2Status {
+        unsafe { self.lib.api.fmi2EnterInitializationMode(self.c) }
+    }
+    fn exit(&self) -> b::fmi2Status {
+        unsafe { self.lib.api.fmi2ExitInitializationMode(self.c) }
+    }
+    fn reset(&self) -> b::fmi2Status {
+        unsafe { self.lib.api.fmi2Reset(self.c) }
+    }
+    fn step(&self, t: f64, h: f64) -> b::fmi2Status {
+        unsafe { self.lib.api.fmi2DoStep(self.c, t, h, 1) }
+    }
+    fn set_real(&self, vr: u32, v: f64) -> b::fmi2Status {
+        unsafe { self.lib.api.fmi2SetReal(self.c, &vr, 1, &v) }
+    }
+    fn get_real(&self, vr: u32) -> (b::fmi2Status, f64) {
+        let mut v = f64::NAN;
+        let s = unsafe { self.lib.api.fmi2GetReal(self.c, &vr, 1, &mut v) };
+        (s, v)
+    }
+    fn real(&self, name: &str) -> f64 {
+        let (s, v) = self.get_real(self.lib.var(name).vr);
+        assert_eq!(s, OK, "get {name}: {}", self.log.text());
+        v
+    }
+    fn set(&self, name: &str, v: f64) {
+        let var = self.lib.var(name);
+        let s = match var.ty {
+            Ty::Real => self.set_real(var.vr, v),
+            Ty::Integer => unsafe { self.lib.api.fmi2SetInteger(self.c, &var.vr, 1, &(v as i32)) },
+            Ty::Boolean => unsafe {
+                self.lib
+                    .api
+                    .fmi2SetBoolean(self.c, &var.vr, 1, &((v != 0.0) as i32))
+            },
+        };
+        assert_eq!(s, OK, "set {name}: {}", self.log.text());
+    }
+    fn last_error(&self) -> String {
+        let m = self.log.msgs.lock().unwrap();
+        m.iter()
+            .rev()
+            .find(|(s, _, _)| *s >= ERROR)
+            .map(|(_, _, t)| t.clone())
+            .unwrap_or_default()
+    }
+}
+
+impl Drop for Inst<'_> {
+    fn drop(&mut self) {
+        let bad = self.log.bad_format.lock().unwrap().clone();
+        unsafe { self.lib.api.fmi2FreeInstance(self.c) };
+        if !std::thread::panicking() {
+            assert!(bad.is_empty(), "logger called with formats {bad:?}");
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// NULL and foreign instances, NULL arrays, nvr, value references
+
+/// Every function that takes an instance, called with `c`; returns the statuses.
+fn call_all(lib: &Lib, c: b::fmi2Component) -> Vec<(&'static str, b::fmi2Status)> {
+    let a = &lib.api;
+    let vr = [0u32];
+    let mut r = [0.0f64];
+    let mut i = [0i32];
+    let mut s: [b::fmi2String; 1] = [null()];
+    let mut st: b::fmi2FMUstate = null_mut();
+    let mut size = 0usize;
+    let mut buf = [0i8; 16];
+    let mut status = OK;
+    let mut ev = b::fmi2EventInfo::default();
+    unsafe {
+        vec![
+            (
+                "fmi2SetDebugLogging",
+                a.fmi2SetDebugLogging(c, 1, 0, null()),
+            ),
+            (
+                "fmi2SetupExperiment",
+                a.fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0),
+            ),
+            (
+                "fmi2EnterInitializationMode",
+                a.fmi2EnterInitializationMode(c),
+            ),
+            (
+                "fmi2ExitInitializationMode",
+                a.fmi2ExitInitializationMode(c),
+            ),
+            ("fmi2Terminate", a.fmi2Terminate(c)),
+            ("fmi2Reset", a.fmi2Reset(c)),
+            (
+                "fmi2GetReal",
+                a.fmi2GetReal(c, vr.as_ptr(), 1, r.as_mut_ptr()),
+            ),
+            (
+                "fmi2GetInteger",
+                a.fmi2GetInteger(c, vr.as_ptr(), 1, i.as_mut_ptr()),
+            ),
+            (
+                "fmi2GetBoolean",
+                a.fmi2GetBoolean(c, vr.as_ptr(), 1, i.as_mut_ptr()),
+            ),
+            (
+                "fmi2GetString",
+                a.fmi2GetString(c, vr.as_ptr(), 1, s.as_mut_ptr()),
+            ),
+            ("fmi2SetReal", a.fmi2SetReal(c, vr.as_ptr(), 1, r.as_ptr())),
+            (
+                "fmi2SetInteger",
+                a.fmi2SetInteger(c, vr.as_ptr(), 1, i.as_ptr()),
+            ),
+            (
+                "fmi2SetBoolean",
+                a.fmi2SetBoolean(c, vr.as_ptr(), 1, i.as_ptr()),
+            ),
+            (
+                "fmi2SetString",
+                a.fmi2SetString(c, vr.as_ptr(), 1, s.as_ptr()),
+            ),
+            ("fmi2GetFMUstate", a.fmi2GetFMUstate(c, &mut st)),
+            ("fmi2SetFMUstate", a.fmi2SetFMUstate(c, st)),
+            ("fmi2FreeFMUstate", a.fmi2FreeFMUstate(c, &mut st)),
+            (
+                "fmi2SerializedFMUstateSize",
+                a.fmi2SerializedFMUstateSize(c, st, &mut size),
+            ),
+            (
+                "fmi2SerializeFMUstate",
+                a.fmi2SerializeFMUstate(c, st, buf.as_mut_ptr(), 16),
+            ),
+            (
+                "fmi2DeSerializeFMUstate",
+                a.fmi2DeSerializeFMUstate(c, buf.as_ptr(), 16, &mut st),
+            ),
+            (
+                "fmi2GetDirectionalDerivative",
+                a.fmi2GetDirectionalDerivative(
+                    c,
+                    vr.as_ptr(),
+                    1,
+                    vr.as_ptr(),
+                    1,
+                    r.as_ptr(),
+                    r.as_mut_ptr(),
+                ),
+            ),
+            (
+                "fmi2SetRealInputDerivatives",
+                a.fmi2SetRealInputDerivatives(c, vr.as_ptr(), 1, i.as_ptr(), r.as_ptr()),
+            ),
+            (
+                "fmi2GetRealOutputDerivatives",
+                a.fmi2GetRealOutputDerivatives(c, vr.as_ptr(), 1, i.as_ptr(), r.as_mut_ptr()),
+            ),
+            ("fmi2DoStep", a.fmi2DoStep(c, 0.0, 0.01, 1)),
+            ("fmi2CancelStep", a.fmi2CancelStep(c)),
+            (
+                "fmi2GetStatus",
+                a.fmi2GetStatus(c, b::fmi2StatusKind_fmi2DoStepStatus, &mut status),
+            ),
+            (
+                "fmi2GetRealStatus",
+                a.fmi2GetRealStatus(c, b::fmi2StatusKind_fmi2LastSuccessfulTime, r.as_mut_ptr()),
+            ),
+            (
+                "fmi2GetIntegerStatus",
+                a.fmi2GetIntegerStatus(c, b::fmi2StatusKind_fmi2DoStepStatus, i.as_mut_ptr()),
+            ),
+            (
+                "fmi2GetBooleanStatus",
+                a.fmi2GetBooleanStatus(c, b::fmi2StatusKind_fmi2Terminated, i.as_mut_ptr()),
+            ),
+            (
+                "fmi2GetStringStatus",
+                a.fmi2GetStringStatus(c, b::fmi2StatusKind_fmi2PendingStatus, s.as_mut_ptr()),
+            ),
+            ("fmi2EnterEventMode", a.fmi2EnterEventMode(c)),
+            ("fmi2NewDiscreteStates", a.fmi2NewDiscreteStates(c, &mut ev)),
+            (
+                "fmi2EnterContinuousTimeMode",
+                a.fmi2EnterContinuousTimeMode(c),
+            ),
+            (
+                "fmi2CompletedIntegratorStep",
+                a.fmi2CompletedIntegratorStep(c, 1, i.as_mut_ptr(), i.as_mut_ptr()),
+            ),
+            ("fmi2SetTime", a.fmi2SetTime(c, 0.0)),
+            (
+                "fmi2SetContinuousStates",
+                a.fmi2SetContinuousStates(c, r.as_ptr(), 1),
+            ),
+            (
+                "fmi2GetDerivatives",
+                a.fmi2GetDerivatives(c, r.as_mut_ptr(), 1),
+            ),
+            (
+                "fmi2GetEventIndicators",
+                a.fmi2GetEventIndicators(c, r.as_mut_ptr(), 1),
+            ),
+            (
+                "fmi2GetContinuousStates",
+                a.fmi2GetContinuousStates(c, r.as_mut_ptr(), 1),
+            ),
+            (
+                "fmi2GetNominalsOfContinuousStates",
+                a.fmi2GetNominalsOfContinuousStates(c, r.as_mut_ptr(), 1),
+            ),
+        ]
+    }
+}
+
+#[test]
+fn null_and_foreign_instances_are_refused_by_every_function() {
+    for lib in both() {
+        // a zeroed, aligned block is not one of our instances (magic check), nor is NULL
+        let mut foreign = vec![0u64; 512];
+        for c in [null_mut(), foreign.as_mut_ptr() as b::fmi2Component] {
+            let r = call_all(&lib, c);
+            assert_eq!(r.len(), 40); // + the 4 without an instance = 44
+            for (f, s) in r {
+                assert_eq!(s, ERROR, "{}: {f} with a bad instance gave {s}", lib.id);
+            }
+            unsafe { lib.api.fmi2FreeInstance(c) }; // must not crash
+        }
+        assert!(
+            foreign.iter().all(|&x| x == 0),
+            "foreign memory was written"
+        );
+        let v = unsafe { CStr::from_ptr(lib.api.fmi2GetVersion()) };
+        let p = unsafe { CStr::from_ptr(lib.api.fmi2GetTypesPlatform()) };
+        assert_eq!(
+            (v.to_str().unwrap(), p.to_str().unwrap()),
+            ("2.0", "default")
+        );
+    }
+}
+
+#[test]
+fn instantiate_refuses_bad_arguments_with_a_reason() {
+    for lib in both() {
+        let log = Box::<Log>::default();
+        let cb = callbacks(&log);
+        let api = &lib.api;
+        let inst = |name: *const c_char,
+                    ty: b::fmi2Type,
+                    guid: *const c_char,
+                    f: *const b::fmi2CallbackFunctions| unsafe {
+            api.fmi2Instantiate(name, ty, guid, null(), f, 0, 1)
+        };
+        let cs = b::fmi2Type_fmi2CoSimulation;
+        let g = lib.guid.as_ptr();
+        assert!(
+            inst(c"a".as_ptr(), cs, g, null()).is_null(),
+            "NULL callbacks"
+        );
+        let no_logger = b::fmi2CallbackFunctions {
+            logger: None,
+            ..*cb
+        };
+        assert!(
+            inst(c"a".as_ptr(), cs, g, &no_logger).is_null(),
+            "no logger"
+        );
+        for (name, ty, guid, why) in [
+            (c"a".as_ptr(), cs, c"{not-the-guid}".as_ptr(), "wrong GUID"),
+            (c"a".as_ptr(), cs, null(), "GUID"),
+            (
+                c"a".as_ptr(),
+                b::fmi2Type_fmi2ModelExchange,
+                g,
+                "Co-Simulation only",
+            ),
+            (c"".as_ptr(), cs, g, "instanceName"),
+            (null(), cs, g, "instanceName"),
+        ] {
+            assert!(inst(name, ty, guid, &*cb).is_null(), "{why}");
+            assert!(log.text().contains(why), "{why}: {}", log.text());
+        }
+        // valid arguments after all the refusals still work
+        let c = inst(c"ok".as_ptr(), cs, g, &*cb);
+        assert!(!c.is_null());
+        unsafe { api.fmi2FreeInstance(c) };
+        assert!(log.bad_format.lock().unwrap().is_empty());
+    }
+}
+
+#[test]
+fn null_arrays_zero_and_huge_nvr() {
+    for lib in both() {
+        let a = &lib.api;
+        let out = lib.outputs(Ty::Real)[0].vr;
+        let mut v = [0.0f64; 1];
+        let mut iv = [0i32; 1];
+        let (vp, ivp) = (v.as_mut_ptr(), iv.as_mut_ptr());
+        // nvr = 0: NULL arrays are fine, nothing happens
+        let i = Inst::stepping(&lib);
+        unsafe {
+            assert_eq!(a.fmi2GetReal(i.c, null(), 0, null_mut()), OK);
+            assert_eq!(a.fmi2SetReal(i.c, null(), 0, null()), OK);
+            assert_eq!(a.fmi2GetInteger(i.c, null(), 0, null_mut()), OK);
+            assert_eq!(a.fmi2SetBoolean(i.c, null(), 0, null()), OK);
+            assert_eq!(a.fmi2GetString(i.c, null(), 0, null_mut()), OK);
+            assert_eq!(a.fmi2SetDebugLogging(i.c, 1, 0, null()), OK);
+        }
+        drop(i);
+        type Call<'x> = Box<dyn Fn(b::fmi2Component) -> b::fmi2Status + 'x>;
+        let cases: Vec<(&str, Call)> = unsafe {
+            vec![
+                ("vr NULL", Box::new(|c| a.fmi2GetReal(c, null(), 1, vp))),
+                (
+                    "value NULL",
+                    Box::new(|c| a.fmi2GetReal(c, &out, 1, null_mut())),
+                ),
+                (
+                    "set value NULL",
+                    Box::new(|c| a.fmi2SetReal(c, &out, 1, null())),
+                ),
+                (
+                    "int vr NULL",
+                    Box::new(|c| a.fmi2GetInteger(c, null(), 1, ivp)),
+                ),
+                (
+                    "bool value NULL",
+                    Box::new(|c| a.fmi2SetBoolean(c, &out, 1, null())),
+                ),
+                (
+                    "huge nvr",
+                    Box::new(|c| a.fmi2GetReal(c, &out, usize::MAX, vp)),
+                ),
+                (
+                    "huge nvr set",
+                    Box::new(|c| a.fmi2SetReal(c, &out, 1 << 62, vp)),
+                ),
+                (
+                    "huge nvr int",
+                    Box::new(|c| a.fmi2GetInteger(c, &out, usize::MAX / 2, ivp)),
+                ),
+                (
+                    "categories NULL",
+                    Box::new(|c| a.fmi2SetDebugLogging(c, 1, 3, null())),
+                ),
+                (
+                    "FMUstate NULL",
+                    Box::new(|c| a.fmi2GetFMUstate(c, null_mut())),
+                ),
+                (
+                    "size NULL",
+                    Box::new(|c| {
+                        let mut s: b::fmi2FMUstate = null_mut();
+                        assert_eq!(a.fmi2GetFMUstate(c, &mut s), OK);
+                        let r = a.fmi2SerializedFMUstateSize(c, s, null_mut());
+                        a.fmi2FreeFMUstate(c, &mut s);
+                        r
+                    }),
+                ),
+                (
+                    "serialize into NULL",
+                    Box::new(|c| {
+                        let mut s: b::fmi2FMUstate = null_mut();
+                        assert_eq!(a.fmi2GetFMUstate(c, &mut s), OK);
+                        let r = a.fmi2SerializeFMUstate(c, s, null_mut(), 1 << 20);
+                        a.fmi2FreeFMUstate(c, &mut s);
+                        r
+                    }),
+                ),
+                (
+                    "serialize too small",
+                    Box::new(|c| {
+                        let mut s: b::fmi2FMUstate = null_mut();
+                        let mut buf = [0i8; 8];
+                        assert_eq!(a.fmi2GetFMUstate(c, &mut s), OK);
+                        let r = a.fmi2SerializeFMUstate(c, s, buf.as_mut_ptr(), 8);
+                        a.fmi2FreeFMUstate(c, &mut s);
+                        r
+                    }),
+                ),
+                (
+                    "deserialize NULL",
+                    Box::new(|c| {
+                        let mut s: b::fmi2FMUstate = null_mut();
+                        a.fmi2DeSerializeFMUstate(c, null(), 64, &mut s)
+                    }),
+                ),
+                (
+                    "deserialize empty",
+                    Box::new(|c| {
+                        let mut s: b::fmi2FMUstate = null_mut();
+                        let x = [0i8; 1];
+                        a.fmi2DeSerializeFMUstate(c, x.as_ptr(), 0, &mut s)
+                    }),
+                ),
+                (
+                    "set state NULL",
+                    Box::new(|c| a.fmi2SetFMUstate(c, null_mut())),
+                ),
+                (
+                    "status NULL",
+                    Box::new(|c| {
+                        a.fmi2GetStatus(c, b::fmi2StatusKind_fmi2DoStepStatus, null_mut())
+                    }),
+                ),
+                (
+                    "real status NULL",
+                    Box::new(|c| {
+                        a.fmi2GetRealStatus(c, b::fmi2StatusKind_fmi2LastSuccessfulTime, null_mut())
+                    }),
+                ),
+            ]
+        };
+        for (what, call) in cases {
+            let i = Inst::stepping(&lib);
+            assert_eq!(call(i.c), ERROR, "{}: {what}", lib.id);
+            assert!(
+                !i.last_error().is_empty(),
+                "{}: {what} was not logged",
+                lib.id
+            );
+            // the error state refuses a step, reset recovers
+            assert_eq!(i.step(0.0, 0.01), ERROR);
+            assert_eq!(i.reset(), OK);
+            assert_eq!(i.setup(None), OK);
+            assert_eq!(i.enter(), OK);
+            assert_eq!(i.exit(), OK);
+            assert_eq!(i.step(0.0, 0.01), OK, "{}: after {what}", lib.id);
+        }
+    }
+}
+
+#[test]
+fn unknown_and_mistyped_value_references_change_nothing() {
+    for lib in both() {
+        let n = lib.vars.len() as u32;
+        let input = lib.inputs(Ty::Real)[0].clone();
+        let int_var = lib.vars.iter().find(|v| v.ty == Ty::Integer).unwrap().vr;
+        let real_out = lib.outputs(Ty::Real)[0].vr;
+        for bad in [n, n + 1, 1 << 20, u32::MAX, int_var] {
+            let i = Inst::stepping(&lib);
+            let before = i.real(input.name);
+            let target = input.min.unwrap_or(-1.0).max(before - 1.0);
+            // the valid first entry must not be applied when a later one is refused
+            let vrs = [input.vr, bad];
+            let vals = [target, 1.0];
+            let s = unsafe { lib.api.fmi2SetReal(i.c, vrs.as_ptr(), 2, vals.as_ptr()) };
+            assert_eq!(s, ERROR, "{}: set vr {bad}", lib.id);
+            assert!(
+                i.last_error().contains(&bad.to_string()),
+                "{}",
+                i.last_error()
+            );
+            assert_eq!(i.real(input.name), before, "a refused set changed a value");
+            let mut out = [0.0; 2];
+            let vrs = [real_out, bad];
+            let s = unsafe { lib.api.fmi2GetReal(i.c, vrs.as_ptr(), 2, out.as_mut_ptr()) };
+            assert_eq!(s, ERROR);
+            let mut iv = [0i32; 1];
+            for s in unsafe {
+                [
+                    lib.api.fmi2GetBoolean(i.c, &real_out, 1, iv.as_mut_ptr()),
+                    lib.api.fmi2GetInteger(i.c, &real_out, 1, iv.as_mut_ptr()),
+                    lib.api.fmi2GetString(i.c, &0, 1, [null()].as_mut_ptr()),
+                ]
+            } {
+                assert_eq!(s, ERROR);
+            }
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// inputs and steps
+
+#[test]
+fn non_finite_and_out_of_range_inputs_are_refused() {
+    for lib in both() {
+        for v in lib.inputs(Ty::Real) {
+            let i = Inst::stepping(&lib);
+            let before = i.real(v.name);
+            let mut bad = vec![f64::NAN, f64::INFINITY, f64::NEG_INFINITY];
+            bad.extend(v.max.map(|m| m.abs().max(1.0) * 10.0));
+            bad.extend(v.min.map(|m| -m.abs().max(1.0) * 10.0));
+            bad.push(f64::MAX);
+            for x in bad.into_iter().filter(|x| {
+                !x.is_finite() || v.min.is_some_and(|m| *x < m) || v.max.is_some_and(|m| *x > m)
+            }) {
+                assert_eq!(i.set_real(v.vr, x), ERROR, "{}.{} = {x}", lib.id, v.name);
+                assert!(i.last_error().contains(v.name));
+                assert_eq!(i.reset(), OK);
+                assert_eq!(i.real_after_init(v.name), before);
+            }
+        }
+    }
+}
+
+impl Inst<'_> {
+    /// Re-initializes after a reset and reads `name`.
+    fn real_after_init(&self, name: &str) -> f64 {
+        assert_eq!(self.setup(None), OK);
+        assert_eq!(self.enter(), OK);
+        assert_eq!(self.exit(), OK);
+        self.real(name)
+    }
+}
+
+#[test]
+fn extreme_inputs_within_the_declared_ranges_keep_every_output_finite() {
+    for lib in both() {
+        for pick in [0usize, 1] {
+            let i = Inst::stepping(&lib);
+            for v in lib.inputs(Ty::Real) {
+                let x = [v.min, v.max][pick].unwrap_or([-1e6, 1e6][pick]);
+                assert_eq!(i.set_real(v.vr, x), OK, "{}.{} = {x}", lib.id, v.name);
+            }
+            let mut t = 0.0;
+            for k in 0..200 {
+                let h = if k % 2 == 0 { 0.005 } else { 0.0137 };
+                assert_eq!(i.step(t, h), OK, "{}: {}", lib.id, i.log.text());
+                t += h;
+            }
+            for v in lib.outputs(Ty::Real) {
+                let x = i.real(v.name);
+                assert!(
+                    x.is_finite(),
+                    "{}.{} = {x} after extreme inputs",
+                    lib.id,
+                    v.name
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn bad_steps_are_refused_and_the_instance_recovers_by_reset() {
+    for lib in both() {
+        for (t, h) in [
+            (0.0, 0.0),
+            (0.0, -0.005),
+            (0.0, -0.0),
+            (0.0, f64::NAN),
+            (0.0, f64::INFINITY),
+            (0.0, f64::NEG_INFINITY),
+            (0.0, f64::MIN_POSITIVE / 2.0), // subnormal h > 0 is a legal (tiny) step
+            (0.1, 0.005),
+            (-0.005, 0.005),
+            (f64::NAN, 0.005),
+            (f64::INFINITY, 0.005),
+        ] {
+            let i = Inst::stepping(&lib);
+            let s = i.step(t, h);
+            if t == 0.0 && h > 0.0 && h.is_finite() {
+                assert_eq!(s, OK, "{}: doStep({t}, {h})", lib.id);
+                continue;
+            }
+            assert_eq!(s, ERROR, "{}: doStep({t}, {h})", lib.id);
+            assert!(i.last_error().contains("fmi2DoStep"), "{}", i.last_error());
+            // steps after an error: refused, every one of them, whatever the arguments
+            for _ in 0..3 {
+                assert_eq!(i.step(0.0, 0.005), ERROR);
+            }
+            assert!(i.last_error().contains("illegal call sequence"));
+            // outputs stay readable in the error state
+            assert!(i.real(lib.outputs(Ty::Real)[0].name).is_finite());
+            assert_eq!(i.reset(), OK);
+            i.real_after_init(lib.outputs(Ty::Real)[0].name);
+            assert_eq!(i.step(0.0, 0.005), OK);
+        }
+        // a step past the stop time, and a huge one, are refused before any work is done
+        let i = Inst::new(&lib, "stop");
+        assert_eq!(i.setup(Some(1.0)), OK);
+        assert_eq!(i.enter(), OK);
+        assert_eq!(i.exit(), OK);
+        assert_eq!(i.step(0.0, 1e300), ERROR);
+        assert!(i.last_error().contains("stop time"));
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// random call sequences against the state table
+
+/// xorshift64*: deterministic, no dependency.
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        self.0.wrapping_mul(0x2545_f491_4f6c_dd1d)
+    }
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n as u64) as usize
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
+enum Op {
+    SetDebugLogging,
+    SetupExperiment,
+    EnterInit,
+    ExitInit,
+    Terminate,
+    Reset,
+    GetReal,
+    SetInput,
+    GetFMUstate,
+    SetFMUstate,
+    FreeFMUstate,
+    SerializeRoundTrip,
+    DoStep,
+    GetStatus,
+    GetRealStatus,
+    Unsupported,
+    ModelExchange,
+}
+
+const OPS: [Op; 17] = [
+    Op::SetDebugLogging,
+    Op::SetupExperiment,
+    Op::EnterInit,
+    Op::ExitInit,
+    Op::Terminate,
+    Op::Reset,
+    Op::GetReal,
+    Op::SetInput,
+    Op::GetFMUstate,
+    Op::SetFMUstate,
+    Op::FreeFMUstate,
+    Op::SerializeRoundTrip,
+    Op::DoStep,
+    Op::GetStatus,
+    Op::GetRealStatus,
+    Op::Unsupported,
+    Op::ModelExchange,
+];
+
+impl Op {
+    /// The function of the state table this call is.
+    fn func(self) -> Func {
+        match self {
+            Op::SetDebugLogging => Func::SetDebugLogging,
+            Op::SetupExperiment => Func::SetupExperiment,
+            Op::EnterInit => Func::EnterInitializationMode,
+            Op::ExitInit => Func::ExitInitializationMode,
+            Op::Terminate => Func::Terminate,
+            Op::Reset => Func::Reset,
+            Op::GetReal => Func::GetValues,
+            Op::SetInput => Func::SetValues,
+            Op::GetFMUstate => Func::GetFMUstate,
+            Op::SetFMUstate => Func::SetFMUstate,
+            Op::FreeFMUstate => Func::FreeFMUstate,
+            Op::SerializeRoundTrip => Func::SerializeFMUstate,
+            Op::DoStep => Func::DoStep,
+            Op::GetStatus | Op::GetRealStatus => Func::GetStatus,
+            Op::Unsupported => Func::GetDirectionalDerivative,
+            Op::ModelExchange => Func::ModelExchange,
+        }
+    }
+}
+
+/// What the test expects of the instance: its life-cycle state and time, and the same of the
+/// one snapshot it holds.
+#[derive(Clone, Copy)]
+struct Model {
+    state: State,
+    time: f64,
+    snap: Option<(State, f64)>,
+}
+
+/// Runs one random sequence; counts into `seen[op][allowed]`.
+fn run_sequence(lib: &Lib, seed: u64, len: usize, seen: &mut [[u32; 2]; OPS.len()]) {
+    let mut rng = Rng(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1);
+    let i = Inst::new(lib, "seq");
+    let a = &lib.api;
+    let input = lib.inputs(Ty::Real)[0].clone();
+    let x_in = input
+        .min
+        .unwrap_or(0.0)
+        .max(0.0)
+        .min(input.max.unwrap_or(1.0));
+    let out = lib.outputs(Ty::Real)[0].vr;
+    let h = 0.005;
+    let mut m = Model {
+        state: State::Instantiated,
+        time: 0.0,
+        snap: None,
+    };
+    let mut fmu_state: b::fmi2FMUstate = null_mut();
+    let mut trace = Vec::new();
+    for _ in 0..len {
+        // half the calls legal in the current state (so that every state is reached), half
+        // uniform over all calls (mostly illegal ones)
+        let legal: Vec<usize> = (0..OPS.len())
+            .filter(|&k| is_allowed(OPS[k].func(), m.state))
+            .collect();
+        let n_op = if rng.below(2) == 0 {
+            legal[rng.below(legal.len())]
+        } else {
+            rng.below(OPS.len())
+        };
+        let op = OPS[n_op];
+        if matches!(op, Op::SetFMUstate | Op::SerializeRoundTrip) && m.snap.is_none() {
+            continue; // needs a snapshot; the NULL case is tested elsewhere
+        }
+        trace.push(format!("{op:?}@{}", m.state.name()));
+        let allowed = is_allowed(op.func(), m.state);
+        seen[n_op][allowed as usize] += 1;
+        let mut value = 0.0;
+        let status = unsafe {
+            match op {
+                Op::SetDebugLogging => a.fmi2SetDebugLogging(i.c, 0, 0, null()),
+                Op::SetupExperiment => a.fmi2SetupExperiment(i.c, 0, 0.0, 0.0, 0, 0.0),
+                Op::EnterInit => a.fmi2EnterInitializationMode(i.c),
+                Op::ExitInit => a.fmi2ExitInitializationMode(i.c),
+                Op::Terminate => a.fmi2Terminate(i.c),
+                Op::Reset => a.fmi2Reset(i.c),
+                Op::GetReal => a.fmi2GetReal(i.c, &out, 1, &mut value),
+                Op::SetInput => a.fmi2SetReal(i.c, &input.vr, 1, &x_in),
+                Op::GetFMUstate => a.fmi2GetFMUstate(i.c, &mut fmu_state),
+                Op::SetFMUstate => a.fmi2SetFMUstate(i.c, fmu_state),
+                Op::FreeFMUstate => a.fmi2FreeFMUstate(i.c, &mut fmu_state),
+                Op::SerializeRoundTrip => {
+                    let mut size = 0usize;
+                    let s = a.fmi2SerializedFMUstateSize(i.c, fmu_state, &mut size);
+                    assert_eq!(s, if allowed { OK } else { ERROR });
+                    if s != OK {
+                        s
+                    } else {
+                        let mut buf = vec![0i8; size];
+                        let s = a.fmi2SerializeFMUstate(i.c, fmu_state, buf.as_mut_ptr(), size);
+                        assert_eq!(s, OK);
+                        // deserialize into the same slot: the snapshot is overwritten in place
+                        a.fmi2DeSerializeFMUstate(i.c, buf.as_ptr(), size, &mut fmu_state)
+                    }
+                }
+                Op::DoStep => a.fmi2DoStep(i.c, m.time, h, 1),
+                Op::GetStatus => {
+                    let mut st = ERROR;
+                    let s = a.fmi2GetStatus(i.c, b::fmi2StatusKind_fmi2DoStepStatus, &mut st);
+                    if s == OK {
+                        assert_eq!(st, OK, "doStep status");
+                    }
+                    s
+                }
+                Op::GetRealStatus => {
+                    a.fmi2GetRealStatus(i.c, b::fmi2StatusKind_fmi2LastSuccessfulTime, &mut value)
+                }
+                Op::Unsupported => a.fmi2CancelStep(i.c),
+                Op::ModelExchange => a.fmi2SetTime(i.c, 0.0),
+            }
+        };
+        let expected = if allowed { OK } else { ERROR };
+        assert_eq!(
+            status,
+            expected,
+            "{} seed {seed}: {op:?} in state {}: got {status}\ntrace: {}\nlog: {}",
+            lib.id,
+            m.state.name(),
+            trace.join(" "),
+            i.last_error()
+        );
+        if !allowed {
+            m.state = State::Error;
+            continue;
+        }
+        match op {
+            Op::EnterInit => m.state = State::InitializationMode,
+            Op::ExitInit => {
+                m.state = State::StepComplete;
+                m.time = 0.0; // the start time
+            }
+            Op::Terminate => m.state = State::Terminated,
+            Op::Reset => {
+                m.state = State::Instantiated;
+                m.time = 0.0;
+            }
+            Op::GetFMUstate => m.snap = Some((m.state, m.time)),
+            Op::SetFMUstate => (m.state, m.time) = m.snap.unwrap(),
+            Op::FreeFMUstate => {
+                m.snap = None;
+                assert!(fmu_state.is_null());
+            }
+            Op::DoStep => m.time += h,
+            Op::GetRealStatus => assert_eq!(value, m.time, "lastSuccessfulTime"),
+            Op::GetReal => assert!(value.is_finite()),
+            _ => {}
+        }
+    }
+    unsafe { a.fmi2FreeFMUstate(i.c, &mut fmu_state) };
+}
+
+#[test]
+fn random_call_sequences_follow_the_state_table() {
+    for lib in both() {
+        let mut seen = [[0u32; 2]; OPS.len()];
+        for seed in 0..300 {
+            run_sequence(&lib, seed, 100, &mut seen);
+        }
+        // the sequences reach every state: each life-cycle call was made both where the table
+        // allows it and where it does not (the unsupported ones are never allowed)
+        for (op, [refused, allowed]) in OPS.iter().zip(seen) {
+            let always = matches!(
+                op,
+                Op::SetDebugLogging | Op::Reset | Op::FreeFMUstate | Op::SerializeRoundTrip
+            );
+            let never = matches!(op, Op::Unsupported | Op::ModelExchange);
+            assert!(
+                never || allowed > 20,
+                "{}: {op:?} allowed only {allowed} times",
+                lib.id
+            );
+            assert!(
+                always || refused > 20,
+                "{}: {op:?} refused only {refused} times",
+                lib.id
+            );
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// serialized states
+
+#[test]
+fn corrupted_serialized_states_are_refused() {
+    for lib in both() {
+        let i = Inst::stepping(&lib);
+        let a = &lib.api;
+        let mut t = 0.0;
+        for _ in 0..50 {
+            assert_eq!(i.step(t, 0.01), OK);
+            t += 0.01;
+        }
+        let mut st: b::fmi2FMUstate = null_mut();
+        let mut size = 0;
+        let good = unsafe {
+            assert_eq!(a.fmi2GetFMUstate(i.c, &mut st), OK);
+            assert_eq!(a.fmi2SerializedFMUstateSize(i.c, st, &mut size), OK);
+            let mut buf = vec![0i8; size];
+            assert_eq!(a.fmi2SerializeFMUstate(i.c, st, buf.as_mut_ptr(), size), OK);
+            a.fmi2FreeFMUstate(i.c, &mut st);
+            buf
+        };
+        let deser = |bytes: &[i8]| {
+            let j = Inst::stepping(&lib);
+            let mut s: b::fmi2FMUstate = null_mut();
+            let r = unsafe { a.fmi2DeSerializeFMUstate(j.c, bytes.as_ptr(), bytes.len(), &mut s) };
+            if r == OK {
+                unsafe { a.fmi2FreeFMUstate(j.c, &mut s) };
+            } else {
+                assert!(s.is_null());
+            }
+            r
+        };
+        assert_eq!(deser(&good), OK);
+        let mut rng = Rng(7);
+        for n in (0..good.len()).step_by(7).chain([good.len() - 1]) {
+            assert_eq!(deser(&good[..n]), ERROR, "{}: truncated to {n}", lib.id);
+        }
+        for _ in 0..300 {
+            let mut bad = good.clone();
+            let k = rng.below(bad.len());
+            bad[k] ^= 1 << rng.below(8);
+            assert_eq!(deser(&bad), ERROR, "{}: bit flip at {k}", lib.id);
+        }
+        // the other FMU's state is refused
+        let other = if lib.id == "DrillStringPlant" {
+            load("DrillStringController")
+        } else {
+            load("DrillStringPlant")
+        };
+        let j = Inst::stepping(&other);
+        let mut s: b::fmi2FMUstate = null_mut();
+        let r = unsafe {
+            other
+                .api
+                .fmi2DeSerializeFMUstate(j.c, good.as_ptr(), good.len(), &mut s)
+        };
+        assert_eq!(r, ERROR);
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// many instances in parallel
+
+/// One closed loop (plant + controller) over `n` steps, operating point from `k`; returns the
+/// bit patterns of the recorded outputs.
+fn closed_loop(plant: &Lib, ctrl: &Lib, k: usize, n: usize, start: Option<&Barrier>) -> Vec<u64> {
+    let p = Inst::stepping(plant);
+    let c = Inst::new(ctrl, "c");
+    assert_eq!(c.setup(None), OK);
+    c.set("omega_R_op", 2.0 + 0.05 * k as f64);
+    c.set("bit_on_bottom", 1.0);
+    assert_eq!(c.enter(), OK);
+    assert_eq!(c.exit(), OK);
+    if let Some(b) = start {
+        b.wait();
+    }
+    let h = 0.005;
+    let mut rec = Vec::with_capacity(2 * n);
+    for s in 0..n {
+        let t = s as f64 * h;
+        p.set("WoB", (2.0 + 0.2 * k as f64) * (t / 1.0).min(1.0));
+        let (m_1r, w1, m1) = (c.real("m_1R"), p.real("omega_1"), p.real("m_1"));
+        p.set("m_1R", m_1r);
+        c.set("omega_1", w1);
+        c.set("m_1", m1);
+        assert_eq!(p.step(t, h), OK);
+        assert_eq!(c.step(t, h), OK);
+        rec.push(p.real("omega_2").to_bits());
+        rec.push(c.real("m_hat").to_bits());
+    }
+    rec
+}
+
+#[test]
+fn hundred_instances_in_parallel_threads_equal_sequential_runs() {
+    let plant = Arc::new(load("DrillStringPlant"));
+    let ctrl = Arc::new(load("DrillStringController"));
+    const LOOPS: usize = 50; // 50 plants + 50 controllers
+    const N: usize = 300;
+    let sequential: Vec<Vec<u64>> = (0..LOOPS)
+        .map(|k| closed_loop(&plant, &ctrl, k, N, None))
+        .collect();
+    let barrier = Arc::new(Barrier::new(LOOPS));
+    let handles: Vec<_> = (0..LOOPS)
+        .map(|k| {
+            let (p, c, bar) = (plant.clone(), ctrl.clone(), barrier.clone());
+            std::thread::spawn(move || closed_loop(&p, &c, k, N, Some(&bar)))
+        })
+        .collect();
+    let parallel: Vec<Vec<u64>> = handles.into_iter().map(|h| h.join().unwrap()).collect();
+    for k in 0..LOOPS {
+        assert_eq!(parallel[k], sequential[k], "loop {k} differs in parallel");
+    }
+    // the loops are different operating points: no instance saw another's data
+    assert_ne!(sequential[0], sequential[1]);
+}
+
+// SAFETY: the binding is a table of function pointers into a loaded library
+unsafe impl Sync for Lib {}
+unsafe impl Send for Lib {}
+
+// ---------------------------------------------------------------------------------------------
+// what the binaries need from the system
+
+/// Libraries any Linux with glibc has; the FMUs may need nothing else.
+const SYSTEM: [&str; 5] = [
+    "linux-vdso.so.1",
+    "libc.so.6",
+    "libm.so.6",
+    "libgcc_s.so.1",
+    "ld-linux-x86-64.so.2",
+];
+
+#[test]
+fn shared_libraries_need_only_libc_libm_libgcc_and_report_their_glibc() {
+    for lib in both() {
+        let ldd = Command::new("ldd").arg(&lib.so).output().expect("ldd");
+        assert!(ldd.status.success(), "ldd {}", lib.so.display());
+        let text = String::from_utf8_lossy(&ldd.stdout);
+        let mut deps = Vec::new();
+        for line in text.lines() {
+            let name = line.split_whitespace().next().unwrap_or("");
+            let base = name.rsplit('/').next().unwrap_or(name);
+            if !base.is_empty() {
+                deps.push(base.to_string());
+            }
+        }
+        for d in &deps {
+            assert!(
+                SYSTEM.contains(&d.as_str()),
+                "{}: links {d}\n{text}",
+                lib.id
+            );
+        }
+        assert!(deps.iter().any(|d| d == "libc.so.6"));
+        let od = Command::new("objdump")
+            .arg("-T")
+            .arg(&lib.so)
+            .output()
+            .expect("objdump");
+        let syms = String::from_utf8_lossy(&od.stdout);
+        let mut versions: Vec<(u32, u32)> = syms
+            .split(|c: char| c.is_whitespace() || c == '(' || c == ')')
+            .filter_map(|w| w.strip_prefix("GLIBC_"))
+            .filter_map(|v| {
+                let mut it = v.split('.').map(|x| x.parse::<u32>().ok());
+                Some((it.next()??, it.next().flatten().unwrap_or(0)))
+            })
+            .collect();
+        versions.sort();
+        versions.dedup();
+        let max = *versions.last().expect("some GLIBC symbol versions");
+        println!(
+            "{}: links {:?}; highest GLIBC symbol version GLIBC_{}.{}",
+            lib.id, deps, max.0, max.1
+        );
+        // built on this machine (Debian 12, glibc 2.36); anything up to the build host works
+        assert!(
+            max <= (2, 36),
+            "{}: needs GLIBC_{}.{}",
+            lib.id,
+            max.0,
+            max.1
+        );
+        let exports = syms.lines().filter(|l| l.contains(" fmi2")).count();
+        assert!(exports >= 44, "{}: {exports} fmi2 exports", lib.id);
+    }
+}
+
+#[test]
+fn messages_with_percent_signs_reach_the_logger_intact() {
+    for lib in both() {
+        let i = Inst::new(&lib, "x%s%n%d%%");
+        assert_eq!(i.step(0.0, 0.01), ERROR); // illegal in state instantiated
+        let text = i.log.text();
+        assert!(text.contains("illegal call sequence"), "{text}");
+        assert!(i.log.bad_format.lock().unwrap().is_empty());
+    }
+}
