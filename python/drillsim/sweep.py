@@ -37,9 +37,10 @@ max |m| over the drilling phase and peak-to-peak over the settled window, estima
 m_hat - m over the settled window, stuck fraction (share of settled-window samples with
 bit_stuck), mean bit speed, back-spin peak reverse speed.
 
-Results: one row per case in a Parquet file, rewritten atomically (temporary file +
-os.replace) after every batch of completed cases, so that a crash or an interruption loses
-at most the cases in flight. Cases are identified by `case_id`, a stable hash of the case's
+Results: one row per case in a Parquet file. Every completed case goes at once to a journal
+beside it; the Parquet file is rewritten atomically (temporary file + os.replace) from file
+and journal every 10 s and at the end (see ResultStore), so that a crash or an interruption
+loses at most the cases in flight. Cases are identified by `case_id`, a stable hash of the case's
 resolved parameters (its group included); rerunning the same command skips the cases already
 in the file. The FMUs' SHA-256 are stored per row; resuming with different FMUs is refused.
 
@@ -332,42 +333,77 @@ def stuck_fraction(bit_stuck: np.ndarray) -> float:
 
 
 class ResultStore:
-    """The Parquet file of a sweep: loaded on start, rewritten atomically per batch."""
+    """The Parquet file of a sweep, with a journal beside it.
 
-    def __init__(self, path: os.PathLike):
+    Each completed case is appended at once as a JSON line to the journal
+    (`.<name>.journal`); at most every `compact_s` seconds, and on close, the Parquet file is
+    rewritten atomically (temporary file + os.replace) with all rows and the journal emptied.
+    A crash therefore loses no completed case (a torn last journal line is ignored), and the
+    rewrite cost stays bounded however many cases finish. Loading merges file and journal."""
+
+    def __init__(self, path: os.PathLike, compact_s: float = 10.0):
         import pyarrow.parquet as pq
 
         self.path = Path(path)
+        self.journal = self.path.with_name(f".{self.path.name}.journal")
+        self.compact_s = compact_s
         self.rows: List[Dict[str, Any]] = []
         if self.path.exists():
             self.rows = pq.read_table(self.path).to_pylist()
         self.done = {r["case_id"] for r in self.rows}
         if len(self.done) != len(self.rows):
             raise RuntimeError(f"{self.path}: duplicate case_id rows")
+        pending = False
+        if self.journal.exists():
+            for line in self.journal.read_text().splitlines():
+                try:
+                    r = json.loads(line)
+                except json.JSONDecodeError:  # torn last line of a crashed writer
+                    continue
+                if r["case_id"] not in self.done:
+                    self.done.add(r["case_id"])
+                    self.rows.append(r)
+                    pending = True
+        if pending:
+            self.flush()
+        self._t_flush = time.monotonic()
 
     def fmu_digests(self) -> set:
         return {(r["plant_fmu_sha256"], r["controller_fmu_sha256"]) for r in self.rows}
 
     def add(self, rows: Iterable[Dict[str, Any]]) -> int:
-        """Add rows of cases not yet stored and rewrite the file; returns how many were new."""
+        """Store the rows of cases not yet stored; returns how many were new."""
         new = [r for r in rows if r["case_id"] not in self.done]
         if not new:
             return 0
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        with open(self.journal, "a") as f:
+            f.write("".join(json.dumps(r) + "\n" for r in new))
         for r in new:
             self.done.add(r["case_id"])
         self.rows.extend(new)
-        self.flush()
+        if time.monotonic() - self._t_flush >= self.compact_s:
+            self.flush()
         return len(new)
 
     def flush(self) -> None:
+        """Rewrite the Parquet file with every row, then empty the journal (a crash between
+        the two leaves journal rows that are already in the file: skipped on load)."""
         import pyarrow as pa
         import pyarrow.parquet as pq
 
+        if not self.rows:
+            return
         self.path.parent.mkdir(parents=True, exist_ok=True)
         table = pa.Table.from_pylist(self.rows, schema=_schema(self.rows))
         tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
         pq.write_table(table, tmp)
         os.replace(tmp, self.path)  # atomic: a crash leaves the previous complete file
+        self.journal.unlink(missing_ok=True)
+        self._t_flush = time.monotonic()
+
+    def close(self) -> None:
+        self.flush()
 
 
 def _schema(rows: List[Dict[str, Any]]):
@@ -544,6 +580,7 @@ def run_sweep(sweep: Mapping[str, Any] | List[Dict[str, Any]], out: os.PathLike,
             summary["run"] = _run_dask(todo, store, dict(zip(digests, blobs)), digests,
                                        workers, scheduler, bar, on_batch)
     finally:
+        store.close()
         bar.close()
     el = time.perf_counter() - t0
     summary.update(wall_s=el, cases_per_s=(summary["run"] / el if el > 0 else 0.0),

@@ -10,14 +10,11 @@ import shutil
 import signal
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from conftest import ROOT, fmu_path
-
-pd = pytest.importorskip("pandas")
-pytest.importorskip("distributed")
-
-from drillsim import sweep as S  # noqa: E402
+from drillsim import sweep as S
 
 CI_SWEEP = ROOT / "sweeps" / "ci.json"
 # columns that must be bit-identical between runs (all but wall time and worker pid)
@@ -172,15 +169,21 @@ def test_autotune_case_is_marked_when_not_done(fmus):
         assert math.isnan(row["SSS"])
 
 
-def test_store_rewrite_is_atomic(tmp_path):
-    """The file is only ever replaced by a complete one; a stale temporary file from a
-    crashed writer is ignored, and duplicate ids are never stored."""
+def test_store_loses_no_completed_case(tmp_path):
+    """Completed cases are journalled at once: a writer killed before its next Parquet
+    rewrite (no close) loses none, a torn journal line and a stale temporary file from a
+    crash are ignored, and no case id is ever stored twice."""
     out = tmp_path / "r.parquet"
-    st = S.ResultStore(out)
     row = {"case_id": "a", "x": 1.0, "plant_fmu_sha256": "p", "controller_fmu_sha256": "c"}
-    assert st.add([row, {**row, "case_id": "b"}]) == 2
+    st = S.ResultStore(out, compact_s=1e9)
+    assert st.add([row, {**row, "case_id": "b", "x": float("inf")}]) == 2
+    st.flush()
+    assert st.add([{**row, "case_id": "c"}, row]) == 1  # journalled only, then "killed"
+    with open(st.journal, "a") as f:
+        f.write('{"case_id": "d", "x"')  # torn line
     (tmp_path / ".r.parquet.999.tmp").write_bytes(b"garbage from a crash")
     st2 = S.ResultStore(out)
-    assert st2.done == {"a", "b"}
+    assert st2.done == {"a", "b", "c"} and not st2.journal.exists()
     assert st2.add([row]) == 0
-    assert len(pd.read_parquet(out)) == 2
+    df = pd.read_parquet(out)
+    assert sorted(df.case_id) == ["a", "b", "c"] and np.isinf(df.x[df.case_id == "b"]).all()
