@@ -15,6 +15,7 @@
 //! Sampling is accounted for in the tuning by the sum of small time constants
 //! `T_Sigma = T_sigma + T/2` (the ZOH's half-sample delay), in every mode.
 
+use super::autotune::{AutotuneConfig, AutotuneFailure, AutotuneInputs, Autotuner, Drive};
 use super::design::TwoMass;
 use super::estimator::{tune_estimator, EstimatorGains, TorqueEstimator};
 use super::pi_controller::PiController;
@@ -74,6 +75,8 @@ pub struct ControllerParams {
     pub backspin_prevention: bool,
     /// estimator uses the measured `m_1` instead of the modelled command
     pub use_measured_torque: bool,
+    /// auto-tuning procedure (SPEC 7.2)
+    pub autotune: AutotuneConfig,
 }
 
 impl Default for ControllerParams {
@@ -98,6 +101,7 @@ impl Default for ControllerParams {
             P_brake_ctrl: 120.0e3,
             backspin_prevention: true,
             use_measured_torque: false,
+            autotune: AutotuneConfig::default(),
         }
     }
 }
@@ -152,6 +156,7 @@ impl ControllerParams {
                 self.P_brake_ctrl
             ));
         }
+        self.autotune.validate()?;
         Ok(())
     }
 
@@ -243,7 +248,7 @@ pub fn mode_gains(
     }
 }
 
-const STATE_TAG: u64 = 0x4453_4354_524c_0001; // "DSCTRL" v1
+const STATE_TAG: u64 = 0x4453_4354_524c_0002; // "DSCTRL" v2 (v2: auto-tuner state)
 
 #[derive(Clone, Debug)]
 pub struct Controller {
@@ -262,8 +267,16 @@ pub struct Controller {
     last_e: f64,
     last_m_hat: f64,
     last_M_max: f64,
+    /// auto-tuner (SPEC 7.2) and the drive it asked for in the last sample
+    at: Autotuner,
+    drive: u8,
     out: ControllerOutputs,
 }
+
+/// `Controller::drive`: which drive the auto-tuner asked for (SPEC 7.2).
+const DRIVE_NORMAL: u8 = 0;
+const DRIVE_STIFF: u8 = 1;
+const DRIVE_TORQUE: u8 = 2;
 
 impl Controller {
     pub fn new(p: &ControllerParams) -> Result<Self, String> {
@@ -290,6 +303,8 @@ impl Controller {
             last_e: 0.0,
             last_m_hat: 0.0,
             last_M_max: 0.0,
+            at: Autotuner::new(&p.autotune, p.T)?,
+            drive: DRIVE_NORMAL,
             out: ControllerOutputs::default(),
         };
         c.report_design();
@@ -360,9 +375,14 @@ impl Controller {
         let (omega_R, M_max) = self.supervisor(u);
         // m_hat(k): estimate of the string torque now (SPEC 5)
         let m_hat = self.est.m_hat();
+        // SPEC 7.2: during its experiments the auto-tuner overrides the drive
+        let (omega_R, m_1R_torque_mode) = self.autotune_drive(u, omega_R, m_hat);
         // SPEC 3: m_1R = K_R (1 + 1/(T_I s)) (omega_R - omega_1) - K_m m_hat, clipped
         let e = omega_R - u.omega_1;
-        let m_1R = self.pi.step(e, m_hat, M_max);
+        let m_1R = match m_1R_torque_mode {
+            Some(m) => m.clamp(-M_max, M_max),
+            None => self.pi.step(e, m_hat, M_max),
+        };
         // torque over [kT, (k+1)T): T_sigma lag from its present value towards m_1R
         let m_1_now = if self.p.use_measured_torque {
             u.m_1
@@ -380,8 +400,107 @@ impl Controller {
         o.m_hat = m_hat;
         o.omega_R = omega_R;
         o.M_max = M_max;
-        o.autotune_state = 0;
+        self.report_autotune();
         &self.out
+    }
+
+    /// SPEC 7.2 hook: one auto-tuner sample; applies the drive it asks for with bumpless
+    /// switches (mode gains <-> stiff PI of experiment (a): gain switch keeping `m_1R`;
+    /// torque mode of experiment (b) -> speed loop: integrator re-initialized at the held
+    /// torque) and re-tunes to an identified model. Returns the speed reference and, in
+    /// torque mode, the torque command.
+    fn autotune_drive(
+        &mut self,
+        u: &ControllerInputs,
+        omega_R: f64,
+        m_hat: f64,
+    ) -> (f64, Option<f64>) {
+        let cmd = self.at.step(
+            &AutotuneInputs {
+                autotune: u.autotune,
+                bit_on_bottom: u.bit_on_bottom,
+                omega_R_op: u.omega_R_op,
+                omega_1: u.omega_1,
+                m_hat,
+                m_1R_last: self.out.m_1R,
+            },
+            &self.model,
+        );
+        let mut drive = cmd.drive;
+        if let Some(model) = cmd.identified {
+            // SPEC 7.2 c: retune (sections 4-5) and switch bumplessly; old tuning on refusal
+            if self.retune(model).is_err() {
+                self.at.fail(AutotuneFailure::RetuneRefused);
+                drive = Drive::Normal;
+            }
+        }
+        let (kind, omega_R, torque) = match drive {
+            Drive::Normal => (DRIVE_NORMAL, omega_R, None),
+            Drive::StiffSpeed { omega_R } => (DRIVE_STIFF, omega_R, None),
+            Drive::Torque { m_1R } => (DRIVE_TORQUE, omega_R, Some(m_1R)),
+        };
+        let prev = self.drive;
+        if kind != prev && kind != DRIVE_TORQUE {
+            let mode = if kind == DRIVE_STIFF {
+                ControlMode::StiffPi
+            } else {
+                self.p.mode
+            };
+            // stiff gains depend on J_1 and T_Sigma only, mode gains were accepted before:
+            // neither can fail here; keep the old gains if they ever did
+            if let Ok(gains) = mode_gains(&self.p, &self.model, mode) {
+                let m_next = self
+                    .pi
+                    .output(self.last_e, self.last_m_hat)
+                    .clamp(-self.last_M_max, self.last_M_max);
+                let _ = self
+                    .pi
+                    .switch_gains(gains, m_next, self.last_e, self.last_m_hat);
+            }
+            if prev == DRIVE_TORQUE {
+                // the speed loop takes over at the torque the drive holds now
+                self.pi.reinit(self.out.m_1R, omega_R - u.omega_1, m_hat);
+            }
+            self.report_design();
+        }
+        self.drive = kind;
+        (omega_R, torque)
+    }
+
+    /// Auto-tuner outputs: state, and the identified frequencies of this run as soon as
+    /// each is known (`c_hat`, `J_2_hat` from them by SPEC 7.2); the design values otherwise.
+    fn report_autotune(&mut self) {
+        self.out.autotune_state = self.at.state() as i32;
+        let (w01, w02) = self.at.identified();
+        if w01.is_some() || w02.is_some() {
+            let m = TwoMass::from_frequencies(
+                self.model.J_1,
+                w01.unwrap_or_else(|| self.model.Omega_01()),
+                w02.unwrap_or_else(|| self.model.Omega_02()),
+            );
+            let o = &mut self.out;
+            o.Omega_01_hat = m.Omega_01();
+            o.Omega_02_hat = m.Omega_02();
+            o.c_hat = m.c;
+            o.J_2_hat = m.J_2;
+        } else {
+            let m = self.model;
+            let o = &mut self.out;
+            o.Omega_01_hat = m.Omega_01();
+            o.Omega_02_hat = m.Omega_02();
+            o.c_hat = m.c;
+            o.J_2_hat = m.J_2;
+        }
+    }
+
+    /// The auto-tuner (state, identified values, durations of the experiments).
+    pub fn autotuner(&self) -> &Autotuner {
+        &self.at
+    }
+
+    /// Why the last auto-tuning run failed (while `autotune_state` is -1), for the log.
+    pub fn autotune_failure(&self) -> Option<AutotuneFailure> {
+        self.at.failure()
     }
 
     pub fn outputs(&self) -> &ControllerOutputs {
@@ -468,6 +587,9 @@ impl Controller {
         ]);
         w.f64s(&self.est.state());
         Self::write_outputs(&self.out, w);
+        // SPEC 7.2: auto-tuner state and the drive it holds
+        w.u64(self.drive as u64);
+        self.at.write_state(w);
     }
 
     /// Restores a state written by [`write_state`](Self::write_state) of a controller with
@@ -488,6 +610,12 @@ impl Controller {
         let to_i32 = |v: i64| i32::try_from(v).map_err(|_| format!("controller state: {v}"));
         let backspin_state = to_i32(r.i64()?)?;
         let autotune_state = to_i32(r.i64()?)?;
+        let drive = match r.u64()? {
+            v @ 0..=2 => v as u8,
+            v => return Err(format!("controller state: drive {v}")),
+        };
+        let mut at = self.at.clone();
+        at.read_state(r)?;
         let model = TwoMass {
             J_1: m[0],
             J_2: m[1],
@@ -506,6 +634,16 @@ impl Controller {
                 .retune(model.J_1, Self::estimator_gains(&c.p, &model)?)?;
             c.model = model;
         }
+        if drive == DRIVE_STIFF {
+            // experiment (a) of the auto-tuner runs the stiff PI (SPEC 7.2)
+            let gains = mode_gains(&c.p, &model, ControlMode::StiffPi)?;
+            c.pi = PiController::new(gains, c.p.T)?;
+        } else if drive != c.drive && c.drive == DRIVE_STIFF {
+            let gains = mode_gains(&c.p, &model, c.p.mode)?;
+            c.pi = PiController::new(gains, c.p.T)?;
+        }
+        c.drive = drive;
+        c.at = at;
         c.initialized = initialized;
         c.pi.set_x_I(s[0]);
         c.m_1_model = s[1];

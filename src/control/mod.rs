@@ -1,4 +1,5 @@
 //! Controller side (SPEC 2-7): design model, tuning, estimator, PI + torque feedback. No FMI here.
+pub mod autotune;
 pub mod controller;
 pub mod design;
 pub mod estimator;

@@ -385,6 +385,9 @@ impl<M: Fmi2Model> Instance<M> {
                 // adopt the master's time so that rounding never accumulates
                 self.time = t + h;
                 self.last_step_ok = true;
+                while let Some(msg) = self.model.take_log() {
+                    self.log_event(&msg);
+                }
                 Ok(())
             }
             Err(e) => {

@@ -338,6 +338,11 @@ pub trait Fmi2Model: Clone + Send + 'static {
     fn tunable_changed(&mut self) -> Result<(), String> {
         Ok(())
     }
+    /// A message the model wants logged (category `logEvents`, status OK). The layer drains
+    /// it after every successful `do_step`; models without messages keep the default.
+    fn take_log(&mut self) -> Option<String> {
+        None
+    }
     /// Serialize the internal states (the layer has already written every settable variable).
     fn write_state(&self, w: &mut StateWriter);
     /// Restore the internal states written by [`Fmi2Model::write_state`]. The settable

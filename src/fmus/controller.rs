@@ -21,6 +21,9 @@ pub struct ControllerFmu {
     ctrl: Option<Controller>,
     /// index of the next controller sample: it runs at `k T`
     next_sample: Option<u64>,
+    /// auto-tuner state of the last sample and the log messages of its transitions
+    autotune_state: i32,
+    log: std::collections::VecDeque<String>,
 }
 
 const INF: f64 = f64::INFINITY;
@@ -461,6 +464,28 @@ static VARIABLES: &[V<ControllerFmu>] = &[
 
 static ZERO_OUT: std::sync::OnceLock<ControllerOutputs> = std::sync::OnceLock::new();
 
+/// Log line of an auto-tuner state change (SPEC 7.2: "reason logged").
+fn autotune_message(ctrl: &Controller, t: f64) -> String {
+    let o = ctrl.outputs();
+    let what = match o.autotune_state {
+        0 => "idle (cancelled)".to_string(),
+        1 => "identifying Omega_02 (bit off bottom, stiff speed step)".to_string(),
+        2 => "waiting: stop rotation and put the bit on bottom".to_string(),
+        3 => "identifying Omega_01 (bit held on bottom, torque pulse)".to_string(),
+        4 => format!(
+            "done, new tuning active: Omega_01 = {:.5} rad/s, Omega_02 = {:.5} rad/s, \
+             c = {:.2} N.m/rad, J_2 = {:.2} kg.m2, K_R = {:.1}, T_I = {:.4} s, K_m = {:.3}",
+            o.Omega_01_hat, o.Omega_02_hat, o.c_hat, o.J_2_hat, o.K_R, o.T_I, o.K_m
+        ),
+        5 => "waiting: lift the bit off bottom".to_string(),
+        _ => format!(
+            "FAILED, old tuning kept: {}",
+            ctrl.autotune_failure().map_or("unknown", |f| f.reason())
+        ),
+    };
+    format!("t = {t:.3} s: autotune_state {}: {what}", o.autotune_state)
+}
+
 impl ControllerFmu {
     fn out(&self) -> &ControllerOutputs {
         match &self.ctrl {
@@ -476,7 +501,7 @@ impl Fmi2Model for ControllerFmu {
     const DESCRIPTION: &'static str = "Drill-string active damping: PI speed controller with \
         estimator-based drill-string torque feedback, damping-optimum tuning, back-spin \
         prevention and auto-tuning";
-    const STATE_VERSION: u32 = 1;
+    const STATE_VERSION: u32 = 2;
 
     fn variables() -> &'static [V<Self>] {
         VARIABLES
@@ -502,6 +527,8 @@ impl Fmi2Model for ControllerFmu {
             u: ControllerInputs::default(),
             ctrl: None,
             next_sample: None,
+            autotune_state: 0,
+            log: std::collections::VecDeque::new(),
         }
     }
     fn initialize(&mut self) -> Result<(), String> {
@@ -509,6 +536,8 @@ impl Fmi2Model for ControllerFmu {
         self.p.c = (self.c_override > 0.0).then_some(self.c_override);
         self.ctrl = Some(Controller::new(&self.p)?);
         self.next_sample = None;
+        self.autotune_state = 0;
+        self.log.clear();
         Ok(())
     }
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
@@ -521,10 +550,17 @@ impl Fmi2Model for ControllerFmu {
             .next_sample
             .get_or_insert(((t - eps) / T).ceil().max(0.0) as u64);
         while (*k as f64) * T < t + h - eps {
-            ctrl.sample(&self.u);
+            let s = ctrl.sample(&self.u).autotune_state;
+            if s != self.autotune_state {
+                self.autotune_state = s;
+                self.log.push_back(autotune_message(ctrl, (*k as f64) * T));
+            }
             *k += 1;
         }
         Ok(())
+    }
+    fn take_log(&mut self) -> Option<String> {
+        self.log.pop_front()
     }
     fn write_state(&self, w: &mut StateWriter) {
         w.bool(self.ctrl.is_some());
@@ -537,7 +573,9 @@ impl Fmi2Model for ControllerFmu {
     fn read_state(&mut self, r: &mut StateReader) -> Result<(), String> {
         if r.bool()? {
             self.initialize()?;
-            self.ctrl.as_mut().expect("just built").read_state(r)?;
+            let c = self.ctrl.as_mut().expect("just built");
+            c.read_state(r)?;
+            self.autotune_state = c.outputs().autotune_state;
         } else {
             self.ctrl = None;
         }

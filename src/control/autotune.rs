@@ -1,0 +1,1207 @@
+//! Auto-tuning procedure (SPEC 7.2): two identification experiments driven by the operator
+//! inputs `autotune` (rising edge) and `bit_on_bottom`, then the two-mass model
+//! `c = J_1 Omega_01^2`, `J_2 = c / Omega_02^2` for the re-tuning of SPEC 4-5.
+//!
+//! The [`Autotuner`] is a state machine sampled with the controller (period `T`). It does
+//! not drive anything itself: each sample it returns an [`AutotuneCommand`] telling the
+//! controller which drive to apply ([`Drive`]) and, once both frequencies are identified,
+//! the new design model. The controller does the bumpless switching.
+//!
+//! # Experiments
+//! (a) `Omega_02` (state 1), bit off bottom: the controller switches to the stiff speed PI
+//!     (SPEC 9 mode 0, the top is then practically fixed: motor impedance ~1e6 N.m.s/rad
+//!     against the pipe's ~300) and adds a speed step `delta_omega_a` (in the direction of
+//!     rotation), ramped over a quarter of the expected period so that the higher string
+//!     modes are hardly excited. The tool-side mode rings at `Omega_02`; the estimated string
+//!     torque `m_hat` is fed to the adaptive AR(2) Kalman estimator (SPEC 7.1). When it has
+//!     converged, the step is ramped out over exactly one identified period (which leaves
+//!     that mode unexcited), then the normal gains return bumplessly.
+//! (b) `Omega_01` (state 3), bit on bottom held by static friction, rotation stopped: the
+//!     drive goes to torque mode, `m_1R = m_hold + pulse`, `m_hold` the torque the drive
+//!     delivered when the experiment began (the string torque, motor at rest). The pulse
+//!     lasts a quarter of the expected period, its height is `J_1 delta_omega_b / tau`
+//!     (a motor speed swing of about `delta_omega_b`, a string-torque swing of about
+//!     `J_1 delta_omega_b Omega_01`, ~100 N.m on the default rig: far below the breakaway
+//!     torque for any weight on bit the driller would call "on bottom"). With the motor free
+//!     and the bit fixed the motor-side mode rings at `Omega_01`; `omega_1` is fed to the
+//!     estimator. The bit is judged held when the motor speed has no mean over the
+//!     estimation window (`|mean| <= max_hold_ratio * rms`): a free or slipping bit lets the
+//!     impulse carry the whole string along (a mean speed `~ J_1 delta_omega_b / J_total`).
+//!
+//! # Operator sequence (see docs/autotune.md)
+//! Rising edge of `autotune` in state 0, 4 or -1 starts; a rising edge while running
+//! cancels (state 0, old tuning kept). Bit off bottom: (a) at once; bit on bottom with
+//! rotation stopped (`|omega_R_op|`, `|omega_1| < omega_stop`): (b) at once; otherwise the
+//! state tells the driller what to do: 2 = put the bit on bottom with rotation stopped
+//! (or lift it off if (a) is still to do), 5 = lift the bit off bottom. A waiting condition
+//! must hold for `settle_periods` expected periods (debounce, lets the transient of
+//! lifting/landing pass) before the experiment starts.
+//!
+//! # Failures (state -1, old tuning kept, reason in [`AutotuneFailure`])
+//! No oscillation / no convergence within `timeout_periods`; identified frequency outside
+//! the estimator's range or too strongly damped; `Omega_01 >= Omega_02` (inconsistent:
+//! `J_2 >= J_1`); bit not held in (b); the driller changed the bit position or the speed
+//! reference during an experiment; waiting longer than `wait_timeout`; re-tuning refused.
+
+use super::design::TwoMass;
+use super::freq_estimator::{FreqEstimator, FreqEstimatorConfig};
+use crate::state_io::{StateReader, StateWriter};
+use std::f64::consts::PI;
+
+/// Configuration of the procedure (SI units).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AutotuneConfig {
+    /// Speed step of experiment (a) (rad/s). Default 0.5.
+    pub delta_omega_a: f64,
+    /// Motor speed swing the torque pulse of experiment (b) aims at (rad/s). Default 0.1.
+    pub delta_omega_b: f64,
+    /// `|omega_R_op|` and `|omega_1|` below this count as "rotation stopped" (rad/s).
+    /// Default 0.05.
+    pub omega_stop: f64,
+    /// Periods of the identified mode the estimator must have seen. Default 3.
+    pub min_periods: f64,
+    /// Experiment timeout in expected periods. Default 30 (10 periods at 3x the period).
+    pub timeout_periods: f64,
+    /// A waiting condition must hold this many expected periods. Default 0.5.
+    pub settle_periods: f64,
+    /// Longest wait for the driller in states 2 and 5 (s). Default 900.
+    pub wait_timeout: f64,
+    /// Accepted ratio between identified and expected frequency (either way). Default 3.5.
+    pub freq_range: f64,
+    /// Largest accepted damping ratio of an identified mode. Default 0.2.
+    pub max_zeta: f64,
+    /// Held-bit test of (b): `|mean omega_1| <= max_hold_ratio * rms(omega_1 - mean)`.
+    /// Default 0.5.
+    pub max_hold_ratio: f64,
+    /// Motor speed beyond which (b) is aborted as "bit not held", in units of
+    /// `delta_omega_b`. Default 10.
+    pub abort_speed_factor: f64,
+}
+
+impl Default for AutotuneConfig {
+    fn default() -> Self {
+        AutotuneConfig {
+            delta_omega_a: 0.5,
+            delta_omega_b: 0.1,
+            omega_stop: 0.05,
+            min_periods: 3.0,
+            timeout_periods: 30.0,
+            settle_periods: 0.5,
+            wait_timeout: 900.0,
+            freq_range: 3.5,
+            max_zeta: 0.2,
+            max_hold_ratio: 0.5,
+            abort_speed_factor: 10.0,
+        }
+    }
+}
+
+impl AutotuneConfig {
+    pub fn validate(&self) -> Result<(), String> {
+        for (name, v) in [
+            ("delta_omega_a", self.delta_omega_a),
+            ("delta_omega_b", self.delta_omega_b),
+            ("omega_stop", self.omega_stop),
+            ("min_periods", self.min_periods),
+            ("timeout_periods", self.timeout_periods),
+            ("wait_timeout", self.wait_timeout),
+            ("max_zeta", self.max_zeta),
+            ("max_hold_ratio", self.max_hold_ratio),
+            ("abort_speed_factor", self.abort_speed_factor),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("autotune: {name} = {v} must be finite and > 0"));
+            }
+        }
+        if !(self.settle_periods.is_finite() && self.settle_periods >= 0.0) {
+            return Err("autotune: settle_periods must be finite and >= 0".into());
+        }
+        if !(self.freq_range.is_finite() && self.freq_range > 1.0) {
+            return Err("autotune: freq_range must be > 1".into());
+        }
+        Ok(())
+    }
+}
+
+/// `autotune_state` (SPEC 7.2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(i32)]
+pub enum AutotuneState {
+    Idle = 0,
+    IdentifyingOmega02 = 1,
+    WaitingBitOnBottom = 2,
+    IdentifyingOmega01 = 3,
+    Done = 4,
+    WaitingBitOffBottom = 5,
+    Failed = -1,
+}
+
+impl AutotuneState {
+    fn from_i32(v: i64) -> Option<Self> {
+        use AutotuneState::*;
+        Some(match v {
+            0 => Idle,
+            1 => IdentifyingOmega02,
+            2 => WaitingBitOnBottom,
+            3 => IdentifyingOmega01,
+            4 => Done,
+            5 => WaitingBitOffBottom,
+            -1 => Failed,
+            _ => return None,
+        })
+    }
+}
+
+/// Why auto-tuning failed (state -1); the old tuning is kept.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
+pub enum AutotuneFailure {
+    /// (a): no oscillation of the string torque found within the timeout
+    NoOscillationOmega02 = 1,
+    /// (b): no oscillation of the motor speed found within the timeout
+    NoOscillationOmega01 = 2,
+    /// (a): an oscillation, but the estimate did not converge within the timeout
+    NotConvergedOmega02 = 3,
+    /// (b): an oscillation, but the estimate did not converge within the timeout
+    NotConvergedOmega01 = 4,
+    /// an identified frequency is outside the range the estimator was set up for, or the
+    /// mode is too strongly damped to be the string's free mode
+    ImplausibleFrequency = 5,
+    /// `Omega_01 >= Omega_02` would mean `J_2 >= J_1`
+    Inconsistent = 6,
+    /// (b): the motor speed drifted (bit slipping or free)
+    BitNotHeld = 7,
+    /// the bit was put on bottom during (a)
+    BitLandedDuringOmega02 = 8,
+    /// the bit was lifted or rotation commanded during (b)
+    InterruptedOmega01 = 9,
+    /// the driller did not establish the next experiment's condition in time
+    WaitTimeout = 10,
+    /// the identified model was refused by the tuning (SPEC 4-5)
+    RetuneRefused = 11,
+}
+
+impl AutotuneFailure {
+    /// One-line reason for the log.
+    pub fn reason(self) -> &'static str {
+        use AutotuneFailure::*;
+        match self {
+            NoOscillationOmega02 => {
+                "experiment (a): no tool-side oscillation found in the string torque"
+            }
+            NoOscillationOmega01 => {
+                "experiment (b): no motor-side oscillation found in the motor speed"
+            }
+            NotConvergedOmega02 => "experiment (a): Omega_02 estimate did not converge in time",
+            NotConvergedOmega01 => "experiment (b): Omega_01 estimate did not converge in time",
+            ImplausibleFrequency => {
+                "identified frequency outside the expected range or too strongly damped"
+            }
+            Inconsistent => "estimates inconsistent: Omega_01 >= Omega_02 (J_2 >= J_1)",
+            BitNotHeld => {
+                "experiment (b): bit not held by static friction (motor drifted, or its \
+                 oscillation was friction-damped: the bit slipped)"
+            }
+            BitLandedDuringOmega02 => "experiment (a) interrupted: bit put on bottom",
+            InterruptedOmega01 => {
+                "experiment (b) interrupted: bit lifted off bottom or rotation commanded"
+            }
+            WaitTimeout => "timeout waiting for the driller to move the bit",
+            RetuneRefused => "re-tuning refused the identified model",
+        }
+    }
+
+    fn from_u8(v: u64) -> Option<Self> {
+        use AutotuneFailure::*;
+        Some(match v {
+            1 => NoOscillationOmega02,
+            2 => NoOscillationOmega01,
+            3 => NotConvergedOmega02,
+            4 => NotConvergedOmega01,
+            5 => ImplausibleFrequency,
+            6 => Inconsistent,
+            7 => BitNotHeld,
+            8 => BitLandedDuringOmega02,
+            9 => InterruptedOmega01,
+            10 => WaitTimeout,
+            11 => RetuneRefused,
+            _ => return None,
+        })
+    }
+}
+
+/// What the controller applies in this sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Drive {
+    /// normal operation: the mode's gains, the supervisor's speed reference
+    Normal,
+    /// experiment (a): stiff speed PI (mode 0 gains) with this speed reference
+    StiffSpeed { omega_R: f64 },
+    /// experiment (b): this torque command, speed loop open
+    Torque { m_1R: f64 },
+}
+
+/// The auto-tuner's request for one sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AutotuneCommand {
+    pub drive: Drive,
+    /// both frequencies identified and consistent: re-tune to this model now
+    pub identified: Option<TwoMass>,
+}
+
+/// Measurements and operator inputs of one sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AutotuneInputs {
+    pub autotune: bool,
+    pub bit_on_bottom: bool,
+    pub omega_R_op: f64,
+    pub omega_1: f64,
+    /// estimated string torque of this sample
+    pub m_hat: f64,
+    /// torque command of the previous sample
+    pub m_1R_last: f64,
+}
+
+/// Sub-phases of an experiment.
+const PH_EXCITE: u8 = 0;
+const PH_ESTIMATE: u8 = 1;
+const PH_RAMP_OUT: u8 = 2;
+
+const STATE_TAG: u64 = 0x4154_554e_4500_0001; // "ATUNE" v1
+
+/// The auto-tuning state machine (SPEC 7.2). See the module documentation.
+#[derive(Clone, Debug)]
+pub struct Autotuner {
+    cfg: AutotuneConfig,
+    T: f64,
+    state: AutotuneState,
+    failure: Option<AutotuneFailure>,
+    last_autotune: bool,
+    /// samples in the current state / sub-phase
+    n: u64,
+    phase: u8,
+    n_phase: u64,
+    /// samples the waiting condition has held; samples waited
+    n_cond: u64,
+    n_wait: u64,
+    /// identified natural frequencies of this run (rad/s)
+    Omega_01_id: Option<f64>,
+    Omega_02_id: Option<f64>,
+    /// expected frequency of the running experiment (from the design model at its start)
+    Omega_exp: f64,
+    est: Option<FreqEstimator>,
+    /// (a): step direction and speed offset reached when the ramp-out began
+    dir: f64,
+    offset_0: f64,
+    /// (b): held torque and pulse height
+    m_hold: f64,
+    pulse: f64,
+    /// (b): sums of omega_1 over the estimation window (held-bit test)
+    s_n: u64,
+    s_1: f64,
+    s_2: f64,
+    /// (b): motor angle since the start of the experiment (rad)
+    theta_1: f64,
+    /// durations of the last completed experiments (a), (b) (s); 0 = not run
+    durations: [f64; 2],
+}
+
+impl Autotuner {
+    pub fn new(cfg: &AutotuneConfig, T: f64) -> Result<Self, String> {
+        cfg.validate()?;
+        if !(T.is_finite() && T > 0.0) {
+            return Err(format!("autotune: sample time T = {T} must be > 0"));
+        }
+        Ok(Autotuner {
+            cfg: *cfg,
+            T,
+            state: AutotuneState::Idle,
+            failure: None,
+            last_autotune: false,
+            n: 0,
+            phase: PH_EXCITE,
+            n_phase: 0,
+            n_cond: 0,
+            n_wait: 0,
+            Omega_01_id: None,
+            Omega_02_id: None,
+            Omega_exp: 0.0,
+            est: None,
+            dir: 1.0,
+            offset_0: 0.0,
+            m_hold: 0.0,
+            pulse: 0.0,
+            s_n: 0,
+            s_1: 0.0,
+            s_2: 0.0,
+            theta_1: 0.0,
+            durations: [0.0; 2],
+        })
+    }
+
+    pub fn config(&self) -> &AutotuneConfig {
+        &self.cfg
+    }
+    pub fn state(&self) -> AutotuneState {
+        self.state
+    }
+    /// The reason of the last failure while in state -1.
+    pub fn failure(&self) -> Option<AutotuneFailure> {
+        self.failure
+    }
+    /// Frequencies identified in the current/last run: `(Omega_01, Omega_02)` (rad/s).
+    pub fn identified(&self) -> (Option<f64>, Option<f64>) {
+        (self.Omega_01_id, self.Omega_02_id)
+    }
+    /// Durations of the last experiments (a) and (b) (s), from entering state 1 (3) to
+    /// leaving it; 0 when not run.
+    pub fn durations(&self) -> [f64; 2] {
+        self.durations
+    }
+    /// The running frequency estimator (during an experiment).
+    pub fn frequency_estimator(&self) -> Option<&FreqEstimator> {
+        self.est.as_ref()
+    }
+
+    /// Ends the run as failed (used by the controller when re-tuning is refused).
+    pub fn fail(&mut self, f: AutotuneFailure) {
+        self.state = AutotuneState::Failed;
+        self.failure = Some(f);
+        self.est = None;
+        self.Omega_01_id = None;
+        self.Omega_02_id = None;
+    }
+
+    fn t(&self, n: u64) -> f64 {
+        n as f64 * self.T
+    }
+
+    fn enter(&mut self, s: AutotuneState) {
+        self.state = s;
+        self.n = 0;
+        self.phase = PH_EXCITE;
+        self.n_phase = 0;
+        self.n_cond = 0;
+        self.est = None;
+    }
+
+    fn period(Omega: f64) -> f64 {
+        2.0 * PI / Omega
+    }
+
+    fn stopped(&self, u: &AutotuneInputs) -> bool {
+        u.omega_R_op.abs() < self.cfg.omega_stop && u.omega_1.abs() < self.cfg.omega_stop
+    }
+
+    /// Starts experiment (a) with the expected `Omega_02` of `model`.
+    fn start_a(&mut self, u: &AutotuneInputs, model: &TwoMass) -> Result<(), AutotuneFailure> {
+        self.enter(AutotuneState::IdentifyingOmega02);
+        self.Omega_exp = model.Omega_02();
+        self.dir = if u.omega_R_op < 0.0 { -1.0 } else { 1.0 };
+        self.offset_0 = 0.0;
+        self.est = Some(self.new_estimator()?);
+        Ok(())
+    }
+
+    /// Starts experiment (b) with the expected `Omega_01` of `model`.
+    fn start_b(&mut self, u: &AutotuneInputs, model: &TwoMass) -> Result<(), AutotuneFailure> {
+        self.enter(AutotuneState::IdentifyingOmega01);
+        self.Omega_exp = model.Omega_01();
+        self.m_hold = u.m_1R_last;
+        let tau = 0.25 * Self::period(self.Omega_exp);
+        self.pulse = model.J_1 * self.cfg.delta_omega_b / tau;
+        self.s_n = 0;
+        self.s_1 = 0.0;
+        self.s_2 = 0.0;
+        self.theta_1 = 0.0;
+        self.est = Some(self.new_estimator()?);
+        Ok(())
+    }
+
+    fn new_estimator(&self) -> Result<FreqEstimator, AutotuneFailure> {
+        let cfg = FreqEstimatorConfig::new(self.T, self.Omega_exp);
+        FreqEstimator::new(&cfg).map_err(|_| AutotuneFailure::ImplausibleFrequency)
+    }
+
+    /// One sample (SPEC 7.2). `model` is the design model in use (expected frequencies).
+    pub fn step(&mut self, u: &AutotuneInputs, model: &TwoMass) -> AutotuneCommand {
+        use AutotuneState::*;
+        let edge = u.autotune && !self.last_autotune;
+        self.last_autotune = u.autotune;
+        let mut cmd = AutotuneCommand {
+            drive: Drive::Normal,
+            identified: None,
+        };
+        if edge {
+            match self.state {
+                Idle | Done | Failed => {
+                    self.failure = None;
+                    self.Omega_01_id = None;
+                    self.Omega_02_id = None;
+                    self.durations = [0.0; 2];
+                    self.enter(WaitingBitOffBottom);
+                    self.n_wait = 0;
+                    // no debounce for the start: the driller has just said where the bit is
+                    if let Err(f) = self.try_start(u, model, true) {
+                        self.fail(f);
+                    }
+                }
+                _ => {
+                    // a second press cancels; the old tuning stays
+                    self.enter(Idle);
+                    return cmd;
+                }
+            }
+        }
+        let r = match self.state {
+            Idle | Done | Failed => Ok(()),
+            WaitingBitOnBottom | WaitingBitOffBottom => self.wait(u, model),
+            IdentifyingOmega02 => self.run_a(u, model, &mut cmd),
+            IdentifyingOmega01 => self.run_b(u, model, &mut cmd),
+        };
+        if let Err(f) = r {
+            self.fail(f);
+            cmd.drive = Drive::Normal;
+            cmd.identified = None;
+        }
+        cmd
+    }
+
+    /// From a waiting state: start the pending experiment whose condition holds (after the
+    /// debounce unless `now`), else show what the driller has to do.
+    fn try_start(
+        &mut self,
+        u: &AutotuneInputs,
+        model: &TwoMass,
+        now: bool,
+    ) -> Result<(), AutotuneFailure> {
+        let need_a = self.Omega_02_id.is_none();
+        let need_b = self.Omega_01_id.is_none();
+        let cond_a = need_a && !u.bit_on_bottom;
+        let cond_b = need_b && u.bit_on_bottom && self.stopped(u);
+        let Omega_next = if need_a && !u.bit_on_bottom {
+            model.Omega_02()
+        } else {
+            model.Omega_01()
+        };
+        let settle = self.cfg.settle_periods * Self::period(Omega_next);
+        if cond_a || cond_b {
+            self.n_cond += 1;
+        } else {
+            self.n_cond = 0;
+        }
+        if (cond_a || cond_b) && (now || self.t(self.n_cond) >= settle) {
+            self.n_wait = 0;
+            return if cond_a {
+                self.start_a(u, model)
+            } else {
+                self.start_b(u, model)
+            };
+        }
+        // what the driller has to do next: on bottom (rotating) -> stop rotation; the only
+        // pending experiment decides otherwise
+        self.state = if need_b && (u.bit_on_bottom || !need_a) {
+            AutotuneState::WaitingBitOnBottom
+        } else {
+            AutotuneState::WaitingBitOffBottom
+        };
+        Ok(())
+    }
+
+    fn wait(&mut self, u: &AutotuneInputs, model: &TwoMass) -> Result<(), AutotuneFailure> {
+        self.n_wait += 1;
+        if self.t(self.n_wait) > self.cfg.wait_timeout {
+            return Err(AutotuneFailure::WaitTimeout);
+        }
+        self.try_start(u, model, false)
+    }
+
+    /// Checks an estimate at the end of an experiment (SPEC 7.2 plausibility).
+    fn accept(&self, Omega_n: f64, zeta: f64) -> Result<f64, AutotuneFailure> {
+        let r = self.cfg.freq_range;
+        if !(Omega_n.is_finite()
+            && Omega_n >= self.Omega_exp / r
+            && Omega_n <= self.Omega_exp * r
+            && zeta < self.cfg.max_zeta)
+        {
+            return Err(AutotuneFailure::ImplausibleFrequency);
+        }
+        Ok(Omega_n)
+    }
+
+    /// Feeds the estimator; `Some((Omega_n, zeta))` once converged over `min_periods`,
+    /// `Err` at the timeout.
+    fn estimate(
+        &mut self,
+        y: f64,
+        no_osc: AutotuneFailure,
+        not_conv: AutotuneFailure,
+    ) -> Result<Option<(f64, f64)>, AutotuneFailure> {
+        let est = self
+            .est
+            .as_mut()
+            .expect("estimator exists during an experiment");
+        est.update(y);
+        if let Some(e) = est.estimate() {
+            if e.converged && e.periods_seen >= self.cfg.min_periods {
+                return Ok(Some((e.Omega_n, e.zeta)));
+            }
+        }
+        if self.n as f64 * self.T > self.cfg.timeout_periods * Self::period(self.Omega_exp) {
+            return Err(if est.oscillation_present() {
+                not_conv
+            } else {
+                no_osc
+            });
+        }
+        Ok(None)
+    }
+
+    /// After an experiment: next experiment, or the identified model.
+    fn finish_experiment(
+        &mut self,
+        u: &AutotuneInputs,
+        model: &TwoMass,
+        cmd: &mut AutotuneCommand,
+    ) -> Result<(), AutotuneFailure> {
+        let k = usize::from(self.state == AutotuneState::IdentifyingOmega01);
+        self.durations[k] = self.t(self.n);
+        self.est = None;
+        match (self.Omega_01_id, self.Omega_02_id) {
+            (Some(w01), Some(w02)) => {
+                if w01 >= w02 {
+                    return Err(AutotuneFailure::Inconsistent);
+                }
+                // SPEC 7.2: c = J_1 Omega_01^2, J_2 = c / Omega_02^2
+                let m = TwoMass::from_frequencies(model.J_1, w01, w02);
+                if m.validate().is_err() {
+                    return Err(AutotuneFailure::Inconsistent);
+                }
+                cmd.identified = Some(m);
+                self.enter(AutotuneState::Done);
+                Ok(())
+            }
+            _ => {
+                self.enter(AutotuneState::WaitingBitOffBottom);
+                self.n_wait = 0;
+                self.try_start(u, model, false)
+            }
+        }
+    }
+
+    /// Experiment (a), see the module documentation.
+    fn run_a(
+        &mut self,
+        u: &AutotuneInputs,
+        model: &TwoMass,
+        cmd: &mut AutotuneCommand,
+    ) -> Result<(), AutotuneFailure> {
+        if u.bit_on_bottom {
+            return Err(AutotuneFailure::BitLandedDuringOmega02);
+        }
+        self.n += 1;
+        self.n_phase += 1;
+        let T_exp = Self::period(self.Omega_exp);
+        let tau_up = 0.25 * T_exp;
+        let d = self.cfg.delta_omega_a;
+        let offset = match self.phase {
+            PH_EXCITE => {
+                let off = d * (self.t(self.n_phase) / tau_up).min(1.0);
+                // estimation starts a quarter period after the ramp (higher modes decay)
+                if self.t(self.n_phase) >= 2.0 * tau_up {
+                    self.phase = PH_ESTIMATE;
+                    self.n_phase = 0;
+                }
+                off
+            }
+            PH_ESTIMATE => {
+                let r = self.estimate(
+                    u.m_hat,
+                    AutotuneFailure::NoOscillationOmega02,
+                    AutotuneFailure::NotConvergedOmega02,
+                )?;
+                if let Some((w, zeta)) = r {
+                    self.Omega_02_id = Some(self.accept(w, zeta)?);
+                    self.phase = PH_RAMP_OUT;
+                    self.n_phase = 0;
+                    self.offset_0 = d;
+                    self.est = None;
+                }
+                d
+            }
+            _ => {
+                // ramp out over one identified period: no net excitation of that mode
+                let T_id = Self::period(self.Omega_02_id.unwrap_or(self.Omega_exp));
+                let x = self.t(self.n_phase) / T_id;
+                if x >= 1.0 {
+                    return self.finish_experiment(u, model, cmd);
+                }
+                self.offset_0 * (1.0 - x)
+            }
+        };
+        cmd.drive = Drive::StiffSpeed {
+            omega_R: u.omega_R_op + self.dir * offset,
+        };
+        Ok(())
+    }
+
+    /// Experiment (b), see the module documentation.
+    fn run_b(
+        &mut self,
+        u: &AutotuneInputs,
+        model: &TwoMass,
+        cmd: &mut AutotuneCommand,
+    ) -> Result<(), AutotuneFailure> {
+        if !u.bit_on_bottom || u.omega_R_op.abs() >= self.cfg.omega_stop {
+            return Err(AutotuneFailure::InterruptedOmega01);
+        }
+        if u.omega_1.abs() > self.cfg.abort_speed_factor * self.cfg.delta_omega_b {
+            return Err(AutotuneFailure::BitNotHeld);
+        }
+        self.n += 1;
+        self.n_phase += 1;
+        // held bit: the motor swings about its rest angle by ~delta_omega_b / Omega_01; a free
+        // or slipping bit lets the string turn on
+        self.theta_1 += u.omega_1 * self.T;
+        let theta_max = 4.0 * self.cfg.freq_range * self.cfg.delta_omega_b / self.Omega_exp;
+        if self.theta_1.abs() > theta_max {
+            return Err(AutotuneFailure::BitNotHeld);
+        }
+        let tau = 0.25 * Self::period(self.Omega_exp);
+        let mut m_1R = self.m_hold;
+        if self.phase == PH_EXCITE {
+            if self.t(self.n_phase) <= tau {
+                m_1R += self.pulse;
+            } else if self.t(self.n_phase) >= 1.5 * tau {
+                self.phase = PH_ESTIMATE;
+                self.n_phase = 0;
+            }
+        } else {
+            let w = u.omega_1;
+            self.s_n += 1;
+            self.s_1 += w;
+            self.s_2 += w * w;
+            let r = self.estimate(
+                w,
+                AutotuneFailure::NoOscillationOmega01,
+                AutotuneFailure::NotConvergedOmega01,
+            );
+            // held-bit test: no mean motor speed over the window (at the end, and as the
+            // reason of a timeout)
+            let n = self.s_n as f64;
+            let mean = self.s_1 / n;
+            let rms = (self.s_2 / n - mean * mean).max(0.0).sqrt();
+            // a motor-side mode damped far beyond the string's structural damping means
+            // energy lost at the bit: it slips (a held bit leaves only ~zeta_s Omega_01/Omega_02)
+            let slipping = self
+                .est
+                .as_ref()
+                .and_then(|e| e.estimate())
+                .is_some_and(|e| {
+                    e.oscillating
+                        && e.periods_seen >= self.cfg.min_periods
+                        && e.zeta > self.cfg.max_zeta
+                });
+            let drifted = slipping || mean.abs() > self.cfg.max_hold_ratio * rms;
+            let r = r.map_err(|e| {
+                if drifted {
+                    AutotuneFailure::BitNotHeld
+                } else {
+                    e
+                }
+            })?;
+            if let Some((w01, zeta)) = r {
+                if drifted {
+                    return Err(AutotuneFailure::BitNotHeld);
+                }
+                self.Omega_01_id = Some(self.accept(w01, zeta)?);
+                // back to the speed loop (the controller re-initializes it bumplessly)
+                return self.finish_experiment(u, model, cmd);
+            }
+        }
+        cmd.drive = Drive::Torque { m_1R };
+        Ok(())
+    }
+
+    /// The drive the current state asks for without advancing it (for state restore).
+    pub fn is_stiff(&self) -> bool {
+        self.state == AutotuneState::IdentifyingOmega02
+    }
+
+    /// Serializes the dynamic state (configuration and `T` are parameters).
+    pub fn write_state(&self, w: &mut StateWriter) {
+        w.u64(STATE_TAG);
+        w.i64(self.state as i32 as i64);
+        w.u64(self.failure.map_or(0, |f| f as u8 as u64));
+        w.bool(self.last_autotune);
+        w.u64(self.n);
+        w.u64(self.phase as u64);
+        w.u64(self.n_phase);
+        w.u64(self.n_cond);
+        w.u64(self.n_wait);
+        w.bool(self.Omega_01_id.is_some());
+        w.f64(self.Omega_01_id.unwrap_or(0.0));
+        w.bool(self.Omega_02_id.is_some());
+        w.f64(self.Omega_02_id.unwrap_or(0.0));
+        w.f64s(&[
+            self.Omega_exp,
+            self.dir,
+            self.offset_0,
+            self.m_hold,
+            self.pulse,
+            self.s_1,
+            self.s_2,
+            self.theta_1,
+        ]);
+        w.u64(self.s_n);
+        w.f64s(&self.durations);
+        w.bool(self.est.is_some());
+        if let Some(e) = &self.est {
+            e.write_state(w);
+        }
+    }
+
+    /// Restores a state written by [`write_state`](Self::write_state); on error `self` is
+    /// unchanged.
+    pub fn read_state(&mut self, r: &mut StateReader) -> Result<(), String> {
+        if r.u64()? != STATE_TAG {
+            return Err("autotune state: wrong tag/version".into());
+        }
+        let mut s = self.clone();
+        s.state = AutotuneState::from_i32(r.i64()?).ok_or("autotune state: bad state")?;
+        s.failure = match r.u64()? {
+            0 => None,
+            v => Some(AutotuneFailure::from_u8(v).ok_or("autotune state: bad failure code")?),
+        };
+        s.last_autotune = r.bool()?;
+        s.n = r.u64()?;
+        s.phase = match r.u64()? {
+            v @ 0..=2 => v as u8,
+            _ => return Err("autotune state: bad phase".into()),
+        };
+        s.n_phase = r.u64()?;
+        s.n_cond = r.u64()?;
+        s.n_wait = r.u64()?;
+        let has01 = r.bool()?;
+        let w01 = r.finite()?;
+        let has02 = r.bool()?;
+        let w02 = r.finite()?;
+        s.Omega_01_id = has01.then_some(w01);
+        s.Omega_02_id = has02.then_some(w02);
+        let mut f = [0.0; 8];
+        r.f64s_into(&mut f)?;
+        [
+            s.Omega_exp,
+            s.dir,
+            s.offset_0,
+            s.m_hold,
+            s.pulse,
+            s.s_1,
+            s.s_2,
+            s.theta_1,
+        ] = f;
+        s.s_n = r.u64()?;
+        r.f64s_into(&mut s.durations)?;
+        s.est = if r.bool()? {
+            if !(s.Omega_exp.is_finite() && s.Omega_exp > 0.0) {
+                return Err("autotune state: bad expected frequency".into());
+            }
+            let mut e = FreqEstimator::new(&FreqEstimatorConfig::new(s.T, s.Omega_exp))?;
+            e.read_state(r)?;
+            Some(e)
+        } else {
+            None
+        };
+        *self = s;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::controller::{Controller, ControllerInputs, ControllerParams};
+    use crate::geometry::Geometry;
+    use crate::plant::{modal_two_mass, Plant, PlantParams};
+
+    /// Closed loop of the controller and the distributed plant (SPEC 1), sampled at `T`
+    /// with the command held over the sample (the exact ZOH loop).
+    pub(crate) struct Rig {
+        pub ctrl: Controller,
+        pub plant: Plant,
+        pub u: ControllerInputs,
+        pub WoB: f64,
+        pub t: f64,
+        /// samples of experiment (b), and those with the plant's bit stuck
+        pub samples_b: u64,
+        pub stuck_b: u64,
+    }
+
+    impl Rig {
+        pub fn new(l_plant: f64, l_ctrl: f64, omega_0: f64) -> Rig {
+            let pp = PlantParams {
+                geometry: Geometry::with_drill_pipe_length(l_plant),
+                omega_init: omega_0,
+                ..Default::default()
+            };
+            let cp = ControllerParams {
+                geometry: Geometry::with_drill_pipe_length(l_ctrl),
+                ..Default::default()
+            };
+            Rig {
+                ctrl: Controller::new(&cp).unwrap(),
+                plant: Plant::new(&pp).unwrap(),
+                u: ControllerInputs {
+                    omega_R_op: omega_0,
+                    ..Default::default()
+                },
+                WoB: 0.0,
+                t: 0.0,
+                samples_b: 0,
+                stuck_b: 0,
+            }
+        }
+        pub fn step(&mut self) {
+            let T = self.ctrl.params().T;
+            let y = self.plant.outputs();
+            self.u.omega_1 = y.omega_1;
+            self.u.m_1 = y.m_1;
+            let m_1R = self.ctrl.sample(&self.u).m_1R;
+            self.plant.set_inputs(m_1R, self.WoB);
+            self.plant.advance(T);
+            self.t += T;
+            if self.ctrl.autotuner().state() == AutotuneState::IdentifyingOmega01 {
+                self.samples_b += 1;
+                self.stuck_b += u64::from(self.plant.outputs().bit_stuck);
+            }
+        }
+    }
+
+    /// The driller of docs/autotune.md: off bottom at `omega_0`, presses `autotune`; on
+    /// state 2 stops rotation, waits until the string is at rest, puts the bit on bottom
+    /// with `WoB_b`. Returns the final state and the time.
+    pub(crate) fn drive_procedure(rig: &mut Rig, WoB_b: f64, t_max: f64) -> (AutotuneState, f64) {
+        let t_press = rig.t + 1.0;
+        let mut t_stop: Option<f64> = None;
+        while rig.t < t_max {
+            rig.u.autotune = rig.t >= t_press;
+            let s = rig.ctrl.autotuner().state();
+            match s {
+                AutotuneState::Done | AutotuneState::Failed if rig.t > t_press => {
+                    return (s, rig.t)
+                }
+                AutotuneState::WaitingBitOnBottom => {
+                    rig.u.omega_R_op = 0.0;
+                    let ts = *t_stop.get_or_insert(rig.t);
+                    let y = rig.plant.outputs();
+                    if rig.t - ts > 5.0 && y.omega_2.abs() < 0.02 && y.omega_1.abs() < 0.01 {
+                        rig.WoB = WoB_b;
+                        rig.u.bit_on_bottom = true;
+                    }
+                }
+                AutotuneState::WaitingBitOffBottom => {
+                    rig.WoB = 0.0;
+                    rig.u.bit_on_bottom = false;
+                }
+                _ => {}
+            }
+            rig.step();
+        }
+        (rig.ctrl.autotuner().state(), rig.t)
+    }
+
+    /// SPEC 9 S2/S3 drilling: off bottom at 60 rpm for 30 s, WoB ramped 0 -> 15 t over 20 s,
+    /// held 40 s; stick-slip severity `(max - min) / (2 mean)` of `omega_2` over the last 20 s.
+    pub(crate) fn drilling_sss_at(rig: &mut Rig, omega_R: f64, WoB_max: f64) -> f64 {
+        rig.u.omega_R_op = omega_R;
+        rig.u.bit_on_bottom = false;
+        rig.WoB = 0.0;
+        let t0 = rig.t;
+        let (mut lo, mut hi, mut sum, mut n) = (f64::INFINITY, f64::NEG_INFINITY, 0.0, 0u64);
+        while rig.t < t0 + 90.0 {
+            let tr = rig.t - t0;
+            rig.WoB = WoB_max * ((tr - 30.0) / 20.0).clamp(0.0, 1.0);
+            rig.u.bit_on_bottom = tr >= 30.0;
+            rig.step();
+            if rig.t - t0 >= 70.0 {
+                let w = rig.plant.outputs().omega_2;
+                lo = lo.min(w);
+                hi = hi.max(w);
+                sum += w;
+                n += 1;
+            }
+        }
+        (hi - lo) / (2.0 * sum / n as f64)
+    }
+
+    /// Off-bottom speed step +1 rad/s from 60 rpm (SPEC 9 S1): first-mode damping ratio from
+    /// the log decrement of the bit-speed error over up to 4 half periods after its largest
+    /// extremum; 1.0 when there is no second extremum to measure (no overshoot).
+    pub(crate) fn step_damping(rig: &mut Rig) -> f64 {
+        rig.u.bit_on_bottom = false;
+        rig.WoB = 0.0;
+        rig.u.omega_R_op = 2.0 * PI;
+        let t0 = rig.t;
+        while rig.t < t0 + 20.0 {
+            rig.step();
+        }
+        rig.u.omega_R_op = 2.0 * PI + 1.0;
+        let mut y = Vec::new();
+        while rig.t < t0 + 80.0 {
+            rig.step();
+            y.push(rig.plant.outputs().omega_2 - rig.u.omega_R_op);
+        }
+        let mut ext = Vec::new();
+        for i in 1..y.len() - 1 {
+            if (y[i] - y[i - 1]) * (y[i + 1] - y[i]) < 0.0 {
+                ext.push(y[i].abs());
+            }
+        }
+        let peak = ext.iter().cloned().fold(0.0, f64::max);
+        let i0 = ext.iter().position(|&v| v == peak).unwrap();
+        let n = (ext.len() - i0 - 1).min(4);
+        if n == 0 || ext[i0 + n] < 1e-4 * peak {
+            return 1.0;
+        }
+        let d = (ext[i0] / ext[i0 + n]).ln() / n as f64;
+        d / (PI * PI + d * d).sqrt()
+    }
+
+    /// SPEC 7.3 on the distributed plant: strings of 1000, 3000 and 5000 m, controller
+    /// geometry right or wrong; identified frequencies within 1 % of the plant's lumped-chain
+    /// eigenfrequencies, `c_hat` within 5 % and `J_2_hat` within 10 % of the modal two-mass
+    /// equivalent; each experiment under 10 periods of the mode it identifies.
+    #[test]
+    fn identifies_the_plant_for_several_lengths() {
+        for (l_plant, l_ctrl) in [
+            (1000.0, 1000.0),
+            (1000.0, 3000.0),
+            (3000.0, 3000.0),
+            (3000.0, 1000.0),
+            (5000.0, 5000.0),
+            (5000.0, 3000.0),
+        ] {
+            let mut rig = Rig::new(l_plant, l_ctrl, 2.0 * PI);
+            let (s, t_end) = drive_procedure(&mut rig, 5.0, 900.0);
+            let at = rig.ctrl.autotuner();
+            assert_eq!(
+                s,
+                AutotuneState::Done,
+                "{l_plant}/{l_ctrl}: {:?}",
+                at.failure()
+            );
+            let nf = rig.plant.natural_frequencies();
+            let (c, J_2) = modal_two_mass(&nf, rig.plant.params().J_1);
+            let (w01, w02) = at.identified();
+            let (w01, w02) = (w01.unwrap(), w02.unwrap());
+            let o = *rig.ctrl.outputs();
+            let [d_a, d_b] = at.durations();
+            let (p_a, p_b) = (2.0 * PI / nf.Omega_02, 2.0 * PI / nf.Omega_01);
+            eprintln!(
+                "plant {l_plant} m, controller {l_ctrl} m: done at {t_end:.1} s; \
+                 Omega_01 {w01:.4} vs {:.4} ({:+.3} %), Omega_02 {w02:.4} vs {:.4} ({:+.3} %); \
+                 c_hat {:.1} vs {c:.1} ({:+.2} %), J_2_hat {:.1} vs {J_2:.1} ({:+.2} %); \
+                 (a) {d_a:.1} s = {:.1} periods, (b) {d_b:.1} s = {:.1} periods; \
+                 bit stuck in {}/{} samples of (b)",
+                nf.Omega_01,
+                100.0 * (w01 / nf.Omega_01 - 1.0),
+                nf.Omega_02,
+                100.0 * (w02 / nf.Omega_02 - 1.0),
+                o.c_hat,
+                100.0 * (o.c_hat / c - 1.0),
+                o.J_2_hat,
+                100.0 * (o.J_2_hat / J_2 - 1.0),
+                d_a / p_a,
+                d_b / p_b,
+                rig.stuck_b,
+                rig.samples_b,
+            );
+            assert!((w01 / nf.Omega_01 - 1.0).abs() < 0.01);
+            assert!((w02 / nf.Omega_02 - 1.0).abs() < 0.01);
+            assert!((o.c_hat / c - 1.0).abs() < 0.05);
+            assert!((o.J_2_hat / J_2 - 1.0).abs() < 0.10);
+            // the new tuning is in use
+            assert_eq!(
+                *rig.ctrl.design(),
+                TwoMass::from_frequencies(3000.0, w01, w02)
+            );
+            assert!(d_a < 10.0 * p_a && d_b < 10.0 * p_b, "{d_a} {d_b}");
+            // the plant held the bit by static friction during all of (b)
+            assert!(rig.samples_b > 0 && rig.stuck_b == rig.samples_b);
+        }
+    }
+
+    /// SPEC 9 S3: 1000 m assumed, 3000 m real. The geometry tuning damps the first mode
+    /// poorly and leaves stick-slip at 40 rpm / 10 t; after auto-tuning the drilling scenario
+    /// (60 rpm, WoB ramp to 15 t) has SSS < 0.05, the first mode is well damped and the
+    /// 40 rpm / 10 t stick-slip is gone.
+    #[test]
+    fn s3_autotuning_from_a_wrong_geometry() {
+        let w60 = 2.0 * PI;
+        let w40 = 40.0 * PI / 30.0;
+        let tuned = |omega_0: f64| {
+            let mut rig = Rig::new(3000.0, 1000.0, omega_0);
+            let (s, _) = drive_procedure(&mut rig, 5.0, 900.0);
+            assert_eq!(s, AutotuneState::Done);
+            rig
+        };
+        let zeta_0 = step_damping(&mut Rig::new(3000.0, 1000.0, w60));
+        let sss_0 = drilling_sss_at(&mut Rig::new(3000.0, 1000.0, w60), w60, 15.0);
+        let sss40_0 = drilling_sss_at(&mut Rig::new(3000.0, 1000.0, w40), w40, 10.0);
+        let zeta_1 = step_damping(&mut tuned(w60));
+        let sss_1 = drilling_sss_at(&mut tuned(w60), w60, 15.0);
+        let sss40_1 = drilling_sss_at(&mut tuned(w40), w40, 10.0);
+        eprintln!(
+            "S3 (1000 m assumed, 3000 m real): first-mode damping {zeta_0:.3} -> {zeta_1:.3} \
+             (1.0 = no overshoot to measure); SSS 60 rpm/15 t {sss_0:.3} -> {sss_1:.3}; \
+             SSS 40 rpm/10 t {sss40_0:.3} -> {sss40_1:.3}"
+        );
+        assert!(zeta_0 < 0.35, "initial tuning should damp poorly: {zeta_0}");
+        assert!(zeta_1 > 0.6, "{zeta_1}");
+        assert!(sss_1 < 0.05, "{sss_1}");
+        assert!(
+            sss40_0 > 0.5,
+            "initial tuning should stick-slip at 40 rpm: {sss40_0}"
+        );
+        assert!(sss40_1 < 0.05, "{sss40_1}");
+    }
+
+    /// Failures keep the old tuning and say why: the driller claims "on bottom" without
+    /// weight (free bit). With very little weight (0.02 t: `M_S` 17 N.m against a ~100 N.m
+    /// swing) the bit slips until friction has taken the swing below `M_S`; then it is held
+    /// and the run may finish: either way no wrong model is accepted.
+    #[test]
+    fn bit_not_held_fails_and_keeps_the_old_tuning() {
+        for WoB in [0.0, 0.02] {
+            let mut rig = Rig::new(3000.0, 1000.0, 2.0 * PI);
+            let (design, gains) = (*rig.ctrl.design(), *rig.ctrl.gains());
+            let (s, _) = drive_procedure(&mut rig, WoB, 900.0);
+            let f = rig.ctrl.autotune_failure();
+            eprintln!(
+                "WoB {WoB} t: {s:?} {f:?} ({}), bit stuck {}/{} samples, Omega_01 {:?}",
+                f.map_or("", |f| f.reason()),
+                rig.stuck_b,
+                rig.samples_b,
+                rig.ctrl.autotuner().identified().0
+            );
+            if WoB == 0.0 || s == AutotuneState::Failed {
+                assert_eq!(s, AutotuneState::Failed);
+                assert_eq!(f, Some(AutotuneFailure::BitNotHeld));
+                assert_eq!(rig.ctrl.outputs().autotune_state, -1);
+                assert_eq!(*rig.ctrl.design(), design);
+                assert_eq!(*rig.ctrl.gains(), gains);
+                assert_eq!(rig.ctrl.outputs().c_hat, design.c);
+                // the speed loop is back: the string is stopped again
+                for _ in 0..4000 {
+                    rig.step();
+                }
+                assert!(rig.plant.outputs().omega_1.abs() < 0.05);
+            } else {
+                assert_eq!(s, AutotuneState::Done);
+                let W01 = rig.plant.natural_frequencies().Omega_01;
+                let w01 = rig.ctrl.autotuner().identified().0.unwrap();
+                // the slipping start biases the estimate (+0.97 % measured): not the held-bit
+                // accuracy of 1 % asserted above, but no gross error either
+                assert!((w01 / W01 - 1.0).abs() < 0.02, "{w01} vs {W01}");
+            }
+        }
+    }
+
+    #[test]
+    fn second_press_cancels_and_no_oscillation_times_out() {
+        let mut rig = Rig::new(3000.0, 3000.0, 2.0 * PI);
+        let gains = *rig.ctrl.gains();
+        rig.u.autotune = true;
+        for _ in 0..2000 {
+            rig.step();
+        }
+        assert_eq!(rig.ctrl.outputs().autotune_state, 1);
+        assert_ne!(*rig.ctrl.gains(), gains, "stiff PI during (a)");
+        rig.u.autotune = false;
+        rig.step();
+        rig.u.autotune = true;
+        rig.step();
+        assert_eq!(rig.ctrl.autotuner().state(), AutotuneState::Idle);
+        assert_eq!(*rig.ctrl.gains(), gains);
+        // a signal without oscillation: (a) times out after timeout_periods
+        let model = TwoMass::from_geometry(&Geometry::default(), 3000.0);
+        let mut at = Autotuner::new(&AutotuneConfig::default(), 0.005).unwrap();
+        let mut u = AutotuneInputs {
+            autotune: true,
+            bit_on_bottom: false,
+            omega_R_op: 5.0,
+            omega_1: 5.0,
+            m_hat: 0.0,
+            m_1R_last: 0.0,
+        };
+        let mut n = 0u64;
+        while at.state() != AutotuneState::Failed && n < 1_000_000 {
+            u.m_hat = 1e-3 * ((n * 7919) % 13) as f64; // small aperiodic ripple
+            at.step(&u, &model);
+            n += 1;
+        }
+        let t = n as f64 * 0.005;
+        eprintln!("no oscillation: {:?} after {t:.1} s", at.failure());
+        assert_eq!(at.failure(), Some(AutotuneFailure::NoOscillationOmega02));
+        let limit = 30.0 * 2.0 * PI / model.Omega_02();
+        assert!(t > limit && t < limit + 5.0, "{t} vs {limit}");
+    }
+
+    /// State written during each experiment restores into a fresh controller and the run
+    /// continues bit-identically (SPEC 8 state serialization).
+    #[test]
+    fn state_round_trip_during_the_experiments() {
+        for at_state in [
+            AutotuneState::IdentifyingOmega02,
+            AutotuneState::IdentifyingOmega01,
+        ] {
+            let mut rig = Rig::new(3000.0, 1000.0, 2.0 * PI);
+            rig.u.autotune = true;
+            // reach the middle of the experiment
+            let mut k = 0;
+            loop {
+                let s = rig.ctrl.autotuner().state();
+                if s == at_state {
+                    k += 1;
+                    if k == 3000 {
+                        break;
+                    }
+                }
+                if s == AutotuneState::WaitingBitOnBottom {
+                    rig.u.omega_R_op = 0.0;
+                    if rig.plant.outputs().omega_1.abs() < 0.01 {
+                        rig.WoB = 5.0;
+                        rig.u.bit_on_bottom = true;
+                    }
+                }
+                rig.step();
+            }
+            let mut w = StateWriter::default();
+            rig.ctrl.write_state(&mut w);
+            let mut c2 = Controller::new(rig.ctrl.params()).unwrap();
+            let mut r = StateReader::new(&w.bytes);
+            c2.read_state(&mut r).unwrap();
+            r.finish().unwrap();
+            assert_eq!(c2.gains(), rig.ctrl.gains());
+            let mut plant2 = rig.plant.clone();
+            let u = rig.u;
+            for _ in 0..20_000 {
+                let a = *rig.ctrl.sample(&ControllerInputs {
+                    omega_1: rig.plant.outputs().omega_1,
+                    ..u
+                });
+                let b = *c2.sample(&ControllerInputs {
+                    omega_1: plant2.outputs().omega_1,
+                    ..u
+                });
+                assert_eq!(a.m_1R.to_bits(), b.m_1R.to_bits());
+                assert_eq!(a, b);
+                rig.plant.set_inputs(a.m_1R, rig.WoB);
+                rig.plant.advance(0.005);
+                plant2.set_inputs(b.m_1R, rig.WoB);
+                plant2.advance(0.005);
+            }
+            assert_eq!(rig.ctrl.autotuner().state(), c2.autotuner().state());
+        }
+    }
+}
