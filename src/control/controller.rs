@@ -16,6 +16,7 @@
 //! `T_Sigma = T_sigma + T/2` (the ZOH's half-sample delay), in every mode.
 
 use super::autotune::{AutotuneConfig, AutotuneFailure, AutotuneInputs, Autotuner, Drive};
+use super::backspin::{Backspin, BackspinInputs};
 use super::design::TwoMass;
 use super::estimator::{tune_estimator, EstimatorGains, TorqueEstimator};
 use super::pi_controller::PiController;
@@ -248,7 +249,7 @@ pub fn mode_gains(
     }
 }
 
-const STATE_TAG: u64 = 0x4453_4354_524c_0002; // "DSCTRL" v2 (v2: auto-tuner state)
+const STATE_TAG: u64 = 0x4453_4354_524c_0003; // "DSCTRL" v3 (v2: auto-tuner, v3: back-spin state)
 
 #[derive(Clone, Debug)]
 pub struct Controller {
@@ -267,6 +268,8 @@ pub struct Controller {
     last_e: f64,
     last_m_hat: f64,
     last_M_max: f64,
+    /// back-spin prevention supervisor (SPEC 6)
+    bs: Backspin,
     /// auto-tuner (SPEC 7.2) and the drive it asked for in the last sample
     at: Autotuner,
     drive: u8,
@@ -303,6 +306,7 @@ impl Controller {
             last_e: 0.0,
             last_m_hat: 0.0,
             last_M_max: 0.0,
+            bs: Backspin::new(p.T, p.J_1, p.M_res, p.P_brake_ctrl, p.backspin_prevention),
             at: Autotuner::new(&p.autotune, p.T)?,
             drive: DRIVE_NORMAL,
             out: ControllerOutputs::default(),
@@ -347,17 +351,27 @@ impl Controller {
         self.initialized = true;
     }
 
-    /// Supervisor (SPEC 6 hook): the speed reference and torque limit the PI works with.
-    /// Back-spin prevention (another engineer's issue) goes here; for now the operator's
-    /// values pass through and `backspin_state` stays 0 (normal).
+    /// Supervisor (SPEC 6): the speed reference and torque limit the PI works with, from
+    /// the back-spin prevention logic ([`Backspin`]; with `backspin_prevention` off the
+    /// operator's values pass through and `backspin_state` stays 0). When the logic restarts
+    /// its reference at the measured speed, the PI integrator is re-initialized so that
+    /// `m_1R` continues from its last value (bumpless).
     fn supervisor(&mut self, u: &ControllerInputs) -> (f64, f64) {
-        let M_max = if u.M_max_op.is_finite() {
-            u.M_max_op.max(0.0)
-        } else {
-            0.0
-        };
-        self.out.backspin_state = 0;
-        (u.omega_R_op, M_max)
+        let m_hat = self.est.m_hat();
+        let bs = self.bs.step(&BackspinInputs {
+            omega_R_op: u.omega_R_op,
+            omega_1: u.omega_1,
+            m_hat,
+            M_max_op: u.M_max_op,
+            saturated: self.last_M_max > 0.0 && self.out.m_1R >= self.last_M_max,
+            c: self.model.c,
+            T_e: self.pi.gains().T_I,
+        });
+        if bs.reinit {
+            self.pi.reinit(self.out.m_1R, bs.omega_R - u.omega_1, m_hat);
+        }
+        self.out.backspin_state = bs.state as i32;
+        (bs.omega_R, bs.M_max)
     }
 
     /// One controller sample at period `T`. Allocation-free. Non-finite speed/torque
@@ -590,6 +604,8 @@ impl Controller {
         // SPEC 7.2: auto-tuner state and the drive it holds
         w.u64(self.drive as u64);
         self.at.write_state(w);
+        // SPEC 6: back-spin supervisor state
+        self.bs.write_state(w);
     }
 
     /// Restores a state written by [`write_state`](Self::write_state) of a controller with
@@ -616,6 +632,8 @@ impl Controller {
         };
         let mut at = self.at.clone();
         at.read_state(r)?;
+        let mut bs = self.bs.clone();
+        bs.read_state(r)?;
         let model = TwoMass {
             J_1: m[0],
             J_2: m[1],
@@ -644,6 +662,7 @@ impl Controller {
         }
         c.drive = drive;
         c.at = at;
+        c.bs = bs;
         c.initialized = initialized;
         c.pi.set_x_I(s[0]);
         c.m_1_model = s[1];

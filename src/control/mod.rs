@@ -1,5 +1,6 @@
 //! Controller side (SPEC 2-7): design model, tuning, estimator, PI + torque feedback. No FMI here.
 pub mod autotune;
+pub mod backspin;
 pub mod controller;
 pub mod design;
 pub mod estimator;

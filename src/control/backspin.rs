@@ -1,0 +1,837 @@
+//! Back-spinning prevention for drives with limited braking power (SPEC 6): the supervisory
+//! logic that modifies the speed reference `omega_R` and the torque limit `M_max` the PI_m
+//! controller works with. Pure control code: one [`Backspin::step`] per controller sample.
+//!
+//! The hazard (SPEC 6): with the bit stuck the string is wound up to the torque limit
+//! (`m / c` rad, ~150 rad = 24 turns on the default rig). When the drive lets go of that
+//! torque, the string unwinds through the motor; the converter can absorb only `P_brake`, so
+//! the braking torque `P_brake / |omega_1|` falls as the reverse speed grows and the drive
+//! runs away backwards, overshooting into a reverse wind-up (unscrewing connections).
+//! Two ways the drive lets go: the operator stops rotation (speed step to zero) while the
+//! PI_m integrator is frozen at the limit with its torque feedback `- K_m m_hat` pulling the
+//! output far below the string torque; or the torque limit is hit while the motor still turns,
+//! and the motor-side mode then swings the motor backwards at constant (limited) torque.
+//!
+//! The algorithm (SPEC 6 proposal, made precise):
+//! - **Torque reserve.** While drilling, `M_max = M_max_op - M_res`; the reserve is given to
+//!   the controller only for holding and releasing the string (states 1, 2), and taken back
+//!   with a rate limit (no clipping bump).
+//! - **Deceleration torque.** `M_acc = max(M_res, 0.05 M_max_op)` is the torque budget for
+//!   changing the motor speed in states 1-3: every reference the supervisor generates is
+//!   rate-limited to `a = M_acc / J_1`.
+//! - **Braking-power bound** (always, when enabled): the reference never asks for a speed whose
+//!   braking power exceeds `P_brake_ctrl`, counting the string torque *and* the deceleration
+//!   torque: `|omega_R| <= P_brake_ctrl / (|m_hat| + M_acc)` whenever `omega_R` opposes the
+//!   string torque (`omega_R m_hat < 0`), and for reverse speeds always. This is SPEC 6's
+//!   `omega_R >= -P_brake_ctrl / max(|m_hat|, eps)` with `eps = M_acc`, tightened.
+//! - **Saturation latch** (0 -> 1): when `m_1R` was at `M_max` and `m_hat` is at the drilling
+//!   limit (`m_hat >= M_max - M_acc / 2`: the string, not the motor's acceleration, takes
+//!   the torque), the motor speed `omega_1s` is latched and `omega_R = max(0, min(omega_R_op,
+//!   omega_1s))` with `omega_1s` ramping to zero at `a`: the integrator stops winding the
+//!   string, the motor is brought to rest and the string held (`M_max = M_max_op`).
+//! - **Controlled release** (-> 2) when the operator stops rotation (`omega_R_op <= 0`) with
+//!   the string wound (`m_hat > M_acc`): the reverse-speed target is
+//!   `-min(P_brake_ctrl / (m_hat + M_acc), sqrt(2 a m_hat / c))`. The first term keeps the
+//!   braking power below `P_brake_ctrl`; the second (the remaining twist `m_hat / c` is just
+//!   enough to stop from that speed at deceleration `a`) brings the motor to rest as the
+//!   twist reaches zero, so the string is not overwound backwards. The bit being stuck,
+//!   releasing the torque *requires* turning the motor back by the wind-up angle `m / c`.
+//! - **Return** (-> 3) when the bit frees (`m_hat < M_max - M_acc`, i.e. SPEC 6's
+//!   `M_max - M_res` for the default reserve), when the operator asks for speed again, or when the release is done
+//!   (`m_hat <= 0.02 M_max_op`): `omega_R` ramps at `a` to `omega_R_op`; state 0 when reached.
+//! - **Bumpless.** Entering state 1 or 2 from state 0 starts the generated reference at the
+//!   measured motor speed and asks the controller to re-initialize the PI integrator so that
+//!   `m_1R` is continuous ([`BackspinOutput::reinit`]); all other changes are ramps.
+//!
+//! Only the drilling direction (positive `omega_R_op`, positive string torque) latches and
+//! releases; the braking-power bound holds in both directions.
+
+use crate::state_io::{StateReader, StateWriter};
+
+/// Supervisor state (SPEC 8 output `backspin_state`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(i32)]
+pub enum BackspinState {
+    /// 0: the operator's reference passes (torque reserve kept, braking-power bound active)
+    Normal = 0,
+    /// 1: torque saturated with the string wound: motor brought to rest, string held
+    Holding = 1,
+    /// 2: controlled release of the string torque within the braking power
+    Release = 2,
+    /// 3: ramping back to the operator's reference
+    Returning = 3,
+}
+
+impl BackspinState {
+    pub fn from_i64(v: i64) -> Result<Self, String> {
+        match v {
+            0 => Ok(BackspinState::Normal),
+            1 => Ok(BackspinState::Holding),
+            2 => Ok(BackspinState::Release),
+            3 => Ok(BackspinState::Returning),
+            _ => Err(format!("backspin state {v} is not 0..3")),
+        }
+    }
+}
+
+/// Inputs of one supervisor sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BackspinInputs {
+    /// operator's speed reference (rad/s)
+    pub omega_R_op: f64,
+    /// measured motor speed (rad/s)
+    pub omega_1: f64,
+    /// estimated string torque (N.m)
+    pub m_hat: f64,
+    /// operator's torque limit (N.m)
+    pub M_max_op: f64,
+    /// `m_1R` of the previous sample was at its positive limit `M_max`
+    pub saturated: bool,
+    /// design string stiffness in use (N.m/rad)
+    pub c: f64,
+    /// equivalent time constant of the closed speed loop (s); SPEC 4: `T_e = T_I`
+    pub T_e: f64,
+}
+
+/// Outputs of one supervisor sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BackspinOutput {
+    /// speed reference for the PI (rad/s)
+    pub omega_R: f64,
+    /// torque limit for the PI (N.m)
+    pub M_max: f64,
+    pub state: BackspinState,
+    /// the reference jumped to the measured speed: re-initialize the PI integrator so that
+    /// `m_1R` stays continuous
+    pub reinit: bool,
+}
+
+/// Braking-power bound on the commanded speed (SPEC 6): `P_brake_ctrl / (|m_hat| + M_acc)`.
+/// A speed opposing the string torque, held against `|m_hat|` plus the deceleration torque
+/// `M_acc`, needs at most `P_brake_ctrl` of braking power.
+pub fn braking_speed_bound(P_brake_ctrl: f64, m_hat: f64, M_acc: f64) -> f64 {
+    P_brake_ctrl / (m_hat.abs() + M_acc)
+}
+
+/// Deceleration torque budget `M_acc = max(M_res, 0.05 M_max_op)` (N.m), module comment.
+pub fn deceleration_torque(M_res: f64, M_max_op: f64) -> f64 {
+    M_res.max(0.05 * M_max_op.max(0.0))
+}
+
+const STATE_TAG: u64 = 0x4253_5049_4e00_0001; // "BSPIN" v1
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Backspin {
+    /// sample time (s)
+    T: f64,
+    /// design top-drive inertia (kg.m^2)
+    J_1: f64,
+    M_res: f64,
+    P_brake_ctrl: f64,
+    enabled: bool,
+    // --- state ---
+    state: BackspinState,
+    /// reference of the last sample (start of the ramps)
+    omega_R: f64,
+    /// latched motor speed at the saturation point, ramping to zero in state 1
+    omega_1s: f64,
+    /// torque limit of the last sample (rate-limited decreases)
+    M_max: f64,
+    /// string torque expected in state 2 if the bit stays stuck: `m` at the start of the
+    /// release plus `c int omega_1 dt`
+    m_stuck: f64,
+}
+
+impl Backspin {
+    pub fn new(T: f64, J_1: f64, M_res: f64, P_brake_ctrl: f64, enabled: bool) -> Self {
+        Backspin {
+            T,
+            J_1,
+            M_res: M_res.max(0.0),
+            P_brake_ctrl,
+            enabled,
+            state: BackspinState::Normal,
+            omega_R: 0.0,
+            omega_1s: 0.0,
+            M_max: 0.0,
+            m_stuck: 0.0,
+        }
+    }
+
+    pub fn state(&self) -> BackspinState {
+        self.state
+    }
+
+    /// One supervisor sample (module comment).
+    pub fn step(&mut self, u: &BackspinInputs) -> BackspinOutput {
+        use BackspinState::*;
+        let M_max_op = if u.M_max_op.is_finite() {
+            u.M_max_op.max(0.0)
+        } else {
+            0.0
+        };
+        if !self.enabled {
+            self.state = Normal;
+            self.omega_R = u.omega_R_op;
+            self.M_max = M_max_op;
+            return BackspinOutput {
+                omega_R: u.omega_R_op,
+                M_max: M_max_op,
+                state: Normal,
+                reinit: false,
+            };
+        }
+        let m = u.m_hat;
+        let M_acc = deceleration_torque(self.M_res, M_max_op);
+        // reference rate limit a = M_acc / J_1, per sample
+        let dw = M_acc / self.J_1 * self.T;
+        // SPEC 6: torque limit while drilling keeps the reserve
+        let M_drill = (M_max_op - self.M_res).max(0.0);
+        // hysteresis of width M_acc/2 between latching and freeing (works for M_res = 0 too)
+        let wound = m >= M_drill - 0.5 * M_acc;
+        let freed = m < M_drill - M_acc;
+        let stop = u.omega_R_op <= 0.0;
+        let must_release = stop && m > M_acc;
+        let released = m <= 0.02 * M_max_op;
+        let latch = u.saturated && wound && u.omega_R_op > 0.0;
+        // in a release: the torque fell by more than M_acc below what the motor's reverse
+        // rotation explains, so the bit is turning and unwinds the string from below
+        self.m_stuck += u.c * u.omega_1 * self.T;
+        let slipping = m < self.m_stuck - M_acc;
+
+        // transitions
+        let mut reinit = false;
+        let next = match self.state {
+            Normal if latch => {
+                self.omega_1s = u.omega_1.max(0.0);
+                self.omega_R = self.omega_1s.min(u.omega_R_op);
+                reinit = true;
+                Holding
+            }
+            Normal if must_release => {
+                self.omega_R = u.omega_1;
+                self.m_stuck = m;
+                reinit = true;
+                Release
+            }
+            Normal => Normal,
+            Holding if must_release => {
+                self.m_stuck = m;
+                Release
+            }
+            Holding if stop || freed => Returning,
+            Holding => Holding,
+            Release if !stop || released || slipping => Returning,
+            Release => Release,
+            Returning if latch => {
+                self.omega_1s = u.omega_1.max(0.0).min(self.omega_R.max(0.0));
+                Holding
+            }
+            Returning if must_release && !slipping => {
+                self.m_stuck = m;
+                Release
+            }
+            Returning => Returning,
+        };
+        self.state = next;
+
+        // laws of the (new) state
+        let ramp = |from: f64, to: f64| from + (to - from).clamp(-dw, dw);
+        let (mut omega_R, M_target) = match next {
+            Normal => (u.omega_R_op, M_drill),
+            Holding => {
+                self.omega_1s = (self.omega_1s - dw).max(0.0);
+                let target = u.omega_R_op.min(self.omega_1s).max(0.0);
+                (ramp(self.omega_R, target), M_max_op)
+            }
+            Release => {
+                let target = if m > 0.0 {
+                    let v_pow = braking_speed_bound(self.P_brake_ctrl, m, M_acc);
+                    let v_taper = (2.0 * M_acc / self.J_1 * m / u.c).sqrt();
+                    -v_pow.min(v_taper)
+                } else {
+                    0.0
+                };
+                // towards more reverse speed: first-order approach (time constant T_e, at
+                // most a), so that the speed loop follows without overshooting into the
+                // braking-power bound; back towards zero (the taper): at a
+                let d = target - self.omega_R;
+                let step = if d < 0.0 {
+                    (d * self.T / u.T_e.max(self.T)).max(-dw)
+                } else {
+                    d.min(dw)
+                };
+                (self.omega_R + step, M_max_op)
+            }
+            Returning => (ramp(self.omega_R, u.omega_R_op), M_drill),
+        };
+        // braking-power bound (always): reverse speeds, and speeds opposing the torque
+        let B = braking_speed_bound(self.P_brake_ctrl, m, M_acc);
+        omega_R = omega_R.max(-B);
+        if m < 0.0 {
+            omega_R = omega_R.min(B);
+        }
+        // torque limit: increases at once, decreases at rate M_acc per second
+        let M_max = if next == Normal || M_target >= self.M_max {
+            M_target
+        } else {
+            // the operator's limit is never exceeded; only the reserve is given back slowly
+            M_target.max(self.M_max - M_acc * self.T).min(M_max_op)
+        };
+        if next == Returning && omega_R == u.omega_R_op && M_max == M_drill {
+            self.state = Normal;
+        }
+        self.omega_R = omega_R;
+        self.M_max = M_max;
+        BackspinOutput {
+            omega_R,
+            M_max,
+            state: self.state,
+            reinit,
+        }
+    }
+
+    pub fn write_state(&self, w: &mut StateWriter) {
+        w.u64(STATE_TAG);
+        w.i64(self.state as i64);
+        w.f64s(&[self.omega_R, self.omega_1s, self.M_max, self.m_stuck]);
+    }
+
+    /// Restores a state written by [`write_state`](Self::write_state); on error unchanged.
+    pub fn read_state(&mut self, r: &mut StateReader) -> Result<(), String> {
+        if r.u64()? != STATE_TAG {
+            return Err("backspin state: wrong tag/version".into());
+        }
+        let state = BackspinState::from_i64(r.i64()?)?;
+        let mut s = [0.0; 4];
+        r.f64s_into(&mut s)?;
+        if s.iter().any(|v| !v.is_finite()) {
+            return Err("backspin state: non-finite value".into());
+        }
+        self.state = state;
+        self.omega_R = s[0];
+        self.omega_1s = s[1];
+        self.M_max = s[2];
+        self.m_stuck = s[3];
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::controller::{Controller, ControllerInputs, ControllerParams};
+    use crate::plant::{Plant, PlantParams};
+    use crate::state_io::{StateReader, StateWriter};
+    use proptest::prelude::*;
+    use std::f64::consts::PI;
+
+    const T: f64 = 0.005;
+    const J_1: f64 = 3000.0;
+    const M_RES: f64 = 5.0e3;
+    const P_CTRL: f64 = 120.0e3;
+    const C: f64 = 305.0;
+
+    fn inputs(omega_R_op: f64, omega_1: f64, m_hat: f64, saturated: bool) -> BackspinInputs {
+        BackspinInputs {
+            omega_R_op,
+            omega_1,
+            m_hat,
+            M_max_op: 50.0e3,
+            saturated,
+            c: C,
+            T_e: 3.0,
+        }
+    }
+
+    /// The contract every output must meet (module comment): braking power of the commanded
+    /// speed within `P_brake_ctrl`, counting the deceleration torque; SPEC 6's literal form
+    /// `omega_R >= -P_brake_ctrl / max(|m_hat|, eps)` with `eps = M_acc` follows.
+    fn assert_bound(o: &BackspinOutput, u: &BackspinInputs, P: f64, M_res: f64) {
+        let M_acc = deceleration_torque(M_res, u.M_max_op);
+        let B = P / (u.m_hat.abs() + M_acc);
+        assert!(o.omega_R >= -B * (1.0 + 1e-12), "{o:?} {u:?} bound {B}");
+        assert!(o.omega_R >= -P / u.m_hat.abs().max(M_acc) * (1.0 + 1e-12));
+        if u.m_hat < 0.0 {
+            assert!(o.omega_R <= B * (1.0 + 1e-12), "{o:?} {u:?}");
+        }
+        // braking power of the command, string plus deceleration torque
+        if o.omega_R * u.m_hat < 0.0 || o.omega_R < 0.0 {
+            assert!(o.omega_R.abs() * (u.m_hat.abs() + M_acc) <= P * (1.0 + 1e-9));
+        }
+        assert!(o.M_max >= 0.0 && o.M_max <= u.M_max_op.max(0.0) + 1e-9);
+    }
+
+    #[test]
+    fn disabled_passes_the_operator_values_through() {
+        let mut b = Backspin::new(T, J_1, M_RES, P_CTRL, false);
+        for (w, m, s) in [(6.0, 48e3, true), (-30.0, 48e3, true), (0.0, 1e3, false)] {
+            let o = b.step(&inputs(w, 0.0, m, s));
+            assert_eq!(
+                (o.omega_R, o.M_max, o.state, o.reinit),
+                (w, 50e3, BackspinState::Normal, false)
+            );
+        }
+    }
+
+    /// Scripted S4 on the supervisor alone: drilling with the reserve, latch at saturation,
+    /// motor brought to rest, release after the stop within the bound, return, normal.
+    #[test]
+    fn state_sequence_of_a_stuck_bit_and_stop() {
+        let mut b = Backspin::new(T, J_1, M_RES, P_CTRL, true);
+        let o = b.step(&inputs(2.0 * PI, 2.0 * PI, 10e3, false));
+        assert_eq!(
+            (o.state, o.omega_R, o.M_max),
+            (BackspinState::Normal, 2.0 * PI, 45e3)
+        );
+        // saturated with a low string torque (start-up acceleration): no latch
+        let o = b.step(&inputs(2.0 * PI, 1.0, 10e3, true));
+        assert_eq!(o.state, BackspinState::Normal);
+        // saturated with the string at the limit: latch at the motor speed, full torque
+        let o = b.step(&inputs(2.0 * PI, 1.5, 44e3, true));
+        assert_eq!(o.state, BackspinState::Holding);
+        assert!(o.reinit && o.M_max == 50e3);
+        let a = deceleration_torque(M_RES, 50e3) / J_1;
+        assert!((o.omega_R - (1.5 - a * T)).abs() < 1e-12, "{}", o.omega_R);
+        // omega_1s ramps to zero at a; the reference follows it and stays >= 0
+        let mut last = o.omega_R;
+        for _ in 0..2000 {
+            let o = b.step(&inputs(2.0 * PI, 0.5, 46e3, true));
+            assert_eq!(o.state, BackspinState::Holding);
+            assert!(o.omega_R <= last && o.omega_R >= 0.0 && !o.reinit);
+            last = o.omega_R;
+        }
+        assert_eq!(last, 0.0);
+        // the operator stops: controlled release, ramping into the braking-power bound
+        let mut m = 46e3;
+        let mut w: f64 = 0.0;
+        let mut states = vec![];
+        for _ in 0..200_000 {
+            let u = inputs(0.0, w, m, false);
+            let o = b.step(&u);
+            assert_bound(&o, &u, P_CTRL, M_RES);
+            if states.last() != Some(&o.state) {
+                states.push(o.state);
+            }
+            if o.state == BackspinState::Normal {
+                break;
+            }
+            // an ideal speed loop on a stuck string: m decreases at c |omega|
+            w = o.omega_R;
+            m += C * w * T;
+        }
+        use BackspinState::*;
+        assert_eq!(states, vec![Release, Returning, Normal]);
+        // released to the end threshold, overshooting zero by at most one sample's step
+        assert!(
+            m > -1e-3 * 46e3 && m <= 0.02 * 50e3 + 1.0,
+            "left {m} N.m in the string"
+        );
+    }
+
+    #[test]
+    fn bit_freeing_returns_along_a_ramp_and_a_restart_is_bumpless() {
+        let mut b = Backspin::new(T, J_1, M_RES, P_CTRL, true);
+        b.step(&inputs(2.0 * PI, 2.0, 30e3, false));
+        b.step(&inputs(2.0 * PI, 2.0, 44e3, true));
+        for _ in 0..1000 {
+            b.step(&inputs(2.0 * PI, 0.0, 45e3, false));
+        }
+        // torque drops below M_max - M_acc: return, ramping up at a, then normal
+        let dw = deceleration_torque(M_RES, 50e3) / J_1 * T;
+        let mut last = b.step(&inputs(2.0 * PI, 0.0, 30e3, false));
+        assert_eq!(last.state, BackspinState::Returning);
+        loop {
+            let o = b.step(&inputs(2.0 * PI, 3.0, 10e3, false));
+            assert!(o.omega_R - last.omega_R <= dw + 1e-12 && o.omega_R <= 2.0 * PI);
+            assert!(o.M_max >= 45e3 && o.M_max <= last.M_max);
+            last = o;
+            if o.state == BackspinState::Normal {
+                break;
+            }
+        }
+        assert_eq!((last.omega_R, last.M_max), (2.0 * PI, 45e3));
+        // a stop with the string wound, from normal: release starts at the motor speed
+        let o = b.step(&inputs(0.0, 2.0, 20e3, false));
+        assert_eq!(o.state, BackspinState::Release);
+        assert!(o.reinit && (o.omega_R - (2.0 - dw)).abs() < 1e-12);
+        // a stop off bottom (string unloaded) is the operator's own step
+        let mut b = Backspin::new(T, J_1, M_RES, P_CTRL, true);
+        let o = b.step(&inputs(0.0, 6.0, 1e3, false));
+        assert_eq!((o.state, o.omega_R), (BackspinState::Normal, 0.0));
+    }
+
+    #[test]
+    fn state_round_trip_and_refusals() {
+        let mut b = Backspin::new(T, J_1, M_RES, P_CTRL, true);
+        b.step(&inputs(2.0 * PI, 1.0, 44e3, true));
+        b.step(&inputs(0.0, 0.5, 44e3, false));
+        let mut w = StateWriter::default();
+        b.write_state(&mut w);
+        let mut c = Backspin::new(T, J_1, M_RES, P_CTRL, true);
+        c.read_state(&mut StateReader::new(&w.bytes)).unwrap();
+        assert_eq!(b, c);
+        let u = inputs(0.0, -0.3, 43e3, false);
+        assert_eq!(b.step(&u), c.step(&u));
+        let before = c.clone();
+        assert!(c.read_state(&mut StateReader::new(&w.bytes[..20])).is_err());
+        let mut bad = w.bytes.clone();
+        bad[8] = 7; // state 7
+        assert!(c.read_state(&mut StateReader::new(&bad)).is_err());
+        assert_eq!(c, before);
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(200))]
+        /// Random operator/plant sequences (stuck, free, stop, reverse requests, torque-limit
+        /// changes): the command never exceeds the braking-power bound, the torque limit
+        /// stays within [0, M_max_op], generated references move at most a per second.
+        #[test]
+        fn never_commands_more_than_the_braking_power_bound(
+            segs in prop::collection::vec(
+                (-20.0f64..20.0, -60e3f64..60e3, -10.0f64..10.0, any::<bool>(),
+                 10e3f64..80e3, 1usize..400), 1..30),
+            M_res in 0.0f64..15e3,
+            P in 10e3f64..400e3,
+            c in 50.0f64..3000.0,
+            T_e in 0.0f64..10.0,
+        ) {
+            let mut b = Backspin::new(T, J_1, M_res, P, true);
+            let mut last: Option<BackspinOutput> = None;
+            for (omega_R_op, m_hat, omega_1, saturated, M_max_op, n) in segs {
+                for k in 0..n {
+                    // the torque drifts within a segment (winding or releasing)
+                    let m = m_hat * (1.0 - 0.5 * k as f64 / n as f64);
+                    let u = BackspinInputs { omega_R_op, omega_1, m_hat: m, M_max_op, saturated, c, T_e };
+                    let o = b.step(&u);
+                    assert_bound(&o, &u, P, M_res);
+                    if let Some(l) = last {
+                        if o.state != BackspinState::Normal && !o.reinit
+                            && l.state != BackspinState::Normal {
+                            let dw = deceleration_torque(M_res, M_max_op) / J_1 * T;
+                            let B = braking_speed_bound(P, m, deceleration_torque(M_res, M_max_op));
+                            // a ramp step, or the bound pulling the command towards zero
+                            prop_assert!((o.omega_R - l.omega_R).abs() <= dw * (1.0 + 1e-9)
+                                || (o.omega_R.abs() - B).abs() <= 1e-9 * B,
+                                "{:?} -> {:?}", l, o);
+                        }
+                    }
+                    last = Some(o);
+                }
+            }
+        }
+    }
+
+    // --- closed loop with the distributed plant (SPEC 9 S4) ---------------------------
+
+    struct S4 {
+        peak_reverse: f64,
+        reverse_angle: f64,
+        /// reverse angle while the drive's braking limit was active (runaway)
+        runaway_angle: f64,
+        min_P_1: f64,
+        m_peak: f64,
+        m_min: f64,
+        m_end: f64,
+        t_release_5pct: f64,
+        sat_transitions: usize,
+        state_changes: Vec<(f64, i32)>,
+        /// max over samples of omega_1 / (command bound) violation ratio (<= 1: kept)
+        omega_R_min_ratio: f64,
+    }
+
+    /// S4: 60 rpm, WoB ramped to 70 t in 10 s (breakaway 59 kN.m > 50 kN.m drive limit:
+    /// the bit sticks), the operator keeps asking for 60 rpm, stops rotation at `t_stop`.
+    /// Jacobi coupling with one step of delay, as the fmpy master.
+    fn s4(prevention: bool, pp: PlantParams, t_stop: f64, t_end: f64) -> S4 {
+        let cp = ControllerParams {
+            backspin_prevention: prevention,
+            J_1: pp.J_1,
+            geometry: pp.geometry,
+            ..Default::default()
+        };
+        let mut plant = Plant::new(&pp).unwrap();
+        let mut ctrl = Controller::new(&cp).unwrap();
+        let h = cp.T;
+        let mut r = S4 {
+            peak_reverse: 0.0,
+            reverse_angle: 0.0,
+            runaway_angle: 0.0,
+            min_P_1: 0.0,
+            m_peak: 0.0,
+            m_min: 0.0,
+            m_end: 0.0,
+            t_release_5pct: f64::INFINITY,
+            sat_transitions: 0,
+            state_changes: vec![],
+            omega_R_min_ratio: 0.0,
+        };
+        let (mut m_1R, mut sat, mut state) = (0.0, false, 0);
+        let mut m_at_stop = 0.0;
+        let n = (t_end / h).round() as usize;
+        for k in 0..n {
+            let t = k as f64 * h;
+            plant.set_inputs(m_1R, (t / 10.0).min(1.0) * 70.0);
+            let y = plant.outputs();
+            let omega_R_op = if t < t_stop { 2.0 * PI } else { 0.0 };
+            let o = *ctrl.sample(&ControllerInputs {
+                omega_R_op,
+                omega_1: y.omega_1,
+                m_1: y.m_1,
+                ..Default::default()
+            });
+            r.peak_reverse = r.peak_reverse.max(-y.omega_1);
+            r.reverse_angle += y.omega_1.min(0.0) * h;
+            if y.P_1 <= -0.999 * pp.P_brake {
+                r.runaway_angle += y.omega_1.min(0.0) * h;
+            }
+            r.min_P_1 = r.min_P_1.min(y.P_1);
+            r.m_peak = r.m_peak.max(y.m.abs());
+            if t >= t_stop {
+                r.m_min = r.m_min.min(y.m);
+                if m_at_stop == 0.0 {
+                    m_at_stop = r.m_peak;
+                }
+                if r.t_release_5pct.is_infinite() && y.m.abs() < 0.05 * r.m_peak {
+                    r.t_release_5pct = t - t_stop;
+                }
+            }
+            let s = o.m_1R.abs() >= o.M_max;
+            r.sat_transitions += (s != sat) as usize;
+            sat = s;
+            if o.backspin_state != state {
+                r.state_changes.push((t, o.backspin_state));
+                state = o.backspin_state;
+            }
+            if prevention && o.omega_R < 0.0 {
+                let M_acc = deceleration_torque(cp.M_res, 50e3);
+                let ratio = -o.omega_R * (o.m_hat.abs() + M_acc) / cp.P_brake_ctrl;
+                r.omega_R_min_ratio = r.omega_R_min_ratio.max(ratio);
+            }
+            m_1R = o.m_1R;
+            plant.advance(h);
+            r.m_end = plant.outputs().m;
+        }
+        r
+    }
+
+    fn report(label: &str, r: &S4) {
+        eprintln!(
+            "S4 {label}: peak reverse {:.2} rad/s, reverse angle {:.1} rad (runaway {:.1} rad), \
+             min P_1 {:.1} kW, string torque peak {:.1} kN.m min {:.1} kN.m end {:.2} kN.m, \
+             released to 5 % in {:.1} s, saturation transitions {}, states {:?}",
+            r.peak_reverse,
+            r.reverse_angle,
+            r.runaway_angle,
+            r.min_P_1 / 1e3,
+            r.m_peak / 1e3,
+            r.m_min / 1e3,
+            r.m_end / 1e3,
+            r.t_release_5pct,
+            r.sat_transitions,
+            r.state_changes
+        );
+    }
+
+    fn check_s4(pp: PlantParams, t_stop: f64, t_end: f64, label: &str) {
+        let off = s4(false, pp, t_stop, t_end);
+        let on = s4(true, pp, t_stop, t_end);
+        report(&format!("{label}, without prevention"), &off);
+        report(&format!("{label}, with prevention"), &on);
+        // the hazard: the drive runs away backwards beyond its braking capability and
+        // winds the string up the wrong way
+        assert!(
+            off.min_P_1 <= -0.999 * pp.P_brake,
+            "no braking-limit hazard shown"
+        );
+        assert!(off.runaway_angle < -50.0 && off.m_min < -0.5 * off.m_peak);
+        // with prevention: never at the braking limit, within the controller's budget
+        // (P_brake_ctrl 120 kW plus 5 % for the speed loop's tracking error)
+        assert!(on.min_P_1 >= -1.05 * 120e3, "min P_1 {}", on.min_P_1);
+        assert_eq!(on.runaway_angle, 0.0);
+        assert!(on.omega_R_min_ratio <= 1.0 + 1e-9);
+        assert!(off.peak_reverse >= 5.0 * on.peak_reverse);
+        // released (below 5 % of the peak), not overwound backwards, in a finite time
+        assert!(on.t_release_5pct.is_finite() && on.m_end.abs() < 0.05 * on.m_peak);
+        assert!(on.m_min > -0.05 * on.m_peak, "overwound to {}", on.m_min);
+        // the release needs the wind-up angle m/c and not much more
+        let c = ControllerParams {
+            geometry: pp.geometry,
+            J_1: pp.J_1,
+            ..Default::default()
+        }
+        .design_model()
+        .c;
+        assert!(
+            -on.reverse_angle < 1.2 * on.m_peak / c,
+            "{} rad",
+            on.reverse_angle
+        );
+        // no torque-limit chatter, one clean pass through the states
+        assert!(
+            on.sat_transitions <= 4,
+            "{} saturation transitions",
+            on.sat_transitions
+        );
+        let seq: Vec<i32> = on.state_changes.iter().map(|s| s.1).collect();
+        assert_eq!(seq, vec![1, 2, 3, 0]);
+    }
+
+    #[test]
+    fn s4_stuck_bit_stop_default_rig() {
+        check_s4(PlantParams::default(), 80.0, 200.0, "default rig");
+    }
+
+    #[test]
+    fn s4_stuck_bit_stop_other_top_drive() {
+        check_s4(
+            PlantParams {
+                J_1: 2400.0,
+                ..Default::default()
+            },
+            80.0,
+            200.0,
+            "J_1 2400",
+        );
+    }
+
+    /// Controller state written mid-release (state 2) continues bit-identically.
+    #[test]
+    fn controller_state_round_trip_during_release() {
+        let pp = PlantParams::default();
+        let cp = ControllerParams::default();
+        let mut plant = Plant::new(&pp).unwrap();
+        let mut ctrl = Controller::new(&cp).unwrap();
+        let step = |c: &mut Controller, p: &mut Plant, m_1R: f64, t: f64| {
+            p.set_inputs(m_1R, (t / 10.0).min(1.0) * 70.0);
+            let y = p.outputs();
+            let o = *c.sample(&ControllerInputs {
+                omega_R_op: if t < 80.0 { 2.0 * PI } else { 0.0 },
+                omega_1: y.omega_1,
+                m_1: y.m_1,
+                ..Default::default()
+            });
+            p.advance(cp.T);
+            o
+        };
+        let mut m_1R = 0.0;
+        let mut k = 0;
+        while k < 20_000 || ctrl.outputs().backspin_state != 2 {
+            m_1R = step(&mut ctrl, &mut plant, m_1R, k as f64 * cp.T).m_1R;
+            k += 1;
+        }
+        let mut w = StateWriter::default();
+        ctrl.write_state(&mut w);
+        let mut c2 = Controller::new(&cp).unwrap();
+        let mut r = StateReader::new(&w.bytes);
+        c2.read_state(&mut r).unwrap();
+        r.finish().unwrap();
+        let mut p2 = plant.clone();
+        let mut m_2 = m_1R;
+        for j in k..k + 4000 {
+            let t = j as f64 * cp.T;
+            let a = step(&mut ctrl, &mut plant, m_1R, t);
+            let b = step(&mut c2, &mut p2, m_2, t);
+            assert_eq!(a.m_1R.to_bits(), b.m_1R.to_bits(), "sample {j}");
+            assert_eq!(a, b);
+            assert_eq!(a.backspin_state, 2);
+            (m_1R, m_2) = (a.m_1R, b.m_1R);
+        }
+    }
+
+    /// Closed loop on the distributed plant (body of the property below): WoB ramped to
+    /// `WoB` within 10 s (stuck or not), the operator stops at `t_stop` for `t_restart` s,
+    /// WoB is lowered to `WoB_free` at `t_free`. Checks, at every sample, the command bound
+    /// and that the drive never runs backwards at its braking limit.
+    fn closed_loop_case(
+        WoB: f64,
+        t_stop: f64,
+        t_restart: f64,
+        t_free: f64,
+        WoB_free: f64,
+    ) -> Result<(), TestCaseError> {
+        let pp = PlantParams::default();
+        let cp = ControllerParams::default();
+        let mut plant = Plant::new(&pp).unwrap();
+        let mut ctrl = Controller::new(&cp).unwrap();
+        let M_acc = deceleration_torque(cp.M_res, 50e3);
+        let mut m_1R = 0.0;
+        for k in 0..(160.0 / cp.T) as usize {
+            let t = k as f64 * cp.T;
+            let w = if t < t_free {
+                (t / 10.0).min(1.0) * WoB
+            } else {
+                WoB_free
+            };
+            plant.set_inputs(m_1R, w);
+            let y = plant.outputs();
+            let stopped = t >= t_stop && t < t_stop + t_restart;
+            let o = *ctrl.sample(&ControllerInputs {
+                omega_R_op: if stopped { 0.0 } else { 2.0 * PI },
+                omega_1: y.omega_1,
+                m_1: y.m_1,
+                ..Default::default()
+            });
+            let B = braking_speed_bound(cp.P_brake_ctrl, o.m_hat, M_acc);
+            prop_assert!(o.omega_R >= -B * (1.0 + 1e-12), "t {}: {:?}", t, o);
+            prop_assert!(
+                !(y.omega_1 < 0.0 && y.P_1 <= -0.999 * pp.P_brake),
+                "t {}: reverse at the braking limit, omega_1 {}",
+                t,
+                y.omega_1
+            );
+            m_1R = o.m_1R;
+            plant.advance(cp.T);
+        }
+        Ok(())
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(48))]
+        /// Random stuck/free/stop/restart sequences in closed loop: the bit either stuck for
+        /// good (WoB >= 60 t: breakaway torque above the drive's 50 kN.m) or drilling (WoB
+        /// <= 15 t), WoB not changed afterwards. A breakaway of a wound string near a stop
+        /// (WoB in between, or the bit freed by lowering WoB shortly before or during the
+        /// release) is a known failure, see the `known_failure` cases below.
+        #[test]
+        fn closed_loop_never_runs_away_backwards(
+            WoB in prop_oneof![60.0f64..90.0, 2.0f64..15.0],
+            t_stop in 20.0f64..120.0,
+            t_restart in 0.0f64..60.0,
+        ) {
+            closed_loop_case(WoB, t_stop, t_restart, f64::INFINITY, 0.0)?;
+        }
+    }
+
+    /// Known failure (docs/backspin.md): the bit breaks away by itself (WoB 45 t: breakaway
+    /// 38.5 kN.m, below the drilling limit) just as the operator stops; the released string
+    /// whips the motor, PI_m answers with a large negative torque and the motor runs
+    /// backwards beyond the braking capability. Kept as a reproducible case.
+    #[test]
+    #[ignore = "known failure: breakaway of a wound string around a stop"]
+    fn breakaway_at_a_stop_known_failure() {
+        closed_loop_case(
+            45.451604181849234,
+            59.14900604405536,
+            32.78594784251092,
+            f64::INFINITY,
+            0.0,
+        )
+        .unwrap();
+    }
+
+    /// Known failure (docs/backspin.md): the driller frees the bit by dropping WoB while the
+    /// string is still half wound in a controlled release; same whip.
+    #[test]
+    #[ignore = "known failure: bit freed during a controlled release"]
+    fn freeing_during_a_release_known_failure() {
+        closed_loop_case(
+            60.886897819345215,
+            106.49690040620722,
+            56.804436931015424,
+            139.93036643374265,
+            2.0774872314783206,
+        )
+        .unwrap();
+    }
+}

@@ -1,0 +1,196 @@
+"""SPEC 6 / SPEC 9 S4: back-spin prevention, closed loop with both FMUs (fmpy master).
+
+S4: 60 rpm, WoB ramped to 70 t within 10 s, so the breakaway torque M_S = mu_s WoB g r_bit =
+59 kN.m exceeds the drive's torque limit (50 kN.m): the bit sticks and the string winds up
+while the operator keeps asking for 60 rpm; at t = 80 s (string at the torque limit) the
+operator stops rotation (omega_R_op -> 0). Plant braking power P_brake = 150 kW (default),
+controller budget P_brake_ctrl = 120 kW (80 %, default).
+
+Run with `-s` to see the figures (docs/backspin.md quotes them):
+    PYTHONPATH=python .venv/bin/python -m pytest -q -s tests/python/test_backspin.py
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from conftest import fmu_path
+from drillsim import metrics as M
+from drillsim.master import simulate
+
+RPM60 = 2.0 * math.pi
+H = 0.005
+P_BRAKE = 150e3
+P_BRAKE_CTRL = 120e3
+M_RES = 5e3
+M_MAX_OP = 50e3
+RECORD = [
+    "plant.omega_1", "plant.omega_2", "plant.m", "plant.m_1", "plant.P_1",
+    "controller.m_1R", "controller.m_hat", "controller.omega_R", "controller.M_max",
+    "controller.backspin_state",
+]
+T_STOP = 80.0
+
+
+def s4_operator(t: float) -> dict:
+    return {"omega_R_op": RPM60 if t < T_STOP else 0.0, "WoB": min(t / 10.0, 1.0) * 70.0,
+            "M_max_op": M_MAX_OP}
+
+
+def free_operator(t: float) -> dict:
+    """Stuck as in S4, the operator keeps asking for 60 rpm; from t = 100 s the driller
+    lowers WoB to 15 t within 5 s and the bit breaks free by itself."""
+    wob = min(t / 10.0, 1.0) * 70.0 if t < 100.0 else 70.0 - 55.0 * min((t - 100.0) / 5.0, 1.0)
+    return {"omega_R_op": RPM60, "WoB": wob, "M_max_op": M_MAX_OP}
+
+
+def s2_operator(t: float) -> dict:
+    """S2: 60 rpm, WoB ramped 0 -> 15 t between 5 and 25 s (scenarios/S2_drilling.json)."""
+    return {"omega_R_op": RPM60, "WoB": 15.0 * min(max((t - 5.0) / 20.0, 0.0), 1.0),
+            "M_max_op": M_MAX_OP}
+
+
+def run(operator, t_end, prevention, rig=None, mode=1, plant_extra=None):
+    fmu_path("DrillStringPlant"), fmu_path("DrillStringController")
+    rig = rig or {}
+    plant = {**rig, **(plant_extra or {})}
+    ctrl = {**rig, "backspin_prevention": prevention, "mode": mode}
+    return simulate(operator, t_end, H, plant_params=plant, controller_params=ctrl,
+                    record=RECORD)
+
+
+def design_c(rig: dict) -> float:
+    """Series stiffness of the string (SPEC 2), for the wind-up angle m / c."""
+    G = 79.3e9
+    l_dp = rig.get("l_dp", 3000.0)
+    parts = [(l_dp, 0.127, 0.1086), (150.0, 0.127, 0.0762), (150.0, 0.2032, 0.0714)]
+    return 1.0 / sum(l / (G * math.pi * (do**4 - di**4) / 32.0) for l, do, di in parts)
+
+
+def s4_figures(r, label: str) -> dict:
+    t, w1, m = r.t, r["plant.omega_1"], r["plant.m"]
+    after = t >= T_STOP
+    peak = float(np.max(np.abs(m)))
+    below = np.nonzero(np.abs(m[after]) < 0.05 * peak)[0]
+    limited = r["plant.P_1"] <= -0.999 * P_BRAKE
+    sat = np.abs(r["controller.m_1R"]) >= r["controller.M_max"]
+    st = r["controller.backspin_state"].astype(int)
+    seq = [int(st[0])] + [int(s) for i, s in enumerate(st[1:]) if s != st[i]]
+    M_acc = max(M_RES, 0.05 * M_MAX_OP)
+    omega_R, m_hat = r["controller.omega_R"], r["controller.m_hat"]
+    f = {
+        "peak_reverse": M.backspin_peak_speed(w1),
+        "reverse_angle": M.backspin_angle(t, w1),
+        "runaway_angle": M.backspin_angle(t, np.where(limited, w1, 0.0)),
+        "P_1_min": float(np.min(r["plant.P_1"])),
+        "m_peak": peak,
+        "m_min_after_stop": float(np.min(m[after])),
+        "m_end": float(m[-1]),
+        "t_release_5pct": float(t[after][below[0]] - T_STOP) if len(below) else math.inf,
+        "saturation_transitions": int(np.count_nonzero(np.diff(sat.astype(int)))),
+        "states": seq,
+        # the command's braking power (string + deceleration torque) over the budget
+        "command_bound_ratio": float(np.max(np.where(
+            omega_R < 0, -omega_R * (np.abs(m_hat) + M_acc) / P_BRAKE_CTRL, 0.0))),
+        # the motor's braking power over the budget
+        "motor_bound_ratio": float(np.max(np.where(
+            w1 < 0, -w1 * np.abs(m) / P_BRAKE_CTRL, 0.0))),
+    }
+    print(f"\nS4 {label}: " + ", ".join(
+        f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}" for k, v in f.items()))
+    return f
+
+
+RIGS = {
+    "default rig": {},
+    "J_1 2400": {"J_1": 2400.0},
+}
+
+
+@pytest.fixture(scope="module", params=list(RIGS))
+def s4_pair(request):
+    rig = RIGS[request.param]
+    off = s4_figures(run(s4_operator, 200.0, False, rig), f"{request.param}, without prevention")
+    on = s4_figures(run(s4_operator, 200.0, True, rig), f"{request.param}, with prevention")
+    return request.param, rig, off, on
+
+
+def test_without_prevention_the_drive_runs_away_backwards(s4_pair):
+    _, _, off, on = s4_pair
+    # beyond the braking capability: the drive sits at its power limit while reversing,
+    # and the runaway winds the string up the wrong way (unscrewing connections)
+    assert off["P_1_min"] <= -0.999 * P_BRAKE
+    assert off["runaway_angle"] < -50.0
+    assert off["m_min_after_stop"] < -0.5 * off["m_peak"]
+    assert off["peak_reverse"] >= 5.0 * on["peak_reverse"]
+    # the raw reverse angle cannot shrink by 5: releasing a stuck string takes the wind-up
+    # angle m / c (docs/backspin.md); the runaway part, beyond that, is gone
+    assert on["runaway_angle"] == 0.0
+    assert -off["reverse_angle"] > 1.8 * -on["reverse_angle"]
+
+
+def test_with_prevention_the_release_stays_within_the_braking_power(s4_pair):
+    name, rig, _, on = s4_pair
+    assert on["P_1_min"] > -P_BRAKE  # never at the drive's limit
+    assert on["P_1_min"] >= -1.05 * P_BRAKE_CTRL  # within the controller's budget (+5 %)
+    assert on["command_bound_ratio"] <= 1.0 + 1e-9  # the promised bound on omega_R
+    assert on["motor_bound_ratio"] <= 1.0  # and the motor stays inside it
+    # released below 5 % of the peak, not overwound backwards
+    assert math.isfinite(on["t_release_5pct"]) and on["t_release_5pct"] < 115.0
+    assert abs(on["m_end"]) < 0.05 * on["m_peak"]
+    assert on["m_min_after_stop"] > -0.05 * on["m_peak"]
+    assert -on["reverse_angle"] < 1.2 * on["m_peak"] / design_c(rig)
+    # no torque-limit chatter: at most one saturation episode (enter + leave, twice for a
+    # 1-sample re-touch), one clean pass through the states
+    assert on["saturation_transitions"] <= 4
+    assert on["states"] == [0, 1, 2, 3, 0], name
+
+
+@pytest.mark.parametrize("mode", [1, 0])
+def test_bit_freeing_by_itself_resumes_drilling(mode):
+    res = {p: run(free_operator, 200.0, p, mode=mode) for p in (True, False)}
+    r = res[True]
+    t, w1 = r.t, r["plant.omega_1"]
+    omega_R, st = r["controller.omega_R"], r["controller.backspin_state"].astype(int)
+    seq = [int(st[0])] + [int(s) for i, s in enumerate(st[1:]) if s != st[i]]
+    freed = t >= 100.0
+    peak = {p: float(np.max(res[p]["plant.omega_1"][freed])) / RPM60 for p in res}
+    final = float(np.mean(w1[t >= 185.0])) / RPM60
+    print(f"\nbit frees, mode {mode}: states {seq}, peak omega_1 after freeing "
+          f"{100 * peak[True]:.1f} % of omega_R_op with prevention ({100 * peak[False]:.1f} % "
+          f"without), final mean {100 * final:.2f} %")
+    assert seq == [0, 1, 3, 0]
+    # the reference returns along the ramp and never overshoots the operator's
+    assert np.max(omega_R) <= RPM60 * (1 + 1e-12)
+    ret = st == 3
+    assert np.all(np.diff(omega_R[ret]) >= -1e-12)
+    assert abs(final - 1.0) < 0.02
+    if mode == 0:
+        # the stiff loop follows the reference: no overshoot above 110 %
+        assert peak[True] <= 1.10
+    else:
+        # PI_m lets the motor move with the string (the active damping), so the released
+        # string energy whips the motor both ways; the supervisor does not make it worse
+        assert peak[True] <= peak[False] * 1.02
+
+
+def test_normal_drilling_unchanged():
+    figs = {}
+    for p in (False, True):
+        r = simulate(s2_operator, 70.0, H, plant_params={"omega_init": RPM60},
+                     controller_params={"backspin_prevention": p, "mode": 1}, record=RECORD)
+        t = r.t
+        win = (t >= 50.0) & (t <= 70.0)
+        figs[p] = (M.stick_slip_severity(r["plant.omega_2"][win]),
+                   M.iae(t, RPM60 - r["plant.omega_1"]),
+                   int(np.max(r["controller.backspin_state"])))
+    (sss0, iae0, _), (sss1, iae1, st1) = figs[False], figs[True]
+    print(f"\nS2 mode 1, 60 rpm: SSS {sss0:.5f} -> {sss1:.5f}, IAE {iae0:.4f} -> {iae1:.4f} "
+          f"rad (prevention off -> on)")
+    assert st1 == 0
+    assert abs(iae1 - iae0) <= 0.01 * iae0
+    # SSS within 1 %, or, for a stick-slip-free run (both far below the 0.1 threshold),
+    # within 1 % of the threshold
+    assert abs(sss1 - sss0) <= max(0.01 * sss0, 0.001)
