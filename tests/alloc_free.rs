@@ -283,3 +283,41 @@ fn other_rigs_and_steps_do_not_allocate() {
         );
     }
 }
+
+#[test]
+fn autotune_state_changes_do_not_allocate() {
+    // the auto-tuner's state changes queue a log event; with logging off nothing is formatted
+    let ctrl = Fmu::<ControllerFmu>::new(&[], &[("mode", 1)]);
+    let c_in = [
+        vr::<ControllerFmu>("omega_R_op"),
+        vr::<ControllerFmu>("omega_1"),
+    ];
+    let at = [vr::<ControllerFmu>("autotune")];
+    let state = [vr::<ControllerFmu>("autotune_state")];
+    let mut s = [0i32];
+    let h = 0.005;
+    let mut seen = Vec::with_capacity(4000);
+    let n = allocations(|| {
+        for k in 0..4000 {
+            let t = k as f64 * h;
+            ctrl.set(&c_in, &[2.0, 2.0]);
+            let on: i32 = (k >= 100) as i32;
+            // SAFETY: live instance, one Boolean
+            let st = unsafe { api::set_boolean::<ControllerFmu>(ctrl.comp, at.as_ptr(), 1, &on) };
+            assert_eq!(st, api::OK);
+            ctrl.step(t, h);
+            ctrl.get_int(&state, &mut s);
+            if seen.len() < seen.capacity() {
+                seen.push(s[0]);
+            }
+        }
+    });
+    assert!(
+        seen.iter().any(|&x| x != 0),
+        "the auto-tuner never left idle"
+    );
+    assert_eq!(
+        n, 0,
+        "{n} heap allocations while the auto-tuner changed state"
+    );
+}

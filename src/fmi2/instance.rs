@@ -385,8 +385,12 @@ impl<M: Fmi2Model> Instance<M> {
                 // adopt the master's time so that rounding never accumulates
                 self.time = t + h;
                 self.last_step_ok = true;
-                while let Some(msg) = self.model.take_log() {
-                    self.log_event(&msg);
+                if self.logger.is_enabled(LOG_EVENTS) {
+                    while let Some(msg) = self.model.take_log() {
+                        self.log_event(&msg);
+                    }
+                } else {
+                    self.model.clear_log();
                 }
                 Ok(())
             }

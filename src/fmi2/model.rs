@@ -343,6 +343,11 @@ pub trait Fmi2Model: Clone + Send + 'static {
     fn take_log(&mut self) -> Option<String> {
         None
     }
+    /// Drop pending messages unformatted (the layer calls this instead of `take_log` when
+    /// logEvents is off, so that no text is built).
+    fn clear_log(&mut self) {
+        while self.take_log().is_some() {}
+    }
     /// Serialize the internal states (the layer has already written every settable variable).
     fn write_state(&self, w: &mut StateWriter);
     /// Restore the internal states written by [`Fmi2Model::write_state`]. The settable

@@ -23,7 +23,11 @@ pub struct ControllerFmu {
     next_sample: Option<u64>,
     /// auto-tuner state of the last sample and the log messages of its transitions
     autotune_state: i32,
-    log: std::collections::VecDeque<String>,
+    /// auto-tuner state changes not yet logged: (time, outputs then, failure reason), a
+    /// fixed array so that stepping never allocates; the text is only formatted when the
+    /// host has logEvents on
+    log: [(f64, ControllerOutputs, Option<&'static str>); LOG_CAPACITY],
+    log_len: usize,
 }
 
 const INF: f64 = f64::INFINITY;
@@ -464,9 +468,11 @@ static VARIABLES: &[V<ControllerFmu>] = &[
 
 static ZERO_OUT: std::sync::OnceLock<ControllerOutputs> = std::sync::OnceLock::new();
 
+/// Capacity of the pending-event queue; further events before the host drains it are dropped.
+const LOG_CAPACITY: usize = 16;
+
 /// Log line of an auto-tuner state change (SPEC 7.2: "reason logged").
-fn autotune_message(ctrl: &Controller, t: f64) -> String {
-    let o = ctrl.outputs();
+fn autotune_message(t: f64, o: &ControllerOutputs, failure: Option<&'static str>) -> String {
     let what = match o.autotune_state {
         0 => "idle (cancelled)".to_string(),
         1 => "identifying Omega_02 (bit off bottom, stiff speed step)".to_string(),
@@ -478,10 +484,7 @@ fn autotune_message(ctrl: &Controller, t: f64) -> String {
             o.Omega_01_hat, o.Omega_02_hat, o.c_hat, o.J_2_hat, o.K_R, o.T_I, o.K_m
         ),
         5 => "waiting: lift the bit off bottom".to_string(),
-        _ => format!(
-            "FAILED, old tuning kept: {}",
-            ctrl.autotune_failure().map_or("unknown", |f| f.reason())
-        ),
+        _ => format!("FAILED, old tuning kept: {}", failure.unwrap_or("unknown")),
     };
     format!("t = {t:.3} s: autotune_state {}: {what}", o.autotune_state)
 }
@@ -528,7 +531,8 @@ impl Fmi2Model for ControllerFmu {
             ctrl: None,
             next_sample: None,
             autotune_state: 0,
-            log: std::collections::VecDeque::new(),
+            log: [(0.0, ControllerOutputs::default(), None); LOG_CAPACITY],
+            log_len: 0,
         }
     }
     fn initialize(&mut self) -> Result<(), String> {
@@ -537,7 +541,7 @@ impl Fmi2Model for ControllerFmu {
         self.ctrl = Some(Controller::new(&self.p)?);
         self.next_sample = None;
         self.autotune_state = 0;
-        self.log.clear();
+        self.log_len = 0;
         Ok(())
     }
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
@@ -553,14 +557,27 @@ impl Fmi2Model for ControllerFmu {
             let s = ctrl.sample(&self.u).autotune_state;
             if s != self.autotune_state {
                 self.autotune_state = s;
-                self.log.push_back(autotune_message(ctrl, (*k as f64) * T));
+                if self.log_len < LOG_CAPACITY {
+                    let failure = ctrl.autotune_failure().map(|f| f.reason());
+                    self.log[self.log_len] = ((*k as f64) * T, *ctrl.outputs(), failure);
+                    self.log_len += 1;
+                }
             }
             *k += 1;
         }
         Ok(())
     }
     fn take_log(&mut self) -> Option<String> {
-        self.log.pop_front()
+        if self.log_len == 0 {
+            return None;
+        }
+        let (t, o, failure) = self.log[0];
+        self.log.copy_within(1..self.log_len, 0);
+        self.log_len -= 1;
+        Some(autotune_message(t, &o, failure))
+    }
+    fn clear_log(&mut self) {
+        self.log_len = 0;
     }
     fn write_state(&self, w: &mut StateWriter) {
         w.bool(self.ctrl.is_some());
