@@ -9,7 +9,7 @@ FMU_DIR := target/fmu
 FMUS := $(FMU_DIR)/DrillStringPlant.fmu $(FMU_DIR)/DrillStringController.fmu
 export PYTHONPATH := $(CURDIR)/python
 
-.PHONY: all deps venv fmus xml readme test test-rust test-python lint demo bench sweep clean
+.PHONY: all deps venv fmus xml readme test test-rust test-python lint demo bench sweep clean fuzz
 
 all: fmus
 
@@ -71,6 +71,23 @@ SWEEP_OUT ?= out/sweep
 sweep: fmus venv
 	$(PY) -m drillsim.sweep $(SWEEP) --out $(SWEEP_OUT)/$(basename $(notdir $(SWEEP))).parquet $(SWEEP_ARGS)
 	$(PY) -m drillsim.sweep_report $(SWEEP_OUT)/$(basename $(notdir $(SWEEP))).parquet --out $(SWEEP_OUT)
+
+# libFuzzer targets (fuzz/, nightly + cargo-fuzz; not part of `make test`): each target runs
+# FUZZ_SECONDS from its corpus plus the checked-in reproducers in fuzz/regressions/<target>;
+# all targets run, the make fails if any found a crash or a timeout (artifacts in fuzz/artifacts)
+FUZZ_SECONDS ?= 60
+FUZZ_TARGETS := deserialize_state api_sequence
+fuzz: deps
+	@rustup toolchain list | grep -q '^nightly' || { echo "make fuzz needs the nightly toolchain (libFuzzer instrumentation)"; exit 1; }
+	@command -v cargo-fuzz >/dev/null || $(CARGO) install cargo-fuzz --locked --version 0.13.2
+	@cd fuzz && fail=0; for t in $(FUZZ_TARGETS); do \
+	  mkdir -p corpus/$$t regressions/$$t; \
+	  echo "== cargo fuzz $$t ($(FUZZ_SECONDS) s)"; \
+	  cargo +nightly fuzz run -O -s none $$t corpus/$$t regressions/$$t -- \
+	    -max_total_time=$(FUZZ_SECONDS) -timeout=10 -max_len=2048 -rss_limit_mb=4096 \
+	    -print_final_stats=1 2>&1 | grep -E '^(#[0-9]+[[:space:]]+DONE|stat::|SUMMARY|==[0-9]+== ERROR|thread .* panicked)' \
+	    ; test $${PIPESTATUS[0]} -eq 0 || { echo "FUZZ FAILURE: $$t"; fail=1; }; \
+	done; exit $$fail
 
 clean:
 	rm -rf target out $(VENV)
