@@ -18,6 +18,7 @@
 
 use drillstring::fmi2::fmi_sys::fmi2 as b;
 use drillstring::fmi2::model::{Causality, Fmi2Model, Kind};
+use drillstring::fmi2::serialization::fnv1a;
 use drillstring::fmi2::state_machine::{is_allowed, Func, State};
 use drillstring::fmus::{controller::ControllerFmu, plant::PlantFmu};
 use fmi::fmi2::import::Fmi2Import;
@@ -52,6 +53,7 @@ struct Var {
     ty: Ty,
     min: Option<f64>,
     max: Option<f64>,
+    settable: bool,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -80,6 +82,7 @@ fn table<M: Fmi2Model>() -> Vec<Var> {
                 ty,
                 min,
                 max,
+                settable: v.has_setter(),
             }
         })
         .collect()
@@ -1160,6 +1163,61 @@ fn corrupted_serialized_states_are_refused() {
                 .fmi2DeSerializeFMUstate(j.c, good.as_ptr(), good.len(), &mut s)
         };
         assert_eq!(r, ERROR);
+    }
+}
+
+/// Regression (found by `cargo fuzz run deserialize_state`, a 10 s timeout): a serialized
+/// state with a valid checksum but a parameter outside its declared range (e.g. the
+/// controller's sample time T or the plant's h_max near zero) was accepted, and the next step
+/// then ran for ever. Deserialization now checks the declared ranges as fmi2SetReal does.
+#[test]
+fn serialized_parameters_outside_their_range_are_refused() {
+    for lib in both() {
+        let i = Inst::stepping(&lib);
+        let a = &lib.api;
+        let mut st: b::fmi2FMUstate = null_mut();
+        let mut size = 0;
+        let mut buf = unsafe {
+            assert_eq!(a.fmi2GetFMUstate(i.c, &mut st), OK);
+            assert_eq!(a.fmi2SerializedFMUstateSize(i.c, st, &mut size), OK);
+            let mut buf = vec![0i8; size];
+            assert_eq!(a.fmi2SerializeFMUstate(i.c, st, buf.as_mut_ptr(), size), OK);
+            a.fmi2FreeFMUstate(i.c, &mut st);
+            buf.into_iter().map(|x| x as u8).collect::<Vec<u8>>()
+        };
+        // layout of src/fmi2/serialization.rs: header, then the settable variables in order
+        let guid_len = lib.guid.as_bytes().len();
+        let mut off = 8 + 8 + 8 + 8 + guid_len + 8 + 8 + 8 + 1 + 8 + 1 + 8;
+        let mut tested = 0;
+        for v in lib.vars.iter().filter(|v| v.settable) {
+            let width = if v.ty == Ty::Boolean { 1 } else { 8 };
+            if v.ty == Ty::Real && v.min.is_some_and(|m| m > 0.0) {
+                let mut bad = buf.clone();
+                let x = v.min.unwrap() * 1e-200;
+                bad[off..off + 8].copy_from_slice(&x.to_le_bytes());
+                let body = bad.len() - 8;
+                let sum = fnv1a(&bad[..body]);
+                bad[body..].copy_from_slice(&sum.to_le_bytes());
+                let mut s: b::fmi2FMUstate = null_mut();
+                let r = unsafe {
+                    a.fmi2DeSerializeFMUstate(i.c, bad.as_ptr() as *const i8, bad.len(), &mut s)
+                };
+                assert_eq!(r, ERROR, "{}: {} = {x} accepted", lib.id, v.name);
+                assert!(i.last_error().contains(v.name), "{}", i.last_error());
+                assert_eq!(i.reset(), OK);
+                i.real_after_init(lib.outputs(Ty::Real)[0].name);
+                tested += 1;
+            }
+            off += width;
+        }
+        assert!(tested >= 3, "{}: only {tested} ranged parameters", lib.id);
+        // the untouched bytes still deserialize (the offsets above are right)
+        let mut s: b::fmi2FMUstate = null_mut();
+        let r =
+            unsafe { a.fmi2DeSerializeFMUstate(i.c, buf.as_ptr() as *const i8, buf.len(), &mut s) };
+        assert_eq!(r, OK, "{}", i.last_error());
+        unsafe { a.fmi2FreeFMUstate(i.c, &mut s) };
+        buf.clear();
     }
 }
 

@@ -112,10 +112,32 @@ pub fn deserialize<M: Fmi2Model>(
         return Err("serialized state has another set of variables".into());
     }
     for v in settable {
+        // a value outside its declared range is refused here as fmi2SetXXX refuses it: the
+        // model relies on the ranges (e.g. a sample time of 1e-300 s would make a step endless)
+        let out_of_range = || format!("serialized value of '{}' is outside its range", v.name);
         match v.kind {
-            Kind::Real { set: Some(f), .. } => f(&mut model, r.finite()?),
-            Kind::Integer { set: Some(f), .. } => {
+            Kind::Real {
+                set: Some(f),
+                min,
+                max,
+                ..
+            } => {
+                let x = r.finite()?;
+                if min.is_some_and(|m| x < m) || max.is_some_and(|m| x > m) {
+                    return Err(out_of_range());
+                }
+                f(&mut model, x)
+            }
+            Kind::Integer {
+                set: Some(f),
+                min,
+                max,
+                ..
+            } => {
                 let x = i32::try_from(r.i64()?).map_err(|_| "serialized integer out of range")?;
+                if min.is_some_and(|m| x < m) || max.is_some_and(|m| x > m) {
+                    return Err(out_of_range());
+                }
                 f(&mut model, x)
             }
             Kind::Boolean { set: Some(f), .. } => f(&mut model, r.bool()?),
