@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Dict, List, Mapping, Optional
@@ -154,6 +155,16 @@ class CaseRun:
     params: Dict[str, Dict[str, Any]] = field(default_factory=dict)
 
 
+def fmu_paths() -> Dict[str, Path]:
+    """The FMUs to use: $DRILLSIM_FMU_DIR (a snapshot, so that a rebuild of target/fmu
+    during a long run does not change the FMUs half-way) or the master's defaults."""
+    d = os.environ.get("DRILLSIM_FMU_DIR")
+    if not d:
+        return {}
+    return {"plant_fmu": Path(d) / "DrillStringPlant.fmu",
+            "controller_fmu": Path(d) / "DrillStringController.fmu"}
+
+
 def case_setup(sc: dict, case: dict):
     plant = si_params({**sc["rig"].get("plant", {}), **case.get("plant", {})})
     ctrl = si_params({**sc["rig"].get("controller", {}), **case.get("controller", {})})
@@ -178,7 +189,8 @@ def run_case(sc: dict, case: dict, h: Optional[float] = None, scheme: Optional[s
     every = max(1, int(round(rec_dt / h)))
     res = simulate(op, float(case.get("duration", sc["duration"])), h, plant_params=plant, controller_params=ctrl,
                    record=RECORD, record_every=every,
-                   scheme=scheme or sc.get("scheme", "gauss-seidel"), feedback=op.feedback)
+                   scheme=scheme or sc.get("scheme", "gauss-seidel"), feedback=op.feedback,
+                   **fmu_paths())
     run = CaseRun(sc["id"], case["label"], res, dict(op.starts), params={"plant": plant,
                                                                            "controller": ctrl})
     run.metrics = compute_metrics(sc, run, op)
@@ -238,8 +250,15 @@ def compute_metrics(sc: dict, run: CaseRun, op: Operator) -> Dict[str, float]:
         ms = m[sel]
         pk = float(np.max(np.abs(m[t <= rel[0]]))) if np.any(t <= rel[0]) else M.torque_peak(m)
         out["m_at_release"] = pk
-        below = np.nonzero(np.abs(ms) < 0.05 * pk)[0]
-        out["t_release_5pct"] = float(t[sel][below[0]] - rel[0]) if len(below) else float("inf")
+        # released: |m| below 5 % of its peak from then on (a string swinging through zero
+        # is not released)
+        above = np.nonzero(np.abs(ms) >= 0.05 * pk)[0]
+        if len(above) == 0:
+            out["t_release_5pct"] = 0.0
+        elif above[-1] == len(ms) - 1:
+            out["t_release_5pct"] = float("inf")
+        else:
+            out["t_release_5pct"] = float(t[sel][above[-1] + 1] - rel[0])
     return out
 
 

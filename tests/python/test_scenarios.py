@@ -184,4 +184,9 @@ def test_S4_back_spin_prevention_limits_reverse_rotation():
     assert on["P_1_min"] >= -P_brake * (1 + 1e-9)
     assert off["backspin_speed"] >= 5 * on["backspin_speed"]
     assert off["backspin_angle"] <= 5 * on["backspin_angle"]
-    assert on["t_release_5pct"] < float("inf")
+    # released, and not faster than the braking-power bound allows: the twist energy
+    # m^2 / (2 c) cannot be absorbed faster than at P_brake
+    c = on["c_hat"]
+    t_min = on["m_at_release"] ** 2 / (2 * c) / P_brake
+    print(f"released to 5 % in {on['t_release_5pct']:.1f} s (energy bound {t_min:.1f} s)")
+    assert t_min <= on["t_release_5pct"] < float("inf")
