@@ -640,6 +640,13 @@ impl Controller {
             c: m[2],
             d: m[3],
         };
+        model.validate()?;
+        // a state of this controller never holds magnitudes like these; refusing them keeps
+        // a forged (checksum-valid) state from driving the arithmetic into inf/NaN
+        const PLAUSIBLE: f64 = 1e12;
+        if s.iter().chain(&x).chain(&o).any(|v| v.abs() > PLAUSIBLE) {
+            return Err("controller state: implausible magnitude".into());
+        }
         if model.J_1 != self.p.J_1 {
             return Err("controller state: J_1 differs from the parameters".into());
         }

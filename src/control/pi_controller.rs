@@ -46,7 +46,8 @@ impl PiController {
         let PiGains { K_R, T_I, K_m } = self.gains;
         // SPEC 3: m_1R = K_R e + x_I - K_m m_hat, clipped to +-M_max
         let v = K_R * e + self.x_I - K_m * m_hat;
-        let m_1R = v.clamp(-M_max, M_max);
+        // max/min rather than clamp: never panics, even on a non-finite limit
+        let m_1R = v.max(-M_max).min(M_max);
         // forward-rectangle integration, conditional on not pushing into the limit
         let dx = K_R * self.T / T_I * e;
         let into_limit = (v >= M_max && dx > 0.0) || (v <= -M_max && dx < 0.0);
@@ -54,7 +55,7 @@ impl PiController {
             self.x_I += dx;
         }
         // the integral part net of the torque feedback never exceeds the limit
-        self.x_I = self.x_I.clamp(-M_max + K_m * m_hat, M_max + K_m * m_hat);
+        self.x_I = self.x_I.max(-M_max + K_m * m_hat).min(M_max + K_m * m_hat);
         m_1R
     }
 

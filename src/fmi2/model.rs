@@ -318,6 +318,9 @@ pub trait Fmi2Model: Clone + Send + 'static {
     const DESCRIPTION: &'static str;
     /// Format version of the model's serialized state (bump on any layout change).
     const STATE_VERSION: u32;
+    /// Largest communication step accepted (s): the work of a step grows with its size, so an
+    /// absurd step (1e300 s) is refused instead of running for ever.
+    const MAX_STEP_SIZE: f64 = f64::INFINITY;
 
     /// The one declaration of the model's variables; value reference = index.
     fn variables() -> &'static [Variable<Self>];

@@ -505,6 +505,8 @@ impl Fmi2Model for ControllerFmu {
         estimator-based drill-string torque feedback, damping-optimum tuning, back-spin \
         prevention and auto-tuning";
     const STATE_VERSION: u32 = 2;
+    /// one hour of simulated time per communication step at most
+    const MAX_STEP_SIZE: f64 = 3600.0;
 
     fn variables() -> &'static [V<Self>] {
         VARIABLES

@@ -363,6 +363,8 @@ impl Fmi2Model for PlantFmu {
     const DESCRIPTION: &'static str = "Distributed (lumped-chain) drill string with top drive, \
         torque and braking-power limits, and stick-slip bit friction";
     const STATE_VERSION: u32 = 1;
+    /// one hour of simulated time per communication step at most
+    const MAX_STEP_SIZE: f64 = 3600.0;
 
     fn variables() -> &'static [V<Self>] {
         VARIABLES

@@ -343,3 +343,13 @@ def test_simulate_fmu_runs_the_plant(plant_path):
     assert abs(np.mean(r["omega_1"][m]) / expected - 1.0) < 0.02
     assert abs(np.mean(r["omega_2"][m]) / expected - 1.0) < 0.02
     assert np.allclose(r["m_1"][t > 1.0], 5000.0, rtol=1e-6)
+
+
+def test_absurd_step_is_refused_not_run_for_ever(any_fmu):
+    s = LoggedSlave(any_fmu)
+    try:
+        s.init()
+        expect_error(s.fmu.doStep, 0.0, 1e300)
+        assert "exceeds this FMU's maximum of 3600 s" in s.text()
+    finally:
+        s.close()
