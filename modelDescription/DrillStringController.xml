@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DrillStringController" guid="{5103c9d1-7f3c-3860-34e8-7a3cb55d6387}" description="Drill-string active damping: PI speed controller with estimator-based drill-string torque feedback, damping-optimum tuning, back-spin prevention and auto-tuning" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DrillStringController" guid="{0cc03080-b5e8-5c1c-48e2-f761d14892da}" description="Drill-string active damping: PI speed controller with estimator-based drill-string torque feedback, damping-optimum tuning, back-spin prevention and auto-tuning" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DrillStringController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad/s">
@@ -160,60 +160,60 @@
       <Real unit="s" start="0.005" min="0.0001" max="0.1"/>
     </ScalarVariable>
     <!-- index 26 -->
-    <ScalarVariable name="J_1" valueReference="25" description="Top-drive inertia (drill-string side)" causality="parameter" variability="fixed">
-      <Real unit="kg.m2" start="3000.0" min="1e-6"/>
-    </ScalarVariable>
-    <!-- index 27 -->
-    <ScalarVariable name="T_sigma" valueReference="26" description="Torque-loop lag time constant" causality="parameter" variability="fixed">
-      <Real unit="s" start="0.01" min="0.0" max="10.0"/>
-    </ScalarVariable>
-    <!-- index 28 -->
-    <ScalarVariable name="l_dp" valueReference="27" description="Drill-pipe length" causality="parameter" variability="fixed">
+    <ScalarVariable name="l_dp" valueReference="25" description="Drill-pipe length" causality="parameter" variability="fixed">
       <Real unit="m" start="3000.0" min="0.0" max="20000.0"/>
     </ScalarVariable>
-    <!-- index 29 -->
-    <ScalarVariable name="d_o_dp" valueReference="28" description="Drill-pipe outer diameter" causality="parameter" variability="fixed">
+    <!-- index 27 -->
+    <ScalarVariable name="d_o_dp" valueReference="26" description="Drill-pipe outer diameter" causality="parameter" variability="fixed">
       <Real unit="m" start="0.127" min="0.001" max="2.0"/>
     </ScalarVariable>
-    <!-- index 30 -->
-    <ScalarVariable name="d_i_dp" valueReference="29" description="Drill-pipe inner diameter" causality="parameter" variability="fixed">
+    <!-- index 28 -->
+    <ScalarVariable name="d_i_dp" valueReference="27" description="Drill-pipe inner diameter" causality="parameter" variability="fixed">
       <Real unit="m" start="0.1086" min="0.0" max="2.0"/>
     </ScalarVariable>
-    <!-- index 31 -->
-    <ScalarVariable name="l_hw" valueReference="30" description="HWDP length" causality="parameter" variability="fixed">
+    <!-- index 29 -->
+    <ScalarVariable name="l_hw" valueReference="28" description="HWDP length" causality="parameter" variability="fixed">
       <Real unit="m" start="150.0" min="0.0" max="20000.0"/>
     </ScalarVariable>
-    <!-- index 32 -->
-    <ScalarVariable name="d_o_hw" valueReference="31" description="HWDP outer diameter" causality="parameter" variability="fixed">
+    <!-- index 30 -->
+    <ScalarVariable name="d_o_hw" valueReference="29" description="HWDP outer diameter" causality="parameter" variability="fixed">
       <Real unit="m" start="0.127" min="0.001" max="2.0"/>
     </ScalarVariable>
-    <!-- index 33 -->
-    <ScalarVariable name="d_i_hw" valueReference="32" description="HWDP inner diameter" causality="parameter" variability="fixed">
+    <!-- index 31 -->
+    <ScalarVariable name="d_i_hw" valueReference="30" description="HWDP inner diameter" causality="parameter" variability="fixed">
       <Real unit="m" start="0.0762" min="0.0" max="2.0"/>
     </ScalarVariable>
-    <!-- index 34 -->
-    <ScalarVariable name="l_c" valueReference="33" description="Drill-collar length" causality="parameter" variability="fixed">
+    <!-- index 32 -->
+    <ScalarVariable name="l_c" valueReference="31" description="Drill-collar length" causality="parameter" variability="fixed">
       <Real unit="m" start="150.0" min="0.0" max="20000.0"/>
     </ScalarVariable>
-    <!-- index 35 -->
-    <ScalarVariable name="d_o_c" valueReference="34" description="Drill-collar outer diameter" causality="parameter" variability="fixed">
+    <!-- index 33 -->
+    <ScalarVariable name="d_o_c" valueReference="32" description="Drill-collar outer diameter" causality="parameter" variability="fixed">
       <Real unit="m" start="0.2032" min="0.001" max="2.0"/>
     </ScalarVariable>
-    <!-- index 36 -->
-    <ScalarVariable name="d_i_c" valueReference="35" description="Drill-collar inner diameter" causality="parameter" variability="fixed">
+    <!-- index 34 -->
+    <ScalarVariable name="d_i_c" valueReference="33" description="Drill-collar inner diameter" causality="parameter" variability="fixed">
       <Real unit="m" start="0.0714" min="0.0" max="2.0"/>
     </ScalarVariable>
-    <!-- index 37 -->
-    <ScalarVariable name="J_tool" valueReference="36" description="Tool (bit + BHA lumped) inertia" causality="parameter" variability="fixed">
+    <!-- index 35 -->
+    <ScalarVariable name="J_tool" valueReference="34" description="Tool (bit + BHA lumped) inertia" causality="parameter" variability="fixed">
       <Real unit="kg.m2" start="50.0" min="1e-6"/>
     </ScalarVariable>
-    <!-- index 38 -->
-    <ScalarVariable name="G" valueReference="37" description="Shear modulus of the string" causality="parameter" variability="fixed">
+    <!-- index 36 -->
+    <ScalarVariable name="G" valueReference="35" description="Shear modulus of the string" causality="parameter" variability="fixed">
       <Real unit="Pa" start="79300000000.0" min="1000000.0"/>
     </ScalarVariable>
-    <!-- index 39 -->
-    <ScalarVariable name="rho" valueReference="38" description="Density of the string" causality="parameter" variability="fixed">
+    <!-- index 37 -->
+    <ScalarVariable name="rho" valueReference="36" description="Density of the string" causality="parameter" variability="fixed">
       <Real unit="kg/m3" start="7850.0" min="1.0"/>
+    </ScalarVariable>
+    <!-- index 38 -->
+    <ScalarVariable name="J_1" valueReference="37" description="Top-drive inertia (drill-string side)" causality="parameter" variability="fixed">
+      <Real unit="kg.m2" start="3000.0" min="1e-6"/>
+    </ScalarVariable>
+    <!-- index 39 -->
+    <ScalarVariable name="T_sigma" valueReference="38" description="Torque-loop lag time constant" causality="parameter" variability="fixed">
+      <Real unit="s" start="0.01" min="0.0" max="10.0"/>
     </ScalarVariable>
     <!-- index 40 -->
     <ScalarVariable name="J_2_override" valueReference="39" description="Design J_2 if &gt; 0 (0: computed from the geometry)" causality="parameter" variability="fixed">

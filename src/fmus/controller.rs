@@ -35,15 +35,6 @@ const NO_DISPLAY: Option<&str> = None;
 const RAD_S: (&str, Option<&str>) = ("rad/s", Some("rpm"));
 const NM: (&str, Option<&str>) = ("N.m", Some("kN.m"));
 
-macro_rules! param {
-    ($name:literal, $desc:literal, $($field:ident).+, $start:expr, $lo:expr, $hi:expr, $unit:literal) => {
-        V::real($name, $desc, Parameter, Fixed, |m: &ControllerFmu| m.p.$($field).+)
-            .start_real($start, |m: &mut ControllerFmu, v| m.p.$($field).+ = v)
-            .range($lo, $hi)
-            .unit($unit, None)
-    };
-}
-
 macro_rules! input {
     ($name:literal, $desc:literal, $field:ident, $start:expr, $lo:expr, $hi:expr, $unit:expr) => {
         V::real($name, $desc, Input, Continuous, |m: &ControllerFmu| {
@@ -64,7 +55,8 @@ macro_rules! output {
     };
 }
 
-static VARIABLES: &[V<ControllerFmu>] = &[
+static VARIABLES: &[V<ControllerFmu>] = variable_table!(ControllerFmu;
+[
     // inputs (SPEC 8)
     input!(
         "omega_R_op",
@@ -213,133 +205,11 @@ static VARIABLES: &[V<ControllerFmu>] = &[
     )
     .unit("N.m/rad", NO_DISPLAY),
     // parameters
-    param!("T", "Controller sample time", T, 0.005, 1e-4, 0.1, "s"),
-    param!(
-        "J_1",
-        "Top-drive inertia (drill-string side)",
-        J_1,
-        3000.0,
-        1e-6,
-        INF,
-        "kg.m2"
-    ),
-    param!(
-        "T_sigma",
-        "Torque-loop lag time constant",
-        T_sigma,
-        0.01,
-        0.0,
-        10.0,
-        "s"
-    ),
-    param!(
-        "l_dp",
-        "Drill-pipe length",
-        geometry.drill_pipe.length,
-        3000.0,
-        0.0,
-        20000.0,
-        "m"
-    ),
-    param!(
-        "d_o_dp",
-        "Drill-pipe outer diameter",
-        geometry.drill_pipe.d_o,
-        0.127,
-        1e-3,
-        2.0,
-        "m"
-    ),
-    param!(
-        "d_i_dp",
-        "Drill-pipe inner diameter",
-        geometry.drill_pipe.d_i,
-        0.1086,
-        0.0,
-        2.0,
-        "m"
-    ),
-    param!(
-        "l_hw",
-        "HWDP length",
-        geometry.hwdp.length,
-        150.0,
-        0.0,
-        20000.0,
-        "m"
-    ),
-    param!(
-        "d_o_hw",
-        "HWDP outer diameter",
-        geometry.hwdp.d_o,
-        0.127,
-        1e-3,
-        2.0,
-        "m"
-    ),
-    param!(
-        "d_i_hw",
-        "HWDP inner diameter",
-        geometry.hwdp.d_i,
-        0.0762,
-        0.0,
-        2.0,
-        "m"
-    ),
-    param!(
-        "l_c",
-        "Drill-collar length",
-        geometry.collars.length,
-        150.0,
-        0.0,
-        20000.0,
-        "m"
-    ),
-    param!(
-        "d_o_c",
-        "Drill-collar outer diameter",
-        geometry.collars.d_o,
-        0.2032,
-        1e-3,
-        2.0,
-        "m"
-    ),
-    param!(
-        "d_i_c",
-        "Drill-collar inner diameter",
-        geometry.collars.d_i,
-        0.0714,
-        0.0,
-        2.0,
-        "m"
-    ),
-    param!(
-        "J_tool",
-        "Tool (bit + BHA lumped) inertia",
-        geometry.J_tool,
-        50.0,
-        1e-6,
-        INF,
-        "kg.m2"
-    ),
-    param!(
-        "G",
-        "Shear modulus of the string",
-        geometry.G,
-        79.3e9,
-        1e6,
-        INF,
-        "Pa"
-    ),
-    param!(
-        "rho",
-        "Density of the string",
-        geometry.rho,
-        7850.0,
-        1.0,
-        INF,
-        "kg/m3"
-    ),
+    param!(ControllerFmu, "T", "Controller sample time", T, 0.005, 1e-4, 0.1, "s"),
+];
+// the rig parameters shared with the other FMU (super::rig_parameters)
+rig;
+[
     V::real(
         "J_2_override",
         "Design J_2 if > 0 (0: computed from the geometry)",
@@ -361,6 +231,7 @@ static VARIABLES: &[V<ControllerFmu>] = &[
     .range(0.0, INF)
     .unit("N.m/rad", NO_DISPLAY),
     param!(
+        ControllerFmu,
         "D_2",
         "Damping-optimum ratio D_2 of the speed loop",
         D_2,
@@ -370,6 +241,7 @@ static VARIABLES: &[V<ControllerFmu>] = &[
         "1"
     ),
     param!(
+        ControllerFmu,
         "D_3",
         "Damping-optimum ratio D_3 of the speed loop",
         D_3,
@@ -379,6 +251,7 @@ static VARIABLES: &[V<ControllerFmu>] = &[
         "1"
     ),
     param!(
+        ControllerFmu,
         "D_4",
         "Damping-optimum ratio D_4 of the speed loop",
         D_4,
@@ -388,6 +261,7 @@ static VARIABLES: &[V<ControllerFmu>] = &[
         "1"
     ),
     param!(
+        ControllerFmu,
         "D_2o",
         "Damping-optimum ratio D_2 of the estimator",
         D_2o,
@@ -397,6 +271,7 @@ static VARIABLES: &[V<ControllerFmu>] = &[
         "1"
     ),
     param!(
+        ControllerFmu,
         "D_3o",
         "Damping-optimum ratio D_3 of the estimator",
         D_3o,
@@ -406,6 +281,7 @@ static VARIABLES: &[V<ControllerFmu>] = &[
         "1"
     ),
     param!(
+        ControllerFmu,
         "r_EM",
         "Estimator-to-drive frequency ratio",
         r_EM,
@@ -429,6 +305,7 @@ static VARIABLES: &[V<ControllerFmu>] = &[
         }
     }),
     param!(
+        ControllerFmu,
         "M_res",
         "Safe torque reserve kept for holding the string",
         M_res,
@@ -438,6 +315,7 @@ static VARIABLES: &[V<ControllerFmu>] = &[
         "N.m"
     ),
     param!(
+        ControllerFmu,
         "P_brake_ctrl",
         "Braking power the controller may use in a controlled release",
         P_brake_ctrl,
@@ -463,8 +341,7 @@ static VARIABLES: &[V<ControllerFmu>] = &[
     )
     .start_boolean(false, |m: &mut ControllerFmu, v| {
         m.p.use_measured_torque = v
-    }),
-];
+    }),]);
 
 static ZERO_OUT: std::sync::OnceLock<ControllerOutputs> = std::sync::OnceLock::new();
 

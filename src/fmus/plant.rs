@@ -24,15 +24,6 @@ const NO_DISPLAY: Option<&str> = None;
 const RAD_S: (&str, Option<&str>) = ("rad/s", Some("rpm"));
 const NM: (&str, Option<&str>) = ("N.m", Some("kN.m"));
 
-macro_rules! param {
-    ($name:literal, $desc:literal, $($field:ident).+, $start:expr, $lo:expr, $hi:expr, $unit:literal) => {
-        V::real($name, $desc, Parameter, Fixed, |m: &PlantFmu| m.p.$($field).+)
-            .start_real($start, |m: &mut PlantFmu, v| m.p.$($field).+ = v)
-            .range($lo, $hi)
-            .unit($unit, None)
-    };
-}
-
 macro_rules! count {
     ($name:literal, $desc:literal, $field:ident, $start:expr) => {
         V::integer($name, $desc, Parameter, Fixed, |m: &PlantFmu| {
@@ -53,7 +44,8 @@ macro_rules! output {
     };
 }
 
-static VARIABLES: &[V<PlantFmu>] = &[
+static VARIABLES: &[V<PlantFmu>] = variable_table!(PlantFmu;
+[
     // inputs
     V::real(
         "m_1R",
@@ -128,135 +120,12 @@ static VARIABLES: &[V<PlantFmu>] = &[
         |m: &PlantFmu| m.nf.Omega_0,
     )
     .unit(RAD_S.0, RAD_S.1),
-    // parameters: geometry (SPEC 1.1)
+];
+// the rig parameters shared with the other FMU (super::rig_parameters)
+rig;
+[
     param!(
-        "l_dp",
-        "Drill-pipe length",
-        geometry.drill_pipe.length,
-        3000.0,
-        0.0,
-        20000.0,
-        "m"
-    ),
-    param!(
-        "d_o_dp",
-        "Drill-pipe outer diameter",
-        geometry.drill_pipe.d_o,
-        0.127,
-        1e-3,
-        2.0,
-        "m"
-    ),
-    param!(
-        "d_i_dp",
-        "Drill-pipe inner diameter",
-        geometry.drill_pipe.d_i,
-        0.1086,
-        0.0,
-        2.0,
-        "m"
-    ),
-    param!(
-        "l_hw",
-        "HWDP length",
-        geometry.hwdp.length,
-        150.0,
-        0.0,
-        20000.0,
-        "m"
-    ),
-    param!(
-        "d_o_hw",
-        "HWDP outer diameter",
-        geometry.hwdp.d_o,
-        0.127,
-        1e-3,
-        2.0,
-        "m"
-    ),
-    param!(
-        "d_i_hw",
-        "HWDP inner diameter",
-        geometry.hwdp.d_i,
-        0.0762,
-        0.0,
-        2.0,
-        "m"
-    ),
-    param!(
-        "l_c",
-        "Drill-collar length",
-        geometry.collars.length,
-        150.0,
-        0.0,
-        20000.0,
-        "m"
-    ),
-    param!(
-        "d_o_c",
-        "Drill-collar outer diameter",
-        geometry.collars.d_o,
-        0.2032,
-        1e-3,
-        2.0,
-        "m"
-    ),
-    param!(
-        "d_i_c",
-        "Drill-collar inner diameter",
-        geometry.collars.d_i,
-        0.0714,
-        0.0,
-        2.0,
-        "m"
-    ),
-    param!(
-        "J_tool",
-        "Tool (bit + BHA lumped) inertia",
-        geometry.J_tool,
-        50.0,
-        1e-6,
-        INF,
-        "kg.m2"
-    ),
-    param!(
-        "G",
-        "Shear modulus of the string",
-        geometry.G,
-        79.3e9,
-        1e6,
-        INF,
-        "Pa"
-    ),
-    param!(
-        "rho",
-        "Density of the string",
-        geometry.rho,
-        7850.0,
-        1.0,
-        INF,
-        "kg/m3"
-    ),
-    // top drive (SPEC 1.3)
-    param!(
-        "J_1",
-        "Top-drive inertia (drill-string side)",
-        J_1,
-        3000.0,
-        1e-6,
-        INF,
-        "kg.m2"
-    ),
-    param!(
-        "T_sigma",
-        "Torque-loop lag time constant",
-        T_sigma,
-        0.01,
-        0.0,
-        10.0,
-        "s"
-    ),
-    param!(
+        PlantFmu,
         "M_max_drive",
         "Drive torque limit",
         M_max_drive,
@@ -266,6 +135,7 @@ static VARIABLES: &[V<PlantFmu>] = &[
         "N.m"
     ),
     param!(
+        PlantFmu,
         "P_brake",
         "Converter braking-power limit",
         P_brake,
@@ -279,6 +149,7 @@ static VARIABLES: &[V<PlantFmu>] = &[
     count!("n_hw", "Number of HWDP elements", n_hw, 4),
     count!("n_c", "Number of drill-collar elements", n_c, 4),
     param!(
+        PlantFmu,
         "zeta_s",
         "Structural damping ratio of the first fixed-top mode",
         zeta_s,
@@ -288,6 +159,7 @@ static VARIABLES: &[V<PlantFmu>] = &[
         "1"
     ),
     param!(
+        PlantFmu,
         "h_max",
         "Upper bound of the fixed internal integration step",
         h_max,
@@ -298,6 +170,7 @@ static VARIABLES: &[V<PlantFmu>] = &[
     ),
     // bit friction (SPEC 1.4)
     param!(
+        PlantFmu,
         "mu_s",
         "Static friction coefficient",
         mu_s,
@@ -307,6 +180,7 @@ static VARIABLES: &[V<PlantFmu>] = &[
         "1"
     ),
     param!(
+        PlantFmu,
         "mu_c",
         "Coulomb friction coefficient",
         mu_c,
@@ -316,6 +190,7 @@ static VARIABLES: &[V<PlantFmu>] = &[
         "1"
     ),
     param!(
+        PlantFmu,
         "r_bit",
         "Effective bit radius",
         r_bit,
@@ -325,6 +200,7 @@ static VARIABLES: &[V<PlantFmu>] = &[
         "m"
     ),
     param!(
+        PlantFmu,
         "omega_str",
         "Stribeck velocity",
         omega_str,
@@ -334,6 +210,7 @@ static VARIABLES: &[V<PlantFmu>] = &[
         "rad/s"
     ),
     param!(
+        PlantFmu,
         "omega_init",
         "Initial speed of the whole string",
         omega_init,
@@ -341,8 +218,7 @@ static VARIABLES: &[V<PlantFmu>] = &[
         -100.0,
         100.0,
         "rad/s"
-    ),
-];
+    ),]);
 
 const ZERO_OUT: PlantOutputs = PlantOutputs {
     omega_1: 0.0,
