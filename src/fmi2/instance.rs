@@ -366,12 +366,6 @@ impl<M: Fmi2Model> Instance<M> {
                 "{CALL}: communicationStepSize {h} must be finite and > 0"
             ));
         }
-        if h > M::MAX_STEP_SIZE {
-            return Err(format!(
-                "{CALL}: communicationStepSize {h} exceeds this FMU's maximum of {} s",
-                M::MAX_STEP_SIZE
-            ));
-        }
         if !t.is_finite() || (t - self.time).abs() > time_tolerance(self.time) {
             return Err(format!(
                 "{CALL}: currentCommunicationPoint {t} does not match the FMU's time {}",
@@ -385,6 +379,12 @@ impl<M: Fmi2Model> Instance<M> {
                     t + h
                 ));
             }
+        }
+        if h > M::MAX_STEP_SIZE {
+            return Err(format!(
+                "{CALL}: communicationStepSize {h} exceeds this FMU's maximum of {} s",
+                M::MAX_STEP_SIZE
+            ));
         }
         match self.model.do_step(self.time, h) {
             Ok(()) => {
