@@ -114,41 +114,51 @@ impl Chain {
     }
 }
 
-/// Spectral radius of one step `h` of the integrator of [`super::model`] (drift h/2,
-/// kick h with the damping evaluated at the old speed, drift h/2) applied to the modal
-/// oscillator `x'' + 2 zeta omega x' + omega^2 x = 0`.
+/// Spectral radius of one step `h` of the integrator of [`super::model`] (drift h/2; kick
+/// h with the elastic torque at the mid-step angles and the damping trapezoidal, i.e. at
+/// the mean of the old and new speeds; drift h/2) applied to the modal oscillator
+/// `x'' + 2 zeta omega x' + omega^2 x = 0`.
+///
+/// The chain's damping is stiffness-proportional (`D = beta K`, SPEC 1.2), so the chain's
+/// modes decouple under the scheme and each one is such an oscillator with
+/// `zeta = beta omega / 2`.
 pub fn step_spectral_radius(omega: f64, zeta: f64, h: f64) -> f64 {
-    // With q = (omega h)^2 and g = 2 zeta omega h the step matrix is
-    //   x' = (1 - q/2) x + h/2 (2 - q/2 - g) v,   h v' = -q x + h (1 - q/2 - g) v,
-    // whose trace is 2 - q - g, determinant 1 - g and discriminant (q + g)^2 - 4 q
-    // (closed forms: no cancellation for the rigid-body mode).
+    // With q = (omega h)^2, g = 2 zeta omega h, s = 1 + g/2, u = 1 - g/2 the step matrix on
+    // (x, h v) is
+    //   x' = (1 - q/(2s)) x + (1/2 + (u - q/2)/(2s)) h v,   h v' = (-q x + (u - q/2) h v)/s,
+    // whose characteristic polynomial is s l^2 - (2 - q) l + u, with discriminant
+    // q (q - 4) + g^2 (closed forms: no cancellation for the rigid-body mode).
     let q = (omega * h) * (omega * h);
     let g = 2.0 * zeta * omega * h;
-    let tr = 2.0 - q - g;
-    let disc = (q + g) * (q + g) - 4.0 * q;
+    let (s, u) = (1.0 + 0.5 * g, 1.0 - 0.5 * g);
+    let disc = q * (q - 4.0) + g * g;
     if disc >= 0.0 {
-        let s = disc.sqrt();
-        ((tr + s) * 0.5).abs().max(((tr - s) * 0.5).abs())
+        let r = disc.sqrt();
+        let b = 2.0 - q;
+        ((b + r) / (2.0 * s)).abs().max(((b - r) / (2.0 * s)).abs())
     } else {
-        (1.0 - g).abs().sqrt()
+        // complex pair: |l|^2 = u / s (> 0 here: disc < 0 gives 4 s u = 4 - g^2 > (2 - q)^2)
+        (u / s).sqrt()
     }
 }
 
-/// Stability limit of the step for a mode `omega` with damping `zeta = beta omega / 2`.
+/// Stability limit of the step for the modes up to `omega_max`: `h = 2 / omega_max`.
 ///
-/// From [`step_spectral_radius`]: the step is stable iff `q + 2 g <= 4`, i.e.
-/// `omega^2 h (h + 2 beta) <= 4`, i.e. `omega h <= 2 (sqrt(1 + zeta^2) - zeta)`. This is
-/// monotone in `omega`, so the highest mode of the chain decides.
-pub fn stability_limit(omega_max: f64, beta: f64) -> f64 {
+/// From [`step_spectral_radius`] (Jury conditions for `s l^2 - (2 - q) l + u`): `|u| < s`
+/// for every `g > 0`, and `|2 - q| <= s + u = 2` iff `omega h <= 2`. The trapezoidal damping
+/// removes the damping from the condition: it is the undamped leapfrog limit for any
+/// `zeta >= 0`, monotone in `omega`, so the highest mode of the chain decides.
+pub fn stability_limit(omega_max: f64) -> f64 {
     if omega_max <= 0.0 {
         return f64::INFINITY;
     }
-    -beta + (beta * beta + 4.0 / (omega_max * omega_max)).sqrt()
+    2.0 / omega_max
 }
 
-/// Internal step: `h_max`, or 80 % of the stability limit of the highest mode if smaller.
-pub fn stable_step(omega_max: f64, beta: f64, h_max: f64) -> f64 {
-    h_max.min(0.8 * stability_limit(omega_max, beta))
+/// Internal step: `h_max`, or 80 % of the stability limit of the highest mode if smaller
+/// (`omega_max h <= 1.6`).
+pub fn stable_step(omega_max: f64, h_max: f64) -> f64 {
+    h_max.min(0.8 * stability_limit(omega_max))
 }
 
 #[cfg(test)]
@@ -175,44 +185,76 @@ mod tests {
         assert_eq!(ch.k.len(), 14);
     }
 
-    #[test]
-    fn closed_form_step_matrix_matches_the_scheme() {
-        // apply drift-kick-drift to the unit vectors and compare trace and determinant
-        let (w, z, h) = (30.0, 0.4, 0.01);
-        let step = |x: f64, v: f64| {
-            let xh = x + 0.5 * h * v;
-            let v1 = v + h * (-w * w * xh - 2.0 * z * w * v);
-            (xh + 0.5 * h * v1, v1)
-        };
-        let (a, c) = step(1.0, 0.0);
-        let (b, d) = step(0.0, 1.0);
-        let (tr, det) = (a + d, a * d - b * c);
-        let g = 2.0 * z * w * h;
-        assert!((det - (1.0 - g)).abs() < 1e-12);
-        let q = (w * h) * (w * h);
-        assert!((tr - (2.0 - q - g)).abs() < 1e-12);
-        // complex pair here: radius sqrt(det)
-        assert!((step_spectral_radius(w, z, h) - det.sqrt()).abs() < 1e-12);
+    /// One step of the scheme of [`super::super::model`] on the modal oscillator.
+    fn modal_step(w: f64, z: f64, h: f64, x: f64, v: f64) -> (f64, f64) {
+        let xh = x + 0.5 * h * v;
+        // (1 + h zeta omega) (v1 - v) = h (-omega^2 xh - 2 zeta omega v)
+        let v1 = v + h * (-w * w * xh - 2.0 * z * w * v) / (1.0 + h * z * w);
+        (xh + 0.5 * h * v1, v1)
     }
 
     #[test]
-    fn integrator_stability_limit_is_two_without_damping() {
+    fn closed_form_step_matrix_matches_the_scheme() {
+        // apply drift-kick-drift to the unit vectors and compare trace and determinant
+        for (w, z, h) in [(30.0, 0.4, 0.01), (600.0, 6.0, 1e-3), (100.0, 0.0, 0.015)] {
+            let (a, c) = modal_step(w, z, h, 1.0, 0.0);
+            let (b, d) = modal_step(w, z, h, 0.0, 1.0);
+            let (tr, det) = (a + d, a * d - b * c);
+            let (q, g) = ((w * h) * (w * h), 2.0 * z * w * h);
+            let s = 1.0 + 0.5 * g;
+            assert!((det - (1.0 - 0.5 * g) / s).abs() < 1e-12, "{w} {z} {h}");
+            assert!((tr - (2.0 - q) / s).abs() < 1e-12, "{w} {z} {h}");
+            // eigenvalues of the 2x2 step matrix against the closed-form radius
+            let disc = tr * tr - 4.0 * det;
+            let rho = if disc >= 0.0 {
+                (0.5 * (tr + disc.sqrt()))
+                    .abs()
+                    .max((0.5 * (tr - disc.sqrt())).abs())
+            } else {
+                det.sqrt()
+            };
+            let r = step_spectral_radius(w, z, h);
+            assert!((r - rho).abs() < 1e-9, "{w} {z} {h}: {r} vs {rho}");
+        }
+    }
+
+    #[test]
+    fn integrator_stability_limit_is_two_with_any_damping() {
         // leapfrog: stable for omega h < 2, unstable above
         assert!(step_spectral_radius(1.0, 0.0, 1.99) <= 1.0 + 1e-12);
         assert!(step_spectral_radius(1.0, 0.0, 2.01) > 1.0);
-        // damping shrinks the limit
-        assert!(step_spectral_radius(1.0, 1.0, 1.9) > 1.0);
-        let h = stable_step(100.0, 0.0, 1.0);
-        assert!((h - 0.8 * 0.02).abs() < 1e-12, "h = {h}");
-        // the closed-form limit is where the spectral radius reaches 1
-        let (w, beta) = (170.0, 0.02);
-        let h_s = stability_limit(w, beta);
-        let z = 0.5 * beta * w;
-        assert!(step_spectral_radius(w, z, 0.999 * h_s) <= 1.0);
-        assert!(step_spectral_radius(w, z, 1.001 * h_s) > 1.0);
-        // and lower modes are stable at that step too
-        for w_low in [0.0, 1.0, 30.0, 100.0, 169.0] {
-            assert!(step_spectral_radius(w_low, 0.5 * beta * w_low, h_s) <= 1.0 + 1e-12);
+        // trapezoidal damping does not shrink the limit, whatever zeta (an explicit damping
+        // term would: omega^2 h (h + 2 beta) <= 4, i.e. omega h <= 0.1 at zeta = 10) ...
+        for z in [0.01, 0.3, 1.0, 10.0, 1e3] {
+            assert!(step_spectral_radius(1.0, z, 1.999) < 1.0, "zeta {z}");
+            assert!(step_spectral_radius(1.0, z, 2.001) > 1.0, "zeta {z}");
         }
+        // ... and it damps: radius < 1 inside the limit
+        assert!(step_spectral_radius(1.0, 0.1, 1.0) < 0.95);
+        let h = stable_step(100.0, 1.0);
+        assert!((h - 0.8 * 0.02).abs() < 1e-12, "h = {h}");
+        assert_eq!(stable_step(100.0, 1e-3), 1e-3);
+        assert_eq!(stability_limit(0.0), f64::INFINITY);
+        // lower modes are stable at the step of the highest, with stiffness-proportional
+        // damping zeta = beta omega / 2 (heavily overdamped at the top here)
+        let (w, beta) = (670.0, 0.02);
+        let h_s = stable_step(w, 1.0);
+        for w_low in [0.0, 1.0, 30.0, 100.0, 400.0, 669.0, 670.0] {
+            let r = step_spectral_radius(w_low, 0.5 * beta * w_low, h_s);
+            assert!(r <= 1.0 + 1e-12, "omega {w_low}: {r}");
+        }
+    }
+
+    #[test]
+    fn damping_is_second_order_accurate() {
+        // decay per unit time of the modal oscillator against exp(-zeta omega): halving h
+        // divides the error by ~4
+        let (w, z) = (10.0, 0.05);
+        let err = |h: f64| {
+            let r = step_spectral_radius(w, z, h);
+            (r.ln() / h + z * w).abs()
+        };
+        let (e1, e2) = (err(0.02), err(0.01));
+        assert!(e2 < 0.3 * e1 && e2 > 0.2 * e1, "{e1} {e2}");
     }
 }

@@ -2,14 +2,33 @@
 //! (SPEC 1.5).
 //!
 //! Integrator: Stormer-Verlet / leapfrog in drift-kick-drift form, one force evaluation per
-//! step: `theta += h/2 omega; omega += h M^-1 (torques(theta, omega_old)); theta += h/2
-//! omega`. It is symplectic and second order (energy error O((omega h)^2), no drift) for
-//! the elastic chain; the structural damping (stiffness-proportional, SPEC 1.2) and the
-//! friction use the old speed, explicitly. Both half drifts are fused into the single pass
-//! over the tridiagonal chain, so a step costs one loop over the nodes and no matrices.
-//! The internal step is the largest `<= h_max` for which every mode of the chain, with its
-//! damping, is stable with a 20 % margin ([`super::chain::stable_step`]), set in
-//! [`Plant::new`]: for the default rig `omega_max h = 0.17`, limit 0.49.
+//! step, with the structural damping (stiffness-proportional, SPEC 1.2) trapezoidal:
+//! `theta_h = theta + h/2 omega;
+//!  (J + h/2 D) (omega' - omega) = h (-K theta_h - D omega + m_ext);
+//!  theta' = theta_h + h/2 omega'`,
+//! i.e. the damping torque at the mean `(omega + omega') / 2` of the old and new speeds.
+//! Without damping (`zeta_s = 0`, `D = 0`) this is the explicit symplectic leapfrog
+//! (energy error O((omega h)^2), no drift); with it, the scheme stays second order and its
+//! stability limit is the undamped one, `omega_max h <= 2` for every `zeta_s`
+//! ([`super::chain::stability_limit`]). An explicit damping term would need
+//! `omega^2 h (h + 2 beta) <= 4`, which for fine chains (high modes, `zeta` of the highest
+//! mode >> 1) shrinks the step like `1 / N^2`.
+//!
+//! `J + h/2 D` is tridiagonal and symmetric positive definite; it is factorized once per
+//! internal step size (Thomas algorithm without pivoting, [`Factor`]), and each step costs
+//! a forward pass over the nodes (first half drift, element torques, forward elimination)
+//! and a backward pass (back substitution, second half drift): O(N), no allocation.
+//! The friction of the bit (SPEC 1.4) enters the last row, which the forward elimination
+//! reaches last: the eliminated bit row is the scalar equation
+//! `J_eff (omega_2' - omega_2) = h (m_net - m_f2)` of the bit coupled implicitly to the
+//! damped chain above, so the Karnopp stick decision of [`super::friction::bit_step`] is
+//! taken per step on it, exactly as for a single node. A stuck bit (`omega_2' = 0`, `m_f2`
+//! the constraint torque) is the solve with the bit row replaced by `omega_2' = 0`.
+//! The top-drive torque uses the old speed (braking limit, SPEC 1.3) and the slip friction
+//! the old bit speed, explicitly.
+//! The internal step is the largest `<= h_max` with a 20 % margin on the stability limit
+//! of the highest mode ([`super::chain::stable_step`]), set in [`Plant::new`]: for the
+//! default rig `omega_max h = 0.17` at 48 elements and 0.68 at 4 x 48, limit 1.6.
 
 use super::chain::{stable_step, Boundary, Chain};
 use super::drive::{delivered_torque, lag_factor};
@@ -20,13 +39,63 @@ use crate::state_io::{StateReader, StateWriter};
 /// Tag at the start of a serialized plant state ("PLANT", version 1).
 const STATE_TAG: u64 = 0x504C_414E_5400_0001;
 
+/// Factors of `A = J + dt/2 D` for the internal step `dt` (Thomas algorithm, module
+/// comment), scaled for the step. With the pivots `p_i` of the forward elimination (top to
+/// bit), `g_i = dt / p_i`, `a_i = dt/2 d_(i-1) / p_i`, `c_i = dt/2 d_i / p_i`, the solution
+/// of `A dv = dt r` is: forward `y_i = g_i r_i + a_i y_(i-1)`, backward
+/// `dv_i = y_i + c_i dv_(i+1)`. Without damping `g_i = dt / J_i` and `a_i = c_i = 0`: the
+/// explicit leapfrog kick.
+#[derive(Clone, Debug)]
+struct Factor {
+    /// the step the factors are for (NaN: none yet)
+    dt: f64,
+    g: Vec<f64>,
+    a: Vec<f64>,
+    c: Vec<f64>,
+    /// last pivot: the effective bit inertia `J_eff` (bit node coupled to the damped chain)
+    J_eff: f64,
+}
+
+impl Factor {
+    fn new(n: usize) -> Factor {
+        Factor {
+            dt: f64::NAN,
+            g: vec![0.0; n],
+            a: vec![0.0; n],
+            c: vec![0.0; n],
+            J_eff: f64::NAN,
+        }
+    }
+
+    /// Factorizes `J + dt/2 D` (node inertias `J`, element damping `d`) in place.
+    fn factorize(&mut self, dt: f64, J: &[f64], d: &[f64]) {
+        let hh = 0.5 * dt;
+        let last = J.len() - 1;
+        let mut c_above = 0.0; // c_(i-1)
+        let mut piv = 0.0;
+        for i in 0..=last {
+            let d_up = if i > 0 { d[i - 1] } else { 0.0 };
+            let d_dn = if i < last { d[i] } else { 0.0 };
+            // p_i = A_ii - A_(i,i-1) A_(i-1,i) / p_(i-1); >= J_i > 0 (A is SPD, diagonally
+            // dominant), so no pivoting is needed
+            piv = J[i] + hh * (d_up + d_dn) - hh * d_up * c_above;
+            let inv = 1.0 / piv;
+            self.g[i] = dt * inv;
+            self.a[i] = hh * d_up * inv;
+            self.c[i] = hh * d_dn * inv;
+            c_above = self.c[i];
+        }
+        self.J_eff = piv;
+        self.dt = dt;
+    }
+}
+
 /// The drill-string plant (SPEC 1).
 #[derive(Clone, Debug)]
 pub struct Plant {
     p: PlantParams,
     /// node inertias, top drive (0) to bit (last)
     pub(super) J: Vec<f64>,
-    inv_J: Vec<f64>,
     /// element stiffnesses `k_e`
     pub(super) k: Vec<f64>,
     /// element damping coefficients `d_e = beta k_e`
@@ -35,6 +104,10 @@ pub struct Plant {
     beta: f64,
     /// internal step bound from stability (<= h_max)
     h_int: f64,
+    /// factors of `J + dt/2 D` for the last internal step used (derived, not state)
+    fac: Factor,
+    /// scratch of the forward elimination, one per node
+    y: Vec<f64>,
     nf: NaturalFrequencies,
     /// highest free-free eigenfrequency of the chain (rad/s)
     omega_max: f64,
@@ -71,23 +144,26 @@ impl Plant {
         let beta = 2.0 * p.zeta_s / nf.Omega_02;
         let free = chain.eigenvalues(Boundary::FreeFree);
         let omega_max = free.last().copied().unwrap_or(0.0).max(0.0).sqrt();
-        // SPEC 1.5: stable for the highest mode of the free chain (with its damping), hence
-        // for every mode, also of the chain with the bit stuck (interlacing: lower modes).
-        let h_int = stable_step(omega_max, beta, p.h_max);
+        // SPEC 1.5: stable for the highest mode of the free chain (any damping, module
+        // comment), hence for every mode, also of the chain with the bit stuck (interlacing:
+        // lower modes).
+        let h_int = stable_step(omega_max, p.h_max);
         if h_int.is_nan() || h_int <= 0.0 {
             return Err("no stable internal step found".into());
         }
         let n = chain.n_nodes();
-        let d = chain.k.iter().map(|k| beta * k).collect();
-        let inv_J = chain.J.iter().map(|j| 1.0 / j).collect();
+        let d: Vec<f64> = chain.k.iter().map(|k| beta * k).collect();
+        let mut fac = Factor::new(n);
+        fac.factorize(h_int, &chain.J, &d);
         let mut plant = Plant {
             p: *p,
             J: chain.J,
-            inv_J,
             k: chain.k,
             d,
             beta,
             h_int,
+            fac,
+            y: vec![0.0; n],
             nf,
             omega_max,
             theta: vec![0.0; n],
@@ -161,12 +237,17 @@ impl Plant {
         let e_half = lag_factor(0.5 * dt, self.p.T_sigma);
         let e_full = lag_factor(dt, self.p.T_sigma);
         let m_1R = self.m_1R.clamp(-self.p.M_max_drive, self.p.M_max_drive);
+        // the factors depend on dt only: refactorize when the communication step changes it
+        if self.fac.dt != dt {
+            self.fac.factorize(dt, &self.J, &self.d);
+        }
         for _ in 0..n as u64 {
             self.step(dt, m_1R, e_half, e_full);
         }
     }
 
-    /// One internal step `dt` (drift-kick-drift, module comment).
+    /// One internal step `dt` (drift-kick-drift with trapezoidal damping, module comment),
+    /// with the factors of `J + dt/2 D` for this `dt` in `self.fac`.
     #[inline]
     fn step(&mut self, dt: f64, m_1R: f64, e_half: f64, e_full: f64) {
         // SPEC 1.3: exact lag; the kick uses the mid-step torque
@@ -175,35 +256,52 @@ impl Plant {
         let last = self.J.len() - 1;
         let theta = &mut self.theta[..=last];
         let omega = &mut self.omega[..=last];
-        let inv_J = &self.inv_J[..=last];
+        let y = &mut self.y[..=last];
+        let (g, a, c) = (
+            &self.fac.g[..=last],
+            &self.fac.a[..=last],
+            &self.fac.c[..=last],
+        );
         let k = &self.k[..last];
         let d = &self.d[..last];
         let hh = 0.5 * dt;
         // SPEC 1.3: delivered torque at the old speed
         let mut ext = delivered_torque(m_mid, omega[0], self.p.M_max_drive, self.p.P_brake);
+        // forward pass: first half drift, element torques, forward elimination
         let mut tau_above = 0.0;
+        let mut y_above = 0.0;
         theta[0] += hh * omega[0];
         for i in 0..last {
             theta[i + 1] += hh * omega[i + 1];
-            // element torque: elastic at mid-step angles, damping at old speeds (SPEC 1.2)
+            // element torque: elastic at mid-step angles, damping at old speeds (SPEC 1.2);
+            // the implicit half of the damping is in the factors
             let tau = k[i] * (theta[i] - theta[i + 1]) + d[i] * (omega[i] - omega[i + 1]);
-            omega[i] += dt * inv_J[i] * (tau_above - tau + ext);
-            theta[i] += hh * omega[i];
+            y_above = g[i] * (tau_above - tau + ext) + a[i] * y_above;
+            y[i] = y_above;
             tau_above = tau;
             ext = 0.0;
         }
-        // bit node, SPEC 1.4
+        // bit node, SPEC 1.4: the eliminated bit row is
+        // J_eff (omega_2' - omega_2) = dt (tau_above + d/2 y_above - m_f2)
+        let m_net = tau_above + 0.5 * d[last - 1] * y_above;
         let b = bit_step(
             omega[last],
-            tau_above,
-            self.J[last],
+            m_net,
+            self.fac.J_eff,
             dt,
             self.M_S,
             self.M_C,
             self.p.omega_str,
         );
+        // backward pass: back substitution (speed changes), second half drift
+        let mut dv = b.omega_2 - omega[last];
         omega[last] = b.omega_2;
         theta[last] += hh * omega[last];
+        for i in (0..last).rev() {
+            dv = y[i] + c[i] * dv;
+            omega[i] += dv;
+            theta[i] += hh * omega[i];
+        }
         self.m_f2 = b.m_f2;
         self.bit_stuck = b.stuck;
     }

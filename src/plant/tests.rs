@@ -91,12 +91,10 @@ fn undamped_free_oscillation_conserves_energy() {
 
 // ---- 4. structural damping ----------------------------------------------------------
 
-#[test]
-fn fixed_top_ring_down_has_damping_ratio_zeta_s() {
-    let p = PlantParams {
-        J_1: 1e9, // top practically fixed
-        ..Default::default()
-    };
+/// Damping ratio of the free ring-down of the first fixed-top mode (logarithmic decrement
+/// of the bit angle over ~8 periods), with the top practically fixed (`J_1 = 1e9`).
+fn fixed_top_zeta(p: &PlantParams) -> f64 {
+    let p = PlantParams { J_1: 1e9, ..*p };
     let mut plant = Plant::new(&p).unwrap();
     // start in the first fixed-top mode shape
     let chain = Chain::from_params(&p);
@@ -126,9 +124,27 @@ fn fixed_top_ring_down_has_damping_ratio_zeta_s() {
     assert!(peaks.len() >= 7, "peaks {peaks:?}");
     let n = (peaks.len() - 1) as f64;
     let delta = (peaks[0] / peaks[peaks.len() - 1]).ln() / n;
-    let zeta = delta / (4.0 * PI * PI + delta * delta).sqrt();
-    println!("measured zeta = {zeta} (zeta_s = {})", p.zeta_s);
-    assert!(rel(zeta, p.zeta_s) < 0.1, "zeta = {zeta}");
+    delta / (4.0 * PI * PI + delta * delta).sqrt()
+}
+
+#[test]
+fn fixed_top_ring_down_has_damping_ratio_zeta_s() {
+    for p in [
+        PlantParams::default(),
+        refined(1000.0, 1),
+        refined(5000.0, 1),
+        PlantParams {
+            zeta_s: 0.05,
+            ..Default::default()
+        },
+    ] {
+        let zeta = fixed_top_zeta(&p);
+        println!(
+            "l_dp = {} m: measured zeta = {zeta} (zeta_s = {})",
+            p.geometry.drill_pipe.length, p.zeta_s
+        );
+        assert!(rel(zeta, p.zeta_s) < 0.1, "zeta = {zeta}");
+    }
 }
 
 // ---- 5. stick and breakaway ---------------------------------------------------------
@@ -236,12 +252,13 @@ fn limited_braking_power_lets_the_motor_run_away() {
 
 // ---- 7. stick-slip under a stiff speed loop -----------------------------------------
 
-#[test]
-fn stiff_speed_loop_gives_stick_slip_at_60_rpm() {
+/// 90 s at 60 rpm under a stiff PI speed loop, WoB ramped to 15 t over 20 s; returns SSS
+/// and the mean bit speed over the last 30 s.
+fn stick_slip_under_stiff_pi(p: &PlantParams) -> (f64, f64) {
     let omega_R = 2.0 * PI;
     let p = PlantParams {
         omega_init: omega_R,
-        ..Default::default()
+        ..*p
     };
     let mut plant = Plant::new(&p).unwrap();
     // stiff PI speed loop (rigid top): K_R = 2 J_1 / 0.05 s, T_I = 0.5 s
@@ -272,6 +289,13 @@ fn stiff_speed_loop_gives_stick_slip_at_60_rpm() {
     let mean = w_sum / n as f64;
     let SSS = (w_max - w_min) / (2.0 * mean);
     println!("SSS = {SSS} (omega_2 in [{w_min}, {w_max}], mean {mean})");
+    (SSS, mean)
+}
+
+#[test]
+fn stiff_speed_loop_gives_stick_slip_at_60_rpm() {
+    let (SSS, mean) = stick_slip_under_stiff_pi(&PlantParams::default());
+    let omega_R = 2.0 * PI;
     assert!(SSS > 0.8, "SSS = {SSS}");
     assert!(mean > 0.5 * omega_R, "mean bit speed {mean}");
 }
@@ -403,24 +427,262 @@ fn bad_parameters_are_refused_by_name() {
 
 // ---- integrator details -------------------------------------------------------------
 
+/// The default rig (or another drill-pipe length) with `m` times the default element
+/// counts in every section.
+fn refined(l_dp: f64, m: usize) -> PlantParams {
+    let d = PlantParams::default();
+    PlantParams {
+        geometry: crate::geometry::Geometry::with_drill_pipe_length(l_dp),
+        n_dp: d.n_dp * m,
+        n_hw: d.n_hw * m,
+        n_c: d.n_c * m,
+        ..d
+    }
+}
+
 #[test]
 fn internal_step_is_stable_for_the_highest_mode() {
     let plant = Plant::new(&PlantParams::default()).unwrap();
     assert_eq!(plant.internal_step(), 1e-3);
     // leapfrog limit omega h < 2; default rig is far inside it
     assert!(plant.omega_max() * plant.internal_step() < 0.5);
-    // heavy structural damping (zeta ~ 20 at the highest mode) forces a smaller step
+    // heavy structural damping (zeta ~ 20 at the highest mode) does not shrink the step:
+    // the damping is trapezoidal (an explicit damping term would need h < 0.12 ms here)
     let p = PlantParams {
         zeta_s: 0.2,
         ..Default::default()
     };
-    let fine = Plant::new(&p).unwrap();
-    assert!(fine.internal_step() < 1e-3, "{}", fine.internal_step());
-    let w = fine.omega_max();
-    let zeta_max = 0.5 * fine.beta() * w;
+    let heavy = Plant::new(&p).unwrap();
+    assert_eq!(heavy.internal_step(), 1e-3);
+    let w = heavy.omega_max();
+    let zeta_max = 0.5 * heavy.beta() * w;
+    assert!(zeta_max > 10.0, "{zeta_max}");
+    let r = chain::step_spectral_radius(w, zeta_max, heavy.internal_step());
+    assert!(r < 1.0, "{r}");
+    // a chain fine enough for its highest mode to pass the margin gets a smaller step, at
+    // 80 % of the limit omega h = 2
+    let fine = Plant::new(&refined(1000.0, 12)).unwrap();
     let h = fine.internal_step();
-    assert!(chain::step_spectral_radius(w, zeta_max, h) < 1.0);
-    assert!(chain::step_spectral_radius(w, zeta_max, 1e-3) > 1.0);
+    println!(
+        "12x elements at l_dp = 1000 m: omega_max = {}, h_int = {h}",
+        fine.omega_max()
+    );
+    assert!(h < 1e-3);
+    assert!((fine.omega_max() * h - 1.6).abs() < 1e-9);
+    let zeta_top = 0.5 * fine.beta() * fine.omega_max();
+    assert!(chain::step_spectral_radius(fine.omega_max(), zeta_top, h) < 1.0);
+    assert!(chain::step_spectral_radius(fine.omega_max(), zeta_top, 1.3 * h) > 1.0);
+}
+
+#[test]
+fn internal_step_stays_h_max_at_2x_and_4x_elements() {
+    // issue 8: the element count must not shrink the step of the default rig (nor of a
+    // shorter or a longer string) as long as its highest mode is inside the leapfrog limit
+    for l_dp in [1000.0, 3000.0, 5000.0] {
+        for m in [1, 2, 4] {
+            let p = refined(l_dp, m);
+            let plant = Plant::new(&p).unwrap();
+            println!(
+                "l_dp = {l_dp} m, {m}x ({} nodes): omega_max h_max = {:.3}, h_int = {}",
+                plant.n_nodes(),
+                plant.omega_max() * p.h_max,
+                plant.internal_step()
+            );
+            assert_eq!(plant.internal_step(), p.h_max, "l_dp = {l_dp}, {m}x");
+            // the damped highest mode is stable at that step
+            let w = plant.omega_max();
+            let r = chain::step_spectral_radius(w, 0.5 * plant.beta() * w, p.h_max);
+            assert!(r < 1.0, "l_dp = {l_dp}, {m}x: radius {r}");
+        }
+    }
+}
+
+/// Work of one simulated second: internal steps times nodes (each step is two passes over
+/// the nodes and nothing else).
+fn work_per_simulated_second(p: &PlantParams) -> f64 {
+    let plant = Plant::new(p).unwrap();
+    let steps = (1.0 / plant.internal_step() * (1.0 - 1e-12)).ceil();
+    steps * plant.n_nodes() as f64
+}
+
+#[test]
+fn cost_per_simulated_second_grows_linearly_with_elements() {
+    for l_dp in [1000.0, 3000.0, 5000.0] {
+        let w1 = work_per_simulated_second(&refined(l_dp, 1));
+        for m in [2, 4] {
+            let w = work_per_simulated_second(&refined(l_dp, m));
+            let growth = w / w1;
+            println!("l_dp = {l_dp} m: work {m}x / 1x = {growth:.3}");
+            // linear: m times the elements, m times the work (nodes = elements + 1);
+            // an explicit damping term gave 4x -> ~88x for the default rig
+            assert!(
+                growth <= m as f64 && growth > 0.97 * m as f64,
+                "l_dp = {l_dp}, {m}x: {growth}"
+            );
+        }
+    }
+}
+
+#[test]
+fn refined_chains_keep_the_damping_and_the_stick_slip() {
+    // the 4x chain at h = 1 ms: the same physics as the default chain (energy-consistent
+    // damping of the first fixed-top mode, stick-slip under a stiff PI)
+    let p = refined(3000.0, 4);
+    let zeta = fixed_top_zeta(&p);
+    println!(
+        "4x elements: measured zeta = {zeta} (zeta_s = {})",
+        p.zeta_s
+    );
+    assert!(rel(zeta, p.zeta_s) < 0.1, "zeta = {zeta}");
+    let (SSS, mean) = stick_slip_under_stiff_pi(&p);
+    println!("4x elements: SSS = {SSS}, mean bit speed {mean}");
+    assert!(SSS > 0.8, "SSS = {SSS}");
+    assert!(mean > 0.5 * 2.0 * PI, "mean bit speed {mean}");
+}
+
+/// One internal step `h` of the scheme written densely (LU of `J + h/2 D`, `D = beta K`):
+/// drift h/2, trapezoidal-damping kick with the torque `m_top` on the top node, drift h/2.
+/// With `hold_bit` the bit row is replaced by `omega_2' = 0`. Returns the speed changes.
+fn dense_reference_step(
+    chain: &Chain,
+    beta: f64,
+    h: f64,
+    m_top: f64,
+    hold_bit: bool,
+    theta: &mut nalgebra::DVector<f64>,
+    omega: &mut nalgebra::DVector<f64>,
+) -> nalgebra::DVector<f64> {
+    let n = chain.n_nodes();
+    let K = chain.stiffness_matrix();
+    let M = nalgebra::DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(&chain.J));
+    *theta += &*omega * (0.5 * h);
+    let mut r = -(&K * &*theta) - &K * &*omega * beta;
+    r[0] += m_top;
+    let mut A = &M + &K * (0.5 * h * beta);
+    let mut rhs = r * h;
+    if hold_bit {
+        A.row_mut(n - 1).fill(0.0);
+        A[(n - 1, n - 1)] = 1.0;
+        rhs[n - 1] = -omega[n - 1];
+    }
+    let dv = A.lu().solve(&rhs).expect("J + h/2 D is regular");
+    *omega += &dv;
+    *theta += &*omega * (0.5 * h);
+    dv
+}
+
+#[test]
+fn tridiagonal_kick_equals_the_dense_trapezoidal_solve() {
+    // the O(N) sweep (and the bit row eliminated last) against a dense solve, with heavy
+    // damping so that the implicit coupling matters, free bit and held bit
+    for (m, hold) in [(1, false), (4, false), (4, true)] {
+        let p = PlantParams {
+            T_sigma: 0.0, // ideal torque loop: m_1 = m_1R exactly
+            zeta_s: 0.1,
+            ..refined(3000.0, m)
+        };
+        let mut plant = Plant::new(&p).unwrap();
+        let chain = Chain::from_params(&p);
+        let n = plant.n_nodes();
+        wind_up(&mut plant, 5e3);
+        // a rough speed profile (excites the high, heavily damped modes), bit at rest when
+        // held
+        for (i, w) in plant.omega.iter_mut().enumerate() {
+            *w = 2.0 + (0.7 * i as f64).sin();
+        }
+        if hold {
+            plant.omega[n - 1] = 0.0;
+        }
+        let m_top = 8e3;
+        // no friction, or static friction far above any torque here (M_S = 8.5 MN.m; the
+        // damping torques of the rough profile reach ~0.5 MN.m at 4x)
+        plant.set_inputs(m_top, if hold { 1e4 } else { 0.0 });
+        let mut theta = nalgebra::DVector::from_column_slice(&plant.theta);
+        let mut omega = nalgebra::DVector::from_column_slice(&plant.omega);
+        let h = plant.internal_step();
+        let mut worst = 0.0f64;
+        for _ in 0..200 {
+            let tau_bit = plant.element_torque(n - 2);
+            let w_old = omega.clone();
+            let dv =
+                dense_reference_step(&chain, plant.beta(), h, m_top, hold, &mut theta, &mut omega);
+            plant.advance(h);
+            let y = plant.outputs();
+            for i in 0..n {
+                worst = worst.max((plant.omega[i] - omega[i]).abs() / 3.0);
+                worst = worst.max((plant.theta[i] - theta[i]).abs() / theta.amax());
+            }
+            assert_eq!(y.bit_stuck, hold);
+            if hold {
+                assert_eq!(y.omega_2, 0.0);
+                // m_f2 is the constraint torque of the bit row: the torque that the trapezoidal
+                // element torque (elastic at mid-step angles, damping at the mean speed) leaves
+                // on the bit, which does not move
+                let d_b = plant.beta() * plant.k[n - 2];
+                let m_tr = tau_bit
+                    + plant.k[n - 2] * 0.5 * h * (w_old[n - 2] - w_old[n - 1])
+                    + 0.5 * d_b * (dv[n - 2] - dv[n - 1]);
+                assert!(
+                    (y.m_f2 - m_tr).abs() < 1e-9 * m_tr.abs(),
+                    "m_f2 = {} vs {m_tr}",
+                    y.m_f2
+                );
+            } else {
+                assert_eq!(y.m_f2, 0.0);
+            }
+        }
+        println!("{m}x, bit held {hold}: worst relative deviation from the dense solve {worst:e}");
+        assert!(worst < 1e-10, "{worst}");
+    }
+}
+
+#[test]
+fn undamped_scheme_is_the_explicit_leapfrog() {
+    // zeta_s = 0: no implicit part left, the step is the explicit Stormer-Verlet step of the
+    // chain (written here node by node), to round-off
+    let p = PlantParams {
+        zeta_s: 0.0,
+        T_sigma: 0.0,
+        ..Default::default()
+    };
+    let mut plant = Plant::new(&p).unwrap();
+    let n = plant.n_nodes();
+    wind_up(&mut plant, 5e3);
+    for (i, w) in plant.omega.iter_mut().enumerate() {
+        *w = 2.0 + (0.7 * i as f64).sin();
+    }
+    let m_top = 8e3;
+    plant.set_inputs(m_top, 0.0);
+    let (J, k) = (plant.J.clone(), plant.k.clone());
+    let (mut theta, mut omega) = (plant.theta.clone(), plant.omega.clone());
+    let h = plant.internal_step();
+    for _ in 0..1000 {
+        theta
+            .iter_mut()
+            .zip(&omega)
+            .for_each(|(x, w)| *x += 0.5 * h * w);
+        let tau: Vec<f64> = (0..n - 1)
+            .map(|e| k[e] * (theta[e] - theta[e + 1]))
+            .collect();
+        for i in 0..n {
+            let above = if i > 0 { tau[i - 1] } else { m_top };
+            let below = if i < n - 1 { tau[i] } else { 0.0 };
+            omega[i] += h * (above - below) / J[i];
+        }
+        theta
+            .iter_mut()
+            .zip(&omega)
+            .for_each(|(x, w)| *x += 0.5 * h * w);
+        plant.advance(h);
+    }
+    let dw = (0..n)
+        .map(|i| (plant.omega[i] - omega[i]).abs())
+        .fold(0.0, f64::max);
+    let dx = (0..n)
+        .map(|i| (plant.theta[i] - theta[i]).abs())
+        .fold(0.0, f64::max);
+    println!("undamped: max |d omega| = {dw:e} rad/s, max |d theta| = {dx:e} rad");
+    assert!(dw < 1e-10 && dx < 1e-10, "{dw} {dx}");
 }
 
 #[test]
