@@ -52,6 +52,9 @@ struct Factor {
     g: Vec<f64>,
     a: Vec<f64>,
     c: Vec<f64>,
+    /// `aa_i = a_i a_(i-1)`, `cc_i = c_i c_(i+1)`: the recurrences two nodes at a time
+    aa: Vec<f64>,
+    cc: Vec<f64>,
     /// last pivot: the effective bit inertia `J_eff` (bit node coupled to the damped chain)
     J_eff: f64,
 }
@@ -63,6 +66,8 @@ impl Factor {
             g: vec![0.0; n],
             a: vec![0.0; n],
             c: vec![0.0; n],
+            aa: vec![0.0; n],
+            cc: vec![0.0; n],
             J_eff: f64::NAN,
         }
     }
@@ -84,6 +89,18 @@ impl Factor {
             self.a[i] = hh * d_up * inv;
             self.c[i] = hh * d_dn * inv;
             c_above = self.c[i];
+        }
+        for i in 0..=last {
+            self.aa[i] = if i > 0 {
+                self.a[i] * self.a[i - 1]
+            } else {
+                0.0
+            };
+            self.cc[i] = if i < last {
+                self.c[i] * self.c[i + 1]
+            } else {
+                0.0
+            };
         }
         self.J_eff = piv;
         self.dt = dt;
@@ -267,19 +284,38 @@ impl Plant {
         let hh = 0.5 * dt;
         // SPEC 1.3: delivered torque at the old speed
         let mut ext = delivered_torque(m_mid, omega[0], self.p.M_max_drive, self.p.P_brake);
-        // forward pass: first half drift, element torques, forward elimination
+        // forward pass: first half drift, element torques r_i, forward elimination
+        // y_i = g_i r_i + a_i y_(i-1). The recurrence is latency-bound, so it is taken two
+        // nodes per link of its dependency chain:
+        // y_(i+1) = g_(i+1) r_(i+1) + a_(i+1) g_i r_i + aa_(i+1) y_(i-1)
+        let (aa, cc) = (&self.fac.aa[..=last], &self.fac.cc[..=last]);
         let mut tau_above = 0.0;
         let mut y_above = 0.0;
         theta[0] += hh * omega[0];
-        for i in 0..last {
+        let mut i = 0;
+        while i + 1 < last {
             theta[i + 1] += hh * omega[i + 1];
+            theta[i + 2] += hh * omega[i + 2];
             // element torque: elastic at mid-step angles, damping at old speeds (SPEC 1.2);
             // the implicit half of the damping is in the factors
+            let tau0 = k[i] * (theta[i] - theta[i + 1]) + d[i] * (omega[i] - omega[i + 1]);
+            let tau1 =
+                k[i + 1] * (theta[i + 1] - theta[i + 2]) + d[i + 1] * (omega[i + 1] - omega[i + 2]);
+            let t0 = g[i] * (tau_above - tau0 + ext);
+            let t1 = g[i + 1] * (tau0 - tau1);
+            y[i] = t0 + a[i] * y_above;
+            y_above = (t1 + a[i + 1] * t0) + aa[i + 1] * y_above;
+            y[i + 1] = y_above;
+            tau_above = tau1;
+            ext = 0.0;
+            i += 2;
+        }
+        if i < last {
+            theta[i + 1] += hh * omega[i + 1];
             let tau = k[i] * (theta[i] - theta[i + 1]) + d[i] * (omega[i] - omega[i + 1]);
             y_above = g[i] * (tau_above - tau + ext) + a[i] * y_above;
             y[i] = y_above;
             tau_above = tau;
-            ext = 0.0;
         }
         // bit node, SPEC 1.4: the eliminated bit row is
         // J_eff (omega_2' - omega_2) = dt (tau_above + d/2 y_above - m_f2)
@@ -293,14 +329,26 @@ impl Plant {
             self.M_C,
             self.p.omega_str,
         );
-        // backward pass: back substitution (speed changes), second half drift
+        // backward pass: back substitution dv_i = y_i + c_i dv_(i+1), two nodes per link
+        // (dv_(i-1) = y_(i-1) + c_(i-1) y_i + cc_(i-1) dv_(i+1)), second half drift
         let mut dv = b.omega_2 - omega[last];
         omega[last] = b.omega_2;
         theta[last] += hh * omega[last];
-        for i in (0..last).rev() {
-            dv = y[i] + c[i] * dv;
-            omega[i] += dv;
-            theta[i] += hh * omega[i];
+        let mut i = last;
+        while i >= 2 {
+            let (y0, y1) = (y[i - 1], y[i - 2]);
+            let dv0 = y0 + c[i - 1] * dv;
+            dv = (y1 + c[i - 2] * y0) + cc[i - 2] * dv;
+            omega[i - 1] += dv0;
+            theta[i - 1] += hh * omega[i - 1];
+            omega[i - 2] += dv;
+            theta[i - 2] += hh * omega[i - 2];
+            i -= 2;
+        }
+        if i == 1 {
+            dv = y[0] + c[0] * dv;
+            omega[0] += dv;
+            theta[0] += hh * omega[0];
         }
         self.m_f2 = b.m_f2;
         self.bit_stuck = b.stuck;
