@@ -113,6 +113,21 @@ pub fn braking_speed_bound(P_brake_ctrl: f64, m_hat: f64, M_acc: f64) -> f64 {
     P_brake_ctrl / (m_hat.abs() + M_acc)
 }
 
+/// Output range of the torque command (SPEC 6, "braking-torque limit"): `[-M_max, M_max]`
+/// narrowed on the braking side to `P_brake_ctrl / |omega_1|`, so that the controller never
+/// asks for more braking power than the budget. A command the drive could not deliver would
+/// also mislead the torque estimator, which is fed the commanded torque.
+pub fn torque_range(M_max: f64, P_brake_ctrl: f64, omega_1: f64) -> (f64, f64) {
+    let B = P_brake_ctrl / omega_1.abs();
+    if omega_1 > 0.0 {
+        (-M_max.min(B), M_max)
+    } else if omega_1 < 0.0 {
+        (-M_max, M_max.min(B))
+    } else {
+        (-M_max, M_max)
+    }
+}
+
 /// Deceleration torque budget `M_acc = max(M_res, 0.05 M_max_op)` (N.m), module comment.
 pub fn deceleration_torque(M_res: f64, M_max_op: f64) -> f64 {
     M_res.max(0.05 * M_max_op.max(0.0))
@@ -160,6 +175,12 @@ impl Backspin {
 
     pub fn state(&self) -> BackspinState {
         self.state
+    }
+
+    /// The controller runs the stiff speed PI (no torque feedback) instead of its mode's
+    /// tuning: in every state but `Normal` (module comment, "Stiff drive").
+    pub fn holds_stiff(&self) -> bool {
+        self.enabled && self.state != BackspinState::Normal
     }
 
     /// One supervisor sample (module comment).
@@ -247,7 +268,9 @@ impl Backspin {
             Release => {
                 let target = if m > 0.0 {
                     let v_pow = braking_speed_bound(self.P_brake_ctrl, m, M_acc);
-                    let v_taper = (2.0 * M_acc / self.J_1 * m / u.c).sqrt();
+                    // half the deceleration budget: the other half is the speed loop's
+                    // margin for following the taper
+                    let v_taper = (M_acc / self.J_1 * m / u.c).sqrt();
                     -v_pow.min(v_taper)
                 } else {
                     0.0
@@ -320,7 +343,7 @@ impl Backspin {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::controller::{Controller, ControllerInputs, ControllerParams};
+    use crate::control::controller::{ControlMode, Controller, ControllerInputs, ControllerParams};
     use crate::plant::{Plant, PlantParams};
     use crate::state_io::{StateReader, StateWriter};
     use proptest::prelude::*;
@@ -540,14 +563,35 @@ mod tests {
         omega_R_min_ratio: f64,
     }
 
-    /// S4: 60 rpm, WoB ramped to 70 t in 10 s (breakaway 59 kN.m > 50 kN.m drive limit:
-    /// the bit sticks), the operator keeps asking for 60 rpm, stops rotation at `t_stop`.
-    /// Jacobi coupling with one step of delay, as the fmpy master.
-    fn s4(prevention: bool, pp: PlantParams, t_stop: f64, t_end: f64) -> S4 {
+    /// The drive and driller of an S4 run: torque limit, controller braking budget, WoB
+    /// reached within `t_ramp`.
+    struct S4Drive {
+        M_max_op: f64,
+        P_brake_ctrl: f64,
+        WoB: f64,
+        t_ramp: f64,
+    }
+
+    impl Default for S4Drive {
+        fn default() -> Self {
+            S4Drive {
+                M_max_op: 50.0e3,
+                P_brake_ctrl: 120.0e3,
+                WoB: 70.0,
+                t_ramp: 10.0,
+            }
+        }
+    }
+
+    /// S4: 60 rpm, WoB ramped to `WoB` within `t_ramp` (default 70 t in 10 s: breakaway
+    /// 59 kN.m > 50 kN.m drive limit, the bit sticks), the operator keeps asking for 60 rpm,
+    /// stops rotation at `t_stop`. Jacobi coupling with one step of delay, as the fmpy master.
+    fn s4_with(prevention: bool, pp: PlantParams, d: &S4Drive, t_stop: f64, t_end: f64) -> S4 {
         let cp = ControllerParams {
             backspin_prevention: prevention,
             J_1: pp.J_1,
             geometry: pp.geometry,
+            P_brake_ctrl: d.P_brake_ctrl,
             ..Default::default()
         };
         let mut plant = Plant::new(&pp).unwrap();
@@ -571,13 +615,14 @@ mod tests {
         let n = (t_end / h).round() as usize;
         for k in 0..n {
             let t = k as f64 * h;
-            plant.set_inputs(m_1R, (t / 10.0).min(1.0) * 70.0);
+            plant.set_inputs(m_1R, (t / d.t_ramp).min(1.0) * d.WoB);
             let y = plant.outputs();
             let omega_R_op = if t < t_stop { 2.0 * PI } else { 0.0 };
             let o = *ctrl.sample(&ControllerInputs {
                 omega_R_op,
                 omega_1: y.omega_1,
                 m_1: y.m_1,
+                M_max_op: d.M_max_op,
                 ..Default::default()
             });
             r.peak_reverse = r.peak_reverse.max(-y.omega_1);
@@ -597,14 +642,15 @@ mod tests {
                 }
             }
             let s = o.m_1R.abs() >= o.M_max;
-            r.sat_transitions += (s != sat) as usize;
+            // (the start-up from rest saturates for a moment: not counted)
+            r.sat_transitions += (s != sat && t >= 2.0) as usize;
             sat = s;
             if o.backspin_state != state {
                 r.state_changes.push((t, o.backspin_state));
                 state = o.backspin_state;
             }
             if prevention && o.omega_R < 0.0 {
-                let M_acc = deceleration_torque(cp.M_res, 50e3);
+                let M_acc = deceleration_torque(cp.M_res, d.M_max_op);
                 let ratio = -o.omega_R * (o.m_hat.abs() + M_acc) / cp.P_brake_ctrl;
                 r.omega_R_min_ratio = r.omega_R_min_ratio.max(ratio);
             }
@@ -633,27 +679,35 @@ mod tests {
         );
     }
 
-    fn check_s4(pp: PlantParams, t_stop: f64, t_end: f64, label: &str) {
-        let off = s4(false, pp, t_stop, t_end);
-        let on = s4(true, pp, t_stop, t_end);
+    fn check_s4(pp: PlantParams, d: &S4Drive, t_stop: f64, t_end: f64, label: &str) -> (S4, S4) {
+        let off = s4_with(false, pp, d, t_stop, t_end);
+        let on = s4_with(true, pp, d, t_stop, t_end);
         report(&format!("{label}, without prevention"), &off);
         report(&format!("{label}, with prevention"), &on);
         // the hazard: the drive runs away backwards beyond its braking capability and
-        // winds the string up the wrong way
+        // winds the string up the wrong way (unscrewing connections)
         assert!(
             off.min_P_1 <= -0.999 * pp.P_brake,
             "no braking-limit hazard shown"
         );
         assert!(off.runaway_angle < -50.0 && off.m_min < -0.5 * off.m_peak);
         // with prevention: never at the braking limit, within the controller's budget
-        // (P_brake_ctrl 120 kW plus 5 % for the speed loop's tracking error)
-        assert!(on.min_P_1 >= -1.05 * 120e3, "min P_1 {}", on.min_P_1);
-        assert_eq!(on.runaway_angle, 0.0);
+        // (plus 5 % for the speed loop's tracking error)
+        assert!(on.min_P_1 > -pp.P_brake, "min P_1 {}", on.min_P_1);
+        assert!(
+            on.min_P_1 >= -1.05 * d.P_brake_ctrl,
+            "min P_1 {}",
+            on.min_P_1
+        );
         assert!(on.omega_R_min_ratio <= 1.0 + 1e-9);
+        // factor 5: peak reverse speed, and the reverse angle turned beyond the braking
+        // capability (at the drive's braking limit) and beyond the twist-free position
         assert!(off.peak_reverse >= 5.0 * on.peak_reverse);
+        assert_eq!(on.runaway_angle, 0.0);
         // released (below 5 % of the peak), not overwound backwards, in a finite time
         assert!(on.t_release_5pct.is_finite() && on.m_end.abs() < 0.05 * on.m_peak);
         assert!(on.m_min > -0.05 * on.m_peak, "overwound to {}", on.m_min);
+        assert!(-off.m_min >= 5.0 * -on.m_min.min(0.0));
         // the release needs the wind-up angle m/c and not much more
         let c = ControllerParams {
             geometry: pp.geometry,
@@ -667,19 +721,41 @@ mod tests {
             "{} rad",
             on.reverse_angle
         );
+
+        // the release is power-limited: at least the stored energy over the budget, and
+        // within twice that plus the deceleration taper
+        let t_min = on.m_peak * on.m_peak / (2.0 * c * d.P_brake_ctrl);
+        assert!(
+            on.t_release_5pct >= 0.9 * t_min && on.t_release_5pct <= 2.0 * t_min + 20.0,
+            "release {} s, power bound {} s",
+            on.t_release_5pct,
+            t_min
+        );
         // no torque-limit chatter, one clean pass through the states
         assert!(
             on.sat_transitions <= 4,
             "{} saturation transitions",
             on.sat_transitions
         );
+        // (held first if the string reached the limit before the stop)
         let seq: Vec<i32> = on.state_changes.iter().map(|s| s.1).collect();
-        assert_eq!(seq, vec![1, 2, 3, 0]);
+        assert!(seq == [1, 2, 3, 0] || seq == [2, 3, 0], "states {seq:?}");
+        (off, on)
     }
 
     #[test]
     fn s4_stuck_bit_stop_default_rig() {
-        check_s4(PlantParams::default(), 80.0, 200.0, "default rig");
+        let (off, on) = check_s4(
+            PlantParams::default(),
+            &S4Drive::default(),
+            80.0,
+            200.0,
+            "default rig",
+        );
+        assert_eq!(on.state_changes.len(), 4);
+        // with 150 kW of braking the raw reverse rotation shrinks by about 2 only: releasing
+        // the stuck string takes the wind-up angle m/c, which prevention must turn too
+        assert!(-off.reverse_angle > 1.8 * -on.reverse_angle);
     }
 
     #[test]
@@ -689,10 +765,47 @@ mod tests {
                 J_1: 2400.0,
                 ..Default::default()
             },
+            &S4Drive::default(),
             80.0,
             200.0,
             "J_1 2400",
         );
+    }
+
+    /// `scenarios/S4_stuck_bit.json`: a drive with little braking power (20 kW, budget
+    /// 16 kW), torque limit 30 kN.m, 50 t within 5 s, stop at 30 s; also on a 4000 m string.
+    #[test]
+    fn s4_weak_braking() {
+        let d = S4Drive {
+            M_max_op: 30.0e3,
+            P_brake_ctrl: 16.0e3,
+            WoB: 50.0,
+            t_ramp: 5.0,
+        };
+        let long = {
+            let mut g = crate::geometry::Geometry::default();
+            g.drill_pipe.length = 4000.0;
+            g
+        };
+        for (label, pp) in [
+            (
+                "weak braking",
+                PlantParams {
+                    P_brake: 20.0e3,
+                    ..Default::default()
+                },
+            ),
+            (
+                "weak braking, 4000 m",
+                PlantParams {
+                    P_brake: 20.0e3,
+                    geometry: long,
+                    ..Default::default()
+                },
+            ),
+        ] {
+            check_s4(pp, &d, 30.0, 230.0, label);
+        }
     }
 
     /// Controller state written mid-release (state 2) continues bit-identically.
@@ -716,7 +829,7 @@ mod tests {
         };
         let mut m_1R = 0.0;
         let mut k = 0;
-        while k < 20_000 || ctrl.outputs().backspin_state != 2 {
+        while k < 17_000 || ctrl.outputs().backspin_state != 2 {
             m_1R = step(&mut ctrl, &mut plant, m_1R, k as f64 * cp.T).m_1R;
             k += 1;
         }
@@ -728,7 +841,7 @@ mod tests {
         r.finish().unwrap();
         let mut p2 = plant.clone();
         let mut m_2 = m_1R;
-        for j in k..k + 4000 {
+        for j in k..k + 2000 {
             let t = j as f64 * cp.T;
             let a = step(&mut ctrl, &mut plant, m_1R, t);
             let b = step(&mut c2, &mut p2, m_2, t);
@@ -786,30 +899,134 @@ mod tests {
         Ok(())
     }
 
-    proptest! {
-        #![proptest_config(ProptestConfig::with_cases(48))]
-        /// Random stuck/free/stop/restart sequences in closed loop: the bit either stuck for
-        /// good (WoB >= 60 t: breakaway torque above the drive's 50 kN.m) or drilling (WoB
-        /// <= 15 t), WoB not changed afterwards. A breakaway of a wound string near a stop
-        /// (WoB in between, or the bit freed by lowering WoB shortly before or during the
-        /// release) is a known failure, see the `known_failure` cases below.
-        #[test]
-        fn closed_loop_never_runs_away_backwards(
-            WoB in prop_oneof![60.0f64..90.0, 2.0f64..15.0],
-            t_stop in 20.0f64..120.0,
-            t_restart in 0.0f64..60.0,
-        ) {
-            closed_loop_case(WoB, t_stop, t_restart, f64::INFINITY, 0.0)?;
+    /// Stuck as in S4 with the operator asking for 60 rpm throughout; from `t_free` the
+    /// driller lowers WoB to 15 t within 5 s and the bit breaks free by itself. Returns the
+    /// motor's peak speed after the freeing over `omega_R_op`, its mean over the last 15 s
+    /// over `omega_R_op`, the supervisor's state sequence and the largest reference.
+    fn freeing(mode: ControlMode, prevention: bool, pp: PlantParams) -> (f64, f64, Vec<i32>, f64) {
+        let cp = ControllerParams {
+            mode,
+            backspin_prevention: prevention,
+            J_1: pp.J_1,
+            geometry: pp.geometry,
+            ..Default::default()
+        };
+        let mut plant = Plant::new(&pp).unwrap();
+        let mut ctrl = Controller::new(&cp).unwrap();
+        let (t_free, t_end, w) = (100.0, 200.0, 2.0 * PI);
+        let (mut m_1R, mut peak, mut sum, mut n_end, mut omega_R_max) =
+            (0.0, 0.0f64, 0.0, 0, 0.0f64);
+        let mut seq = vec![0];
+        for k in 0..(t_end / cp.T) as usize {
+            let t = k as f64 * cp.T;
+            let wob = if t < t_free {
+                (t / 10.0).min(1.0) * 70.0
+            } else {
+                70.0 - 55.0 * ((t - t_free) / 5.0).min(1.0)
+            };
+            plant.set_inputs(m_1R, wob);
+            let y = plant.outputs();
+            let o = *ctrl.sample(&ControllerInputs {
+                omega_R_op: w,
+                omega_1: y.omega_1,
+                m_1: y.m_1,
+                ..Default::default()
+            });
+            if t >= t_free {
+                peak = peak.max(y.omega_1);
+            }
+            if t >= t_end - 15.0 {
+                sum += y.omega_1;
+                n_end += 1;
+            }
+            if *seq.last().unwrap() != o.backspin_state {
+                seq.push(o.backspin_state);
+            }
+            omega_R_max = omega_R_max.max(o.omega_R);
+            m_1R = o.m_1R;
+            plant.advance(cp.T);
+        }
+        (peak / w, sum / n_end as f64 / w, seq, omega_R_max / w)
+    }
+
+    /// When the bit frees by itself, drilling resumes at `omega_R_op` without the motor
+    /// overshooting above 110 %, in every mode, on the default rig and another top drive
+    /// and string length.
+    #[test]
+    fn bit_freeing_by_itself_resumes_without_overshoot() {
+        let rigs = [
+            ("default rig", PlantParams::default()),
+            (
+                "J_1 2400, 4000 m",
+                PlantParams {
+                    J_1: 2400.0,
+                    geometry: {
+                        let mut g = crate::geometry::Geometry::default();
+                        g.drill_pipe.length = 4000.0;
+                        g
+                    },
+                    ..Default::default()
+                },
+            ),
+        ];
+        for (name, pp) in rigs {
+            for mode in [
+                ControlMode::StiffPi,
+                ControlMode::PiTorqueFeedback,
+                ControlMode::SoftSpeed,
+            ] {
+                let (peak_off, ..) = freeing(mode, false, pp);
+                let (peak, fin, seq, omega_R_max) = freeing(mode, true, pp);
+                eprintln!(
+                    "bit frees, {name}, {mode:?}: peak omega_1 {:.1} % with prevention ({:.1} % without), final {:.2} %, states {seq:?}",
+                    100.0 * peak,
+                    100.0 * peak_off,
+                    100.0 * fin
+                );
+                assert_eq!(seq, vec![0, 1, 3, 0], "{name} {mode:?}");
+                assert!(omega_R_max <= 1.0 + 1e-12);
+                if mode == ControlMode::StiffPi {
+                    assert!(peak <= 1.10, "{name} {mode:?}: peak {peak}");
+                } else {
+                    // known limit (docs/backspin.md): the slip throws the bit, it sticks
+                    // again (15 t), and the damping loop's own stuck-bit response (speed sag,
+                    // then whip) follows; the supervisor does not make it worse
+                    assert!(peak <= peak_off * 1.02, "{name} {mode:?}: peak {peak}");
+                }
+                if mode != ControlMode::SoftSpeed {
+                    // (the soft-speed baseline stick-slips at 15 t: no steady final speed)
+                    assert!((fin - 1.0).abs() < 0.02, "{name} {mode:?}: final {fin}");
+                }
+            }
         }
     }
 
-    /// Known failure (docs/backspin.md): the bit breaks away by itself (WoB 45 t: breakaway
-    /// 38.5 kN.m, below the drilling limit) just as the operator stops; the released string
-    /// whips the motor, PI_m answers with a large negative torque and the motor runs
-    /// backwards beyond the braking capability. Kept as a reproducible case.
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(128))]
+        /// Random stuck/free/stop/restart sequences in closed loop: any WoB from drilling to
+        /// stuck for good (breakaway torque from 2 to 76 kN.m against the drive's 50 kN.m),
+        /// a stop and restart at random times, and in half the cases the driller drops WoB
+        /// at a random time (the bit breaks free by itself: while held, during a release,
+        /// around the restart).
+        #[test]
+        fn closed_loop_never_runs_away_backwards(
+            WoB in 2.0f64..90.0,
+            t_stop in 20.0f64..120.0,
+            t_restart in 0.0f64..60.0,
+            free in proptest::option::of((20.0f64..150.0, 2.0f64..15.0)),
+        ) {
+            let (t_free, WoB_free) = free.unwrap_or((f64::INFINITY, 0.0));
+            closed_loop_case(WoB, t_stop, t_restart, t_free, WoB_free)?;
+        }
+    }
+
+    /// Found by the property test before the stiff drive and the braking-torque limit
+    /// (docs/backspin.md): the bit breaks away by itself (WoB 45 t: breakaway 38.5 kN.m,
+    /// below the drilling limit) just as the operator stops; the released string whipped the
+    /// motor, PI_m answered with a large negative torque and the motor ran backwards at the
+    /// braking limit.
     #[test]
-    #[ignore = "known failure: breakaway of a wound string around a stop"]
-    fn breakaway_at_a_stop_known_failure() {
+    fn breakaway_at_a_stop() {
         closed_loop_case(
             45.451604181849234,
             59.14900604405536,
@@ -820,11 +1037,10 @@ mod tests {
         .unwrap();
     }
 
-    /// Known failure (docs/backspin.md): the driller frees the bit by dropping WoB while the
-    /// string is still half wound in a controlled release; same whip.
+    /// Found by the property test (as above): the driller frees the bit by dropping WoB
+    /// while the string is still half wound in a controlled release; same whip.
     #[test]
-    #[ignore = "known failure: bit freed during a controlled release"]
-    fn freeing_during_a_release_known_failure() {
+    fn freeing_during_a_release() {
         closed_loop_case(
             60.886897819345215,
             106.49690040620722,
@@ -833,5 +1049,87 @@ mod tests {
             2.0774872314783206,
         )
         .unwrap();
+    }
+}
+
+#[cfg(test)]
+mod s2_tests {
+    use crate::control::controller::{ControlMode, Controller, ControllerInputs, ControllerParams};
+    use crate::plant::{Plant, PlantParams};
+    use std::f64::consts::PI;
+
+    /// S2 (scenarios/S2_drilling.json): 60 rpm from the start, WoB 0 -> 15 t between 5 and
+    /// 25 s. Returns (SSS of omega_2 over 50..70 s, IAE of omega_R_op - omega_1 over the
+    /// run, largest supervisor state).
+    fn s2(mode: ControlMode, prevention: bool, pp: PlantParams) -> (f64, f64, i32) {
+        let pp = PlantParams {
+            omega_init: 2.0 * PI,
+            ..pp
+        };
+        let cp = ControllerParams {
+            mode,
+            backspin_prevention: prevention,
+            J_1: pp.J_1,
+            geometry: pp.geometry,
+            ..Default::default()
+        };
+        let mut plant = Plant::new(&pp).unwrap();
+        let mut ctrl = Controller::new(&cp).unwrap();
+        let w = 2.0 * PI;
+        let (mut m_1R, mut iae, mut st) = (0.0, 0.0, 0);
+        let (mut lo, mut hi, mut sum, mut n) = (f64::INFINITY, f64::NEG_INFINITY, 0.0, 0);
+        for k in 0..(70.0 / cp.T) as usize {
+            let t = k as f64 * cp.T;
+            plant.set_inputs(m_1R, 15.0 * ((t - 5.0) / 20.0).clamp(0.0, 1.0));
+            let y = plant.outputs();
+            let o = *ctrl.sample(&ControllerInputs {
+                omega_R_op: w,
+                omega_1: y.omega_1,
+                m_1: y.m_1,
+                ..Default::default()
+            });
+            iae += (w - y.omega_1).abs() * cp.T;
+            if t >= 50.0 {
+                lo = lo.min(y.omega_2);
+                hi = hi.max(y.omega_2);
+                sum += y.omega_2;
+                n += 1;
+            }
+            st = st.max(o.backspin_state);
+            m_1R = o.m_1R;
+            plant.advance(cp.T);
+        }
+        ((hi - lo) / (2.0 * sum / n as f64), iae, st)
+    }
+
+    /// Normal drilling (S2) with the supervisor on: SSS and IAE within 1 % of the run without
+    /// it, in every mode, on the default rig and on a 4000 m string with a 2400 kg.m^2 drive;
+    /// the supervisor stays in state 0.
+    #[test]
+    fn normal_drilling_unchanged() {
+        let mut other = PlantParams {
+            J_1: 2400.0,
+            ..Default::default()
+        };
+        other.geometry.drill_pipe.length = 4000.0;
+        for (name, pp) in [
+            ("default rig", PlantParams::default()),
+            ("J_1 2400, 4000 m", other),
+        ] {
+            for mode in [
+                ControlMode::StiffPi,
+                ControlMode::PiTorqueFeedback,
+                ControlMode::SoftSpeed,
+            ] {
+                let (sss0, iae0, _) = s2(mode, false, pp);
+                let (sss1, iae1, st) = s2(mode, true, pp);
+                eprintln!(
+                    "S2 {name}, {mode:?}: SSS {sss0:.6} -> {sss1:.6}, IAE {iae0:.4} -> {iae1:.4} rad, max state {st}"
+                );
+                assert_eq!(st, 0, "{name} {mode:?}");
+                assert!((sss1 - sss0).abs() <= 0.01 * sss0, "{name} {mode:?}");
+                assert!((iae1 - iae0).abs() <= 0.01 * iae0, "{name} {mode:?}");
+            }
+        }
     }
 }

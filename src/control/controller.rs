@@ -16,7 +16,7 @@
 //! `T_Sigma = T_sigma + T/2` (the ZOH's half-sample delay), in every mode.
 
 use super::autotune::{AutotuneConfig, AutotuneFailure, AutotuneInputs, Autotuner, Drive};
-use super::backspin::{Backspin, BackspinInputs};
+use super::backspin::{torque_range, Backspin, BackspinInputs};
 use super::design::TwoMass;
 use super::estimator::{tune_estimator, EstimatorGains, TorqueEstimator};
 use super::pi_controller::PiController;
@@ -273,6 +273,10 @@ pub struct Controller {
     /// auto-tuner (SPEC 7.2) and the drive it asked for in the last sample
     at: Autotuner,
     drive: u8,
+    /// the tuning the PI runs now: `p.mode`, or the stiff PI while the auto-tuner's
+    /// experiment (a) or the back-spin supervisor holds the string (derived from `drive` and
+    /// the supervisor state, see [`Controller::wanted_mode`])
+    active: ControlMode,
     out: ControllerOutputs,
 }
 
@@ -309,6 +313,7 @@ impl Controller {
             bs: Backspin::new(p.T, p.J_1, p.M_res, p.P_brake_ctrl, p.backspin_prevention),
             at: Autotuner::new(&p.autotune, p.T)?,
             drive: DRIVE_NORMAL,
+            active: p.mode,
             out: ControllerOutputs::default(),
         };
         c.report_design();
@@ -367,8 +372,13 @@ impl Controller {
             c: self.model.c,
             T_e: self.pi.gains().T_I,
         });
-        if bs.reinit {
-            self.pi.reinit(self.out.m_1R, bs.omega_R - u.omega_1, m_hat);
+        let e = bs.omega_R - u.omega_1;
+        let want = self.wanted_mode();
+        if want != self.active {
+            // SPEC 6: the string is held by the stiff speed loop (bumpless gain switch)
+            self.switch_mode(want, self.out.m_1R, e, m_hat);
+        } else if bs.reinit {
+            self.pi.reinit(self.out.m_1R, e, m_hat);
         }
         self.out.backspin_state = bs.state as i32;
         (bs.omega_R, bs.M_max)
@@ -393,9 +403,15 @@ impl Controller {
         let (omega_R, m_1R_torque_mode) = self.autotune_drive(u, omega_R, m_hat);
         // SPEC 3: m_1R = K_R (1 + 1/(T_I s)) (omega_R - omega_1) - K_m m_hat, clipped
         let e = omega_R - u.omega_1;
+        // SPEC 6: with back-spin prevention the braking side is limited to P_brake_ctrl
+        let (lo, hi) = if self.p.backspin_prevention {
+            torque_range(M_max, self.p.P_brake_ctrl, u.omega_1)
+        } else {
+            (-M_max, M_max)
+        };
         let m_1R = match m_1R_torque_mode {
-            Some(m) => m.clamp(-M_max, M_max),
-            None => self.pi.step(e, m_hat, M_max),
+            Some(m) => m.max(lo).min(hi),
+            None => self.pi.step_within(e, m_hat, lo, hi, M_max.max(u.M_max_op)),
         };
         // torque over [kT, (k+1)T): T_sigma lag from its present value towards m_1R
         let m_1_now = if self.p.use_measured_torque {
@@ -454,31 +470,45 @@ impl Controller {
             Drive::Torque { m_1R } => (DRIVE_TORQUE, omega_R, Some(m_1R)),
         };
         let prev = self.drive;
+        self.drive = kind;
         if kind != prev && kind != DRIVE_TORQUE {
-            let mode = if kind == DRIVE_STIFF {
-                ControlMode::StiffPi
-            } else {
-                self.p.mode
-            };
-            // stiff gains depend on J_1 and T_Sigma only, mode gains were accepted before:
-            // neither can fail here; keep the old gains if they ever did
-            if let Ok(gains) = mode_gains(&self.p, &self.model, mode) {
+            let want = self.wanted_mode();
+            if want != self.active {
                 let m_next = self
                     .pi
                     .output(self.last_e, self.last_m_hat)
                     .clamp(-self.last_M_max, self.last_M_max);
-                let _ = self
-                    .pi
-                    .switch_gains(gains, m_next, self.last_e, self.last_m_hat);
+                self.switch_mode(want, m_next, self.last_e, self.last_m_hat);
             }
             if prev == DRIVE_TORQUE {
                 // the speed loop takes over at the torque the drive holds now
                 self.pi.reinit(self.out.m_1R, omega_R - u.omega_1, m_hat);
             }
-            self.report_design();
         }
-        self.drive = kind;
         (omega_R, torque)
+    }
+
+    /// The tuning the PI should run: the stiff speed PI while the auto-tuner's experiment
+    /// (a) asks for it (SPEC 7.2) or while the back-spin supervisor holds, releases or
+    /// returns the string ([`Backspin::holds_stiff`], SPEC 6), the mode's tuning otherwise.
+    fn wanted_mode(&self) -> ControlMode {
+        if self.drive == DRIVE_STIFF || self.bs.holds_stiff() {
+            ControlMode::StiffPi
+        } else {
+            self.p.mode
+        }
+    }
+
+    /// Bumpless switch to the tuning of `mode`: the next output for error `e` and estimate
+    /// `m_hat` equals `m_1R_now`. Stiff gains depend on `J_1` and `T_Sigma` only and the mode
+    /// gains were accepted before, so neither can fail here; the old gains stay if they did.
+    fn switch_mode(&mut self, mode: ControlMode, m_1R_now: f64, e: f64, m_hat: f64) {
+        if let Ok(gains) = mode_gains(&self.p, &self.model, mode) {
+            if self.pi.switch_gains(gains, m_1R_now, e, m_hat).is_ok() {
+                self.active = mode;
+            }
+        }
+        self.report_design();
     }
 
     /// Auto-tuner outputs: state, and the identified frequencies of this run as soon as
@@ -544,7 +574,7 @@ impl Controller {
     /// state kept). On error nothing changes.
     pub fn retune(&mut self, model: TwoMass) -> Result<(), String> {
         model.validate()?;
-        let gains = mode_gains(&self.p, &model, self.p.mode)?;
+        let gains = mode_gains(&self.p, &model, self.active)?;
         let eg = Self::estimator_gains(&self.p, &model)?;
         let mut est = self.est.clone();
         est.retune(model.J_1, eg)?;
@@ -652,24 +682,21 @@ impl Controller {
         }
         // rebuild gains and discrete matrices for the stored model (deterministic)
         let mut c = self.clone();
+        c.drive = drive;
+        c.at = at;
+        c.bs = bs;
+        let mode = c.wanted_mode();
         if model != c.model {
-            let gains = mode_gains(&c.p, &model, c.p.mode)?;
-            c.pi = PiController::new(gains, c.p.T)?;
             c.est
                 .retune(model.J_1, Self::estimator_gains(&c.p, &model)?)?;
             c.model = model;
         }
-        if drive == DRIVE_STIFF {
-            // experiment (a) of the auto-tuner runs the stiff PI (SPEC 7.2)
-            let gains = mode_gains(&c.p, &model, ControlMode::StiffPi)?;
+        if model != self.model || mode != c.active {
+            // the PI gains for the stored model and the tuning its drive/supervisor runs
+            let gains = mode_gains(&c.p, &model, mode)?;
             c.pi = PiController::new(gains, c.p.T)?;
-        } else if drive != c.drive && c.drive == DRIVE_STIFF {
-            let gains = mode_gains(&c.p, &model, c.p.mode)?;
-            c.pi = PiController::new(gains, c.p.T)?;
+            c.active = mode;
         }
-        c.drive = drive;
-        c.at = at;
-        c.bs = bs;
         c.initialized = initialized;
         c.pi.set_x_I(s[0]);
         c.m_1_model = s[1];

@@ -43,19 +43,31 @@ impl PiController {
     /// One sample with speed error `e = omega_R - omega_1`, estimated string torque `m_hat`
     /// and torque limit `M_max >= 0`; returns the clipped `m_1R`.
     pub fn step(&mut self, e: f64, m_hat: f64, M_max: f64) -> f64 {
+        self.step_within(e, m_hat, -M_max, M_max, M_max)
+    }
+
+    /// [`step`](Self::step) with an asymmetric output range `lo <= m_1R <= hi`
+    /// (`lo <= 0 <= hi`) inside the drive's limit `M_I >= max(-lo, hi)`, which bounds the
+    /// integral part net of the torque feedback. The back-spin supervisor (SPEC 6) narrows
+    /// the output range (torque reserve, braking side); bounding the net integral part by
+    /// that narrower range would change the linear loop whenever the net part passes it with
+    /// the output inside (a speed error of the other sign): with the drive's limit, the
+    /// supervisor changes nothing while the output is not clipped.
+    pub fn step_within(&mut self, e: f64, m_hat: f64, lo: f64, hi: f64, M_I: f64) -> f64 {
         let PiGains { K_R, T_I, K_m } = self.gains;
-        // SPEC 3: m_1R = K_R e + x_I - K_m m_hat, clipped to +-M_max
+        // SPEC 3: m_1R = K_R e + x_I - K_m m_hat, clipped to [lo, hi]
         let v = K_R * e + self.x_I - K_m * m_hat;
         // max/min rather than clamp: never panics, even on a non-finite limit
-        let m_1R = v.max(-M_max).min(M_max);
+        let m_1R = v.max(lo).min(hi);
         // forward-rectangle integration, conditional on not pushing into the limit
         let dx = K_R * self.T / T_I * e;
-        let into_limit = (v >= M_max && dx > 0.0) || (v <= -M_max && dx < 0.0);
+        let into_limit = (v >= hi && dx > 0.0) || (v <= lo && dx < 0.0);
         if !into_limit {
             self.x_I += dx;
         }
-        // the integral part net of the torque feedback never exceeds the limit
-        self.x_I = self.x_I.max(-M_max + K_m * m_hat).min(M_max + K_m * m_hat);
+        // the integral part net of the torque feedback never leaves the drive's range
+        let (lo_I, hi_I) = (lo.min(-M_I), hi.max(M_I));
+        self.x_I = self.x_I.max(lo_I + K_m * m_hat).min(hi_I + K_m * m_hat);
         m_1R
     }
 
