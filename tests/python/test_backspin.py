@@ -89,7 +89,8 @@ def s4_figures(r, label: str) -> dict:
         "m_min_after_stop": float(np.min(m[after])),
         "m_end": float(m[-1]),
         "t_release_5pct": float(t[after][below[0]] - T_STOP) if len(below) else math.inf,
-        "saturation_transitions": int(np.count_nonzero(np.diff(sat.astype(int)))),
+        # (the start-up from rest saturates for a moment: not counted)
+        "saturation_transitions": int(np.count_nonzero(np.diff(sat[t >= 2.0].astype(int)))),
         "states": seq,
         # the command's braking power (string + deceleration torque) over the budget
         "command_bound_ratio": float(np.max(np.where(
@@ -124,10 +125,13 @@ def test_without_prevention_the_drive_runs_away_backwards(s4_pair):
     assert off["P_1_min"] <= -0.999 * P_BRAKE
     assert off["runaway_angle"] < -50.0
     assert off["m_min_after_stop"] < -0.5 * off["m_peak"]
+    # factor 5: peak reverse speed; reverse angle turned at the braking limit (the runaway)
+    # and reverse wind-up of the string (beyond its twist-free position)
     assert off["peak_reverse"] >= 5.0 * on["peak_reverse"]
-    # the raw reverse angle cannot shrink by 5: releasing a stuck string takes the wind-up
-    # angle m / c (docs/backspin.md); the runaway part, beyond that, is gone
     assert on["runaway_angle"] == 0.0
+    assert -off["m_min_after_stop"] >= 5.0 * max(-on["m_min_after_stop"], 0.0)
+    # the raw reverse angle shrinks by about 2 only: releasing a stuck string takes the
+    # wind-up angle m / c (docs/backspin.md); the runaway part, beyond that, is gone
     assert -off["reverse_angle"] > 1.8 * -on["reverse_angle"]
 
 
@@ -137,18 +141,22 @@ def test_with_prevention_the_release_stays_within_the_braking_power(s4_pair):
     assert on["P_1_min"] >= -1.05 * P_BRAKE_CTRL  # within the controller's budget (+5 %)
     assert on["command_bound_ratio"] <= 1.0 + 1e-9  # the promised bound on omega_R
     assert on["motor_bound_ratio"] <= 1.0  # and the motor stays inside it
-    # released below 5 % of the peak, not overwound backwards
-    assert math.isfinite(on["t_release_5pct"]) and on["t_release_5pct"] < 115.0
+    # released below 5 % of the peak, not overwound backwards, at the pace the braking
+    # budget allows: the twist energy m^2 / (2 c) needs at least t_min at P_brake_ctrl
+    c = design_c(rig)
+    t_min = on["m_peak"] ** 2 / (2 * c * P_BRAKE_CTRL)
+    print(f"{name}: released to 5 % in {on['t_release_5pct']:.1f} s (power bound {t_min:.1f} s)")
+    assert 0.9 * t_min <= on["t_release_5pct"] <= 2 * t_min + 20.0
     assert abs(on["m_end"]) < 0.05 * on["m_peak"]
     assert on["m_min_after_stop"] > -0.05 * on["m_peak"]
-    assert -on["reverse_angle"] < 1.2 * on["m_peak"] / design_c(rig)
-    # no torque-limit chatter: at most one saturation episode (enter + leave, twice for a
-    # 1-sample re-touch), one clean pass through the states
+    assert -on["reverse_angle"] < 1.2 * on["m_peak"] / c
+    # no torque-limit chatter: at most one saturation episode after the start-up (enter +
+    # leave, twice for a 1-sample re-touch), one clean pass through the states
     assert on["saturation_transitions"] <= 4
     assert on["states"] == [0, 1, 2, 3, 0], name
 
 
-@pytest.mark.parametrize("mode", [1, 0])
+@pytest.mark.parametrize("mode", [0, 1, 2])
 def test_bit_freeing_by_itself_resumes_drilling(mode):
     res = {p: run(free_operator, 200.0, p, mode=mode) for p in (True, False)}
     r = res[True]
@@ -166,13 +174,15 @@ def test_bit_freeing_by_itself_resumes_drilling(mode):
     assert np.max(omega_R) <= RPM60 * (1 + 1e-12)
     ret = st == 3
     assert np.all(np.diff(omega_R[ret]) >= -1e-12)
-    assert abs(final - 1.0) < 0.02
+    if mode != 2:  # the soft-speed baseline stick-slips at 15 t: no steady final speed
+        assert abs(final - 1.0) < 0.02
     if mode == 0:
         # the stiff loop follows the reference: no overshoot above 110 %
         assert peak[True] <= 1.10
     else:
-        # PI_m lets the motor move with the string (the active damping), so the released
-        # string energy whips the motor both ways; the supervisor does not make it worse
+        # known limit (docs/backspin.md): the slip throws the bit, it sticks again, and the
+        # damping loop's own stuck-bit response (speed sag, then whip) follows; the
+        # supervisor does not make it worse
         assert peak[True] <= peak[False] * 1.02
 
 
@@ -191,6 +201,4 @@ def test_normal_drilling_unchanged():
           f"rad (prevention off -> on)")
     assert st1 == 0
     assert abs(iae1 - iae0) <= 0.01 * iae0
-    # SSS within 1 %, or, for a stick-slip-free run (both far below the 0.1 threshold),
-    # within 1 % of the threshold
-    assert abs(sss1 - sss0) <= max(0.01 * sss0, 0.001)
+    assert abs(sss1 - sss0) <= 0.01 * sss0
