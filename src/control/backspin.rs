@@ -746,12 +746,21 @@ mod tests {
         let chatter = on
             .sat_times
             .iter()
-            .map(|&t0| on.sat_times.iter().filter(|&&t| t >= t0 && t < t0 + 5.0).count())
+            .map(|&t0| {
+                on.sat_times
+                    .iter()
+                    .filter(|&&t| t >= t0 && t < t0 + 5.0)
+                    .count()
+            })
             .max()
             .unwrap_or(0);
         // (mode 0 latches with the motor still at speed: decelerating winds the string a few
         // kN.m further and the stiff loop touches the limit twice within 40 ms)
-        let allowed = if d.mode == ControlMode::PiTorqueFeedback { 4 } else { 6 };
+        let allowed = if d.mode == ControlMode::PiTorqueFeedback {
+            4
+        } else {
+            6
+        };
         assert!(
             chatter <= allowed,
             "{} saturation transitions within 5 s: {:?}",
@@ -802,7 +811,13 @@ mod tests {
                 mode,
                 ..Default::default()
             };
-            check_s4(PlantParams::default(), &d, 80.0, 200.0, &format!("{mode:?}"));
+            check_s4(
+                PlantParams::default(),
+                &d,
+                80.0,
+                200.0,
+                &format!("{mode:?}"),
+            );
         }
     }
 
