@@ -587,20 +587,30 @@ mod tests {
         }
     }
 
+    /// Plant and controller for the same rig (the controller knows the plant's `J_1` and
+    /// geometry), drilling controller `mode`, supervisor on or off.
+    fn rig(
+        mode: ControlMode,
+        prevention: bool,
+        P_brake_ctrl: f64,
+        pp: &PlantParams,
+    ) -> (Plant, Controller, ControllerParams) {
+        let cp = ControllerParams {
+            mode,
+            backspin_prevention: prevention,
+            P_brake_ctrl,
+            J_1: pp.J_1,
+            geometry: pp.geometry,
+            ..Default::default()
+        };
+        (Plant::new(pp).unwrap(), Controller::new(&cp).unwrap(), cp)
+    }
+
     /// S4: 60 rpm, WoB ramped to `WoB` within `t_ramp` (default 70 t in 10 s: breakaway
     /// 59 kN.m > 50 kN.m drive limit, the bit sticks), the operator keeps asking for 60 rpm,
     /// stops rotation at `t_stop`. Jacobi coupling with one step of delay, as the fmpy master.
     fn s4_with(prevention: bool, pp: PlantParams, d: &S4Drive, t_stop: f64, t_end: f64) -> S4 {
-        let cp = ControllerParams {
-            backspin_prevention: prevention,
-            J_1: pp.J_1,
-            geometry: pp.geometry,
-            P_brake_ctrl: d.P_brake_ctrl,
-            mode: d.mode,
-            ..Default::default()
-        };
-        let mut plant = Plant::new(&pp).unwrap();
-        let mut ctrl = Controller::new(&cp).unwrap();
+        let (mut plant, mut ctrl, cp) = rig(d.mode, prevention, d.P_brake_ctrl, &pp);
         let h = cp.T;
         let mut r = S4 {
             peak_reverse: 0.0,
@@ -954,15 +964,8 @@ mod tests {
     /// motor's peak speed after the freeing over `omega_R_op`, its mean over the last 15 s
     /// over `omega_R_op`, the supervisor's state sequence and the largest reference.
     fn freeing(mode: ControlMode, prevention: bool, pp: PlantParams) -> (f64, f64, Vec<i32>, f64) {
-        let cp = ControllerParams {
-            mode,
-            backspin_prevention: prevention,
-            J_1: pp.J_1,
-            geometry: pp.geometry,
-            ..Default::default()
-        };
-        let mut plant = Plant::new(&pp).unwrap();
-        let mut ctrl = Controller::new(&cp).unwrap();
+        let default_budget = ControllerParams::default().P_brake_ctrl;
+        let (mut plant, mut ctrl, cp) = rig(mode, prevention, default_budget, &pp);
         let (t_free, t_end, w) = (100.0, 200.0, 2.0 * PI);
         let (mut m_1R, mut peak, mut sum, mut n_end, mut omega_R_max) =
             (0.0, 0.0f64, 0.0, 0, 0.0f64);
@@ -1100,13 +1103,6 @@ mod tests {
         )
         .unwrap();
     }
-}
-
-#[cfg(test)]
-mod s2_tests {
-    use crate::control::controller::{ControlMode, Controller, ControllerInputs, ControllerParams};
-    use crate::plant::{Plant, PlantParams};
-    use std::f64::consts::PI;
 
     /// S2 (scenarios/S2_drilling.json): 60 rpm from the start, WoB 0 -> 15 t between 5 and
     /// 25 s. Returns (SSS of omega_2 over 50..70 s, IAE of omega_R_op - omega_1 over the
@@ -1116,15 +1112,8 @@ mod s2_tests {
             omega_init: 2.0 * PI,
             ..pp
         };
-        let cp = ControllerParams {
-            mode,
-            backspin_prevention: prevention,
-            J_1: pp.J_1,
-            geometry: pp.geometry,
-            ..Default::default()
-        };
-        let mut plant = Plant::new(&pp).unwrap();
-        let mut ctrl = Controller::new(&cp).unwrap();
+        let default_budget = ControllerParams::default().P_brake_ctrl;
+        let (mut plant, mut ctrl, cp) = rig(mode, prevention, default_budget, &pp);
         let w = 2.0 * PI;
         let (mut m_1R, mut iae, mut st) = (0.0, 0.0, 0);
         let (mut lo, mut hi, mut sum, mut n) = (f64::INFINITY, f64::NEG_INFINITY, 0.0, 0);
