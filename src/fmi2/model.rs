@@ -351,6 +351,14 @@ pub trait Fmi2Model: Clone + Send + 'static {
     fn clear_log(&mut self) {
         while self.take_log().is_some() {}
     }
+    /// Checks internal states just restored by [`Fmi2Model::read_state`] from serialized
+    /// bytes against the time restored from the same bytes: a model whose states count time
+    /// (a sample index) refuses a state that does not match it, instead of catching up on
+    /// (or waiting for) the difference in its next step. Models without such states keep the
+    /// default.
+    fn check_restored_time(&self, _time: f64) -> Result<(), String> {
+        Ok(())
+    }
     /// Serialize the internal states (the layer has already written every settable variable).
     fn write_state(&self, w: &mut StateWriter);
     /// Restore the internal states written by [`Fmi2Model::write_state`]. The settable

@@ -150,6 +150,7 @@ pub fn deserialize<M: Fmi2Model>(
     let mut pr = StateReader::new(payload);
     model.read_state(&mut pr)?;
     pr.finish()?;
+    model.check_restored_time(time)?;
     Ok(Snapshot {
         magic: SNAPSHOT_MAGIC,
         model,

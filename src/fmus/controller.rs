@@ -6,6 +6,7 @@ use super::units::UNITS;
 use crate::control::controller::{
     ControlMode, Controller, ControllerInputs, ControllerOutputs, ControllerParams,
 };
+use crate::control::design::TwoMass;
 use crate::fmi2::{
     Causality::*, DefaultExperiment, Fmi2Model, UnitDef, Variability::*, Variable as V,
 };
@@ -30,7 +31,36 @@ pub struct ControllerFmu {
     log_len: usize,
 }
 
+/// The auto-tuner's identified frequencies in a restored controller must give a valid
+/// two-mass model as the controller reports them (`Omega_01_hat`, `Omega_02_hat`, `c_hat`,
+/// `J_2_hat`: the design value for a frequency not identified yet). A checksum-valid forged
+/// state with an identified frequency of 0 was accepted and gave `c = J_2 = 0`, i.e.
+/// `Omega_02_hat = NaN`, from the next sample on (cargo fuzz, `fuzz/regressions/
+/// deserialize_state/controller-identified-frequency-zero-crash`). Checked on the restored
+/// controller's public state; `Controller::read_state` (src/control) is its natural home.
+fn check_identified(c: &Controller) -> Result<(), String> {
+    let (w01, w02) = c.autotuner().identified();
+    if w01.is_none() && w02.is_none() {
+        return Ok(());
+    }
+    let d = c.design();
+    let m = TwoMass::from_frequencies(
+        d.J_1,
+        w01.unwrap_or_else(|| d.Omega_01()),
+        w02.unwrap_or_else(|| d.Omega_02()),
+    );
+    if m.validate().is_err() || !(m.Omega_01().is_finite() && m.Omega_02().is_finite()) {
+        return Err(format!(
+            "controller state: identified frequencies {w01:?}, {w02:?} rad/s do not give a \
+             valid two-mass model"
+        ));
+    }
+    Ok(())
+}
+
 const INF: f64 = f64::INFINITY;
+/// Sample indices stay below 2^53 (exact integers in f64), see `do_step`.
+const MAX_SAMPLE_INDEX: f64 = 9_007_199_254_740_992.0;
 const NO_DISPLAY: Option<&str> = None;
 const RAD_S: (&str, Option<&str>) = ("rad/s", Some("rpm"));
 const NM: (&str, Option<&str>) = ("N.m", Some("kN.m"));
@@ -426,6 +456,15 @@ impl Fmi2Model for ControllerFmu {
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
         let ctrl = self.ctrl.as_mut().ok_or("controller not initialized")?;
         let T = self.p.T;
+        // sample indices are exact in f64 (and fit u64) below 2^53 only: beyond, k T stops
+        // growing with k and the loop below would never end (e.g. a start time of 1e300 s)
+        if (t + h) / T >= MAX_SAMPLE_INDEX {
+            return Err(format!(
+                "time {:e} s is beyond the range of the sample clock ({MAX_SAMPLE_INDEX:e} \
+                 samples of T = {T} s)",
+                t + h
+            ));
+        }
         // sample instants are k T; tolerance so that a communication grid of multiples of T
         // hits every sample exactly once despite rounding
         let eps = 1e-6 * T;
@@ -458,6 +497,25 @@ impl Fmi2Model for ControllerFmu {
     fn clear_log(&mut self) {
         self.log_len = 0;
     }
+    fn check_restored_time(&self, time: f64) -> Result<(), String> {
+        // the next sample index is the first at or after the time (do_step), up to the
+        // layer's tolerance on communication points; anything else is a foreign or edited
+        // state: its next step would run (or skip) the samples of the whole difference
+        let (Some(_), Some(k)) = (&self.ctrl, self.next_sample) else {
+            return Ok(());
+        };
+        let T = self.p.T;
+        let expected = ((time - 1e-6 * T) / T).ceil().max(0.0);
+        let slack = 2.0 + 1e-9 * time.abs().max(1.0) / T;
+        if (k as f64 - expected).abs() > slack {
+            return Err(format!(
+                "serialized controller state: next sample {k} (at {:e} s) does not follow \
+                 the time {time:e} s (sample {expected:e} expected, T = {T} s)",
+                k as f64 * T
+            ));
+        }
+        Ok(())
+    }
     fn write_state(&self, w: &mut StateWriter) {
         w.bool(self.ctrl.is_some());
         if let Some(c) = &self.ctrl {
@@ -471,6 +529,7 @@ impl Fmi2Model for ControllerFmu {
             self.initialize()?;
             let c = self.ctrl.as_mut().expect("just built");
             c.read_state(r)?;
+            check_identified(c)?;
             self.autotune_state = c.outputs().autotune_state;
         } else {
             self.ctrl = None;

@@ -28,6 +28,15 @@ use crate::geometry::Geometry;
 /// Largest total number of elements accepted: `Plant::new` runs dense O(N^3) eigen-solves.
 pub const MAX_ELEMENTS: usize = 1000;
 
+/// Largest work of one simulated second accepted by [`Plant::new`], in node updates
+/// (internal steps per second times nodes; each internal step is two passes over the nodes).
+/// It is the work of the largest chain ([`MAX_ELEMENTS`]) at the smallest `h_max` the FMU
+/// declares (1e-6 s), about 3 s of one core per simulated second. The internal step also
+/// shrinks with the highest eigenfrequency of the chain (stability), which the declared
+/// ranges of `G`, `rho`, the lengths and the inertias do not bound: a shear modulus of 1e160 Pa
+/// is in range and needs steps of ~1e-77 s, so a 10 ms communication step would never end.
+pub const MAX_WORK_PER_SECOND: f64 = (MAX_ELEMENTS + 1) as f64 / 1e-6;
+
 /// Parameters of the plant FMU (SPEC 8, DrillStringPlant parameters). All SI.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlantParams {

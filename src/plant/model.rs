@@ -33,7 +33,7 @@
 use super::chain::{stable_step, Boundary, Chain};
 use super::drive::{delivered_torque, lag_factor};
 use super::friction::{bit_step, friction_levels};
-use super::{NaturalFrequencies, PlantOutputs, PlantParams};
+use super::{NaturalFrequencies, PlantOutputs, PlantParams, MAX_WORK_PER_SECOND};
 use crate::state_io::{StateReader, StateWriter};
 
 /// Tag at the start of a serialized plant state ("PLANT", version 1).
@@ -164,11 +164,28 @@ impl Plant {
         // SPEC 1.5: stable for the highest mode of the free chain (any damping, module
         // comment), hence for every mode, also of the chain with the bit stuck (interlacing:
         // lower modes).
+        if !omega_max.is_finite() {
+            return Err(format!(
+                "highest eigenfrequency of the chain not finite ({omega_max})"
+            ));
+        }
         let h_int = stable_step(omega_max, p.h_max);
         if h_int.is_nan() || h_int <= 0.0 {
             return Err("no stable internal step found".into());
         }
         let n = chain.n_nodes();
+        // the work of a communication step is proportional to h / h_int: refuse a chain whose
+        // stiffness-to-inertia ratio needs so small an internal step that the steps would not
+        // end in reasonable time (an in-range but extreme G, rho, length or inertia)
+        let work = n as f64 / h_int;
+        if work > MAX_WORK_PER_SECOND {
+            return Err(format!(
+                "the chain needs an internal step of {h_int:e} s (highest eigenfrequency \
+                 {omega_max:e} rad/s): {n} nodes need {work:e} node updates per simulated \
+                 second, more than {MAX_WORK_PER_SECOND:e}; check G, rho, J_tool, J_1 and the \
+                 element lengths (section length / element count)"
+            ));
+        }
         let d: Vec<f64> = chain.k.iter().map(|k| beta * k).collect();
         let mut fac = Factor::new(n);
         fac.factorize(h_int, &chain.J, &d);
@@ -426,6 +443,25 @@ impl Plant {
         let WoB = r.finite()?;
         let m_f2 = r.finite()?;
         let bit_stuck = r.bool()?;
+        // finite is not enough: a state of this plant never holds magnitudes like these, and
+        // a forged (checksum-valid) one with an angle of 1e300 rad overflows the element
+        // torques to inf (or, huge but equal angles, leaves the twists without resolution)
+        const PLAUSIBLE: f64 = 1e12; // rad, rad/s, N.m, t
+        let element_torques = (0..n - 1)
+            .map(|e| self.k[e] * (theta[e] - theta[e + 1]) + self.d[e] * (omega[e] - omega[e + 1]));
+        if theta
+            .iter()
+            .chain(&omega)
+            .chain(&[m_1, m_1R, WoB, m_f2])
+            .copied()
+            .chain(element_torques)
+            .any(|v| v.is_nan() || v.abs() > PLAUSIBLE)
+        {
+            return Err("plant state: implausible magnitude".into());
+        }
+        if WoB < 0.0 {
+            return Err(format!("plant state: negative weight on bit {WoB}"));
+        }
         self.theta.copy_from_slice(&theta);
         self.omega.copy_from_slice(&omega);
         self.m_1 = m_1;

@@ -361,6 +361,41 @@ fn state_round_trip_continues_bit_identically() {
     assert!(other.read_state(&mut StateReader::new(&wr.bytes)).is_err());
 }
 
+/// Regression (cargo fuzz deserialize_state, `fuzz/regressions/deserialize_state/
+/// plant-huge-restored-angle-crash`): a restored motor angle of ~1e300 rad is finite but made
+/// the top element's torque `m` infinite. Implausible magnitudes are refused, the plant left
+/// unchanged; a state wound up to a large but physical torque is still restored.
+#[test]
+fn restored_states_with_implausible_magnitudes_are_refused() {
+    let p = PlantParams::default();
+    let mut a = Plant::new(&p).unwrap();
+    wind_up(&mut a, 4e4);
+    a.theta.iter_mut().for_each(|x| *x += 1e6); // a long run
+    let state = |pl: &Plant| {
+        let mut w = StateWriter::default();
+        pl.write_state(&mut w);
+        w.bytes
+    };
+    let mut b = Plant::new(&p).unwrap();
+    b.read_state(&mut StateReader::new(&state(&a))).unwrap();
+    assert_eq!(a.outputs(), b.outputs());
+    let before = b.outputs();
+    for forge in [
+        |pl: &mut Plant| pl.theta[0] = 1e300,
+        |pl: &mut Plant| pl.omega[3] = -1e15,
+        |pl: &mut Plant| pl.m_1 = 1e13,
+        |pl: &mut Plant| pl.theta.iter_mut().for_each(|x| *x = 1e200),
+    ] {
+        let mut bad = a.clone();
+        forge(&mut bad);
+        let e = b
+            .read_state(&mut StateReader::new(&state(&bad)))
+            .unwrap_err();
+        assert!(e.contains("implausible"), "{e}");
+        assert_eq!(b.outputs(), before);
+    }
+}
+
 // ---- 9. parameter validation --------------------------------------------------------
 
 #[test]
@@ -521,6 +556,45 @@ fn cost_per_simulated_second_grows_linearly_with_elements() {
             );
         }
     }
+}
+
+/// Regression (cargo fuzz deserialize_state, `fuzz/regressions/deserialize_state/
+/// plant-slow-step-timeout`): a shear modulus in its declared range `[1e6, inf)` but of
+/// ~1e160 Pa needed internal steps of ~1e-77 s, so one 10 ms step never ended. The work of a
+/// simulated second is bounded; what exceeds it is refused by name, never integrated.
+#[test]
+fn chains_needing_endless_sub_steps_are_refused() {
+    let d = PlantParams::default();
+    for (what, p) in [
+        ("G", {
+            let mut p = d;
+            p.geometry.G = 1e160;
+            p
+        }),
+        ("rho", {
+            let mut p = d;
+            p.geometry.rho = 1e-150;
+            p
+        }),
+        ("element lengths", {
+            let mut p = d;
+            p.geometry.drill_pipe.length = 1e-9;
+            p
+        }),
+    ] {
+        let e = Plant::new(&p).unwrap_err();
+        assert!(
+            e.contains("internal step") && e.contains("G, rho"),
+            "{what}: {e}"
+        );
+    }
+    // a stiff but plausible string (G x 1e6: h_int ~ 7.5 us) is still integrated
+    let mut p = d;
+    p.geometry.G *= 1e6;
+    let plant = Plant::new(&p).unwrap();
+    assert!(plant.internal_step() < 1e-5);
+    let work = work_per_simulated_second(&p);
+    assert!(work > 1e6 && work <= MAX_WORK_PER_SECOND, "{work}");
 }
 
 #[test]

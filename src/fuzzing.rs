@@ -1,0 +1,407 @@
+//! The interpretation of the fuzz inputs of the cargo-fuzz targets in `fuzz/` (`make fuzz`),
+//! in the library so that `tests/fuzz_regressions.rs` replays the checked-in reproducers of
+//! `fuzz/regressions/<target>/` through exactly the same code with the stable toolchain
+//! (`make test`). Not an API: hidden from the documentation, used by nothing else.
+//!
+//! Both targets call the generic entry points that the exported `fmi2*` symbols call
+//! ([`crate::fmi2::api`], each behind the guard that turns a panic into `fmi2Fatal`) and panic,
+//! which is the fuzzer's crash, when an invariant fails: a panic caught by the guard, a call
+//! the state table forbids not refused, a non-finite output, an out-of-range value accepted.
+//! A hang is the fuzzer's timeout (`make fuzz`) or the replay test's wall-time bound.
+
+use crate::fmi2::api as a;
+use crate::fmi2::fmi_sys::fmi2 as b;
+use crate::fmi2::instance::Instance;
+use crate::fmi2::logging::Logger;
+use crate::fmi2::model::{Causality, Fmi2Model, Kind};
+use crate::fmi2::serialization::fnv1a;
+use crate::fmi2::state_machine::{is_allowed, Func, State};
+use crate::fmi2::xml;
+use crate::fmus::{controller::ControllerFmu, plant::PlantFmu};
+use std::ffi::CString;
+use std::ptr::{null, null_mut};
+use std::sync::OnceLock;
+
+/// One FMI call made while interpreting an input: the function and its status.
+pub type Call = (Func, b::fmi2Status);
+
+/// The host callbacks of the fuzz targets: fmi-sys's printing logger (only called when an
+/// input turns logging on), the FMU's own allocation.
+pub fn quiet_callbacks() -> b::fmi2CallbackFunctions {
+    b::fmi2CallbackFunctions {
+        logger: Some(b::logger::callback_logger_handler),
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: null_mut(),
+    }
+}
+
+/// A co-simulation instance through [`a::instantiate`]; panics if it is refused.
+///
+/// # Safety
+/// `cb` must stay valid (with its `componentEnvironment`) until the instance is freed.
+unsafe fn instantiate<M: Fmi2Model>(
+    cb: &b::fmi2CallbackFunctions,
+    logging: bool,
+) -> b::fmi2Component {
+    let guid = CString::new(xml::guid::<M>()).expect("GUID without NUL");
+    let c = unsafe {
+        a::instantiate::<M>(
+            c"fuzz".as_ptr(),
+            b::fmi2Type_fmi2CoSimulation,
+            guid.as_ptr(),
+            null(),
+            cb,
+            0,
+            logging as i32,
+        )
+    };
+    assert!(!c.is_null(), "fmi2Instantiate refused");
+    c
+}
+
+/// # Safety
+/// `c` must be a live instance of `M` from [`instantiate`].
+unsafe fn inst<'a, M: Fmi2Model>(c: b::fmi2Component) -> &'a Instance<M> {
+    unsafe { &*(c as *const Instance<M>) }
+}
+
+fn real_vrs<M: Fmi2Model>() -> Vec<u32> {
+    (0..M::variables().len() as u32)
+        .filter(|&k| matches!(M::variables()[k as usize].kind, Kind::Real { .. }))
+        .collect()
+}
+
+// ---------------------------------------------------------------------------------------------
+// deserialize_state
+
+/// A valid serialized state: 20 steps of 10 ms with every Real input at 1.
+pub fn seed_state<M: Fmi2Model>() -> Vec<u8> {
+    let mut i = Instance::<M>::new(
+        Logger::new(None, null_mut(), "fuzz", false),
+        xml::guid::<M>(),
+    );
+    i.setup_experiment(0.0, None).expect("setup");
+    i.enter_initialization_mode().expect("enter");
+    i.exit_initialization_mode().expect("exit");
+    let inputs: Vec<u32> = M::variables()
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.causality == Causality::Input && matches!(v.kind, Kind::Real { .. }))
+        .map(|(k, _)| k as u32)
+        .collect();
+    i.set_real(&inputs, &vec![1.0; inputs.len()])
+        .expect("inputs");
+    let mut t = 0.0;
+    for _ in 0..20 {
+        i.do_step(t, 0.01).expect("step");
+        t += 0.01;
+    }
+    i.serialize(&i.snapshot())
+}
+
+/// The serialized bytes a fuzz input stands for. First byte odd: an edit script applied to
+/// `seed` — `(position u16 LE, xor byte)` triples, position modulo the length before the
+/// checksum — and the checksum then made valid, so that the input reaches the field and
+/// model-payload parsers. Otherwise (also empty): the raw bytes.
+///
+/// An edit script means something only with the seed of the same serialization layout: a
+/// change of a model's variables or payload moves what a checked-in reproducer edits.
+pub fn state_bytes(seed: &[u8], data: &[u8]) -> Vec<u8> {
+    if data.first().is_none_or(|x| x % 2 == 0) || seed.len() < 8 {
+        return data.to_vec();
+    }
+    let mut s = seed.to_vec();
+    let body = s.len() - 8;
+    for e in data[1..].chunks_exact(3) {
+        let pos = u16::from_le_bytes([e[0], e[1]]) as usize % body;
+        s[pos] ^= e[2];
+    }
+    s.truncate(body);
+    let sum = fnv1a(&s);
+    s.extend_from_slice(&sum.to_le_bytes());
+    s
+}
+
+/// `fmi2DeSerializeFMUstate` of [`state_bytes`] into an instance in initialization mode; if
+/// accepted, `fmi2SetFMUstate`, every Real read, then up to three `fmi2DoStep` of 10 ms from
+/// the restored time, every Real read after each. Whatever is accepted must restore and step
+/// without a panic and give finite values. Returns the calls made.
+pub fn deserialize_state<M: Fmi2Model>(
+    cb: &b::fmi2CallbackFunctions,
+    logging: bool,
+    seed: &[u8],
+    data: &[u8],
+) -> Vec<Call> {
+    let bytes = state_bytes(seed, data);
+    let mut calls = Vec::new();
+    let mut call = |f: Func, s: b::fmi2Status| {
+        assert_ne!(s, a::FATAL, "{f:?}: a panic inside the FMU");
+        calls.push((f, s));
+        s
+    };
+    let reals = real_vrs::<M>();
+    let mut out = vec![0.0; reals.len()];
+    let check = |out: &[f64], when: &str| {
+        for (k, x) in reals.iter().zip(out) {
+            let name = M::variables()[*k as usize].name;
+            assert!(x.is_finite(), "{name} = {x} {when}");
+        }
+    };
+    unsafe {
+        let c = instantiate::<M>(cb, logging);
+        call(
+            Func::SetupExperiment,
+            a::setup_experiment::<M>(c, 0, 0.0, 0.0, 0, 0.0),
+        );
+        call(
+            Func::EnterInitializationMode,
+            a::simple::<M>(c, "fmi2EnterInitializationMode", |i| {
+                i.enter_initialization_mode()
+            }),
+        );
+        let mut snap: b::fmi2FMUstate = null_mut();
+        let s = a::deserialize_state::<M>(c, bytes.as_ptr() as *const i8, bytes.len(), &mut snap);
+        if call(Func::DeSerializeFMUstate, s) == a::OK
+            && call(Func::SetFMUstate, a::set_fmu_state::<M>(c, snap)) == a::OK
+        {
+            let s = a::get_real::<M>(c, reals.as_ptr(), reals.len(), out.as_mut_ptr());
+            if call(Func::GetValues, s) == a::OK {
+                check(&out, "after deserialization");
+            }
+            let mut t = inst::<M>(c).time;
+            for _ in 0..3 {
+                if call(Func::DoStep, a::do_step::<M>(c, t, 0.01, 1)) != a::OK {
+                    break;
+                }
+                t += 0.01;
+                let s = a::get_real::<M>(c, reals.as_ptr(), reals.len(), out.as_mut_ptr());
+                if call(Func::GetValues, s) == a::OK {
+                    check(&out, "after a step from a deserialized state");
+                }
+            }
+        }
+        a::free_fmu_state::<M>(c, &mut snap);
+        a::free_instance::<M>(c);
+    }
+    calls
+}
+
+static SEEDS: OnceLock<(Vec<u8>, Vec<u8>)> = OnceLock::new();
+
+/// The seeds of both FMUs (plant, controller), computed once.
+pub fn seeds() -> &'static (Vec<u8>, Vec<u8>) {
+    SEEDS.get_or_init(|| (seed_state::<PlantFmu>(), seed_state::<ControllerFmu>()))
+}
+
+/// The `deserialize_state` target: one input, both FMUs (plant, then controller).
+pub fn deserialize_state_both(
+    cb: &b::fmi2CallbackFunctions,
+    logging: bool,
+    data: &[u8],
+) -> [Vec<Call>; 2] {
+    let (plant, ctrl) = seeds();
+    [
+        deserialize_state::<PlantFmu>(cb, logging, plant, data),
+        deserialize_state::<ControllerFmu>(cb, logging, ctrl, data),
+    ]
+}
+
+// ---------------------------------------------------------------------------------------------
+// api_sequence
+
+struct Input<'a>(&'a [u8]);
+
+impl Input<'_> {
+    fn u8(&mut self) -> Option<u8> {
+        let (&x, rest) = self.0.split_first()?;
+        self.0 = rest;
+        Some(x)
+    }
+    fn f64(&mut self) -> Option<f64> {
+        let (x, rest) = self.0.split_first_chunk::<8>()?;
+        self.0 = rest;
+        Some(f64::from_le_bytes(*x))
+    }
+}
+
+/// Up to 64 FMI calls decoded from `data` on one instance of `M`. Byte 0 bit 0: loggingOn.
+/// Then per call: an op byte (bits 0-4 the function, bit 5 and 6 variants, bit 7 NULL
+/// arrays), an f64 argument (any bit pattern: values, times, step sizes), a value-reference
+/// byte (mostly known references, sometimes just past the table or huge; bits 3-4 nvr 0..3).
+/// Step sizes are capped at 10 s: the work of a step is proportional to its size (a step of
+/// 1e300 s without a stop time is a request the FMU would honour for ever).
+///
+/// Checked: no panic escapes (`fmi2Fatal` never happens), every call the state table forbids
+/// returns `fmi2Error` and moves the instance to the error state, no Real read is ever
+/// non-finite, an accepted Real is finite and within its declared range. The `logging` flag
+/// of the caller is ANDed with byte 0 (the fuzz targets pass `true`).
+pub fn api_sequence<M: Fmi2Model>(
+    cb: &b::fmi2CallbackFunctions,
+    logging: bool,
+    data: &[u8],
+) -> Vec<Call> {
+    let mut inp = Input(data);
+    let logging_on = inp.u8().unwrap_or(0) & 1 == 1 && logging;
+    let mut calls = Vec::new();
+    let c = unsafe { instantiate::<M>(cb, logging_on) };
+    let state = |c: b::fmi2Component| unsafe { inst::<M>(c).state };
+    let nvars = M::variables().len() as u32;
+    let mut snap: b::fmi2FMUstate = null_mut();
+    let mut t = 0.0;
+    for _ in 0..64 {
+        let Some(op) = inp.u8() else { break };
+        let before = state(c);
+        let x = inp.f64().unwrap_or(0.0);
+        let vr_byte = inp.u8().unwrap_or(0);
+        // value references: mostly known, sometimes just past the table, sometimes huge
+        let vr = match vr_byte >> 6 {
+            0 | 1 => (vr_byte as u32) % nvars,
+            2 => nvars + (vr_byte as u32 & 7),
+            _ => u32::MAX - (vr_byte as u32 & 7),
+        };
+        let n = (vr_byte as usize >> 3) & 3; // nvr 0..3
+        let vrs = [vr, (vr + 1) % nvars, (vr + 2) % nvars];
+        let mut reals = [x; 3];
+        let mut ints = [x as i32; 3];
+        let null_arrays = op & 0x80 != 0;
+        let (pv, pr, pi) = if null_arrays {
+            (null(), null_mut(), null_mut())
+        } else {
+            (vrs.as_ptr(), reals.as_mut_ptr(), ints.as_mut_ptr())
+        };
+        let (func, status) = unsafe {
+            match op & 0x1f {
+                0 => (
+                    Func::SetupExperiment,
+                    // start time 0 (signed zero from x); the stop time fuzzed
+                    a::setup_experiment::<M>(
+                        c,
+                        0,
+                        0.0,
+                        if x < 0.0 { -0.0 } else { 0.0 },
+                        (op & 0x20 != 0) as i32,
+                        x.abs(),
+                    ),
+                ),
+                1 => (
+                    Func::EnterInitializationMode,
+                    a::simple::<M>(c, "fmi2EnterInitializationMode", |i| {
+                        i.enter_initialization_mode()
+                    }),
+                ),
+                2 => (
+                    Func::ExitInitializationMode,
+                    a::simple::<M>(c, "fmi2ExitInitializationMode", |i| {
+                        i.exit_initialization_mode()
+                    }),
+                ),
+                3 => (
+                    Func::Terminate,
+                    a::simple::<M>(c, "fmi2Terminate", |i| i.terminate()),
+                ),
+                4 => (Func::Reset, a::simple::<M>(c, "fmi2Reset", |i| i.reset())),
+                5 => (Func::GetValues, a::get_real::<M>(c, pv, n, pr)),
+                6 => (Func::GetValues, a::get_integer::<M>(c, pv, n, pi)),
+                7 => (Func::GetValues, a::get_boolean::<M>(c, pv, n, pi)),
+                8 => (Func::SetValues, a::set_real::<M>(c, pv, n, pr)),
+                9 => (Func::SetValues, a::set_integer::<M>(c, pv, n, pi)),
+                10 => (Func::SetValues, a::set_boolean::<M>(c, pv, n, pi)),
+                11 => {
+                    // the communication point: mostly the FMU's own time, else fuzzed
+                    let tc = if op & 0x20 == 0 { t } else { x };
+                    let h = if op & 0x40 == 0 { 0.005 } else { x.min(10.0) };
+                    let s = a::do_step::<M>(c, tc, h, 1);
+                    if s == a::OK {
+                        t = tc + h;
+                    }
+                    (Func::DoStep, s)
+                }
+                12 => (Func::GetFMUstate, a::get_fmu_state::<M>(c, &mut snap)),
+                13 => {
+                    if snap.is_null() {
+                        continue;
+                    }
+                    let s = a::set_fmu_state::<M>(c, snap);
+                    if s == a::OK {
+                        t = inst::<M>(c).time;
+                    }
+                    (Func::SetFMUstate, s)
+                }
+                14 => (Func::FreeFMUstate, a::free_fmu_state::<M>(c, &mut snap)),
+                15 => {
+                    if snap.is_null() {
+                        continue;
+                    }
+                    let mut size = 0usize;
+                    let s = a::serialized_size::<M>(c, snap, &mut size);
+                    if s != a::OK {
+                        (Func::SerializedFMUstateSize, s)
+                    } else {
+                        let mut buf = vec![0i8; size];
+                        let s = a::serialize_state::<M>(c, snap, buf.as_mut_ptr(), size);
+                        assert_eq!(s, a::OK, "fmi2SerializeFMUstate after its size");
+                        let s = a::deserialize_state::<M>(c, buf.as_ptr(), size, &mut snap);
+                        (Func::DeSerializeFMUstate, s)
+                    }
+                }
+                16 => {
+                    let mut v = a::OK;
+                    let kind = b::fmi2StatusKind_fmi2DoStepStatus;
+                    (Func::GetStatus, a::get_status::<M>(c, kind, &mut v))
+                }
+                17 => (
+                    Func::SetDebugLogging,
+                    a::set_debug_logging::<M>(c, (op & 0x20 != 0) as i32, 0, null()),
+                ),
+                18 => (Func::CancelStep, a::unsupported::<M>(c, "fmi2CancelStep")),
+                _ => (Func::ModelExchange, a::unsupported::<M>(c, "fmi2SetTime")),
+            }
+        };
+        calls.push((func, status));
+        assert_ne!(status, a::FATAL, "a panic inside the FMU (op {op})");
+        if !is_allowed(func, before) {
+            assert_eq!(
+                status,
+                a::ERROR,
+                "{func:?} in state {before:?} was not refused"
+            );
+            assert_eq!(state(c), State::Error);
+        }
+        if status == a::OK && op & 0x1f == 5 {
+            for r in &reals[..n] {
+                assert!(r.is_finite(), "non-finite output {r}");
+            }
+        }
+        if status == a::OK && op & 0x1f == 8 {
+            // an accepted Real value is within its declared range and finite
+            for (&vr, &r) in vrs[..n].iter().zip(&reals) {
+                if let Kind::Real { min, max, .. } = M::variables()[vr as usize].kind {
+                    assert!(
+                        r.is_finite() && min.is_none_or(|m| r >= m) && max.is_none_or(|m| r <= m),
+                        "{} = {r} accepted",
+                        M::variables()[vr as usize].name
+                    );
+                }
+            }
+        }
+    }
+    unsafe {
+        a::free_fmu_state::<M>(c, &mut snap);
+        a::free_instance::<M>(c);
+    }
+    calls
+}
+
+/// The `api_sequence` target: one input, both FMUs (plant, then controller).
+pub fn api_sequence_both(
+    cb: &b::fmi2CallbackFunctions,
+    logging: bool,
+    data: &[u8],
+) -> [Vec<Call>; 2] {
+    [
+        api_sequence::<PlantFmu>(cb, logging, data),
+        api_sequence::<ControllerFmu>(cb, logging, data),
+    ]
+}

@@ -1,0 +1,279 @@
+//! Replays every reproducer checked in under `fuzz/regressions/<target>/` (crashes and
+//! timeouts found by `make fuzz`) with the stable toolchain, through `drillstring::fuzzing`:
+//! the same interpretation of the bytes and the same checks as the cargo-fuzz targets of
+//! `fuzz/fuzz_targets/` (which are one call into it). Each file must:
+//!
+//! - not panic (the fuzz checks: no `fmi2Fatal`, i.e. no panic caught at the FFI boundary, no
+//!   call the state table forbids accepted, no non-finite value read or accepted);
+//! - get `fmi2OK` or `fmi2Error` from every call, and a logged error message for every
+//!   `fmi2Error`;
+//! - finish within a wall-time bound (the timeout reproducers ran for ever before their fix).
+
+use drillstring::fmi2::fmi_sys::fmi2 as b;
+use drillstring::fuzzing::{self, Call};
+use std::ffi::{c_char, c_void, CStr};
+use std::path::PathBuf;
+use std::sync::{mpsc, Mutex};
+use std::time::{Duration, Instant};
+
+type Target = fn(&b::fmi2CallbackFunctions, bool, &[u8]) -> [Vec<Call>; 2];
+
+/// Wall time one reproducer (both FMUs) may take. The slowest takes a few ms in release.
+fn bound() -> Duration {
+    if cfg!(debug_assertions) {
+        Duration::from_secs(30)
+    } else {
+        Duration::from_secs(2)
+    }
+}
+
+const BAD_FORMAT: &str = "log call with a format other than %s: ";
+
+/// Messages the FMU logged: (status, message).
+#[derive(Default)]
+struct Log(Mutex<Vec<(b::fmi2Status, String)>>);
+
+/// The FMU always logs with the format "%s" (README, STYLE), so the message is the sixth
+/// argument; see `logger6` in tests/reliability.rs.
+unsafe extern "C" fn logger6(
+    env: *mut c_void,
+    _name: *const c_char,
+    status: b::fmi2Status,
+    _category: *const c_char,
+    fmt: *const c_char,
+    msg: *const c_char,
+) {
+    let log = unsafe { &*(env as *const Log) };
+    // no panic here (it would unwind into the FMU): a wrong format is recorded and fails the
+    // test in `replay`
+    let fmt = unsafe { CStr::from_ptr(fmt) }.to_string_lossy();
+    let msg = if fmt == "%s" {
+        unsafe { CStr::from_ptr(msg) }
+            .to_string_lossy()
+            .into_owned()
+    } else {
+        format!("{BAD_FORMAT}{fmt}")
+    };
+    log.0.lock().unwrap().push((status, msg));
+}
+
+fn callbacks(log: &Log) -> b::fmi2CallbackFunctions {
+    type Six = unsafe extern "C" fn(
+        *mut c_void,
+        *const c_char,
+        b::fmi2Status,
+        *const c_char,
+        *const c_char,
+        *const c_char,
+    );
+    // SAFETY: ABI-compatible for the FMU's calls, which all pass the format "%s" and one
+    // string (checked in logger6)
+    let logger: b::fmi2CallbackLogger =
+        unsafe { std::mem::transmute::<Option<Six>, b::fmi2CallbackLogger>(Some(logger6 as Six)) };
+    b::fmi2CallbackFunctions {
+        logger,
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: log as *const Log as *mut c_void,
+    }
+}
+
+fn reproducers(target: &str) -> Vec<PathBuf> {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("fuzz/regressions")
+        .join(target);
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.is_file())
+        .filter(|p| !p.file_name().unwrap().to_string_lossy().starts_with('.'))
+        .collect();
+    files.sort();
+    files
+}
+
+/// Replays one reproducer in a thread (a hang fails the test instead of blocking it).
+fn replay(target: Target, path: &PathBuf) {
+    let name = path.file_name().unwrap().to_string_lossy().into_owned();
+    let data = std::fs::read(path).unwrap();
+    let (tx, rx) = mpsc::channel();
+    let worker = std::thread::spawn(move || {
+        let log = Log::default();
+        let cb = callbacks(&log);
+        let start = Instant::now();
+        let calls = target(&cb, true, &data);
+        let took = start.elapsed();
+        let msgs = std::mem::take(&mut *log.0.lock().unwrap());
+        let _ = tx.send(took);
+        (calls, msgs)
+    });
+    match rx.recv_timeout(bound()) {
+        Ok(took) => println!("{name}: {took:?}"),
+        Err(mpsc::RecvTimeoutError::Timeout) => {
+            panic!("{name}: still running after {:?}", bound())
+        }
+        // the worker panicked: reported below with its message
+        Err(mpsc::RecvTimeoutError::Disconnected) => {}
+    }
+    let (calls, msgs) = worker
+        .join()
+        .unwrap_or_else(|_| panic!("{name}: a fuzz check failed (panic above)"));
+    for (fmu, calls) in ["plant", "controller"].iter().zip(&calls) {
+        assert!(!calls.is_empty(), "{name} ({fmu}): no call made");
+        for (f, s) in calls {
+            assert!(
+                *s == b::fmi2Status_fmi2OK || *s == b::fmi2Status_fmi2Error,
+                "{name} ({fmu}): {f:?} returned status {s}"
+            );
+        }
+    }
+    assert!(
+        !msgs.iter().any(|(_, m)| m.starts_with(BAD_FORMAT)),
+        "{name}: {msgs:?}"
+    );
+    let errors = calls
+        .iter()
+        .flatten()
+        .filter(|(_, s)| *s == b::fmi2Status_fmi2Error);
+    let logged = msgs
+        .iter()
+        .filter(|(s, _)| *s == b::fmi2Status_fmi2Error)
+        .count();
+    assert!(
+        logged >= errors.count(),
+        "{name}: an fmi2Error without its log line: {msgs:?}"
+    );
+    for (_, m) in msgs.iter().filter(|(s, _)| *s == b::fmi2Status_fmi2Error) {
+        println!("  refused: {m}");
+    }
+}
+
+#[test]
+fn deserialize_state_reproducers_are_refused_or_run_in_bounded_time() {
+    fuzzing::seeds(); // outside the timed part
+    let files = reproducers("deserialize_state");
+    assert!(files.len() >= 4, "{files:?}");
+    for f in &files {
+        replay(fuzzing::deserialize_state_both, f);
+    }
+}
+
+#[test]
+fn api_sequence_reproducers_are_refused_or_run_in_bounded_time() {
+    for f in &reproducers("api_sequence") {
+        replay(fuzzing::api_sequence_both, f);
+    }
+}
+
+/// The edit scripts of the reproducers edit the seed, a valid state after 20 steps: that
+/// state itself (an empty script) is accepted and steps, so the refusals above come from the
+/// edited fields, not from a seed that no longer deserializes.
+#[test]
+fn the_unedited_seed_deserializes_and_steps() {
+    let log = Log::default();
+    let cb = callbacks(&log);
+    for (fmu, calls) in ["plant", "controller"]
+        .iter()
+        .zip(fuzzing::deserialize_state_both(&cb, true, &[1]))
+    {
+        let steps = calls
+            .iter()
+            .filter(|(f, s)| {
+                *f == drillstring::fmi2::state_machine::Func::DoStep && *s == b::fmi2Status_fmi2OK
+            })
+            .count();
+        assert_eq!(steps, 3, "{fmu}: {calls:?} {:?}", log.0.lock().unwrap());
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// the fixes behind the reproducers, through the layer's instance (the same checks as the
+// entry points, without the C ABI)
+
+mod fixes {
+    use drillstring::fmi2::instance::Instance;
+    use drillstring::fmi2::logging::Logger;
+    use drillstring::fmi2::model::Fmi2Model;
+    use drillstring::fmi2::xml;
+    use drillstring::fmus::{controller::ControllerFmu, plant::PlantFmu};
+    use std::time::{Duration, Instant};
+
+    fn instance<M: Fmi2Model>() -> Instance<M> {
+        Instance::new(
+            Logger::new(None, std::ptr::null_mut(), "t", false),
+            xml::guid::<M>(),
+        )
+    }
+
+    fn vr<M: Fmi2Model>(name: &str) -> u32 {
+        M::variables().iter().position(|v| v.name == name).unwrap() as u32
+    }
+
+    /// plant-slow-step-timeout: an in-range shear modulus of 1e160 Pa needed internal steps of
+    /// 1e-77 s; the same parameter set through fmi2SetReal is refused at initialization.
+    #[test]
+    fn plant_refuses_a_chain_whose_internal_step_would_never_end() {
+        let mut i = instance::<PlantFmu>();
+        i.setup_experiment(0.0, None).unwrap();
+        i.enter_initialization_mode().unwrap();
+        i.set_real(&[vr::<PlantFmu>("G")], &[1e160]).unwrap();
+        let e = i.exit_initialization_mode().unwrap_err();
+        assert!(e.contains("internal step") && e.contains("G, rho"), "{e}");
+    }
+
+    fn stepped_controller() -> Instance<ControllerFmu> {
+        let mut i = instance::<ControllerFmu>();
+        i.setup_experiment(0.0, None).unwrap();
+        i.enter_initialization_mode().unwrap();
+        i.exit_initialization_mode().unwrap();
+        let mut t = 0.0;
+        for _ in 0..20 {
+            i.do_step(t, 0.01).unwrap();
+            t += 0.01;
+        }
+        i
+    }
+
+    /// controller-huge-restored-time-timeout: a state whose time does not match the
+    /// controller's next sample index is refused at deserialization (its next step would run
+    /// the samples of the whole difference); a consistent one is accepted.
+    #[test]
+    fn controller_refuses_a_state_whose_time_does_not_match_its_sample_clock() {
+        let i = stepped_controller();
+        let good = i.snapshot();
+        assert!(i.deserialize(&i.serialize(&good)).is_ok());
+        for dt in [100.0, 1e6, -0.1] {
+            let mut bad = good.clone();
+            bad.time += dt;
+            let e = i.deserialize(&i.serialize(&bad)).err().unwrap();
+            assert!(e.contains("next sample"), "{dt}: {e}");
+        }
+        // within the tolerance of a communication point: accepted
+        let mut near = good.clone();
+        near.time += 1e-12;
+        assert!(i.deserialize(&i.serialize(&near)).is_ok());
+    }
+
+    /// A start time beyond 2^53 samples made the sample loop endless (k T stops growing):
+    /// the step is refused, promptly.
+    #[test]
+    fn controller_refuses_a_time_beyond_its_sample_clock() {
+        for start in [1e300, 1e20] {
+            let mut i = instance::<ControllerFmu>();
+            i.setup_experiment(start, None).unwrap();
+            i.enter_initialization_mode().unwrap();
+            i.exit_initialization_mode().unwrap();
+            let t0 = Instant::now();
+            let e = i.do_step(start, 1.0).unwrap_err();
+            assert!(e.contains("sample clock"), "{e}");
+            assert!(t0.elapsed() < Duration::from_secs(1));
+        }
+        // far but inside the clock: steps
+        let mut i = instance::<ControllerFmu>();
+        i.setup_experiment(1e9, None).unwrap();
+        i.enter_initialization_mode().unwrap();
+        i.exit_initialization_mode().unwrap();
+        i.do_step(1e9, 0.01).unwrap();
+    }
+}
