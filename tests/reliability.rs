@@ -16,6 +16,8 @@
 //! logger here checks.
 #![allow(non_snake_case)]
 
+mod common;
+
 use drillstring::fmi2::fmi_sys::fmi2 as b;
 use drillstring::fmi2::model::{Causality, Fmi2Model, Kind};
 use drillstring::fmi2::serialization::fnv1a;
@@ -89,8 +91,7 @@ fn table<M: Fmi2Model>() -> Vec<Var> {
 }
 
 fn load(id: &'static str) -> Lib {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("target/fmu/{id}.fmu"));
-    assert!(path.exists(), "{} missing: run `make fmus`", path.display());
+    let path = common::fmu_path(id);
     let imp = fmi::import::from_path::<Fmi2Import>(&path).expect("extract the FMU");
     let api = imp.binding(id).expect("dlopen the FMU's library");
     let guid = CString::new(imp.model_description().guid.clone()).unwrap();

@@ -680,6 +680,24 @@ impl Controller {
         if model.J_1 != self.p.J_1 {
             return Err("controller state: J_1 differs from the parameters".into());
         }
+        // the auto-tuner's identified frequencies are reported (report_autotune) as the
+        // two-mass model they give with the stored model's value for a missing one: it must be
+        // a valid model (an identified frequency of 0 gave c = J_2 = 0, Omega_02_hat = NaN;
+        // cargo fuzz, fuzz/regressions/deserialize_state/controller-identified-frequency-zero-crash)
+        let (w01, w02) = at.identified();
+        if w01.is_some() || w02.is_some() {
+            let id = TwoMass::from_frequencies(
+                model.J_1,
+                w01.unwrap_or_else(|| model.Omega_01()),
+                w02.unwrap_or_else(|| model.Omega_02()),
+            );
+            if id.validate().is_err() || !(id.Omega_01().is_finite() && id.Omega_02() < PLAUSIBLE) {
+                return Err(format!(
+                    "controller state: identified frequencies {w01:?}, {w02:?} rad/s are not \
+                     a valid two-mass model"
+                ));
+            }
+        }
         // rebuild gains and discrete matrices for the stored model (deterministic)
         let mut c = self.clone();
         c.drive = drive;

@@ -6,7 +6,6 @@ use super::units::UNITS;
 use crate::control::controller::{
     ControlMode, Controller, ControllerInputs, ControllerOutputs, ControllerParams,
 };
-use crate::control::design::TwoMass;
 use crate::fmi2::{
     Causality::*, DefaultExperiment, Fmi2Model, UnitDef, Variability::*, Variable as V,
 };
@@ -29,33 +28,6 @@ pub struct ControllerFmu {
     /// host has logEvents on
     log: [(f64, ControllerOutputs, Option<&'static str>); LOG_CAPACITY],
     log_len: usize,
-}
-
-/// The auto-tuner's identified frequencies in a restored controller must give a valid
-/// two-mass model as the controller reports them (`Omega_01_hat`, `Omega_02_hat`, `c_hat`,
-/// `J_2_hat`: the design value for a frequency not identified yet). A checksum-valid forged
-/// state with an identified frequency of 0 was accepted and gave `c = J_2 = 0`, i.e.
-/// `Omega_02_hat = NaN`, from the next sample on (cargo fuzz, `fuzz/regressions/
-/// deserialize_state/controller-identified-frequency-zero-crash`). Checked on the restored
-/// controller's public state; `Controller::read_state` (src/control) is its natural home.
-fn check_identified(c: &Controller) -> Result<(), String> {
-    let (w01, w02) = c.autotuner().identified();
-    if w01.is_none() && w02.is_none() {
-        return Ok(());
-    }
-    let d = c.design();
-    let m = TwoMass::from_frequencies(
-        d.J_1,
-        w01.unwrap_or_else(|| d.Omega_01()),
-        w02.unwrap_or_else(|| d.Omega_02()),
-    );
-    if m.validate().is_err() || !(m.Omega_01().is_finite() && m.Omega_02().is_finite()) {
-        return Err(format!(
-            "controller state: identified frequencies {w01:?}, {w02:?} rad/s do not give a \
-             valid two-mass model"
-        ));
-    }
-    Ok(())
 }
 
 const INF: f64 = f64::INFINITY;
@@ -529,7 +501,6 @@ impl Fmi2Model for ControllerFmu {
             self.initialize()?;
             let c = self.ctrl.as_mut().expect("just built");
             c.read_state(r)?;
-            check_identified(c)?;
             self.autotune_state = c.outputs().autotune_state;
         } else {
             self.ctrl = None;

@@ -8,8 +8,13 @@ use fmi::traits::FmiImport;
 use std::collections::HashMap;
 use std::path::PathBuf;
 
+/// Where `fmu_build` wrote the FMU: `$CARGO_TARGET_DIR/fmu` (as fmu_build resolves it), else
+/// `target/fmu` in the workspace.
 pub fn fmu_path(id: &str) -> PathBuf {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("target/fmu/{id}.fmu"));
+    let target = std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target"));
+    let p = target.join(format!("fmu/{id}.fmu"));
     assert!(p.exists(), "{} missing: run `make fmus` first", p.display());
     p
 }

@@ -2,6 +2,7 @@
 messages are captured."""
 from __future__ import annotations
 
+import os
 import shutil
 import sys
 from ctypes import byref
@@ -22,7 +23,8 @@ from fmpy.fmi2 import (  # noqa: E402
 )
 from fmpy.fmi1 import calloc, free  # noqa: E402
 
-FMU_DIR = ROOT / "target" / "fmu"
+# where fmu_build writes them: $CARGO_TARGET_DIR/fmu, else target/fmu in the workspace
+FMU_DIR = Path(os.environ.get("CARGO_TARGET_DIR") or ROOT / "target") / "fmu"
 PLANT = FMU_DIR / "DrillStringPlant.fmu"
 CONTROLLER = FMU_DIR / "DrillStringController.fmu"
 
