@@ -394,6 +394,36 @@ pub unsafe fn unsupported<M: Fmi2Model>(c: fmi2Component, name: &'static str) ->
     }
 }
 
+/// The common part of the status getters: state check, `value` checked for NULL, and the one
+/// status kind `kind` this getter answers (`read` gives its value); any other kind is
+/// `fmi2Discard` (FMI 2.0 CS 4.2.3).
+///
+/// # Safety
+/// `value` must be NULL or writable.
+unsafe fn status_getter<M: Fmi2Model, T>(
+    c: fmi2Component,
+    call: &'static str,
+    s: fmi2StatusKind,
+    kind: fmi2StatusKind,
+    value: *mut T,
+    read: impl FnOnce(&Instance<M>) -> T,
+) -> fmi2Status {
+    unsafe {
+        guard::<M>(c, call, |i| {
+            i.check_state(Func::GetStatus, call)?;
+            let v = value
+                .as_mut()
+                .ok_or_else(|| format!("{call}: value is NULL"))?;
+            if s == kind {
+                *v = read(i);
+                Ok(OK)
+            } else {
+                Ok(DISCARD)
+            }
+        })
+    }
+}
+
 /// # Safety
 /// `value` must be NULL or writable.
 pub unsafe fn get_status<M: Fmi2Model>(
@@ -401,18 +431,13 @@ pub unsafe fn get_status<M: Fmi2Model>(
     s: fmi2StatusKind,
     value: *mut fmi2Status,
 ) -> fmi2Status {
-    const CALL: &str = "fmi2GetStatus";
+    let kind = fmi2StatusKind_fmi2DoStepStatus;
     unsafe {
-        guard::<M>(c, CALL, |i| {
-            i.check_state(Func::GetStatus, CALL)?;
-            let v = value
-                .as_mut()
-                .ok_or_else(|| format!("{CALL}: value is NULL"))?;
-            if s == fmi2StatusKind_fmi2DoStepStatus {
-                *v = if i.last_step_ok { OK } else { ERROR };
-                Ok(OK)
+        status_getter::<M, _>(c, "fmi2GetStatus", s, kind, value, |i| {
+            if i.last_step_ok {
+                OK
             } else {
-                Ok(DISCARD)
+                ERROR
             }
         })
     }
@@ -425,21 +450,8 @@ pub unsafe fn get_real_status<M: Fmi2Model>(
     s: fmi2StatusKind,
     value: *mut fmi2Real,
 ) -> fmi2Status {
-    const CALL: &str = "fmi2GetRealStatus";
-    unsafe {
-        guard::<M>(c, CALL, |i| {
-            i.check_state(Func::GetStatus, CALL)?;
-            let v = value
-                .as_mut()
-                .ok_or_else(|| format!("{CALL}: value is NULL"))?;
-            if s == fmi2StatusKind_fmi2LastSuccessfulTime {
-                *v = i.time;
-                Ok(OK)
-            } else {
-                Ok(DISCARD)
-            }
-        })
-    }
+    let kind = fmi2StatusKind_fmi2LastSuccessfulTime;
+    unsafe { status_getter::<M, _>(c, "fmi2GetRealStatus", s, kind, value, |i| i.time) }
 }
 
 /// # Safety
@@ -449,19 +461,10 @@ pub unsafe fn get_boolean_status<M: Fmi2Model>(
     s: fmi2StatusKind,
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
-    const CALL: &str = "fmi2GetBooleanStatus";
+    let kind = fmi2StatusKind_fmi2Terminated;
     unsafe {
-        guard::<M>(c, CALL, |i| {
-            i.check_state(Func::GetStatus, CALL)?;
-            let v = value
-                .as_mut()
-                .ok_or_else(|| format!("{CALL}: value is NULL"))?;
-            if s == fmi2StatusKind_fmi2Terminated {
-                *v = fmi2False as fmi2Boolean;
-                Ok(OK)
-            } else {
-                Ok(DISCARD)
-            }
+        status_getter::<M, _>(c, "fmi2GetBooleanStatus", s, kind, value, |_| {
+            fmi2False as fmi2Boolean
         })
     }
 }

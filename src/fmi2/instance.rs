@@ -244,58 +244,87 @@ impl<M: Fmi2Model> Instance<M> {
         Ok(())
     }
 
-    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> OpResult {
-        const CALL: &str = "fmi2GetReal";
-        self.check_state(Func::GetValues, CALL)?;
+    /// The common part of the three getters: state check, lazy initialization in
+    /// initialization mode, each value reference looked up with its type, `read` applied.
+    fn get_values<T>(
+        &mut self,
+        call: &str,
+        ty: ValueType,
+        vrs: &[u32],
+        out: &mut [T],
+        read: impl Fn(&Kind<M>, &M) -> Option<T>,
+    ) -> OpResult {
+        self.check_state(Func::GetValues, call)?;
         if self.state == State::InitializationMode {
-            self.ensure_initialized(CALL)?;
+            self.ensure_initialized(call)?;
         }
         for (vr, o) in vrs.iter().zip(out.iter_mut()) {
-            match Self::variable(*vr, CALL, ValueType::Real)?.kind {
-                Kind::Real { get, .. } => *o = get(&self.model),
-                _ => unreachable!("type checked"),
-            }
+            let v = Self::variable(*vr, call, ty)?;
+            *o = read(&v.kind, &self.model).expect("type checked by Self::variable");
         }
         Ok(())
+    }
+
+    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> OpResult {
+        self.get_values("fmi2GetReal", ValueType::Real, vrs, out, |k, m| match k {
+            Kind::Real { get, .. } => Some(get(m)),
+            _ => None,
+        })
     }
 
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> OpResult {
-        const CALL: &str = "fmi2GetInteger";
-        self.check_state(Func::GetValues, CALL)?;
-        if self.state == State::InitializationMode {
-            self.ensure_initialized(CALL)?;
-        }
-        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
-            match Self::variable(*vr, CALL, ValueType::Integer)?.kind {
-                Kind::Integer { get, .. } => *o = get(&self.model),
-                _ => unreachable!("type checked"),
-            }
-        }
-        Ok(())
+        self.get_values(
+            "fmi2GetInteger",
+            ValueType::Integer,
+            vrs,
+            out,
+            |k, m| match k {
+                Kind::Integer { get, .. } => Some(get(m)),
+                _ => None,
+            },
+        )
     }
 
     pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [i32]) -> OpResult {
-        const CALL: &str = "fmi2GetBoolean";
-        self.check_state(Func::GetValues, CALL)?;
-        if self.state == State::InitializationMode {
-            self.ensure_initialized(CALL)?;
-        }
-        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
-            match Self::variable(*vr, CALL, ValueType::Boolean)?.kind {
-                Kind::Boolean { get, .. } => *o = get(&self.model) as i32,
-                _ => unreachable!("type checked"),
-            }
-        }
-        Ok(())
+        self.get_values(
+            "fmi2GetBoolean",
+            ValueType::Boolean,
+            vrs,
+            out,
+            |k, m| match k {
+                Kind::Boolean { get, .. } => Some(get(m) as i32),
+                _ => None,
+            },
+        )
     }
 
-    /// All values are checked before any is applied: a refused call changes nothing.
+    /// The common part of the three setters. All values are checked before any is applied
+    /// (type, settable in this state, `check` on the value), so a refused call changes
+    /// nothing; then `apply` writes each, and [`after_set`](Self::after_set) follows.
+    fn set_values<T: Copy>(
+        &mut self,
+        call: &str,
+        ty: ValueType,
+        vrs: &[u32],
+        vals: &[T],
+        check: impl Fn(&Variable<M>, T) -> OpResult,
+        apply: impl Fn(&Kind<M>, &mut M, T),
+    ) -> OpResult {
+        self.check_state(Func::SetValues, call)?;
+        for (vr, &x) in vrs.iter().zip(vals) {
+            let v = Self::variable(*vr, call, ty)?;
+            self.check_settable(v, call)?;
+            check(v, x)?;
+        }
+        for (vr, &x) in vrs.iter().zip(vals) {
+            apply(&M::variables()[*vr as usize].kind, &mut self.model, x);
+        }
+        self.after_set(vrs, call)
+    }
+
     pub fn set_real(&mut self, vrs: &[u32], vals: &[f64]) -> OpResult {
         const CALL: &str = "fmi2SetReal";
-        self.check_state(Func::SetValues, CALL)?;
-        for (vr, &x) in vrs.iter().zip(vals) {
-            let v = Self::variable(*vr, CALL, ValueType::Real)?;
-            self.check_settable(v, CALL)?;
+        let check = |v: &Variable<M>, x: f64| {
             if let Kind::Real { min, max, .. } = v.kind {
                 if !x.is_finite() {
                     return Err(format!("{CALL}: value {x} for '{}' is not finite", v.name));
@@ -309,21 +338,18 @@ impl<M: Fmi2Model> Instance<M> {
                     ));
                 }
             }
-        }
-        for (vr, &x) in vrs.iter().zip(vals) {
-            if let Kind::Real { set: Some(f), .. } = M::variables()[*vr as usize].kind {
-                f(&mut self.model, x);
+            Ok(())
+        };
+        self.set_values(CALL, ValueType::Real, vrs, vals, check, |k, m, x| {
+            if let Kind::Real { set: Some(f), .. } = k {
+                f(m, x);
             }
-        }
-        self.after_set(vrs, CALL)
+        })
     }
 
     pub fn set_integer(&mut self, vrs: &[u32], vals: &[i32]) -> OpResult {
         const CALL: &str = "fmi2SetInteger";
-        self.check_state(Func::SetValues, CALL)?;
-        for (vr, &x) in vrs.iter().zip(vals) {
-            let v = Self::variable(*vr, CALL, ValueType::Integer)?;
-            self.check_settable(v, CALL)?;
+        let check = |v: &Variable<M>, x: i32| {
             if let Kind::Integer { min, max, .. } = v.kind {
                 if min.is_some_and(|m| x < m) || max.is_some_and(|m| x > m) {
                     return Err(format!(
@@ -334,28 +360,29 @@ impl<M: Fmi2Model> Instance<M> {
                     ));
                 }
             }
-        }
-        for (vr, &x) in vrs.iter().zip(vals) {
-            if let Kind::Integer { set: Some(f), .. } = M::variables()[*vr as usize].kind {
-                f(&mut self.model, x);
+            Ok(())
+        };
+        self.set_values(CALL, ValueType::Integer, vrs, vals, check, |k, m, x| {
+            if let Kind::Integer { set: Some(f), .. } = k {
+                f(m, x);
             }
-        }
-        self.after_set(vrs, CALL)
+        })
     }
 
     pub fn set_boolean(&mut self, vrs: &[u32], vals: &[i32]) -> OpResult {
-        const CALL: &str = "fmi2SetBoolean";
-        self.check_state(Func::SetValues, CALL)?;
-        for vr in vrs {
-            let v = Self::variable(*vr, CALL, ValueType::Boolean)?;
-            self.check_settable(v, CALL)?;
-        }
-        for (vr, &x) in vrs.iter().zip(vals) {
-            if let Kind::Boolean { set: Some(f), .. } = M::variables()[*vr as usize].kind {
-                f(&mut self.model, x != 0);
-            }
-        }
-        self.after_set(vrs, CALL)
+        let no_check = |_: &Variable<M>, _: i32| Ok(());
+        self.set_values(
+            "fmi2SetBoolean",
+            ValueType::Boolean,
+            vrs,
+            vals,
+            no_check,
+            |k, m, x| {
+                if let Kind::Boolean { set: Some(f), .. } = k {
+                    f(m, x != 0);
+                }
+            },
+        )
     }
 
     pub fn do_step(&mut self, t: f64, h: f64) -> OpResult {

@@ -51,3 +51,12 @@ macro_rules! variable_table {
 pub mod controller;
 pub mod plant;
 pub mod units;
+
+/// DefaultExperiment of both FMUs: 60 s of drilling at the controller's default sample time
+/// `T` = 5 ms as the communication step (the closed loop needs `h <= T`, docs/validation.md).
+pub const DEFAULT_EXPERIMENT: crate::fmi2::model::DefaultExperiment =
+    crate::fmi2::model::DefaultExperiment {
+        start_time: 0.0,
+        stop_time: 60.0,
+        step_size: 0.005,
+    };

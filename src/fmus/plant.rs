@@ -249,11 +249,7 @@ impl Fmi2Model for PlantFmu {
         UNITS
     }
     fn default_experiment() -> DefaultExperiment {
-        DefaultExperiment {
-            start_time: 0.0,
-            stop_time: 60.0,
-            step_size: 0.005,
-        }
+        super::DEFAULT_EXPERIMENT
     }
     fn documentation() -> &'static str {
         include_str!("plant.html")
