@@ -26,6 +26,16 @@ def expect_error(call, *args, **kwargs) -> None:
     assert e.value.status == ERROR, e.value
 
 
+@pytest.fixture
+def slave(any_fmu):
+    """A LoggedSlave of each FMU, closed after the test."""
+    s = LoggedSlave(any_fmu)
+    try:
+        yield s
+    finally:
+        s.close()
+
+
 def test_validate_fmu_is_clean(any_fmu):
     assert validate_fmu(str(any_fmu)) == []
 
@@ -35,150 +45,115 @@ def test_wrong_guid_is_refused_and_logged(any_fmu):
         LoggedSlave(any_fmu, guid="{00000000-0000-0000-0000-000000000000}")
 
 
-def test_wrong_guid_log_message(any_fmu):
+def test_wrong_guid_log_message(slave):
     # instantiate through a LoggedSlave to keep its logger, then a second, wrong one
-    s = LoggedSlave(any_fmu)
-    try:
-        comp = s.fmu.fmi2Instantiate(
-            b"bad", 1, b"{wrong}", b"file:///tmp", byref(s.callbacks), 0, 1
-        )
-        assert not comp
-        assert any("wrong GUID" in m for _, _, m in s.messages), s.messages
-        comp = s.fmu.fmi2Instantiate(b"me", 0, s.md.guid.encode(), b"", byref(s.callbacks), 0, 1)
-        assert not comp
-        assert any("Co-Simulation only" in m for _, _, m in s.messages)
-    finally:
-        s.close()
+    s = slave
+    comp = s.fmu.fmi2Instantiate(b"bad", 1, b"{wrong}", b"file:///tmp", byref(s.callbacks), 0, 1)
+    assert not comp
+    assert any("wrong GUID" in m for _, _, m in s.messages), s.messages
+    comp = s.fmu.fmi2Instantiate(b"me", 0, s.md.guid.encode(), b"", byref(s.callbacks), 0, 1)
+    assert not comp
+    assert any("Co-Simulation only" in m for _, _, m in s.messages)
 
 
-def test_do_step_before_initialization(any_fmu):
-    s = LoggedSlave(any_fmu)
-    try:
-        expect_error(s.fmu.doStep, 0.0, 0.01)
-        assert "fmi2DoStep: illegal call sequence in state instantiated" in s.text()
-    finally:
-        s.close()
+def test_do_step_before_initialization(slave):
+    s = slave
+    expect_error(s.fmu.doStep, 0.0, 0.01)
+    assert "fmi2DoStep: illegal call sequence in state instantiated" in s.text()
 
 
-def test_set_output_is_refused(any_fmu):
-    s = LoggedSlave(any_fmu)
-    try:
-        s.init()
-        out = next(v for v in s.md.modelVariables if v.causality == "output" and v.type == "Real")
-        expect_error(s.fmu.setReal, [out.valueReference], [1.0])
-        assert f"'{out.name}'" in s.text() and "may not be set" in s.text()
-    finally:
-        s.close()
+def test_set_output_is_refused(slave):
+    s = slave
+    s.init()
+    out = next(v for v in s.md.modelVariables if v.causality == "output" and v.type == "Real")
+    expect_error(s.fmu.setReal, [out.valueReference], [1.0])
+    assert f"'{out.name}'" in s.text() and "may not be set" in s.text()
 
 
-def test_set_fixed_parameter_after_init_is_refused(any_fmu):
-    s = LoggedSlave(any_fmu)
-    try:
-        s.init()
-        expect_error(s.fmu.setReal, [s.vr("J_1")], [2000.0])
-        assert "'J_1'" in s.text() and "stepComplete" in s.text()
-    finally:
-        s.close()
+def test_set_fixed_parameter_after_init_is_refused(slave):
+    s = slave
+    s.init()
+    expect_error(s.fmu.setReal, [s.vr("J_1")], [2000.0])
+    assert "'J_1'" in s.text() and "stepComplete" in s.text()
 
 
-def test_unknown_value_reference(any_fmu):
-    s = LoggedSlave(any_fmu)
-    try:
-        s.init()
-        expect_error(s.fmu.getReal, [100000])
-        assert "unknown value reference 100000" in s.text()
-    finally:
-        s.close()
+def test_unknown_value_reference(slave):
+    s = slave
+    s.init()
+    expect_error(s.fmu.getReal, [100000])
+    assert "unknown value reference 100000" in s.text()
 
 
-def test_nan_and_out_of_range_are_refused(any_fmu):
-    s = LoggedSlave(any_fmu)
-    try:
-        expect_error(s.fmu.setReal, [s.vr("J_1")], [float("nan")])
-        assert "'J_1' is not finite" in s.text()
-        s.fmu.reset()
-        expect_error(s.fmu.setReal, [s.vr("J_1")], [-5.0])
-        assert "'J_1' is outside" in s.text()
-        s.fmu.reset()
-        # a refused call changes nothing: the start value is still in place
-        s.init()
-        assert s.get("J_1") == 3000.0
-    finally:
-        s.close()
+def test_nan_and_out_of_range_are_refused(slave):
+    s = slave
+    expect_error(s.fmu.setReal, [s.vr("J_1")], [float("nan")])
+    assert "'J_1' is not finite" in s.text()
+    s.fmu.reset()
+    expect_error(s.fmu.setReal, [s.vr("J_1")], [-5.0])
+    assert "'J_1' is outside" in s.text()
+    s.fmu.reset()
+    # a refused call changes nothing: the start value is still in place
+    s.init()
+    assert s.get("J_1") == 3000.0
 
 
 @pytest.mark.parametrize("h", [0.0, -0.01, float("nan")])
-def test_non_positive_step_is_refused(any_fmu, h):
-    s = LoggedSlave(any_fmu)
-    try:
-        s.init()
-        expect_error(s.fmu.doStep, 0.0, h)
-        assert "communicationStepSize" in s.text()
-    finally:
-        s.close()
+def test_non_positive_step_is_refused(slave, h):
+    s = slave
+    s.init()
+    expect_error(s.fmu.doStep, 0.0, h)
+    assert "communicationStepSize" in s.text()
 
 
-def test_wrong_communication_point_is_refused(any_fmu):
-    s = LoggedSlave(any_fmu)
-    try:
-        s.init()
-        s.fmu.doStep(0.0, 0.01)
-        expect_error(s.fmu.doStep, 0.05, 0.01)
-        assert "does not match the FMU's time 0.01" in s.text()
-        # after an error only reset/free/get are allowed: a further step is refused
-        expect_error(s.fmu.doStep, 0.01, 0.01)
-        assert "illegal call sequence in state error" in s.text()
-    finally:
-        s.close()
+def test_wrong_communication_point_is_refused(slave):
+    s = slave
+    s.init()
+    s.fmu.doStep(0.0, 0.01)
+    expect_error(s.fmu.doStep, 0.05, 0.01)
+    assert "does not match the FMU's time 0.01" in s.text()
+    # after an error only reset/free/get are allowed: a further step is refused
+    expect_error(s.fmu.doStep, 0.01, 0.01)
+    assert "illegal call sequence in state error" in s.text()
 
 
-def test_step_past_stop_time_is_refused(any_fmu):
-    s = LoggedSlave(any_fmu)
-    try:
-        s.init(stop=0.1)
-        s.fmu.doStep(0.0, 0.1)
-        expect_error(s.fmu.doStep, 0.1, 0.01)
-        assert "stop time" in s.text()
-    finally:
-        s.close()
+def test_step_past_stop_time_is_refused(slave):
+    s = slave
+    s.init(stop=0.1)
+    s.fmu.doStep(0.0, 0.1)
+    expect_error(s.fmu.doStep, 0.1, 0.01)
+    assert "stop time" in s.text()
 
 
-def test_partial_and_variable_steps_land_exactly(any_fmu):
-    s = LoggedSlave(any_fmu)
-    try:
-        s.init()
-        t = 0.0
-        for h in [0.0037, 0.01, 0.0001, 0.123, 0.005]:
-            s.fmu.doStep(t, h)
-            t += h
-        v = c_double()
-        s.fmu.fmi2GetRealStatus(s.fmu.component, fmi2LastSuccessfulTime, byref(v))
-        assert v.value == t
-    finally:
-        s.close()
+def test_partial_and_variable_steps_land_exactly(slave):
+    s = slave
+    s.init()
+    t = 0.0
+    for h in [0.0037, 0.01, 0.0001, 0.123, 0.005]:
+        s.fmu.doStep(t, h)
+        t += h
+    v = c_double()
+    s.fmu.fmi2GetRealStatus(s.fmu.component, fmi2LastSuccessfulTime, byref(v))
+    assert v.value == t
 
 
-def test_corrupt_serialized_state_is_refused(any_fmu):
-    s = LoggedSlave(any_fmu)
-    try:
-        s.init()
-        s.fmu.doStep(0.0, 0.01)
-        state = s.fmu.getFMUstate()
-        good = bytes(s.fmu.serializeFMUstate(state))
-        bad = bytearray(good)
-        bad[len(bad) // 2] ^= 0xFF
-        for blob, msg in [
-            (bytes(bad), "checksum"),
-            (good[:-20], "checksum"),
-            (b"garbage-that-is-not-a-state", "bad magic"),
-            (b"", "bad magic"),
-        ]:
-            expect_error(s.fmu.deSerializeFMUstate, blob)
-            assert msg in s.text(), s.text()
-            s.fmu.reset()
-        s.fmu.freeFMUstate(state)
-    finally:
-        s.close()
+def test_corrupt_serialized_state_is_refused(slave):
+    s = slave
+    s.init()
+    s.fmu.doStep(0.0, 0.01)
+    state = s.fmu.getFMUstate()
+    good = bytes(s.fmu.serializeFMUstate(state))
+    bad = bytearray(good)
+    bad[len(bad) // 2] ^= 0xFF
+    for blob, msg in [
+        (bytes(bad), "checksum"),
+        (good[:-20], "checksum"),
+        (b"garbage-that-is-not-a-state", "bad magic"),
+        (b"", "bad magic"),
+    ]:
+        expect_error(s.fmu.deSerializeFMUstate, blob)
+        assert msg in s.text(), s.text()
+        s.fmu.reset()
+    s.fmu.freeFMUstate(state)
 
 
 def run_steps(s: LoggedSlave, n: int, h: float, t0: float = 0.0, inputs=None) -> list:
@@ -225,32 +200,26 @@ def test_interleaved_instances_equal_single(any_fmu):
             s.close()
 
 
-def test_reset_and_rerun_is_identical(any_fmu):
-    s = LoggedSlave(any_fmu)
-    try:
-        inp = inputs_for(s.md)
-        s.init()
-        first = run_steps(s, 200, 0.005, inputs=inp)
-        s.fmu.reset()
-        s.init()
-        assert run_steps(s, 200, 0.005, inputs=inp) == first
-    finally:
-        s.close()
+def test_reset_and_rerun_is_identical(slave):
+    s = slave
+    inp = inputs_for(s.md)
+    s.init()
+    first = run_steps(s, 200, 0.005, inputs=inp)
+    s.fmu.reset()
+    s.init()
+    assert run_steps(s, 200, 0.005, inputs=inp) == first
 
 
-def test_get_set_state_continues_identically(any_fmu):
-    s = LoggedSlave(any_fmu)
-    try:
-        inp = inputs_for(s.md)
-        s.init()
-        run_steps(s, 100, 0.005, inputs=inp)
-        state = s.fmu.getFMUstate()
-        ref = run_steps(s, 100, 0.005, t0=0.5, inputs=inp)
-        s.fmu.setFMUstate(state)
-        assert run_steps(s, 100, 0.005, t0=0.5, inputs=inp) == ref
-        s.fmu.freeFMUstate(state)
-    finally:
-        s.close()
+def test_get_set_state_continues_identically(slave):
+    s = slave
+    inp = inputs_for(s.md)
+    s.init()
+    run_steps(s, 100, 0.005, inputs=inp)
+    state = s.fmu.getFMUstate()
+    ref = run_steps(s, 100, 0.005, t0=0.5, inputs=inp)
+    s.fmu.setFMUstate(state)
+    assert run_steps(s, 100, 0.005, t0=0.5, inputs=inp) == ref
+    s.fmu.freeFMUstate(state)
 
 
 CHILD = textwrap.dedent(
@@ -291,15 +260,12 @@ def test_serialized_state_continues_in_a_fresh_process(any_fmu, tmp_path):
     assert json.loads(r.stdout) == ref
 
 
-def test_unsupported_functions_refuse_with_log(any_fmu):
-    s = LoggedSlave(any_fmu)
-    try:
-        s.init()
-        res = s.fmu.dll.fmi2CancelStep(s.fmu.component)
-        assert res == ERROR
-        assert "fmi2CancelStep: not supported" in s.text()
-    finally:
-        s.close()
+def test_unsupported_functions_refuse_with_log(slave):
+    s = slave
+    s.init()
+    res = s.fmu.dll.fmi2CancelStep(s.fmu.component)
+    assert res == ERROR
+    assert "fmi2CancelStep: not supported" in s.text()
 
 
 def test_debug_logging_switches_categories(any_fmu):
@@ -345,11 +311,8 @@ def test_simulate_fmu_runs_the_plant(plant_path):
     assert np.allclose(r["m_1"][t > 1.0], 5000.0, rtol=1e-6)
 
 
-def test_absurd_step_is_refused_not_run_for_ever(any_fmu):
-    s = LoggedSlave(any_fmu)
-    try:
-        s.init()
-        expect_error(s.fmu.doStep, 0.0, 1e300)
-        assert "exceeds this FMU's maximum of 3600 s" in s.text()
-    finally:
-        s.close()
+def test_absurd_step_is_refused_not_run_for_ever(slave):
+    s = slave
+    s.init()
+    expect_error(s.fmu.doStep, 0.0, 1e300)
+    assert "exceeds this FMU's maximum of 3600 s" in s.text()
