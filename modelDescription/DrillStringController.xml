@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DrillStringController" guid="{0cc03080-b5e8-5c1c-48e2-f761d14892da}" description="Drill-string active damping: PI speed controller with estimator-based drill-string torque feedback, damping-optimum tuning, back-spin prevention and auto-tuning" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DrillStringController" guid="{61d3fa01-3772-324f-2240-4c5385b2c6b0}" description="Drill-string active damping: PI speed controller with estimator-based drill-string torque feedback, damping-optimum tuning, back-spin prevention and auto-tuning" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DrillStringController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad/s">
@@ -256,7 +256,7 @@
       <Real unit="N.m" start="5000.0" min="0.0" max="10000000.0"/>
     </ScalarVariable>
     <!-- index 50 -->
-    <ScalarVariable name="P_brake_ctrl" valueReference="49" description="Braking power the controller may use in a controlled release" causality="parameter" variability="fixed">
+    <ScalarVariable name="P_brake_ctrl" valueReference="49" description="Braking power the controller may use: reverse-speed bound and braking-torque limit" causality="parameter" variability="fixed">
       <Real unit="W" start="120000.0" min="0.001"/>
     </ScalarVariable>
     <!-- index 51 -->

@@ -319,7 +319,7 @@ rig;
     param!(
         ControllerFmu,
         "P_brake_ctrl",
-        "Braking power the controller may use in a controlled release",
+        "Braking power the controller may use: reverse-speed bound and braking-torque limit",
         P_brake_ctrl,
         120e3,
         1e-3,
