@@ -273,12 +273,15 @@ impl<'a> Inst<'a> {
         i
     }
     fn setup(&self, stop: Option<f64>) -> b::fmi2Status {
+        self.setup_at(0.0, stop)
+    }
+    fn setup_at(&self, start: f64, stop: Option<f64>) -> b::fmi2Status {
         unsafe {
             self.lib.api.fmi2SetupExperiment(
                 self.c,
                 0,
                 0.0,
-                0.0,
+                start,
                 stop.is_some() as i32,
                 stop.unwrap_or(0.0),
             )
@@ -860,6 +863,25 @@ fn bad_steps_are_refused_and_the_instance_recovers_by_reset() {
         assert_eq!(i.exit(), OK);
         assert_eq!(i.step(0.0, 1e300), ERROR);
         assert!(i.last_error().contains("stop time"));
+        // far from t = 0 a step below the spacing of doubles is refused (the time would not
+        // move, or not by h), one the time can carry is taken
+        for (start, ok) in [(1e17, false), (1e14, false), (1.7e9, true)] {
+            let i = Inst::new(&lib, "far");
+            assert_eq!(i.setup_at(start, None), OK);
+            assert_eq!(i.enter(), OK);
+            assert_eq!(i.exit(), OK, "{}", i.log.text());
+            let s = i.step(start, 0.005);
+            if ok {
+                assert_eq!(s, OK, "{}: start {start}: {}", lib.id, i.log.text());
+            } else {
+                assert_eq!(s, ERROR, "{}: start {start}", lib.id);
+                assert!(
+                    i.last_error().contains("resolution of the time"),
+                    "{}",
+                    i.last_error()
+                );
+            }
+        }
     }
 }
 

@@ -413,6 +413,17 @@ impl<M: Fmi2Model> Instance<M> {
                 M::MAX_STEP_SIZE
             ));
         }
+        // far from t = 0 the spacing of doubles can swallow the step: the model would
+        // integrate h while the time moves by a different amount (or not at all); steps the
+        // time carries within 0.1 % are taken (a Unix-epoch start time, 1.7e9 s, with 5 ms
+        // steps: 5e-5)
+        if ((t + h) - t - h).abs() > 1e-3 * h {
+            return Err(format!(
+                "{CALL}: communicationStepSize {h} is below the resolution of the time {t} \
+                 (t + h - t = {})",
+                (t + h) - t
+            ));
+        }
         match self.model.do_step(self.time, h) {
             Ok(()) => {
                 // adopt the master's time so that rounding never accumulates
