@@ -256,17 +256,24 @@ mod fixes {
     }
 
     /// A start time beyond 2^53 samples made the sample loop endless (k T stops growing):
-    /// the step is refused, promptly.
+    /// the step is refused, promptly: by the layer when the time cannot carry the step at
+    /// all (1e300, 1e20 with h = 1 s), by the controller's sample clock when it can (5e13 s
+    /// with h = 100 s is 1e16 samples of 5 ms), before and after t = 0.
     #[test]
     fn controller_refuses_a_time_beyond_its_sample_clock() {
-        for start in [1e300, 1e20] {
+        for (start, h, why) in [
+            (1e300, 1.0, "resolution of the time"),
+            (1e20, 1.0, "resolution of the time"),
+            (5e13, 100.0, "sample clock"),
+            (-5e13, 100.0, "sample clock"),
+        ] {
             let mut i = instance::<ControllerFmu>();
             i.setup_experiment(start, None).unwrap();
             i.enter_initialization_mode().unwrap();
             i.exit_initialization_mode().unwrap();
             let t0 = Instant::now();
-            let e = i.do_step(start, 1.0).unwrap_err();
-            assert!(e.contains("sample clock"), "{e}");
+            let e = i.do_step(start, h).unwrap_err();
+            assert!(e.contains(why), "{start}: {e}");
             assert!(t0.elapsed() < Duration::from_secs(1));
         }
         // far but inside the clock: steps

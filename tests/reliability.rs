@@ -885,6 +885,35 @@ fn bad_steps_are_refused_and_the_instance_recovers_by_reset() {
     }
 }
 
+/// A negative start time: the controller samples at `k T` for negative `k` too, so the run
+/// from -0.05 s to 0 equals the run from 0 to 0.05 s sample for sample (time-invariant law,
+/// same inputs); before, the sample clock started at 0 and the outputs stayed at rest.
+#[test]
+fn controller_samples_before_t_zero() {
+    let lib = load("DrillStringController");
+    let run = |start: f64| {
+        let i = Inst::new(&lib, "neg");
+        assert_eq!(i.setup_at(start, None), OK);
+        assert_eq!(i.enter(), OK);
+        i.set("omega_R_op", 2.0);
+        assert_eq!(i.exit(), OK, "{}", i.log.text());
+        let mut out = vec![];
+        for k in 0..10 {
+            assert_eq!(
+                i.step(start + k as f64 * 0.005, 0.005),
+                OK,
+                "{}",
+                i.log.text()
+            );
+            out.push(i.real("m_1R"));
+        }
+        out
+    };
+    let (neg, pos) = (run(-0.05), run(0.0));
+    assert!(pos.iter().all(|m| m.abs() > 1.0), "{pos:?}");
+    assert_eq!(neg, pos);
+}
+
 // ---------------------------------------------------------------------------------------------
 // random call sequences against the state table
 

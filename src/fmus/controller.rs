@@ -19,8 +19,8 @@ pub struct ControllerFmu {
     pub c_override: f64,
     pub u: ControllerInputs,
     ctrl: Option<Controller>,
-    /// index of the next controller sample: it runs at `k T`
-    next_sample: Option<u64>,
+    /// index of the next controller sample (negative before t = 0): it runs at `k T`
+    next_sample: Option<i64>,
     /// auto-tuner state of the last sample and the log messages of its transitions
     autotune_state: i32,
     /// auto-tuner state changes not yet logged: (time, outputs then, failure reason), a
@@ -424,9 +424,9 @@ impl Fmi2Model for ControllerFmu {
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
         let ctrl = self.ctrl.as_mut().ok_or("controller not initialized")?;
         let T = self.p.T;
-        // sample indices are exact in f64 (and fit u64) below 2^53 only: beyond, k T stops
+        // sample indices are exact in f64 (and fit i64) below 2^53 in magnitude only: beyond, k T stops
         // growing with k and the loop below would never end (e.g. a start time of 1e300 s)
-        if (t + h) / T >= MAX_SAMPLE_INDEX {
+        if t.abs().max((t + h).abs()) / T >= MAX_SAMPLE_INDEX {
             return Err(format!(
                 "time {:e} s is beyond the range of the sample clock ({MAX_SAMPLE_INDEX:e} \
                  samples of T = {T} s)",
@@ -438,7 +438,7 @@ impl Fmi2Model for ControllerFmu {
         let eps = 1e-6 * T;
         let k = self
             .next_sample
-            .get_or_insert(((t - eps) / T).ceil().max(0.0) as u64);
+            .get_or_insert(((t - eps) / T).ceil() as i64);
         while (*k as f64) * T < t + h - eps {
             let s = ctrl.sample(&self.u).autotune_state;
             if s != self.autotune_state {
@@ -473,7 +473,7 @@ impl Fmi2Model for ControllerFmu {
             return Ok(());
         };
         let T = self.p.T;
-        let expected = ((time - 1e-6 * T) / T).ceil().max(0.0);
+        let expected = ((time - 1e-6 * T) / T).ceil();
         let slack = 2.0 + 1e-9 * time.abs().max(1.0) / T;
         if (k as f64 - expected).abs() > slack {
             return Err(format!(
@@ -490,7 +490,7 @@ impl Fmi2Model for ControllerFmu {
             c.write_state(w);
         }
         w.bool(self.next_sample.is_some());
-        w.u64(self.next_sample.unwrap_or(0));
+        w.i64(self.next_sample.unwrap_or(0));
     }
     fn read_state(&mut self, r: &mut StateReader) -> Result<(), String> {
         if r.bool()? {
@@ -502,7 +502,7 @@ impl Fmi2Model for ControllerFmu {
             self.ctrl = None;
         }
         let has = r.bool()?;
-        let k = r.u64()?;
+        let k = r.i64()?;
         self.next_sample = has.then_some(k);
         Ok(())
     }
