@@ -343,8 +343,10 @@ impl Backspin {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::controller::{ControlMode, Controller, ControllerInputs, ControllerParams};
-    use crate::plant::{Plant, PlantParams};
+    use crate::control::controller::{
+        ControlMode, Controller, ControllerInputs, ControllerOutputs, ControllerParams,
+    };
+    use crate::plant::{Plant, PlantOutputs, PlantParams};
     use crate::state_io::{StateReader, StateWriter};
     use proptest::prelude::*;
     use std::f64::consts::PI;
@@ -579,12 +581,38 @@ mod tests {
         fn default() -> Self {
             S4Drive {
                 mode: ControlMode::PiTorqueFeedback,
-                M_max_op: 50.0e3,
+                M_max_op: M_MAX_OP,
                 P_brake_ctrl: 120.0e3,
                 WoB: 70.0,
                 t_ramp: 10.0,
             }
         }
+    }
+
+    /// The drive's torque limit the operator gives in every harness but the weak-braking S4.
+    const M_MAX_OP: f64 = 50.0e3;
+
+    /// One sample of the closed loop, coupled as the fmpy master does (Jacobi, one sample of
+    /// delay): the plant takes the previous command `m_1R` and the WoB (t), the controller
+    /// samples the plant's outputs. The caller advances the plant.
+    fn couple(
+        plant: &mut Plant,
+        ctrl: &mut Controller,
+        m_1R: f64,
+        WoB: f64,
+        omega_R_op: f64,
+        M_max_op: f64,
+    ) -> (PlantOutputs, ControllerOutputs) {
+        plant.set_inputs(m_1R, WoB);
+        let y = plant.outputs();
+        let o = *ctrl.sample(&ControllerInputs {
+            omega_R_op,
+            omega_1: y.omega_1,
+            m_1: y.m_1,
+            M_max_op,
+            ..Default::default()
+        });
+        (y, o)
     }
 
     /// Plant and controller for the same rig (the controller knows the plant's `J_1` and
@@ -627,20 +655,12 @@ mod tests {
             omega_R_min_ratio: 0.0,
         };
         let (mut m_1R, mut sat, mut state) = (0.0, false, 0);
-        let mut m_at_stop = 0.0;
         let n = (t_end / h).round() as usize;
         for k in 0..n {
             let t = k as f64 * h;
-            plant.set_inputs(m_1R, (t / d.t_ramp).min(1.0) * d.WoB);
-            let y = plant.outputs();
+            let WoB = (t / d.t_ramp).min(1.0) * d.WoB;
             let omega_R_op = if t < t_stop { 2.0 * PI } else { 0.0 };
-            let o = *ctrl.sample(&ControllerInputs {
-                omega_R_op,
-                omega_1: y.omega_1,
-                m_1: y.m_1,
-                M_max_op: d.M_max_op,
-                ..Default::default()
-            });
+            let (y, o) = couple(&mut plant, &mut ctrl, m_1R, WoB, omega_R_op, d.M_max_op);
             r.peak_reverse = r.peak_reverse.max(-y.omega_1);
             r.reverse_angle += y.omega_1.min(0.0) * h;
             if y.P_1 <= -0.999 * pp.P_brake {
@@ -650,9 +670,6 @@ mod tests {
             r.m_peak = r.m_peak.max(y.m.abs());
             if t >= t_stop {
                 r.m_min = r.m_min.min(y.m);
-                if m_at_stop == 0.0 {
-                    m_at_stop = r.m_peak;
-                }
                 if r.t_release_5pct.is_infinite() && y.m.abs() < 0.05 * r.m_peak {
                     r.t_release_5pct = t - t_stop;
                 }
@@ -876,14 +893,9 @@ mod tests {
         let mut plant = Plant::new(&pp).unwrap();
         let mut ctrl = Controller::new(&cp).unwrap();
         let step = |c: &mut Controller, p: &mut Plant, m_1R: f64, t: f64| {
-            p.set_inputs(m_1R, (t / 10.0).min(1.0) * 70.0);
-            let y = p.outputs();
-            let o = *c.sample(&ControllerInputs {
-                omega_R_op: if t < 80.0 { 2.0 * PI } else { 0.0 },
-                omega_1: y.omega_1,
-                m_1: y.m_1,
-                ..Default::default()
-            });
+            let WoB = (t / 10.0).min(1.0) * 70.0;
+            let omega_R_op = if t < 80.0 { 2.0 * PI } else { 0.0 };
+            let (_, o) = couple(p, c, m_1R, WoB, omega_R_op, M_MAX_OP);
             p.advance(cp.T);
             o
         };
@@ -927,7 +939,7 @@ mod tests {
         let cp = ControllerParams::default();
         let mut plant = Plant::new(&pp).unwrap();
         let mut ctrl = Controller::new(&cp).unwrap();
-        let M_acc = deceleration_torque(cp.M_res, 50e3);
+        let M_acc = deceleration_torque(cp.M_res, M_MAX_OP);
         let mut m_1R = 0.0;
         for k in 0..(160.0 / cp.T) as usize {
             let t = k as f64 * cp.T;
@@ -936,15 +948,9 @@ mod tests {
             } else {
                 WoB_free
             };
-            plant.set_inputs(m_1R, w);
-            let y = plant.outputs();
             let stopped = t >= t_stop && t < t_stop + t_restart;
-            let o = *ctrl.sample(&ControllerInputs {
-                omega_R_op: if stopped { 0.0 } else { 2.0 * PI },
-                omega_1: y.omega_1,
-                m_1: y.m_1,
-                ..Default::default()
-            });
+            let omega_R_op = if stopped { 0.0 } else { 2.0 * PI };
+            let (y, o) = couple(&mut plant, &mut ctrl, m_1R, w, omega_R_op, M_MAX_OP);
             let B = braking_speed_bound(cp.P_brake_ctrl, o.m_hat, M_acc);
             prop_assert!(o.omega_R >= -B * (1.0 + 1e-12), "t {}: {:?}", t, o);
             prop_assert!(
@@ -977,14 +983,7 @@ mod tests {
             } else {
                 70.0 - 55.0 * ((t - t_free) / 5.0).min(1.0)
             };
-            plant.set_inputs(m_1R, wob);
-            let y = plant.outputs();
-            let o = *ctrl.sample(&ControllerInputs {
-                omega_R_op: w,
-                omega_1: y.omega_1,
-                m_1: y.m_1,
-                ..Default::default()
-            });
+            let (y, o) = couple(&mut plant, &mut ctrl, m_1R, wob, w, M_MAX_OP);
             if t >= t_free {
                 peak = peak.max(y.omega_1);
             }
@@ -1119,14 +1118,8 @@ mod tests {
         let (mut lo, mut hi, mut sum, mut n) = (f64::INFINITY, f64::NEG_INFINITY, 0.0, 0);
         for k in 0..(70.0 / cp.T) as usize {
             let t = k as f64 * cp.T;
-            plant.set_inputs(m_1R, 15.0 * ((t - 5.0) / 20.0).clamp(0.0, 1.0));
-            let y = plant.outputs();
-            let o = *ctrl.sample(&ControllerInputs {
-                omega_R_op: w,
-                omega_1: y.omega_1,
-                m_1: y.m_1,
-                ..Default::default()
-            });
+            let WoB = 15.0 * ((t - 5.0) / 20.0).clamp(0.0, 1.0);
+            let (y, o) = couple(&mut plant, &mut ctrl, m_1R, WoB, w, M_MAX_OP);
             iae += (w - y.omega_1).abs() * cp.T;
             if t >= 50.0 {
                 lo = lo.min(y.omega_2);
