@@ -1001,25 +1001,45 @@ mod tests {
         (peak / w, sum / n_end as f64 / w, seq, omega_R_max / w)
     }
 
-    /// When the bit frees by itself, drilling resumes at `omega_R_op` without the motor
-    /// overshooting above 110 %, in every mode, on the default rig and another top drive
-    /// and string length.
+    /// The operator starts rotation at 60 rpm with the bit on bottom at `WoB` t (the bit
+    /// stuck at rest), prevention on. Returns the motor's peak speed over `omega_R_op` and the
+    /// largest supervisor state.
+    fn start_on_bottom(mode: ControlMode, pp: PlantParams, WoB: f64) -> (f64, i32) {
+        let default_budget = ControllerParams::default().P_brake_ctrl;
+        let (mut plant, mut ctrl, cp) = rig(mode, true, default_budget, &pp);
+        let w = 2.0 * PI;
+        let (mut m_1R, mut peak, mut st) = (0.0, 0.0f64, 0);
+        for _ in 0..(100.0 / cp.T) as usize {
+            let (y, o) = couple(&mut plant, &mut ctrl, m_1R, WoB, w, M_MAX_OP);
+            peak = peak.max(y.omega_1);
+            st = st.max(o.backspin_state);
+            m_1R = o.m_1R;
+            plant.advance(cp.T);
+        }
+        (peak / w, st)
+    }
+
+    /// A rig with top-drive inertia `J_1` and a drill pipe of `length` m.
+    fn rig_with(J_1_plant: f64, length: f64) -> PlantParams {
+        let mut pp = PlantParams {
+            J_1: J_1_plant,
+            ..Default::default()
+        };
+        pp.geometry.drill_pipe.length = length;
+        pp
+    }
+
+    /// When the bit frees by itself, drilling resumes at `omega_R_op`; the motor stays
+    /// within 110 % in mode 0, and in modes 1 and 2 no worse than without prevention (the
+    /// known limit, docs/backspin.md). On the default rig and three other top drives and
+    /// string lengths.
     #[test]
     fn bit_freeing_by_itself_resumes_without_overshoot() {
         let rigs = [
             ("default rig", PlantParams::default()),
-            (
-                "J_1 2400, 4000 m",
-                PlantParams {
-                    J_1: 2400.0,
-                    geometry: {
-                        let mut g = crate::geometry::Geometry::default();
-                        g.drill_pipe.length = 4000.0;
-                        g
-                    },
-                    ..Default::default()
-                },
-            ),
+            ("J_1 4000, 2000 m", rig_with(4000.0, 2000.0)),
+            ("J_1 2000, 1500 m", rig_with(2000.0, 1500.0)),
+            ("J_1 2400, 4000 m", rig_with(2400.0, 4000.0)),
         ];
         for (name, pp) in rigs {
             for mode in [
@@ -1044,6 +1064,22 @@ mod tests {
                     // again (15 t), and the damping loop's own stuck-bit response (speed sag,
                     // then whip) follows; the supervisor does not make it worse
                     assert!(peak <= peak_off * 1.02, "{name} {mode:?}: peak {peak}");
+                }
+                if mode == ControlMode::PiTorqueFeedback {
+                    // ... and it is the damping loop's own breakaway of a stuck bit: starting
+                    // from rest with the bit on bottom at the same WoB (15 t, breakaway below
+                    // the drilling limit: the supervisor stays in state 0) gives the same peak
+                    let (peak_0, st) = start_on_bottom(mode, pp, 15.0);
+                    eprintln!(
+                        "  start-up on bottom, {name}, {mode:?}: motor peak {:.1} % (supervisor state <= {st})",
+                        100.0 * peak_0
+                    );
+                    assert_eq!(st, 0);
+                    assert!(peak_0 > 1.10, "{name}: start-up peak {peak_0}");
+                    assert!(
+                        (peak - peak_0).abs() <= 0.02 * peak_0,
+                        "{name}: {peak} vs start-up {peak_0}"
+                    );
                 }
                 if mode != ControlMode::SoftSpeed {
                     // (the soft-speed baseline stick-slips at 15 t: no steady final speed)
@@ -1105,8 +1141,8 @@ mod tests {
 
     /// S2 (scenarios/S2_drilling.json): 60 rpm from the start, WoB 0 -> 15 t between 5 and
     /// 25 s. Returns (SSS of omega_2 over 50..70 s, IAE of omega_R_op - omega_1 over the
-    /// run, largest supervisor state).
-    fn s2(mode: ControlMode, prevention: bool, pp: PlantParams) -> (f64, f64, i32) {
+    /// run, largest supervisor state, motor peak speed over `omega_R_op`).
+    fn s2(mode: ControlMode, prevention: bool, pp: PlantParams) -> (f64, f64, i32, f64) {
         let pp = PlantParams {
             omega_init: 2.0 * PI,
             ..pp
@@ -1114,13 +1150,14 @@ mod tests {
         let default_budget = ControllerParams::default().P_brake_ctrl;
         let (mut plant, mut ctrl, cp) = rig(mode, prevention, default_budget, &pp);
         let w = 2.0 * PI;
-        let (mut m_1R, mut iae, mut st) = (0.0, 0.0, 0);
+        let (mut m_1R, mut iae, mut st, mut peak) = (0.0, 0.0, 0, 0.0f64);
         let (mut lo, mut hi, mut sum, mut n) = (f64::INFINITY, f64::NEG_INFINITY, 0.0, 0);
         for k in 0..(70.0 / cp.T) as usize {
             let t = k as f64 * cp.T;
             let WoB = 15.0 * ((t - 5.0) / 20.0).clamp(0.0, 1.0);
             let (y, o) = couple(&mut plant, &mut ctrl, m_1R, WoB, w, M_MAX_OP);
             iae += (w - y.omega_1).abs() * cp.T;
+            peak = peak.max(y.omega_1);
             if t >= 50.0 {
                 lo = lo.min(y.omega_2);
                 hi = hi.max(y.omega_2);
@@ -1131,7 +1168,7 @@ mod tests {
             m_1R = o.m_1R;
             plant.advance(cp.T);
         }
-        ((hi - lo) / (2.0 * sum / n as f64), iae, st)
+        ((hi - lo) / (2.0 * sum / n as f64), iae, st, peak / w)
     }
 
     /// Normal drilling (S2) with the supervisor on: SSS and IAE within 1 % of the run without
@@ -1139,22 +1176,17 @@ mod tests {
     /// the supervisor stays in state 0.
     #[test]
     fn normal_drilling_unchanged() {
-        let mut other = PlantParams {
-            J_1: 2400.0,
-            ..Default::default()
-        };
-        other.geometry.drill_pipe.length = 4000.0;
         for (name, pp) in [
             ("default rig", PlantParams::default()),
-            ("J_1 2400, 4000 m", other),
+            ("J_1 2400, 4000 m", rig_with(2400.0, 4000.0)),
         ] {
             for mode in [
                 ControlMode::StiffPi,
                 ControlMode::PiTorqueFeedback,
                 ControlMode::SoftSpeed,
             ] {
-                let (sss0, iae0, _) = s2(mode, false, pp);
-                let (sss1, iae1, st) = s2(mode, true, pp);
+                let (sss0, iae0, ..) = s2(mode, false, pp);
+                let (sss1, iae1, st, _) = s2(mode, true, pp);
                 eprintln!(
                     "S2 {name}, {mode:?}: SSS {sss0:.6} -> {sss1:.6}, IAE {iae0:.4} -> {iae1:.4} rad, max state {st}"
                 );
