@@ -184,6 +184,17 @@ def test_bit_freeing_by_itself_resumes_drilling(mode):
         # damping loop's own stuck-bit response (speed sag, then whip) follows; the
         # supervisor does not make it worse
         assert peak[True] <= peak[False] * 1.02
+    if mode == 1:
+        # ... and it is PI_m's own breakaway of a bit stuck at 15 t: starting rotation with
+        # the bit on bottom (breakaway below the drilling limit, supervisor in state 0)
+        # gives the same motor peak
+        r0 = run(lambda t: {"omega_R_op": RPM60, "WoB": 15.0, "M_max_op": M_MAX_OP},
+                 100.0, True, mode=1)
+        peak_0 = float(np.max(r0["plant.omega_1"])) / RPM60
+        print(f"start-up on bottom at 15 t, mode 1: motor peak {100 * peak_0:.1f} %")
+        assert int(np.max(r0["controller.backspin_state"])) == 0
+        assert peak_0 > 1.10
+        assert abs(peak[True] - peak_0) <= 0.02 * peak_0
 
 
 def test_normal_drilling_unchanged():
