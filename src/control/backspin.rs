@@ -27,13 +27,16 @@
 //! - **Saturation latch** (0 -> 1): when `m_1R` was at `M_max` and `m_hat` is at the drilling
 //!   limit (`m_hat >= M_max - M_acc / 2`: the string, not the motor's acceleration, takes
 //!   the torque), the motor speed `omega_1s` is latched and `omega_R = max(0, min(omega_R_op,
-//!   omega_1s))` with `omega_1s` ramping to zero at `a`: the integrator stops winding the
-//!   string, the motor is brought to rest and the string held (`M_max = M_max_op`).
+//!   omega_1s))` with `omega_1s` ramping to zero: the integrator stops winding the
+//!   string, the motor is brought to rest and the string held (`M_max = M_max_op`). The stop
+//!   winds a stuck string by `c omega^2 / (2 a_stop)`, so it decelerates at `a_stop >= a`,
+//!   fast enough to stay below the limit (`Backspin::stopping_deceleration`), and ends in
+//!   an exponential approach (no torque step at standstill).
 //! - **Controlled release** (-> 2) when the operator stops rotation (`omega_R_op <= 0`) with
 //!   the string wound (`m_hat > M_acc`): the reverse-speed target is
-//!   `-min(P_brake_ctrl / (m_hat + M_acc), sqrt(2 a m_hat / c))`. The first term keeps the
+//!   `-min(P_brake_ctrl / (m_hat + M_acc), sqrt(a m_hat / c))`. The first term keeps the
 //!   braking power below `P_brake_ctrl`; the second (the remaining twist `m_hat / c` is just
-//!   enough to stop from that speed at deceleration `a`) brings the motor to rest as the
+//!   enough to stop from that speed at deceleration `a / 2`, half the budget) brings the motor to rest as the
 //!   twist reaches zero, so the string is not overwound backwards. The bit being stuck,
 //!   releasing the torque *requires* turning the motor back by the wind-up angle `m / c`.
 //! - **Return** (-> 3) when the bit frees (`m_hat < M_max - M_acc`, i.e. SPEC 6's
@@ -133,7 +136,7 @@ pub fn deceleration_torque(M_res: f64, M_max_op: f64) -> f64 {
     M_res.max(0.05 * M_max_op.max(0.0))
 }
 
-const STATE_TAG: u64 = 0x4253_5049_4e00_0001; // "BSPIN" v1
+const STATE_TAG: u64 = 0x4253_5049_4e00_0002; // "BSPIN" v2
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Backspin {
@@ -155,6 +158,9 @@ pub struct Backspin {
     /// string torque expected in state 2 if the bit stays stuck: `m` at the start of the
     /// release plus `c int omega_1 dt`
     m_stuck: f64,
+    /// deceleration of the reference while a forward-turning motor is stopped in states 1
+    /// and 2 (rad/s^2), set on entering them (`Backspin::stopping_deceleration`)
+    a_stop: f64,
 }
 
 impl Backspin {
@@ -170,6 +176,7 @@ impl Backspin {
             omega_1s: 0.0,
             M_max: 0.0,
             m_stuck: 0.0,
+            a_stop: 0.0,
         }
     }
 
@@ -181,6 +188,22 @@ impl Backspin {
     /// tuning: in every state but `Normal` (module comment, "Stiff drive").
     pub fn holds_stiff(&self) -> bool {
         self.enabled && self.state != BackspinState::Normal
+    }
+
+    /// Deceleration for stopping a forward-turning motor on a wound string (states 1, 2).
+    /// Stopping from `omega` at `a_stop` winds a stuck string further by
+    /// `c omega^2 / (2 a_stop)`: fast enough that this stays within the torque left below the
+    /// drive's limit, half the budget `M_acc` kept as margin (at least a quarter of it is
+    /// assumed left: a latch late by more than the margin still stops at a finite rate);
+    /// never slower than `a`, and never so fast that the motor torque `m - J_1 a_stop` falls
+    /// below `M_acc`: stopping needs no braking power, and the speed loop keeps room to
+    /// follow.
+    fn stopping_deceleration(&self, u: &BackspinInputs, m: f64, M_max_op: f64, M_acc: f64) -> f64 {
+        let a = M_acc / self.J_1;
+        let w = u.omega_1.max(self.omega_R).max(0.0);
+        let headroom = (M_max_op - m - 0.5 * M_acc).max(0.25 * M_acc);
+        let a_wind = u.c * w * w / (2.0 * headroom);
+        a.max(a_wind.min((m - M_acc) / self.J_1))
     }
 
     /// One supervisor sample (module comment).
@@ -254,16 +277,29 @@ impl Backspin {
             }
             Returning => Returning,
         };
+        let entered = next != self.state;
         self.state = next;
+
+        // entering 1 or 2 with the motor turning forward: the stopping deceleration
+        if entered && matches!(next, Holding | Release) {
+            self.a_stop = self.stopping_deceleration(u, m, M_max_op, M_acc);
+        }
+        let dw_dec = self.a_stop * self.T;
 
         // laws of the (new) state
         let ramp = |from: f64, to: f64| from + (to - from).clamp(-dw, dw);
         let (mut omega_R, M_target) = match next {
             Normal => (u.omega_R_op, M_drill),
             Holding => {
-                self.omega_1s = (self.omega_1s - dw).max(0.0);
+                self.omega_1s = (self.omega_1s - dw_dec).max(0.0);
                 let target = u.omega_R_op.min(self.omega_1s).max(0.0);
-                (ramp(self.omega_R, target), M_max_op)
+                // the stop ends in an exponential approach (time constant 2 T_e, down to a
+                // tenth of a) instead of a corner: the torque step at standstill made the
+                // stiff loop touch the limit (mode 0 in S4)
+                let tail = self.omega_R.max(0.0) * self.T / (2.0 * u.T_e.max(self.T));
+                let down = dw_dec.min(tail.max(0.1 * dw));
+                let omega_R = self.omega_R + (target - self.omega_R).clamp(-down, dw);
+                (omega_R, M_max_op)
             }
             Release => {
                 let target = if m > 0.0 {
@@ -275,11 +311,14 @@ impl Backspin {
                 } else {
                     0.0
                 };
+                // a motor still turning forward (winding the string) stops at dw_dec;
                 // towards more reverse speed: first-order approach (time constant T_e, at
                 // most a), so that the speed loop follows without overshooting into the
                 // braking-power bound; back towards zero (the taper): at a
                 let d = target - self.omega_R;
-                let step = if d < 0.0 {
+                let step = if d < 0.0 && self.omega_R > 0.0 {
+                    d.max(-dw_dec).max(-self.omega_R)
+                } else if d < 0.0 {
                     (d * self.T / u.T_e.max(self.T)).max(-dw)
                 } else {
                     d.min(dw)
@@ -317,7 +356,13 @@ impl Backspin {
     pub fn write_state(&self, w: &mut StateWriter) {
         w.u64(STATE_TAG);
         w.i64(self.state as i64);
-        w.f64s(&[self.omega_R, self.omega_1s, self.M_max, self.m_stuck]);
+        w.f64s(&[
+            self.omega_R,
+            self.omega_1s,
+            self.M_max,
+            self.m_stuck,
+            self.a_stop,
+        ]);
     }
 
     /// Restores a state written by [`write_state`](Self::write_state); on error unchanged.
@@ -326,7 +371,7 @@ impl Backspin {
             return Err("backspin state: wrong tag/version".into());
         }
         let state = BackspinState::from_i64(r.i64()?)?;
-        let mut s = [0.0; 4];
+        let mut s = [0.0; 5];
         r.f64s_into(&mut s)?;
         if s.iter().any(|v| !v.is_finite()) {
             return Err("backspin state: non-finite value".into());
@@ -336,6 +381,7 @@ impl Backspin {
         self.omega_1s = s[1];
         self.M_max = s[2];
         self.m_stuck = s[3];
+        self.a_stop = s[4];
         Ok(())
     }
 }
@@ -417,10 +463,13 @@ mod tests {
         assert_eq!(o.state, BackspinState::Holding);
         assert!(o.reinit && o.M_max == 50e3);
         let a = deceleration_torque(M_RES, 50e3) / J_1;
-        assert!((o.omega_R - (1.5 - a * T)).abs() < 1e-12, "{}", o.omega_R);
-        // omega_1s ramps to zero at a; the reference follows it and stays >= 0
+        // at a (the string far enough from the limit), or in the exponential tail (time
+        // constant 2 T_e)
+        let first = 1.5 - (a * T).min(1.5 * T / 6.0);
+        assert!((o.omega_R - first).abs() < 1e-12, "{}", o.omega_R);
+        // omega_1s ramps to zero; the reference follows it and stays >= 0
         let mut last = o.omega_R;
-        for _ in 0..2000 {
+        for _ in 0..4000 {
             let o = b.step(&inputs(2.0 * PI, 0.5, 46e3, true));
             assert_eq!(o.state, BackspinState::Holding);
             assert!(o.omega_R <= last && o.omega_R >= 0.0 && !o.reinit);
@@ -510,7 +559,9 @@ mod tests {
         #![proptest_config(ProptestConfig::with_cases(200))]
         /// Random operator/plant sequences (stuck, free, stop, reverse requests, torque-limit
         /// changes): the command never exceeds the braking-power bound, the torque limit
-        /// stays within [0, M_max_op], generated references move at most a per second.
+        /// stays within [0, M_max_op], generated references move at most a per second, or,
+        /// stopping a forward-turning motor on a wound string, at most as fast as the string
+        /// torque decelerates the motor (`|m_hat| / J_1`).
         #[test]
         fn never_commands_more_than_the_braking_power_bound(
             segs in prop::collection::vec(
@@ -523,6 +574,7 @@ mod tests {
         ) {
             let mut b = Backspin::new(T, J_1, M_res, P, true);
             let mut last: Option<BackspinOutput> = None;
+            let m_max_seen = segs.iter().map(|s| s.1.abs()).fold(0.0, f64::max);
             for (omega_R_op, m_hat, omega_1, saturated, M_max_op, n) in segs {
                 for k in 0..n {
                     // the torque drifts within a segment (winding or releasing)
@@ -535,8 +587,12 @@ mod tests {
                             && l.state != BackspinState::Normal {
                             let dw = deceleration_torque(M_res, M_max_op) / J_1 * T;
                             let B = braking_speed_bound(P, m, deceleration_torque(M_res, M_max_op));
-                            // a ramp step, or the bound pulling the command towards zero
-                            prop_assert!((o.omega_R - l.omega_R).abs() <= dw * (1.0 + 1e-9)
+                            let stop = m_max_seen / J_1 * T;
+                            let d = o.omega_R - l.omega_R;
+                            // a ramp step, a stopping step towards zero, or the bound pulling
+                            // the command towards zero
+                            prop_assert!(d.abs() <= dw * (1.0 + 1e-9)
+                                || (d < 0.0 && o.omega_R >= -1e-12 && -d <= stop * (1.0 + 1e-9))
                                 || (o.omega_R.abs() - B).abs() <= 1e-9 * B,
                                 "{:?} -> {:?}", l, o);
                         }
@@ -781,15 +837,10 @@ mod tests {
             })
             .max()
             .unwrap_or(0);
-        // (mode 0 latches with the motor still at speed: decelerating winds the string a few
-        // kN.m further and the stiff loop touches the limit twice within 40 ms)
-        let allowed = if d.mode == ControlMode::PiTorqueFeedback {
-            4
-        } else {
-            6
-        };
+        // (mode 0 latches with the motor still at speed; the stop is fast enough that the
+        // string stays below the limit: no touching it again)
         assert!(
-            chatter <= allowed,
+            chatter <= 4,
             "{} saturation transitions within 5 s: {:?}",
             chatter,
             on.sat_times
@@ -924,22 +975,48 @@ mod tests {
         }
     }
 
+    /// Rig and drive of a closed-loop property case: the plant (top-drive inertia, string,
+    /// torque limit, braking power), the operator's torque limit (at most the drive's), the
+    /// drilling controller's mode; the
+    /// controller knows the plant's `J_1` and geometry, its braking budget is 80 % of the
+    /// drive's (the default ratio) and its torque reserve 10 % of the limit (SPEC 6).
+    #[derive(Clone, Copy, Debug)]
+    struct Drill {
+        pp: PlantParams,
+        M_max_op: f64,
+        mode: ControlMode,
+    }
+
+    impl Default for Drill {
+        fn default() -> Self {
+            Drill {
+                pp: PlantParams::default(),
+                M_max_op: M_MAX_OP,
+                mode: ControlMode::PiTorqueFeedback,
+            }
+        }
+    }
+
     /// Closed loop on the distributed plant (body of the property below): WoB ramped to
     /// `WoB` within 10 s (stuck or not), the operator stops at `t_stop` for `t_restart` s,
     /// WoB is lowered to `WoB_free` at `t_free`. Checks, at every sample, the command bound
     /// and that the drive never runs backwards at its braking limit.
     fn closed_loop_case(
+        d: &Drill,
         WoB: f64,
         t_stop: f64,
         t_restart: f64,
         t_free: f64,
         WoB_free: f64,
     ) -> Result<(), TestCaseError> {
-        let pp = PlantParams::default();
-        let cp = ControllerParams::default();
-        let mut plant = Plant::new(&pp).unwrap();
+        let pp = d.pp;
+        let (mut plant, _, cp) = rig(d.mode, true, 0.8 * pp.P_brake, &pp);
+        let cp = ControllerParams {
+            M_res: 0.1 * d.M_max_op,
+            ..cp
+        };
         let mut ctrl = Controller::new(&cp).unwrap();
-        let M_acc = deceleration_torque(cp.M_res, M_MAX_OP);
+        let M_acc = deceleration_torque(cp.M_res, d.M_max_op);
         let mut m_1R = 0.0;
         for k in 0..(160.0 / cp.T) as usize {
             let t = k as f64 * cp.T;
@@ -950,7 +1027,7 @@ mod tests {
             };
             let stopped = t >= t_stop && t < t_stop + t_restart;
             let omega_R_op = if stopped { 0.0 } else { 2.0 * PI };
-            let (y, o) = couple(&mut plant, &mut ctrl, m_1R, w, omega_R_op, M_MAX_OP);
+            let (y, o) = couple(&mut plant, &mut ctrl, m_1R, w, omega_R_op, d.M_max_op);
             let B = braking_speed_bound(cp.P_brake_ctrl, o.m_hat, M_acc);
             prop_assert!(o.omega_R >= -B * (1.0 + 1e-12), "t {}: {:?}", t, o);
             prop_assert!(
@@ -1102,9 +1179,22 @@ mod tests {
             t_stop in 20.0f64..120.0,
             t_restart in 0.0f64..60.0,
             free in proptest::option::of((20.0f64..150.0, 2.0f64..15.0)),
+            J_1_plant in 2000.0f64..4500.0,
+            length in 1500.0f64..5000.0,
+            P_brake in 20.0e3f64..200.0e3,
+            M_max_drive in 25.0e3f64..60.0e3,
+            op_share in 0.7f64..1.0,
+            mode in prop::sample::select(vec![
+                ControlMode::StiffPi, ControlMode::PiTorqueFeedback, ControlMode::SoftSpeed,
+            ]),
         ) {
             let (t_free, WoB_free) = free.unwrap_or((f64::INFINITY, 0.0));
-            closed_loop_case(WoB, t_stop, t_restart, t_free, WoB_free)?;
+            let mut pp = rig_with(J_1_plant, length);
+            pp.P_brake = P_brake;
+            pp.M_max_drive = M_max_drive;
+            // the operator's limit is at most the drive's
+            let d = Drill { pp, M_max_op: op_share * M_max_drive, mode };
+            closed_loop_case(&d, WoB, t_stop, t_restart, t_free, WoB_free)?;
         }
     }
 
@@ -1116,6 +1206,7 @@ mod tests {
     #[test]
     fn breakaway_at_a_stop() {
         closed_loop_case(
+            &Drill::default(),
             45.451604181849234,
             59.14900604405536,
             32.78594784251092,
@@ -1130,11 +1221,63 @@ mod tests {
     #[test]
     fn freeing_during_a_release() {
         closed_loop_case(
+            &Drill::default(),
             60.886897819345215,
             106.49690040620722,
             56.804436931015424,
             139.93036643374265,
             2.0774872314783206,
+        )
+        .unwrap();
+    }
+
+    /// Found by the property test once it varied the rig (docs/backspin.md): mode 0 latches at
+    /// full speed on a short, stiff string (1923 m, J_1 3418) with a 20 kW drive. Stopping the
+    /// motor at `a` wound the string 7 kN.m further, beyond the 43.7 kN.m limit; the drive
+    /// could not hold it and ran away backwards.
+    #[test]
+    fn stiff_string_latched_at_full_speed() {
+        let mut pp = rig_with(3417.770583014091, 1923.4575702193317);
+        pp.P_brake = 20.0e3;
+        let d = Drill {
+            pp,
+            M_max_op: 43672.750433921385,
+            mode: ControlMode::StiffPi,
+        };
+        closed_loop_case(
+            &d,
+            80.65721420901885,
+            70.4131907366495,
+            10.655717928202897,
+            f64::INFINITY,
+            0.0,
+        )
+        .unwrap();
+    }
+
+    /// Found by the property test (as above) against a first version of the fast stop: the
+    /// soft-speed baseline latches late, with the string 0.2 kN.m beyond the margin, and
+    /// stopping as fast as the string torque allowed (motor torque to zero) overshot into
+    /// reverse at the standstill; 16 kW holds 42 kN.m only below 0.38 rad/s of reverse
+    /// speed. The stop now keeps `M_acc` of motor torque, assumes a quarter of `M_acc` of
+    /// headroom at least, and ends in an exponential approach.
+    #[test]
+    fn soft_speed_latched_late_with_weak_braking() {
+        let mut pp = rig_with(2000.0, 2595.424103837125);
+        pp.P_brake = 20.0e3;
+        pp.M_max_drive = 49253.95799120636;
+        let d = Drill {
+            pp,
+            M_max_op: 0.9070630629200394 * 49253.95799120636,
+            mode: ControlMode::SoftSpeed,
+        };
+        closed_loop_case(
+            &d,
+            85.31764007038562,
+            109.09970299016089,
+            24.896366455165072,
+            f64::INFINITY,
+            0.0,
         )
         .unwrap();
     }
