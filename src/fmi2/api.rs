@@ -48,7 +48,7 @@ fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
 /// records errors, turns a panic into `fmi2Fatal`.
 ///
 /// # Safety
-/// `c` as for [`instance`].
+/// `c` as for `instance`.
 pub unsafe fn guard<M: Fmi2Model>(
     c: fmi2Component,
     name: &str,

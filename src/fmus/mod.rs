@@ -3,7 +3,7 @@
 //! controller to the generic FMI layer. Nothing here implements physics or FMI mechanics.
 //!
 //! The rig parameters both FMUs take (the string geometry of SPEC 1.1, `J_1`, `T_sigma`) are
-//! declared once, in [`variable_table!`], and spliced into each table.
+//! declared once, in `variable_table!`, and spliced into each table.
 
 /// A fixed Real parameter of model `$M`, stored at `m.p.<field path>`.
 macro_rules! param {
