@@ -107,7 +107,7 @@ pub unsafe fn slice<'a, T>(
 }
 
 /// # Safety
-/// As for [`slice`], for writable elements.
+/// As for [`slice()`], for writable elements.
 pub unsafe fn slice_mut<'a, T>(
     p: *mut T,
     n: usize,

@@ -15,7 +15,7 @@
 //! mode >> 1) shrinks the step like `1 / N^2`.
 //!
 //! `J + h/2 D` is tridiagonal and symmetric positive definite; it is factorized once per
-//! internal step size (Thomas algorithm without pivoting, [`Factor`]), and each step costs
+//! internal step size (Thomas algorithm without pivoting, `Factor`), and each step costs
 //! a forward pass over the nodes (first half drift, element torques, forward elimination)
 //! and a backward pass (back substitution, second half drift): O(N), no allocation.
 //! The friction of the bit (SPEC 1.4) enters the last row, which the forward elimination
