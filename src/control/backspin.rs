@@ -1167,7 +1167,7 @@ mod tests {
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig::with_cases(128))]
+        #![proptest_config(ProptestConfig::with_cases(512))]
         /// Random stuck/free/stop/restart sequences in closed loop: any WoB from drilling to
         /// stuck for good (breakaway torque from 2 to 76 kN.m against the drive's 50 kN.m),
         /// a stop and restart at random times, and in half the cases the driller drops WoB
