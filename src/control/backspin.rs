@@ -281,8 +281,15 @@ impl Backspin {
         self.state = next;
 
         // entering 1 or 2 with the motor turning forward: the stopping deceleration
-        if entered && matches!(next, Holding | Release) {
-            self.a_stop = self.stopping_deceleration(u, m, M_max_op, M_acc);
+        // the stop gets firmer as the string winds (its torque allows more deceleration),
+        // never softer, until the state is left
+        if matches!(next, Holding | Release) {
+            let a_now = self.stopping_deceleration(u, m, M_max_op, M_acc);
+            self.a_stop = if entered {
+                a_now
+            } else {
+                self.a_stop.max(a_now)
+            };
         }
         let dw_dec = self.a_stop * self.T;
 
@@ -985,6 +992,8 @@ mod tests {
         pp: PlantParams,
         M_max_op: f64,
         mode: ControlMode,
+        /// controller sample time = communication step (s)
+        T: f64,
     }
 
     impl Default for Drill {
@@ -993,6 +1002,7 @@ mod tests {
                 pp: PlantParams::default(),
                 M_max_op: M_MAX_OP,
                 mode: ControlMode::PiTorqueFeedback,
+                T,
             }
         }
     }
@@ -1013,6 +1023,7 @@ mod tests {
         let (mut plant, _, cp) = rig(d.mode, true, 0.8 * pp.P_brake, &pp);
         let cp = ControllerParams {
             M_res: 0.1 * d.M_max_op,
+            T: d.T,
             ..cp
         };
         let mut ctrl = Controller::new(&cp).unwrap();
@@ -1187,13 +1198,14 @@ mod tests {
             mode in prop::sample::select(vec![
                 ControlMode::StiffPi, ControlMode::PiTorqueFeedback, ControlMode::SoftSpeed,
             ]),
+            T_s in prop::sample::select(vec![0.002, 0.005, 0.01]),
         ) {
             let (t_free, WoB_free) = free.unwrap_or((f64::INFINITY, 0.0));
             let mut pp = rig_with(J_1_plant, length);
             pp.P_brake = P_brake;
             pp.M_max_drive = M_max_drive;
             // the operator's limit is at most the drive's
-            let d = Drill { pp, M_max_op: op_share * M_max_drive, mode };
+            let d = Drill { pp, M_max_op: op_share * M_max_drive, mode, T: T_s };
             closed_loop_case(&d, WoB, t_stop, t_restart, t_free, WoB_free)?;
         }
     }
@@ -1243,6 +1255,7 @@ mod tests {
             pp,
             M_max_op: 43672.750433921385,
             mode: ControlMode::StiffPi,
+            T,
         };
         closed_loop_case(
             &d,
@@ -1270,6 +1283,7 @@ mod tests {
             pp,
             M_max_op: 0.9070630629200394 * 49253.95799120636,
             mode: ControlMode::SoftSpeed,
+            T,
         };
         closed_loop_case(
             &d,
