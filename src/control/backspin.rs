@@ -26,7 +26,8 @@
 //!   `omega_R >= -P_brake_ctrl / max(|m_hat|, eps)` with `eps = M_acc`, tightened.
 //! - **Saturation latch** (0 -> 1): when `m_1R` was at `M_max` and `m_hat` is at the drilling
 //!   limit (`m_hat >= M_max - M_acc / 2`: the string, not the motor's acceleration, takes
-//!   the torque), the motor speed `omega_1s` is latched and `omega_R = max(0, min(omega_R_op,
+//!   the torque), or when `m_hat >= M_max` with the output below it (a slow loop's turning
+//!   motor winding the string on its own inertia), the motor speed `omega_1s` is latched and `omega_R = max(0, min(omega_R_op,
 //!   omega_1s))` with `omega_1s` ramping to zero: the integrator stops winding the
 //!   string, the motor is brought to rest and the string held (`M_max = M_max_op`). The stop
 //!   winds a stuck string by `c omega^2 / (2 a_stop)`, so it decelerates at `a_stop >= a`,
@@ -42,6 +43,8 @@
 //! - **Return** (-> 3) when the bit frees (`m_hat < M_max - M_acc`, i.e. SPEC 6's
 //!   `M_max - M_res` for the default reserve), when the operator asks for speed again, or when the release is done
 //!   (`m_hat <= 0.02 M_max_op`): `omega_R` ramps at `a` to `omega_R_op`; state 0 when reached.
+//!   On the way up the ramp waits while the string still swings from the released twist
+//!   (`|mdot_hat| > 2 c omega_R_op`), so that the swing past zero meets a slow motor.
 //! - **Bumpless.** Entering state 1 or 2 from state 0 starts the generated reference at the
 //!   measured motor speed and asks the controller to re-initialize the PI integrator so that
 //!   `m_1R` is continuous ([`BackspinOutput::reinit`]); all other changes are ramps.
@@ -86,6 +89,8 @@ pub struct BackspinInputs {
     pub omega_1: f64,
     /// estimated string torque (N.m)
     pub m_hat: f64,
+    /// its estimated rate of change (N.m/s), SPEC 5's `mdot_hat`
+    pub mdot_hat: f64,
     /// operator's torque limit (N.m)
     pub M_max_op: f64,
     /// `m_1R` of the previous sample was at its positive limit `M_max`
@@ -237,7 +242,10 @@ impl Backspin {
         let stop = u.omega_R_op <= 0.0;
         let must_release = stop && m > M_acc;
         let released = m <= 0.02 * M_max_op;
-        let latch = u.saturated && wound && u.omega_R_op > 0.0;
+        // the string takes the torque limit: the output saturated with the string wound, or
+        // the string beyond the drilling limit while the output is not (a slow loop whose
+        // motor is still turning winds it further on its own inertia)
+        let latch = (u.saturated && wound || m >= M_drill) && u.omega_R_op > 0.0;
         // in a release: the torque fell by more than M_acc below what the motor's reverse
         // rotation explains, so the bit is turning and unwinds the string from below
         self.m_stuck += u.c * u.omega_1 * self.T;
@@ -332,7 +340,21 @@ impl Backspin {
                 };
                 (self.omega_R + step, M_max_op)
             }
-            Returning => (ramp(self.omega_R, u.omega_R_op), M_drill),
+            Returning => {
+                // while the string still swings from the released twist (its torque changing
+                // faster than twice what the motor's rotation at the reference explains,
+                // `|mdot_hat| > 2 c omega_R_op`), the reference waits: the swing past zero
+                // then meets a slow motor, which the braking budget can hold
+                // (only on the way up to a drilling speed; a reverse speed is never held)
+                let swinging = u.mdot_hat.abs() > 2.0 * u.c * u.omega_R_op;
+                let up = u.omega_R_op > 0.0 && self.omega_R >= 0.0 && self.omega_R < u.omega_R_op;
+                let omega_R = if swinging && up {
+                    self.omega_R
+                } else {
+                    ramp(self.omega_R, u.omega_R_op)
+                };
+                (omega_R, M_drill)
+            }
         };
         // braking-power bound (always): reverse speeds, and speeds opposing the torque
         let B = braking_speed_bound(self.P_brake_ctrl, m, M_acc);
@@ -415,6 +437,7 @@ mod tests {
             omega_R_op,
             omega_1,
             m_hat,
+            mdot_hat: 0.0,
             M_max_op: 50.0e3,
             saturated,
             c: C,
@@ -586,7 +609,7 @@ mod tests {
                 for k in 0..n {
                     // the torque drifts within a segment (winding or releasing)
                     let m = m_hat * (1.0 - 0.5 * k as f64 / n as f64);
-                    let u = BackspinInputs { omega_R_op, omega_1, m_hat: m, M_max_op, saturated, c, T_e };
+                    let u = BackspinInputs { omega_R_op, omega_1, m_hat: m, mdot_hat: 0.0, M_max_op, saturated, c, T_e };
                     let o = b.step(&u);
                     assert_bound(&o, &u, P, M_res);
                     if let Some(l) = last {
@@ -1058,6 +1081,17 @@ mod tests {
     /// motor's peak speed after the freeing over `omega_R_op`, its mean over the last 15 s
     /// over `omega_R_op`, the supervisor's state sequence and the largest reference.
     fn freeing(mode: ControlMode, prevention: bool, pp: PlantParams) -> (f64, f64, Vec<i32>, f64) {
+        freeing_to(mode, prevention, pp, 15.0, 5.0)
+    }
+
+    /// [`freeing`] with WoB lowered to `WoB_free` t within `t_drop` s.
+    fn freeing_to(
+        mode: ControlMode,
+        prevention: bool,
+        pp: PlantParams,
+        WoB_free: f64,
+        t_drop: f64,
+    ) -> (f64, f64, Vec<i32>, f64) {
         let default_budget = ControllerParams::default().P_brake_ctrl;
         let (mut plant, mut ctrl, cp) = rig(mode, prevention, default_budget, &pp);
         let (t_free, t_end, w) = (100.0, 200.0, 2.0 * PI);
@@ -1069,7 +1103,7 @@ mod tests {
             let wob = if t < t_free {
                 (t / 10.0).min(1.0) * 70.0
             } else {
-                70.0 - 55.0 * ((t - t_free) / 5.0).min(1.0)
+                70.0 - (70.0 - WoB_free) * ((t - t_free) / t_drop).min(1.0)
             };
             let (y, o) = couple(&mut plant, &mut ctrl, m_1R, wob, w, M_MAX_OP);
             if t >= t_free {
@@ -1294,6 +1328,57 @@ mod tests {
             0.0,
         )
         .unwrap();
+    }
+
+    /// Found by the property test once it sampled `T` (docs/backspin.md): mode 2 at 10 ms on
+    /// the stiffest string with a 20 kW drive, the operator restarting before the release
+    /// was over. The soft loop's output stayed just below the drilling limit while its
+    /// turning motor wound the string beyond it, so the saturation latch came late (1.1 kN.m
+    /// below the operator's limit); the stop overshot the limit and the drive was pushed
+    /// backwards. The supervisor now also latches on the string torque alone.
+    #[test]
+    fn soft_speed_restart_latched_late() {
+        let mut pp = rig_with(2000.0, 1500.0);
+        pp.P_brake = 20.0e3;
+        pp.M_max_drive = 55203.336209802736;
+        let d = Drill {
+            pp,
+            M_max_op: 0.7 * 55203.336209802736,
+            mode: ControlMode::SoftSpeed,
+            T: 0.01,
+        };
+        closed_loop_case(
+            &d,
+            61.348895558207744,
+            105.66078627708232,
+            40.84409504319057,
+            f64::INFINITY,
+            0.0,
+        )
+        .unwrap();
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(48))]
+        /// Mode 0 (stiff PI): when the held bit frees by itself (WoB 70 t dropped to 5-25 t
+        /// within 1-10 s), on any rig, the motor resumes at `omega_R_op` and never goes above
+        /// 110 % of it; the reference never above it. (Before the return waited for the
+        /// string's swing, 1 case in 60 overshot to 121 %, and a fast drop to 6 t to 188 %:
+        /// the swing past zero met a motor already at speed, beyond the braking budget.)
+        #[test]
+        fn freeing_in_mode_0_never_overshoots(
+            J_1_plant in 2000.0f64..4500.0,
+            length in 1500.0f64..5000.0,
+            WoB_free in 5.0f64..25.0,
+            t_drop in 1.0f64..10.0,
+        ) {
+            let pp = rig_with(J_1_plant, length);
+            let (peak, fin, _, omega_R_max) =
+                freeing_to(ControlMode::StiffPi, true, pp, WoB_free, t_drop);
+            prop_assert!(peak <= 1.10, "peak {}", peak);
+            prop_assert!((fin - 1.0).abs() < 0.02, "final {}", fin);
+            prop_assert!(omega_R_max <= 1.0 + 1e-12);
+        }
     }
 
     /// S2 (scenarios/S2_drilling.json): 60 rpm from the start, WoB 0 -> 15 t between 5 and

@@ -367,6 +367,7 @@ impl Controller {
             omega_R_op: u.omega_R_op,
             omega_1: u.omega_1,
             m_hat,
+            mdot_hat: self.est.mdot_hat(),
             M_max_op: u.M_max_op,
             saturated: self.last_M_max > 0.0 && self.out.m_1R >= self.last_M_max,
             c: self.model.c,
