@@ -164,7 +164,8 @@ pub struct Backspin {
     /// release plus `c int omega_1 dt`
     m_stuck: f64,
     /// deceleration of the reference while a forward-turning motor is stopped in states 1
-    /// and 2 (rad/s^2), set on entering them (`Backspin::stopping_deceleration`)
+    /// and 2 (rad/s^2): `Backspin::stopping_deceleration`, set on entering them and only
+    /// raised afterwards
     a_stop: f64,
 }
 
