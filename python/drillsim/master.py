@@ -18,7 +18,8 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
 ROOT = Path(__file__).resolve().parents[2]
-FMU_DIR = ROOT / "target" / "fmu"
+# where fmu_build writes them: $CARGO_TARGET_DIR/fmu, else target/fmu in the workspace
+FMU_DIR = Path(os.environ.get("CARGO_TARGET_DIR") or ROOT / "target") / "fmu"
 PLANT_FMU = FMU_DIR / "DrillStringPlant.fmu"
 CONTROLLER_FMU = FMU_DIR / "DrillStringController.fmu"
 

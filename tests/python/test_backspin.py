@@ -213,3 +213,38 @@ def test_normal_drilling_unchanged():
     assert st1 == 0
     assert abs(iae1 - iae0) <= 0.01 * iae0
     assert abs(sss1 - sss0) <= 0.01 * sss0
+
+
+def test_short_stiff_string_weak_drive_mode_0():
+    """The case the Rust property test found once it varied the rig
+    (`stiff_string_latched_at_full_speed`), through both FMUs: mode 0 latches at full speed
+    on a 1923 m string (c = 476 N.m/rad) with a 20 kW drive and a 43.7 kN.m limit; WoB
+    80.7 t (stuck), stop at 70.4 s for 10.7 s, then 60 rpm again. Without prevention the
+    drive runs away backwards; with it, never, and the command keeps the braking-power bound.
+    """
+    M_max_op, P_brake, t_stop, t_off = 43672.75, 20e3, 70.41, 10.66
+    M_acc = max(0.1 * M_max_op, 0.05 * M_max_op)
+
+    def operator(t):
+        stopped = t_stop <= t < t_stop + t_off
+        return {"omega_R_op": 0.0 if stopped else RPM60, "WoB": min(t / 10.0, 1.0) * 80.66,
+                "M_max_op": M_max_op}
+
+    rig = {"J_1": 3417.77, "l_dp": 1923.46}
+    res = {}
+    for p in (False, True):
+        res[p] = simulate(
+            operator, 160.0, H, plant_params={**rig, "P_brake": P_brake},
+            controller_params={**rig, "mode": 0, "backspin_prevention": p,
+                               "P_brake_ctrl": 0.8 * P_brake, "M_res": 0.1 * M_max_op},
+            record=RECORD)
+    runaway = {p: bool(np.any((r["plant.omega_1"] < 0) & (r["plant.P_1"] <= -0.999 * P_brake)))
+               for p, r in res.items()}
+    on = res[True]
+    bound = 0.8 * P_brake / (np.abs(on["controller.m_hat"]) + M_acc)
+    print(f"\nshort stiff string, mode 0, 20 kW: runaway without {runaway[False]}, with "
+          f"{runaway[True]}; peak reverse {M.backspin_peak_speed(res[False]['plant.omega_1']):.2f}"
+          f" -> {M.backspin_peak_speed(on['plant.omega_1']):.2f} rad/s")
+    assert runaway[False]
+    assert not runaway[True]
+    assert np.all(on["controller.omega_R"] >= -bound * (1 + 1e-12))
