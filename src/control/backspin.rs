@@ -27,9 +27,10 @@
 //! - **Saturation latch** (0 -> 1): when `m_1R` was at `M_max` and `m_hat` is at the drilling
 //!   limit (`m_hat >= M_max - M_acc / 2`: the string, not the motor's acceleration, takes
 //!   the torque), or when `m_hat >= M_max` with the output below it (a slow loop's turning
-//!   motor winding the string on its own inertia), the motor speed `omega_1s` is latched and `omega_R = max(0, min(omega_R_op,
-//!   omega_1s))` with `omega_1s` ramping to zero: the integrator stops winding the
-//!   string, the motor is brought to rest and the string held (`M_max = M_max_op`). The stop
+//!   motor winding the string on its own inertia), the motor speed `omega_1s` is latched
+//!   and `omega_R = max(0, min(omega_R_op, omega_1s))` with `omega_1s` ramping to zero: the
+//!   integrator stops winding the string, the motor is brought to rest and the string held
+//!   (`M_max = M_max_op`). The stop
 //!   winds a stuck string by `c omega^2 / (2 a_stop)`, so it decelerates at `a_stop >= a`,
 //!   fast enough to stay below the limit (`Backspin::stopping_deceleration`), and ends in
 //!   an exponential approach (no torque step at standstill).
@@ -37,12 +38,14 @@
 //!   the string wound (`m_hat > M_acc`): the reverse-speed target is
 //!   `-min(P_brake_ctrl / (m_hat + M_acc), sqrt(a m_hat / c))`. The first term keeps the
 //!   braking power below `P_brake_ctrl`; the second (the remaining twist `m_hat / c` is just
-//!   enough to stop from that speed at deceleration `a / 2`, half the budget) brings the motor to rest as the
-//!   twist reaches zero, so the string is not overwound backwards. The bit being stuck,
-//!   releasing the torque *requires* turning the motor back by the wind-up angle `m / c`.
+//!   enough to stop from that speed at deceleration `a / 2`, half the budget) brings the
+//!   motor to rest as the twist reaches zero, so the string is not overwound backwards. The
+//!   bit being stuck, releasing the torque *requires* turning the motor back by the wind-up
+//!   angle `m / c`.
 //! - **Return** (-> 3) when the bit frees (`m_hat < M_max - M_acc`, i.e. SPEC 6's
-//!   `M_max - M_res` for the default reserve), when the operator asks for speed again, or when the release is done
-//!   (`m_hat <= 0.02 M_max_op`): `omega_R` ramps at `a` to `omega_R_op`; state 0 when reached.
+//!   `M_max - M_res` for the default reserve), when the operator asks for speed again, or
+//!   when the release is done (`m_hat <= 0.02 M_max_op`): `omega_R` ramps at `a` to
+//!   `omega_R_op`; state 0 when reached.
 //!   On the way up the ramp waits while the string still swings from the released twist
 //!   (`|mdot_hat| > 2 c omega_R_op`), so that the swing past zero meets a slow motor.
 //! - **Bumpless.** Entering state 1 or 2 from state 0 starts the generated reference at the
@@ -289,8 +292,7 @@ impl Backspin {
         let entered = next != self.state;
         self.state = next;
 
-        // entering 1 or 2 with the motor turning forward: the stopping deceleration
-        // the stop gets firmer as the string winds (its torque allows more deceleration),
+        // stopping a forward-turning motor in 1 or 2: the stop gets firmer as the string winds (its torque allows more deceleration),
         // never softer, until the state is left
         if matches!(next, Holding | Release) {
             let a_now = self.stopping_deceleration(u, m, M_max_op, M_acc);
@@ -405,6 +407,12 @@ impl Backspin {
         r.f64s_into(&mut s)?;
         if s.iter().any(|v| !v.is_finite()) {
             return Err("backspin state: non-finite value".into());
+        }
+        if s[4] < 0.0 {
+            return Err(format!(
+                "backspin state: stopping deceleration {} < 0",
+                s[4]
+            ));
         }
         self.state = state;
         self.omega_R = s[0];
@@ -583,6 +591,12 @@ mod tests {
         let mut bad = w.bytes.clone();
         bad[8] = 7; // state 7
         assert!(c.read_state(&mut StateReader::new(&bad)).is_err());
+        // a negative stopping deceleration: tag, state, length, then the 5th value
+        let mut bad = w.bytes.clone();
+        let at = 8 + 8 + 8 + 4 * 8;
+        bad[at..at + 8].copy_from_slice(&(-1.0f64).to_le_bytes());
+        let err = c.read_state(&mut StateReader::new(&bad)).unwrap_err();
+        assert!(err.contains("stopping deceleration"), "{err}");
         assert_eq!(c, before);
     }
 
