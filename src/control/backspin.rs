@@ -724,15 +724,25 @@ mod tests {
         P_brake_ctrl: f64,
         pp: &PlantParams,
     ) -> (Plant, Controller, ControllerParams) {
-        let cp = ControllerParams {
+        let cp = rig_params(mode, prevention, P_brake_ctrl, pp);
+        (Plant::new(pp).unwrap(), Controller::new(&cp).unwrap(), cp)
+    }
+
+    /// The controller parameters of [`rig`].
+    fn rig_params(
+        mode: ControlMode,
+        prevention: bool,
+        P_brake_ctrl: f64,
+        pp: &PlantParams,
+    ) -> ControllerParams {
+        ControllerParams {
             mode,
             backspin_prevention: prevention,
             P_brake_ctrl,
             J_1: pp.J_1,
             geometry: pp.geometry,
             ..Default::default()
-        };
-        (Plant::new(pp).unwrap(), Controller::new(&cp).unwrap(), cp)
+        }
     }
 
     /// S4: 60 rpm, WoB ramped to `WoB` within `t_ramp` (default 70 t in 10 s: breakaway
@@ -1034,6 +1044,30 @@ mod tests {
         T: f64,
     }
 
+    impl Drill {
+        /// A drive of `P_brake` W and `M_max_drive` N.m on a rig with top-drive inertia
+        /// `J_1` and a drill pipe of `length` m; the operator's limit `M_max_op`.
+        fn on(
+            J_1_plant: f64,
+            length: f64,
+            P_brake: f64,
+            M_max_drive: f64,
+            M_max_op: f64,
+            mode: ControlMode,
+            T_s: f64,
+        ) -> Self {
+            let mut pp = rig_with(J_1_plant, length);
+            pp.P_brake = P_brake;
+            pp.M_max_drive = M_max_drive;
+            Drill {
+                pp,
+                M_max_op,
+                mode,
+                T: T_s,
+            }
+        }
+    }
+
     impl Default for Drill {
         fn default() -> Self {
             Drill {
@@ -1058,12 +1092,12 @@ mod tests {
         WoB_free: f64,
     ) -> Result<(), TestCaseError> {
         let pp = d.pp;
-        let (mut plant, _, cp) = rig(d.mode, true, 0.8 * pp.P_brake, &pp);
         let cp = ControllerParams {
             M_res: 0.1 * d.M_max_op,
             T: d.T,
-            ..cp
+            ..rig_params(d.mode, true, 0.8 * pp.P_brake, &pp)
         };
+        let mut plant = Plant::new(&pp).unwrap();
         let mut ctrl = Controller::new(&cp).unwrap();
         let M_acc = deceleration_torque(cp.M_res, d.M_max_op);
         let mut m_1R = 0.0;
@@ -1250,11 +1284,10 @@ mod tests {
             T_s in prop::sample::select(vec![0.002, 0.005, 0.01]),
         ) {
             let (t_free, WoB_free) = free.unwrap_or((f64::INFINITY, 0.0));
-            let mut pp = rig_with(J_1_plant, length);
-            pp.P_brake = P_brake;
-            pp.M_max_drive = M_max_drive;
             // the operator's limit is at most the drive's
-            let d = Drill { pp, M_max_op: op_share * M_max_drive, mode, T: T_s };
+            let d = Drill::on(
+                J_1_plant, length, P_brake, M_max_drive, op_share * M_max_drive, mode, T_s,
+            );
             closed_loop_case(&d, WoB, t_stop, t_restart, t_free, WoB_free)?;
         }
     }
@@ -1298,14 +1331,15 @@ mod tests {
     /// could not hold it and ran away backwards.
     #[test]
     fn stiff_string_latched_at_full_speed() {
-        let mut pp = rig_with(3417.770583014091, 1923.4575702193317);
-        pp.P_brake = 20.0e3;
-        let d = Drill {
-            pp,
-            M_max_op: 43672.750433921385,
-            mode: ControlMode::StiffPi,
+        let d = Drill::on(
+            3417.770583014091,
+            1923.4575702193317,
+            20.0e3,
+            PlantParams::default().M_max_drive,
+            43672.750433921385,
+            ControlMode::StiffPi,
             T,
-        };
+        );
         closed_loop_case(
             &d,
             80.65721420901885,
@@ -1325,15 +1359,15 @@ mod tests {
     /// headroom at least, and ends in an exponential approach.
     #[test]
     fn soft_speed_latched_late_with_weak_braking() {
-        let mut pp = rig_with(2000.0, 2595.424103837125);
-        pp.P_brake = 20.0e3;
-        pp.M_max_drive = 49253.95799120636;
-        let d = Drill {
-            pp,
-            M_max_op: 0.9070630629200394 * 49253.95799120636,
-            mode: ControlMode::SoftSpeed,
+        let d = Drill::on(
+            2000.0,
+            2595.424103837125,
+            20.0e3,
+            49253.95799120636,
+            0.9070630629200394 * 49253.95799120636,
+            ControlMode::SoftSpeed,
             T,
-        };
+        );
         closed_loop_case(
             &d,
             85.31764007038562,
@@ -1353,15 +1387,15 @@ mod tests {
     /// backwards. The supervisor now also latches on the string torque alone.
     #[test]
     fn soft_speed_restart_latched_late() {
-        let mut pp = rig_with(2000.0, 1500.0);
-        pp.P_brake = 20.0e3;
-        pp.M_max_drive = 55203.336209802736;
-        let d = Drill {
-            pp,
-            M_max_op: 0.7 * 55203.336209802736,
-            mode: ControlMode::SoftSpeed,
-            T: 0.01,
-        };
+        let d = Drill::on(
+            2000.0,
+            1500.0,
+            20.0e3,
+            55203.336209802736,
+            0.7 * 55203.336209802736,
+            ControlMode::SoftSpeed,
+            0.01,
+        );
         closed_loop_case(
             &d,
             61.348895558207744,
