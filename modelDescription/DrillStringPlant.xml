@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DrillStringPlant" guid="{93ec6bd6-0d1c-31c6-e815-d9b5955858e1}" description="Distributed (lumped-chain) drill string with top drive, torque and braking-power limits, and stick-slip bit friction" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DrillStringPlant" guid="{b7429f48-2e6d-4bed-1a1e-600bd54ee6ea}" description="Distributed (lumped-chain) drill string with top drive, torque and braking-power limits, and stick-slip bit friction" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DrillStringPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad/s">
@@ -80,7 +80,7 @@
       <Real unit="N.m" displayUnit="kN.m"/>
     </ScalarVariable>
     <!-- index 6 -->
-    <ScalarVariable name="m_1" valueReference="5" description="Delivered motor torque (after torque and braking-power limits)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="m_1" valueReference="5" description="Motor torque the drive reports, after torque and braking-power limits (shaft torque k_T m_1)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m" displayUnit="kN.m"/>
     </ScalarVariable>
     <!-- index 7 -->
@@ -100,7 +100,7 @@
       <Real unit="rad"/>
     </ScalarVariable>
     <!-- index 11 -->
-    <ScalarVariable name="P_1" valueReference="10" description="Motor power m_1 omega_1 (negative when braking)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="P_1" valueReference="10" description="Motor shaft power k_T m_1 omega_1 (negative when braking)" causality="output" variability="continuous" initial="calculated">
       <Real unit="W"/>
     </ScalarVariable>
     <!-- index 12 -->
@@ -184,43 +184,47 @@
       <Real unit="W" start="150000.0" min="0.001"/>
     </ScalarVariable>
     <!-- index 32 -->
-    <ScalarVariable name="n_dp" valueReference="31" description="Number of drill-pipe elements" causality="parameter" variability="fixed">
-      <Integer start="40" min="1" max="2000"/>
+    <ScalarVariable name="k_T" valueReference="31" description="Torque-constant ratio: shaft torque over the commanded and reported torque m_1" causality="parameter" variability="fixed">
+      <Real unit="1" start="1.0" min="0.1" max="10.0"/>
     </ScalarVariable>
     <!-- index 33 -->
-    <ScalarVariable name="n_hw" valueReference="32" description="Number of HWDP elements" causality="parameter" variability="fixed">
-      <Integer start="4" min="1" max="2000"/>
+    <ScalarVariable name="n_dp" valueReference="32" description="Number of drill-pipe elements" causality="parameter" variability="fixed">
+      <Integer start="40" min="1" max="2000"/>
     </ScalarVariable>
     <!-- index 34 -->
-    <ScalarVariable name="n_c" valueReference="33" description="Number of drill-collar elements" causality="parameter" variability="fixed">
+    <ScalarVariable name="n_hw" valueReference="33" description="Number of HWDP elements" causality="parameter" variability="fixed">
       <Integer start="4" min="1" max="2000"/>
     </ScalarVariable>
     <!-- index 35 -->
-    <ScalarVariable name="zeta_s" valueReference="34" description="Structural damping ratio of the first fixed-top mode" causality="parameter" variability="fixed">
-      <Real unit="1" start="0.01" min="0.0" max="0.99"/>
+    <ScalarVariable name="n_c" valueReference="34" description="Number of drill-collar elements" causality="parameter" variability="fixed">
+      <Integer start="4" min="1" max="2000"/>
     </ScalarVariable>
     <!-- index 36 -->
-    <ScalarVariable name="h_max" valueReference="35" description="Upper bound of the fixed internal integration step" causality="parameter" variability="fixed">
-      <Real unit="s" start="0.001" min="1e-6" max="0.1"/>
+    <ScalarVariable name="zeta_s" valueReference="35" description="Structural damping ratio of the first fixed-top mode" causality="parameter" variability="fixed">
+      <Real unit="1" start="0.01" min="0.0" max="0.99"/>
     </ScalarVariable>
     <!-- index 37 -->
-    <ScalarVariable name="mu_s" valueReference="36" description="Static friction coefficient" causality="parameter" variability="fixed">
-      <Real unit="1" start="0.8" min="0.0" max="10.0"/>
+    <ScalarVariable name="h_max" valueReference="36" description="Upper bound of the fixed internal integration step" causality="parameter" variability="fixed">
+      <Real unit="s" start="0.001" min="1e-6" max="0.1"/>
     </ScalarVariable>
     <!-- index 38 -->
-    <ScalarVariable name="mu_c" valueReference="37" description="Coulomb friction coefficient" causality="parameter" variability="fixed">
-      <Real unit="1" start="0.5" min="0.0" max="10.0"/>
+    <ScalarVariable name="mu_s" valueReference="37" description="Static friction coefficient" causality="parameter" variability="fixed">
+      <Real unit="1" start="0.8" min="0.0" max="10.0"/>
     </ScalarVariable>
     <!-- index 39 -->
-    <ScalarVariable name="r_bit" valueReference="38" description="Effective bit radius" causality="parameter" variability="fixed">
-      <Real unit="m" start="0.108" min="0.0001" max="10.0"/>
+    <ScalarVariable name="mu_c" valueReference="38" description="Coulomb friction coefficient" causality="parameter" variability="fixed">
+      <Real unit="1" start="0.5" min="0.0" max="10.0"/>
     </ScalarVariable>
     <!-- index 40 -->
-    <ScalarVariable name="omega_str" valueReference="39" description="Stribeck velocity" causality="parameter" variability="fixed">
-      <Real unit="rad/s" start="1.1" min="1e-6"/>
+    <ScalarVariable name="r_bit" valueReference="39" description="Effective bit radius" causality="parameter" variability="fixed">
+      <Real unit="m" start="0.108" min="0.0001" max="10.0"/>
     </ScalarVariable>
     <!-- index 41 -->
-    <ScalarVariable name="omega_init" valueReference="40" description="Initial speed of the whole string" causality="parameter" variability="fixed">
+    <ScalarVariable name="omega_str" valueReference="40" description="Stribeck velocity" causality="parameter" variability="fixed">
+      <Real unit="rad/s" start="1.1" min="1e-6"/>
+    </ScalarVariable>
+    <!-- index 42 -->
+    <ScalarVariable name="omega_init" valueReference="41" description="Initial speed of the whole string" causality="parameter" variability="fixed">
       <Real unit="rad/s" start="0.0" min="-100.0" max="100.0"/>
     </ScalarVariable>
   </ModelVariables>

@@ -69,7 +69,7 @@ static VARIABLES: &[V<PlantFmu>] = variable_table!(PlantFmu;
     output!("m", "String torque at the top", m, NM),
     output!(
         "m_1",
-        "Delivered motor torque (after torque and braking-power limits)",
+        "Motor torque the drive reports, after torque and braking-power limits (shaft torque k_T m_1)",
         m_1,
         NM
     ),
@@ -84,7 +84,7 @@ static VARIABLES: &[V<PlantFmu>] = variable_table!(PlantFmu;
     output!("theta_2", "Bit angle", theta_2, ("rad", NO_DISPLAY)),
     output!(
         "P_1",
-        "Motor power m_1 omega_1 (negative when braking)",
+        "Motor shaft power k_T m_1 omega_1 (negative when braking)",
         P_1,
         ("W", NO_DISPLAY)
     ),
@@ -143,6 +143,16 @@ rig;
         1e-3,
         INF,
         "W"
+    ),
+    param!(
+        PlantFmu,
+        "k_T",
+        "Torque-constant ratio: shaft torque over the commanded and reported torque m_1",
+        k_T,
+        1.0,
+        0.1,
+        10.0,
+        "1"
     ),
     // discretization and damping (SPEC 1.2, 1.5)
     count!("n_dp", "Number of drill-pipe elements", n_dp, 40),

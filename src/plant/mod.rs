@@ -50,6 +50,10 @@ pub struct PlantParams {
     pub M_max_drive: f64,
     /// braking power limit `P_brake` (W), SPEC 1.3
     pub P_brake: f64,
+    /// torque-constant ratio `k_T` (1): the shaft torque is `k_T` times the torque the drive
+    /// is commanded and reports (`m_1`); `M_max_drive` bounds the reported torque, `P_brake`
+    /// the shaft power. 1 for a drive whose nameplate torque constant is exact.
+    pub k_T: f64,
     /// drill-pipe element count (SPEC 1.2)
     pub n_dp: usize,
     /// HWDP element count (SPEC 1.2)
@@ -81,6 +85,7 @@ impl Default for PlantParams {
             T_sigma: 0.01,
             M_max_drive: 50e3,
             P_brake: 150e3,
+            k_T: 1.0,
             n_dp: 40,
             n_hw: 4,
             n_c: 4,
@@ -119,6 +124,9 @@ impl PlantParams {
         non_negative("T_sigma", self.T_sigma)?;
         positive("M_max_drive", self.M_max_drive)?;
         positive("P_brake", self.P_brake)?;
+        if !(self.k_T.is_finite() && (0.1..=10.0).contains(&self.k_T)) {
+            return Err(format!("k_T must be in [0.1, 10] (got {})", self.k_T));
+        }
         for (name, n) in [("n_dp", self.n_dp), ("n_hw", self.n_hw), ("n_c", self.n_c)] {
             if n == 0 {
                 return Err(format!("{name} (element count) must be >= 1 (got 0)"));

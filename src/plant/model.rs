@@ -300,7 +300,13 @@ impl Plant {
         let d = &self.d[..last];
         let hh = 0.5 * dt;
         // SPEC 1.3: delivered torque at the old speed
-        let mut ext = delivered_torque(m_mid, omega[0], self.p.M_max_drive, self.p.P_brake);
+        let mut ext = self.p.k_T
+            * delivered_torque(
+                m_mid,
+                omega[0],
+                self.p.M_max_drive,
+                self.p.P_brake / self.p.k_T,
+            );
         // forward pass: first half drift, element torques r_i, forward elimination
         // y_i = g_i r_i + a_i y_(i-1). The recurrence is latency-bound, so it is taken two
         // nodes per link of its dependency chain:
@@ -380,7 +386,9 @@ impl Plant {
     pub fn outputs(&self) -> PlantOutputs {
         let last = self.J.len() - 1;
         let omega_1 = self.omega[0];
-        let m_1 = delivered_torque(self.m_1, omega_1, self.p.M_max_drive, self.p.P_brake);
+        let (k_T, P_brake) = (self.p.k_T, self.p.P_brake);
+        // the torque the drive reports, in the units of its command
+        let m_1 = delivered_torque(self.m_1, omega_1, self.p.M_max_drive, P_brake / k_T);
         PlantOutputs {
             omega_1,
             omega_2: self.omega[last],
@@ -390,7 +398,7 @@ impl Plant {
             delta_alpha: self.theta[0] - self.theta[last],
             theta_1: self.theta[0],
             theta_2: self.theta[last],
-            P_1: m_1 * omega_1,
+            P_1: k_T * m_1 * omega_1,
             bit_stuck: self.bit_stuck,
         }
     }

@@ -843,3 +843,46 @@ fn modal_two_mass_equivalent_is_close_to_the_geometric_design_values() {
     let O0 = (nf.Omega_01.powi(2) + nf.Omega_02.powi(2)).sqrt();
     assert!(rel(O0, nf.Omega_0) < 0.02, "{O0} vs {}", nf.Omega_0);
 }
+
+// ---- torque-constant ratio ----------------------------------------------------------------
+
+/// A drive whose torque constant is `k_T` times the nameplate's, commanded with `u`, moves the
+/// string exactly as an exact drive commanded with `k_T u`; it reports `m_1` in the units of
+/// its command (`1/k_T` of the shaft torque) and the shaft power; its limits act on the
+/// reported torque (`M_max_drive`) and on the shaft power (`P_brake`).
+#[test]
+fn torque_constant_scales_the_shaft_torque_only() {
+    let k_T = 1.25;
+    let base = PlantParams {
+        omega_init: 3.0,
+        P_brake: 40e3,
+        ..PlantParams::default()
+    };
+    let mut a = Plant::new(&PlantParams { k_T, ..base }).unwrap();
+    let mut b = Plant::new(&PlantParams {
+        M_max_drive: base.M_max_drive * k_T,
+        ..base
+    })
+    .unwrap();
+    // motoring, then braking hard enough that the braking-power limit acts, with WoB on
+    let mut P_min = 0.0f64;
+    for k in 0..4000 {
+        let u = if k < 2000 { 20e3 } else { -45e3 };
+        a.set_inputs(u, 10.0);
+        b.set_inputs(k_T * u, 10.0);
+        a.advance(0.005);
+        b.advance(0.005);
+        let (ya, yb) = (a.outputs(), b.outputs());
+        assert!((ya.omega_1 - yb.omega_1).abs() <= 1e-9 * (1.0 + yb.omega_1.abs()));
+        assert!((ya.omega_2 - yb.omega_2).abs() <= 1e-9 * (1.0 + yb.omega_2.abs()));
+        assert!((k_T * ya.m_1 - yb.m_1).abs() <= 1e-6 * (1.0 + yb.m_1.abs()));
+        assert!((ya.P_1 - yb.P_1).abs() <= 1e-6 * (1.0 + yb.P_1.abs()));
+        assert!(ya.P_1 >= -40e3 * (1.0 + 1e-9), "braking power {} W", ya.P_1);
+        P_min = P_min.min(ya.P_1);
+    }
+    // the braking-power limit was reached, so the comparison covered it
+    assert!(
+        P_min < -39.9e3,
+        "braking power never reached its limit: {P_min} W"
+    );
+}
