@@ -16,4 +16,5 @@ pub mod fmus;
 pub mod fuzzing;
 pub mod geometry;
 pub mod plant;
+pub mod sim;
 pub mod state_io;

@@ -193,8 +193,14 @@ impl Backspin {
         self.state
     }
 
+    /// The inertia in use changed (identification, fallback).
+    pub fn set_J_1(&mut self, J_1: f64) {
+        self.J_1 = J_1;
+    }
+
     /// The controller runs the stiff speed PI (no torque feedback) instead of its mode's
     /// tuning: in every state but `Normal` (module comment, "Stiff drive").
+
     pub fn holds_stiff(&self) -> bool {
         self.enabled && self.state != BackspinState::Normal
     }

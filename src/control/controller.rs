@@ -19,8 +19,10 @@ use super::autotune::{AutotuneConfig, AutotuneFailure, AutotuneInputs, Autotuner
 use super::backspin::{torque_range, Backspin, BackspinInputs};
 use super::design::TwoMass;
 use super::estimator::{tune_estimator, EstimatorGains, TorqueEstimator};
+use super::identify::{IdentDrive, IdentResult, Identifier, IdentifyConfig};
 use super::pi_controller::PiController;
 use super::tuning::{tune_pi_m, tune_soft_speed, tune_stiff_pi, DampingRatios, PiGains};
+use super::watchdog::Watchdog;
 use crate::geometry::Geometry;
 use crate::state_io::{StateReader, StateWriter};
 
@@ -78,6 +80,12 @@ pub struct ControllerParams {
     pub use_measured_torque: bool,
     /// auto-tuning procedure (SPEC 7.2)
     pub autotune: AutotuneConfig,
+    /// in-place identification of `J_1` at each start from rest (docs/robustness.md)
+    pub identify: IdentifyConfig,
+    /// loop-health watchdog with the fallback tuning (docs/robustness.md)
+    pub watchdog: bool,
+    /// the fallback tuning assumes `fallback_ratio` times the inertia in use
+    pub fallback_ratio: f64,
 }
 
 impl Default for ControllerParams {
@@ -103,9 +111,17 @@ impl Default for ControllerParams {
             backspin_prevention: true,
             use_measured_torque: false,
             autotune: AutotuneConfig::default(),
+            identify: IdentifyConfig::default(),
+            watchdog: true,
+            fallback_ratio: FALLBACK_RATIO,
         }
     }
 }
+
+/// Default fallback inertia ratio: the fallback tuning is the full design for `J_1 / 1.35`,
+/// stable for a drive whose `J_1 / k_T` lies between `1 / 1.3` and more than `1.3` times the
+/// inertia in use (docs/robustness.md).
+pub const FALLBACK_RATIO: f64 = 1.0 / 1.35;
 
 fn in_range(name: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), String> {
     if v.is_finite() && v >= lo && v <= hi {
@@ -158,6 +174,8 @@ impl ControllerParams {
             ));
         }
         self.autotune.validate()?;
+        self.identify.validate()?;
+        in_range("fallback_ratio", self.fallback_ratio, 0.3, 1.0, "")?;
         Ok(())
     }
 
@@ -222,6 +240,14 @@ pub struct ControllerOutputs {
     pub K_3e: f64,
     pub backspin_state: i32,
     pub autotune_state: i32,
+    /// inertia in use (kg.m^2)
+    pub J_1_hat: f64,
+    /// last accepted identification of `J_1 / k_T` (kg.m^2), 0 before the first
+    pub J_1_id: f64,
+    /// outcome of the last identification ([`IdentResult`])
+    pub J_1_ident: i32,
+    /// 0 full design, 1 fallback tuning (watchdog)
+    pub watchdog_state: i32,
 }
 
 /// PI gains of `mode` for design model `model` (pure).
@@ -249,7 +275,7 @@ pub fn mode_gains(
     }
 }
 
-const STATE_TAG: u64 = 0x4453_4354_524c_0003; // "DSCTRL" v3 (v2: auto-tuner, v3: back-spin state)
+const STATE_TAG: u64 = 0x4453_4354_524c_0004; // "DSCTRL" v4: with identifier and watchdog
 
 #[derive(Clone, Debug)]
 pub struct Controller {
@@ -273,6 +299,16 @@ pub struct Controller {
     /// auto-tuner (SPEC 7.2) and the drive it asked for in the last sample
     at: Autotuner,
     drive: u8,
+    /// `J_1` identification and the torque over the sample that ended now (its input)
+    id: Identifier,
+    m_1_last: f64,
+    /// the identifier holds the stiff loop for its window
+    id_stiff: bool,
+    /// loop-health watchdog; `fallback` while the fallback tuning runs, `J_1_full` the
+    /// inertia of the full design then
+    wd: Watchdog,
+    fallback: bool,
+    J_1_full: f64,
     /// the tuning the PI runs now: `p.mode`, or the stiff PI while the auto-tuner's
     /// experiment (a) or the back-spin supervisor holds the string (derived from `drive` and
     /// the supervisor state, see [`Controller::wanted_mode`])
@@ -313,6 +349,12 @@ impl Controller {
             bs: Backspin::new(p.T, p.J_1, p.M_res, p.P_brake_ctrl, p.backspin_prevention),
             at: Autotuner::new(&p.autotune, p.T)?,
             drive: DRIVE_NORMAL,
+            id: Identifier::new(&p.identify, &p.geometry, p.T),
+            m_1_last: 0.0,
+            id_stiff: false,
+            wd: Watchdog::new(p.T),
+            fallback: false,
+            J_1_full: p.J_1,
             active: p.mode,
             out: ControllerOutputs::default(),
         };
@@ -338,6 +380,7 @@ impl Controller {
         o.K_1e = e.K_1e;
         o.K_2e = e.K_2e;
         o.K_3e = e.K_3e;
+        o.J_1_hat = m.J_1;
     }
 
     /// Bumpless start (step 6 of the brief): estimator at the measured speed, torque
@@ -402,6 +445,7 @@ impl Controller {
         let m_hat = self.est.m_hat();
         // SPEC 7.2: during its experiments the auto-tuner overrides the drive
         let (omega_R, m_1R_torque_mode) = self.autotune_drive(u, omega_R, m_hat);
+        let omega_R = self.identify(u, omega_R, m_hat, M_max);
         // SPEC 3: m_1R = K_R (1 + 1/(T_I s)) (omega_R - omega_1) - K_m m_hat, clipped
         let e = omega_R - u.omega_1;
         // SPEC 6: with back-spin prevention the braking side is limited to P_brake_ctrl
@@ -423,9 +467,11 @@ impl Controller {
         let m_1_avg = self.a_avg * m_1_now + (1.0 - self.a_avg) * m_1R;
         self.m_1_model = self.a_lag * m_1_now + (1.0 - self.a_lag) * m_1R;
         self.est.step(u.omega_1, m_1_avg);
+        self.m_1_last = m_1_avg;
         self.last_e = e;
         self.last_m_hat = m_hat;
         self.last_M_max = M_max;
+        self.check_health(m_1R, M_max);
         let o = &mut self.out;
         o.m_1R = m_1R;
         o.m_hat = m_hat;
@@ -489,11 +535,91 @@ impl Controller {
         (omega_R, torque)
     }
 
+    /// `J_1` identification hook (docs/robustness.md): one identifier sample while the
+    /// supervisor and the auto-tuner are idle; applies the ramp it asks for (stiff loop in
+    /// its window, bumpless switches) and, on an accepted identification, puts
+    /// `(1 - bias)` times the identified inertia in use (leaving a fallback). Returns the
+    /// speed reference.
+    fn identify(&mut self, u: &ControllerInputs, omega_R: f64, m_hat: f64, M_max: f64) -> f64 {
+        let allowed = self.drive == DRIVE_NORMAL
+            && self.at.state() == super::autotune::AutotuneState::Idle
+            && self.bs.state() == super::backspin::BackspinState::Normal;
+        let saturated = self.last_M_max > 0.0 && self.out.m_1R.abs() >= self.last_M_max;
+        let (drive, id) = self.id.step(
+            u.omega_R_op,
+            u.omega_1,
+            m_hat,
+            self.m_1_last,
+            u.bit_on_bottom,
+            self.p.J_1,
+            self.p.T_sigma,
+            M_max,
+            saturated,
+            allowed,
+        );
+        let (omega_R, stiff) = match drive {
+            IdentDrive::Idle => (omega_R, false),
+            IdentDrive::Ramp { omega_R, stiff } => (omega_R, stiff),
+        };
+        if let Some(id) = id {
+            let J_1 = (1.0 - self.p.identify.bias) * id.J_1;
+            let model = TwoMass { J_1, ..self.model };
+            if self.retune(model).is_ok() {
+                self.J_1_full = J_1;
+                self.fallback = false;
+                self.wd.reset(self.out.m_1R);
+            }
+        }
+        self.out.J_1_ident = self.id.result() as i32;
+        self.out.J_1_id = self.id.last().map_or(0.0, |l| l.J_1);
+        if stiff != self.id_stiff {
+            self.id_stiff = stiff;
+            let want = self.wanted_mode();
+            if want != self.active {
+                let m_next = self
+                    .pi
+                    .output(self.last_e, self.last_m_hat)
+                    .clamp(-self.last_M_max, self.last_M_max);
+                self.switch_mode(want, m_next, self.last_e, self.last_m_hat);
+            }
+        }
+        omega_R
+    }
+
+    /// Watchdog hook (docs/robustness.md): while the full PI + torque-feedback design runs,
+    /// a chattering command switches to the fallback tuning (the design for
+    /// `fallback_ratio` times the inertia in use), bumplessly.
+    fn check_health(&mut self, m_1R: f64, M_max: f64) {
+        let watched = self.p.watchdog
+            && !self.fallback
+            && self.active == ControlMode::PiTorqueFeedback
+            && self.at.state() == super::autotune::AutotuneState::Idle;
+        if !watched {
+            self.wd.reset(m_1R);
+            return;
+        }
+        // a swing of a quarter of the limit; five of them within two tool-side periods
+        // (at most 1.5 s, so that the fallback is in place within 2 s)
+        let window = (4.0 * std::f64::consts::PI / self.model.Omega_02()).min(1.5);
+        if self.wd.step(m_1R, 0.25 * M_max, window) {
+            let model = TwoMass {
+                J_1: self.p.fallback_ratio * self.model.J_1,
+                ..self.model
+            };
+            let J_1_full = self.model.J_1;
+            if self.retune(model).is_ok() {
+                self.fallback = true;
+                self.J_1_full = J_1_full;
+            }
+        }
+        self.out.watchdog_state = self.fallback as i32;
+    }
+
     /// The tuning the PI should run: the stiff speed PI while the auto-tuner's experiment
     /// (a) asks for it (SPEC 7.2) or while the back-spin supervisor holds, releases or
     /// returns the string ([`Backspin::holds_stiff`], SPEC 6), the mode's tuning otherwise.
     fn wanted_mode(&self) -> ControlMode {
-        if self.drive == DRIVE_STIFF || self.bs.holds_stiff() {
+        if self.drive == DRIVE_STIFF || self.bs.holds_stiff() || self.id_stiff {
             ControlMode::StiffPi
         } else {
             self.p.mode
@@ -590,6 +716,7 @@ impl Controller {
             self.pi = PiController::new(gains, self.p.T)?;
         }
         self.est = est;
+        self.bs.set_J_1(model.J_1);
         self.model = model;
         self.report_design();
         Ok(())
@@ -637,6 +764,22 @@ impl Controller {
         self.at.write_state(w);
         // SPEC 6: back-spin supervisor state
         self.bs.write_state(w);
+        // identification, watchdog, fallback
+        w.f64s(&self.id.state());
+        for g in self.id.grid() {
+            w.f64s(g);
+        }
+        w.f64s(&self.wd.state());
+        w.bool(self.id_stiff);
+        w.bool(self.fallback);
+        w.f64s(&[
+            self.J_1_full,
+            self.m_1_last,
+            self.out.J_1_hat,
+            self.out.J_1_id,
+        ]);
+        w.i64(self.out.J_1_ident as i64);
+        w.i64(self.out.watchdog_state as i64);
     }
 
     /// Restores a state written by [`write_state`](Self::write_state) of a controller with
@@ -665,6 +808,27 @@ impl Controller {
         at.read_state(r)?;
         let mut bs = self.bs.clone();
         bs.read_state(r)?;
+        let mut id_s = [0.0; 34];
+        r.f64s_into(&mut id_s)?;
+        let mut grid = *self.id.grid();
+        for g in grid.iter_mut() {
+            r.f64s_into(g)?;
+        }
+        let mut id = self.id.clone();
+        id.restore(&id_s, &grid)?;
+        let mut wd_s = self.wd.state();
+        r.f64s_into(&mut wd_s)?;
+        let mut wd = self.wd.clone();
+        wd.restore(&wd_s)?;
+        let id_stiff = r.bool()?;
+        let fallback = r.bool()?;
+        let mut extra = [0.0; 4];
+        r.f64s_into(&mut extra)?;
+        let J_1_ident = to_i32(r.i64()?)?;
+        let watchdog_state = to_i32(r.i64()?)?;
+        if IdentResult::from_i32(J_1_ident).is_none() || !(0..=1).contains(&watchdog_state) {
+            return Err("controller state: identification/watchdog output".into());
+        }
         let model = TwoMass {
             J_1: m[0],
             J_2: m[1],
@@ -678,8 +842,19 @@ impl Controller {
         if s.iter().chain(&x).chain(&o).any(|v| v.abs() > PLAUSIBLE) {
             return Err("controller state: implausible magnitude".into());
         }
-        if model.J_1 != self.p.J_1 {
-            return Err("controller state: J_1 differs from the parameters".into());
+        // the inertia in use: identified (within 2x of the parameter, less the bias) or the
+        // fallback's fraction of it
+        let ratio = model.J_1 / self.p.J_1;
+        if !(0.1..=2.5).contains(&ratio)
+            || !(extra[0] / self.p.J_1 > 0.1 && extra[0] / self.p.J_1 <= 2.5)
+        {
+            return Err(format!(
+                "controller state: J_1 in use {} kg.m2 is implausible for the parameter {} kg.m2",
+                model.J_1, self.p.J_1
+            ));
+        }
+        if extra.iter().any(|v| !v.is_finite() || v.abs() > PLAUSIBLE) {
+            return Err("controller state: implausible magnitude".into());
         }
         // the auto-tuner's identified frequencies are reported (report_autotune) as the
         // two-mass model they give with the stored model's value for a missing one: it must be
@@ -704,6 +879,13 @@ impl Controller {
         c.drive = drive;
         c.at = at;
         c.bs = bs;
+        c.bs.set_J_1(model.J_1);
+        c.id = id;
+        c.wd = wd;
+        c.id_stiff = id_stiff;
+        c.fallback = fallback;
+        c.J_1_full = extra[0];
+        c.m_1_last = extra[1];
         let mode = c.wanted_mode();
         if model != c.model {
             c.est
@@ -740,6 +922,10 @@ impl Controller {
             K_3e: o[13],
             backspin_state,
             autotune_state,
+            J_1_hat: extra[2],
+            J_1_id: extra[3],
+            J_1_ident,
+            watchdog_state,
         };
         *self = c;
         Ok(())

@@ -5,5 +5,7 @@ pub mod controller;
 pub mod design;
 pub mod estimator;
 pub mod freq_estimator;
+pub mod identify;
 pub mod pi_controller;
 pub mod tuning;
+pub mod watchdog;

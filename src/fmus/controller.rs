@@ -189,6 +189,35 @@ static VARIABLES: &[V<ControllerFmu>] = variable_table!(ControllerFmu;
         |m: &ControllerFmu| m.out().autotune_state,
     )
     .integer_range(-1, 5),
+    output!(
+        "J_1_hat",
+        "Top-drive inertia in use (identified, less the bias; fallback fraction of it while the watchdog holds the fallback)",
+        J_1_hat,
+        ("kg.m2", NO_DISPLAY)
+    ),
+    output!(
+        "J_1_id",
+        "Last accepted identification of J_1 / k_T (0 before the first)",
+        J_1_id,
+        ("kg.m2", NO_DISPLAY)
+    ),
+    V::integer(
+        "J_1_ident",
+        "Last J_1 identification: 0 none, 1 accepted, 2 running, -1 bit on bottom, -2 string ringing, \
+         -3 window too short, -4 impedance off, -5 residual, -6 interrupted, -7 saturated, -8 implausible",
+        Output,
+        Discrete,
+        |m: &ControllerFmu| m.out().J_1_ident,
+    )
+    .integer_range(-8, 2),
+    V::integer(
+        "watchdog_state",
+        "0 full design, 1 fallback tuning (chattering command detected)",
+        Output,
+        Discrete,
+        |m: &ControllerFmu| m.out().watchdog_state,
+    )
+    .integer_range(0, 1),
     // calculated parameters: the design values in use at start (SPEC 2)
     V::real(
         "J_2",
@@ -343,7 +372,42 @@ rig;
     )
     .start_boolean(false, |m: &mut ControllerFmu, v| {
         m.p.use_measured_torque = v
-    }),]);
+    }),
+    // J_1 identification, watchdog (docs/robustness.md)
+    V::boolean(
+        "identify_J_1",
+        "Identify J_1 / k_T at each start of rotation from rest with the bit off bottom",
+        Parameter,
+        Fixed,
+        |m: &ControllerFmu| m.p.identify.enabled,
+    )
+    .start_boolean(true, |m: &mut ControllerFmu, v| m.p.identify.enabled = v),
+    param!(ControllerFmu, "identify_accel_fraction", "Inertia torque of the identification ramp over the torque limit", identify.accel_fraction, 0.25, 0.01, 1.0, "1"),
+    param!(ControllerFmu, "identify_bias", "The inertia put in use is (1 - identify_bias) times the identified one", identify.bias, 0.03, 0.0, 0.5, "1"),
+    param!(ControllerFmu, "identify_Z_tolerance", "Accepted relative deviation of the identified string impedance from the geometry's", identify.Z_tolerance, 0.25, 0.01, 1.0, "1"),
+    param!(ControllerFmu, "identify_max_residual", "Accepted identification fit residual over the peak torque", identify.max_residual, 0.03, 0.001, 1.0, "1"),
+    V::boolean(
+        "watchdog",
+        "Loop-health watchdog: a chattering command switches to the fallback tuning",
+        Parameter,
+        Fixed,
+        |m: &ControllerFmu| m.p.watchdog,
+    )
+    .start_boolean(true, |m: &mut ControllerFmu, v| m.p.watchdog = v),
+    param!(ControllerFmu, "fallback_ratio", "The fallback tuning assumes fallback_ratio times the inertia in use", fallback_ratio, 0.7407407407407407, 0.3, 1.0, "1"),
+    // auto-tuner settings (docs/autotune.md)
+    param!(ControllerFmu, "autotune_delta_omega_a", "Auto-tune: speed step of experiment (a)", autotune.delta_omega_a, 0.5, 1e-3, 10.0, "rad/s"),
+    param!(ControllerFmu, "autotune_delta_omega_b", "Auto-tune: motor speed swing of the torque pulse of experiment (b)", autotune.delta_omega_b, 0.1, 1e-3, 10.0, "rad/s"),
+    param!(ControllerFmu, "autotune_omega_stop", "Auto-tune: speeds below this count as rotation stopped", autotune.omega_stop, 0.05, 1e-4, 10.0, "rad/s"),
+    param!(ControllerFmu, "autotune_min_periods", "Auto-tune: periods of the identified mode the estimator must have seen", autotune.min_periods, 3.0, 0.5, 100.0, "1"),
+    param!(ControllerFmu, "autotune_timeout_periods", "Auto-tune: experiment timeout in expected periods", autotune.timeout_periods, 30.0, 1.0, 1000.0, "1"),
+    param!(ControllerFmu, "autotune_settle_periods", "Auto-tune: expected periods a waiting condition must hold", autotune.settle_periods, 0.5, 0.0, 100.0, "1"),
+    param!(ControllerFmu, "autotune_wait_timeout", "Auto-tune: longest wait for the driller", autotune.wait_timeout, 900.0, 1.0, 1e6, "s"),
+    param!(ControllerFmu, "autotune_freq_range", "Auto-tune: accepted ratio of identified to expected frequency", autotune.freq_range, 3.5, 1.01, 100.0, "1"),
+    param!(ControllerFmu, "autotune_max_zeta", "Auto-tune: largest accepted damping ratio of an identified mode", autotune.max_zeta, 0.2, 1e-3, 1.0, "1"),
+    param!(ControllerFmu, "autotune_max_hold_ratio", "Auto-tune: held-bit test of (b), |mean omega_1| over rms", autotune.max_hold_ratio, 0.5, 1e-3, 10.0, "1"),
+    param!(ControllerFmu, "autotune_abort_speed_factor", "Auto-tune: motor speed aborting (b), in units of autotune_delta_omega_b", autotune.abort_speed_factor, 10.0, 1.0, 1000.0, "1"),
+]);
 
 static ZERO_OUT: std::sync::OnceLock<ControllerOutputs> = std::sync::OnceLock::new();
 
@@ -369,6 +433,16 @@ fn autotune_message(t: f64, o: &ControllerOutputs, failure: Option<&'static str>
 }
 
 impl ControllerFmu {
+    /// The outputs of the last sample (zero before initialization).
+    pub fn outputs(&self) -> &ControllerOutputs {
+        self.out()
+    }
+
+    /// The controller (after initialization).
+    pub fn controller(&self) -> Option<&Controller> {
+        self.ctrl.as_ref()
+    }
+
     fn out(&self) -> &ControllerOutputs {
         match &self.ctrl {
             Some(c) => c.outputs(),

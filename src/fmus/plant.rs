@@ -19,6 +19,13 @@ pub struct PlantFmu {
     nf: NaturalFrequencies,
 }
 
+impl PlantFmu {
+    /// The outputs after the last step (at rest before initialization).
+    pub fn outputs(&self) -> PlantOutputs {
+        self.out
+    }
+}
+
 const INF: f64 = f64::INFINITY;
 const NO_DISPLAY: Option<&str> = None;
 const RAD_S: (&str, Option<&str>) = ("rad/s", Some("rpm"));

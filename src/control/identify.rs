@@ -1,0 +1,618 @@
+//! In-place identification of the top-drive inertia `J_1`, in the units of the torque
+//! command (so that it identifies `J_1 / k_T` and absorbs a torque-constant error), from a
+//! start of rotation with the bit off bottom (docs/robustness.md).
+//!
+//! Until the torsional wave that the start sends down the string comes back from the first
+//! impedance change (`t_r = 2 l_top / sqrt(G/rho)`, `l_top` the length of the top section),
+//! the motor sees a semi-infinite string of characteristic impedance `Z = I_p sqrt(G rho)`:
+//! the string torque at the top is `Z (omega_1 - omega_1(0))`. The motor equation integrated
+//! from the start,
+//! ```text
+//! int_0^t m_1 dtau = J_1 Delta omega_1(t) + Z int_0^t Delta omega_1 dtau + m_0 t,
+//! ```
+//! is linear in `J_1`, `Z` and a constant torque `m_0` (a residual twist or drive friction).
+//! A least-squares fit over the window `[0, 0.9 t_r]` of a short speed ramp under the stiff
+//! speed loop gives `J_1`; `Z` comes out as a by-product and checks the geometry.
+//! Integrating keeps the fit insensitive to speed noise (no differentiation) and to the
+//! torque lag (its error is `Delta T_sigma m_1(t)`, small against `J_1 Delta omega_1`).
+//!
+//! Plausibility (a refused identification changes nothing): the bit must be off bottom, the
+//! string at rest (no ringing torque), the window long enough, the command unsaturated, the
+//! identified `Z` within 25 % of the geometry's, and the fit residual (as a torque, over
+//! tenths of the window) within 3 % of the peak torque.
+
+use crate::geometry::Geometry;
+use nalgebra::{Matrix3, Vector3};
+
+/// Settings of the identification (FMU parameters).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IdentifyConfig {
+    /// identify at each start of rotation from rest with the bit off bottom
+    pub enabled: bool,
+    /// inertia torque of the identification ramp, as a fraction of the operator's limit
+    pub accel_fraction: f64,
+    /// the inertia put in use is `(1 - bias)` times the identified one (benign side)
+    pub bias: f64,
+    /// accepted deviation of the identified `Z` from the geometry's
+    pub Z_tolerance: f64,
+    /// accepted fit residual, as a fraction of the peak torque
+    pub max_residual: f64,
+}
+
+impl Default for IdentifyConfig {
+    fn default() -> Self {
+        IdentifyConfig {
+            enabled: true,
+            accel_fraction: 0.25,
+            bias: 0.03,
+            Z_tolerance: 0.25,
+            max_residual: 0.03,
+        }
+    }
+}
+
+impl IdentifyConfig {
+    pub fn validate(&self) -> Result<(), String> {
+        let ok = |v: f64, lo: f64, hi: f64| v.is_finite() && v >= lo && v <= hi;
+        if !ok(self.accel_fraction, 0.01, 1.0) {
+            return Err(format!(
+                "identify: accel_fraction = {} must be in [0.01, 1]",
+                self.accel_fraction
+            ));
+        }
+        if !ok(self.bias, 0.0, 0.5) {
+            return Err(format!(
+                "identify: bias = {} must be in [0, 0.5]",
+                self.bias
+            ));
+        }
+        if !ok(self.Z_tolerance, 0.01, 1.0) {
+            return Err(format!(
+                "identify: Z_tolerance = {} must be in [0.01, 1]",
+                self.Z_tolerance
+            ));
+        }
+        if !ok(self.max_residual, 0.001, 1.0) {
+            return Err(format!(
+                "identify: max_residual = {} must be in [0.001, 1]",
+                self.max_residual
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Outcome of the last identification (`J_1_ident` output).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(i32)]
+pub enum IdentResult {
+    /// none attempted yet
+    None = 0,
+    /// accepted: the inertia in use is the identified one (less the bias)
+    Accepted = 1,
+    /// running (the ramp is on)
+    Running = 2,
+    BitOnBottom = -1,
+    Ringing = -2,
+    WindowTooShort = -3,
+    ImpedanceOff = -4,
+    Residual = -5,
+    Interrupted = -6,
+    Saturated = -7,
+    Implausible = -8,
+}
+
+impl IdentResult {
+    pub fn from_i32(v: i32) -> Option<Self> {
+        use IdentResult::*;
+        [
+            None,
+            Accepted,
+            Running,
+            BitOnBottom,
+            Ringing,
+            WindowTooShort,
+            ImpedanceOff,
+            Residual,
+            Interrupted,
+            Saturated,
+            Implausible,
+        ]
+        .into_iter()
+        .find(|r| *r as i32 == v)
+    }
+
+    /// Why it was refused, for the log.
+    pub fn reason(self) -> &'static str {
+        use IdentResult::*;
+        match self {
+            None => "none",
+            Accepted => "accepted",
+            Running => "running",
+            BitOnBottom => "refused: bit on bottom",
+            Ringing => "refused: the string still rings (torque varies at rest)",
+            WindowTooShort => {
+                "refused: the torsional wave returns before a usable window (top section too short)"
+            }
+            ImpedanceOff => {
+                "refused: identified string impedance more than Z_tolerance from the geometry"
+            }
+            Residual => "refused: fit residual above max_residual of the peak torque",
+            Interrupted => {
+                "refused: interrupted (reference changed, bit on bottom or supervisor active)"
+            }
+            Saturated => "refused: torque command reached its limit during the ramp",
+            Implausible => {
+                "refused: identified inertia not positive or more than 2x from the model"
+            }
+        }
+    }
+}
+
+/// Number of grid points (tenths of the window plus its start) for the residual check.
+const GRID: usize = 11;
+/// Largest p2p of the estimated string torque at rest, as a fraction of the ramp's inertia
+/// torque, for the string to count as not ringing.
+const RING_FRACTION: f64 = 0.05;
+/// The motor counts as at rest below this fraction of the operator's new reference.
+const REST_FRACTION: f64 = 0.01;
+/// Time at rest before a start counts as a start from rest (s).
+const REST_TIME: f64 = 0.5;
+
+/// What the identifier asks of the drive in this sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum IdentDrive {
+    /// nothing: normal control
+    Idle,
+    /// this speed reference (the ramp), under the stiff speed loop during the window and
+    /// under the normal tuning after it until the ramp reaches the operator's reference
+    Ramp { omega_R: f64, stiff: bool },
+}
+
+/// An accepted identification.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Identified {
+    /// identified inertia `J_1 / k_T` (kg.m^2)
+    pub J_1: f64,
+    /// identified impedance (N.m.s/rad)
+    pub Z: f64,
+    /// identified constant torque (N.m)
+    pub m_0: f64,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Identifier {
+    cfg: IdentifyConfig,
+    T: f64,
+    /// impedance and reflection time of the top section (geometry)
+    Z_geo: f64,
+    t_r: f64,
+    /// time at rest so far (s) and the p2p range of `m_hat` over it
+    rest: f64,
+    m_lo: f64,
+    m_hi: f64,
+    running: bool,
+    /// after the window: the ramp goes on under the normal tuning
+    tail: bool,
+    /// samples since the start, start speed, ramp rate and target
+    k: u64,
+    omega_0: f64,
+    a: f64,
+    omega_target: f64,
+    /// integrals: int m_1, int Delta omega_1; last Delta omega_1
+    I_m: f64,
+    I_w: f64,
+    dw_last: f64,
+    peak: f64,
+    /// normal equations of [Delta omega, int Delta omega, t] -> int m
+    A: Matrix3<f64>,
+    b: Vector3<f64>,
+    /// residual grid: (t, int m, Delta omega, int Delta omega)
+    grid: [[f64; 4]; GRID],
+    n_grid: usize,
+    result: IdentResult,
+    last: Option<Identified>,
+}
+
+/// The top section (first with a length) of the geometry: its impedance and the round trip
+/// time of a torsional wave over it.
+pub fn top_section_wave(g: &Geometry) -> (f64, f64) {
+    let c_wave = (g.G / g.rho).sqrt();
+    let top = g
+        .sections()
+        .into_iter()
+        .find(|s| s.length > 0.0)
+        .unwrap_or(g.drill_pipe);
+    (top.impedance(g.G, g.rho), 2.0 * top.length / c_wave)
+}
+
+impl Identifier {
+    pub fn new(cfg: &IdentifyConfig, geometry: &Geometry, T: f64) -> Self {
+        let (Z_geo, t_r) = top_section_wave(geometry);
+        Identifier {
+            cfg: *cfg,
+            T,
+            Z_geo,
+            t_r,
+            rest: 0.0,
+            m_lo: 0.0,
+            m_hi: 0.0,
+            running: false,
+            tail: false,
+            k: 0,
+            omega_0: 0.0,
+            a: 0.0,
+            omega_target: 0.0,
+            I_m: 0.0,
+            I_w: 0.0,
+            dw_last: 0.0,
+            peak: 0.0,
+            A: Matrix3::zeros(),
+            b: Vector3::zeros(),
+            grid: [[0.0; 4]; GRID],
+            n_grid: 0,
+            result: IdentResult::None,
+            last: None,
+        }
+    }
+
+    /// Length of the fit window (s).
+    pub fn window(&self) -> f64 {
+        0.9 * self.t_r
+    }
+
+    /// Shortest usable window: 40 samples, and long enough for the torque lag to settle.
+    fn min_window(&self, T_sigma: f64) -> f64 {
+        (40.0 * self.T).max(20.0 * T_sigma).max(0.2)
+    }
+
+    pub fn result(&self) -> IdentResult {
+        self.result
+    }
+
+    pub fn last(&self) -> Option<Identified> {
+        self.last
+    }
+
+    pub fn running(&self) -> bool {
+        self.running
+    }
+
+    /// Forgets a running identification (supervisor took over).
+    pub fn interrupt(&mut self) {
+        self.tail = false;
+        if self.running {
+            self.running = false;
+            self.result = IdentResult::Interrupted;
+        }
+        self.rest = 0.0;
+    }
+
+    /// Re-targets the sample time (the controller runs at another period).
+    pub fn set_sample_time(&mut self, T: f64) {
+        if self.running {
+            self.interrupt();
+        }
+        self.T = T;
+    }
+
+    /// One sample. `m_1` is the torque over the sample that ended now (command units),
+    /// `J_1` the inertia in use, `M_max` the limit in use, `saturated` whether the last
+    /// command was clipped. `allowed`: the supervisor and auto-tuner are idle. Returns the
+    /// drive it wants and, at the end of an accepted window, the identification.
+    #[allow(clippy::too_many_arguments)]
+    pub fn step(
+        &mut self,
+        omega_R_op: f64,
+        omega_1: f64,
+        m_hat: f64,
+        m_1: f64,
+        bit_on_bottom: bool,
+        J_1: f64,
+        T_sigma: f64,
+        M_max: f64,
+        saturated: bool,
+        allowed: bool,
+    ) -> (IdentDrive, Option<Identified>) {
+        if !self.cfg.enabled {
+            return (IdentDrive::Idle, None);
+        }
+        if self.running {
+            return self.run(
+                omega_R_op,
+                omega_1,
+                m_1,
+                bit_on_bottom,
+                saturated,
+                allowed,
+                J_1,
+            );
+        }
+        if self.tail {
+            self.k += 1;
+            let w = self.ramp(self.k);
+            if omega_R_op != self.omega_target || !allowed || w == self.omega_target {
+                self.tail = false;
+            } else {
+                return (
+                    IdentDrive::Ramp {
+                        omega_R: w,
+                        stiff: false,
+                    },
+                    None,
+                );
+            }
+        }
+        let at_rest = omega_1.abs() <= 0.05_f64.max(REST_FRACTION * omega_R_op.abs()) && allowed;
+        let starting = omega_R_op.abs() > 0.1 && omega_1.abs() <= 0.05;
+        if starting && self.rest >= REST_TIME && allowed {
+            // a start from rest: the operator's reference left zero
+            self.rest = 0.0;
+            let a = self.cfg.accel_fraction * M_max / J_1;
+            let torque = J_1 * a;
+            let ringing = self.m_hi - self.m_lo > RING_FRACTION * torque;
+            self.result = if bit_on_bottom {
+                IdentResult::BitOnBottom
+            } else if self.window() < self.min_window(T_sigma) {
+                IdentResult::WindowTooShort
+            } else if ringing {
+                IdentResult::Ringing
+            } else {
+                self.start(omega_R_op, omega_1, a);
+                IdentResult::Running
+            };
+            if self.running {
+                return (
+                    IdentDrive::Ramp {
+                        omega_R: self.omega_0,
+                        stiff: true,
+                    },
+                    None,
+                );
+            }
+            return (IdentDrive::Idle, None);
+        }
+        if at_rest && omega_R_op.abs() <= 0.1 {
+            if self.rest == 0.0 {
+                self.m_lo = m_hat;
+                self.m_hi = m_hat;
+            }
+            self.rest += self.T;
+            self.m_lo = self.m_lo.min(m_hat);
+            self.m_hi = self.m_hi.max(m_hat);
+            // the ringing check looks at the last REST_TIME only
+            if self.rest > 2.0 * REST_TIME {
+                self.rest = REST_TIME;
+                self.m_lo = m_hat;
+                self.m_hi = m_hat;
+            }
+        } else {
+            self.rest = 0.0;
+            self.m_lo = 0.0;
+            self.m_hi = 0.0;
+        }
+        (IdentDrive::Idle, None)
+    }
+
+    fn start(&mut self, omega_R_op: f64, omega_1: f64, a: f64) {
+        self.running = true;
+        self.k = 0;
+        self.omega_0 = omega_1;
+        // ramp to the operator's reference, never faster than a; slower when the reference
+        // is reached well within the window
+        let span = omega_R_op - omega_1;
+        self.a = a.min(span.abs() / (0.8 * self.window())) * span.signum();
+        self.omega_target = omega_R_op;
+        self.I_m = 0.0;
+        self.I_w = 0.0;
+        self.dw_last = 0.0;
+        self.peak = 0.0;
+        self.A = Matrix3::zeros();
+        self.b = Vector3::zeros();
+        self.grid = [[0.0; 4]; GRID];
+        self.n_grid = 1;
+    }
+
+    /// The ramp reference `k` samples after the start.
+    fn ramp(&self, k: u64) -> f64 {
+        let w = self.omega_0 + self.a * k as f64 * self.T;
+        if self.a >= 0.0 {
+            w.min(self.omega_target)
+        } else {
+            w.max(self.omega_target)
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn run(
+        &mut self,
+        omega_R_op: f64,
+        omega_1: f64,
+        m_1: f64,
+        bit_on_bottom: bool,
+        saturated: bool,
+        allowed: bool,
+        J_1: f64,
+    ) -> (IdentDrive, Option<Identified>) {
+        if bit_on_bottom || !allowed || omega_R_op != self.omega_target {
+            self.running = false;
+            self.result = IdentResult::Interrupted;
+            return (IdentDrive::Idle, None);
+        }
+        if saturated {
+            self.running = false;
+            self.result = IdentResult::Saturated;
+            return (IdentDrive::Idle, None);
+        }
+        // the sample that ended now: torque over it, speed at its end
+        self.k += 1;
+        let t = self.k as f64 * self.T;
+        let dw = omega_1 - self.omega_0;
+        self.I_m += m_1 * self.T;
+        self.I_w += 0.5 * (self.dw_last + dw) * self.T;
+        self.dw_last = dw;
+        self.peak = self.peak.max(m_1.abs());
+        let phi = Vector3::new(dw, self.I_w, t);
+        self.A += phi * phi.transpose();
+        self.b += phi * self.I_m;
+        let w = self.window();
+        let next_grid = self.n_grid as f64 * w / (GRID - 1) as f64;
+        if self.n_grid < GRID && t >= next_grid - 0.5 * self.T {
+            self.grid[self.n_grid] = [t, self.I_m, dw, self.I_w];
+            self.n_grid += 1;
+        }
+        if t + 0.5 * self.T < w {
+            return (
+                IdentDrive::Ramp {
+                    omega_R: self.ramp(self.k),
+                    stiff: true,
+                },
+                None,
+            );
+        }
+        self.running = false;
+        self.tail = true;
+        let (result, id) = self.fit(J_1);
+        self.result = result;
+        if let Some(id) = id {
+            self.last = Some(id);
+        }
+        (IdentDrive::Idle, id)
+    }
+
+    /// Least squares over the window and the plausibility checks.
+    fn fit(&self, J_1: f64) -> (IdentResult, Option<Identified>) {
+        // scale the columns to O(1) before inverting
+        let s = Vector3::new(
+            1.0 / self.A[(0, 0)].sqrt().max(1e-300),
+            1.0 / self.A[(1, 1)].sqrt().max(1e-300),
+            1.0 / self.A[(2, 2)].sqrt().max(1e-300),
+        );
+        let S = Matrix3::from_diagonal(&s);
+        let As = S * self.A * S;
+        let Some(inv) = As.try_inverse() else {
+            return (IdentResult::Implausible, None);
+        };
+        let x = S * (inv * (S * self.b));
+        let (J, Z, m_0) = (x[0], x[1], x[2]);
+        if !(J.is_finite() && J > 0.5 * J_1 && J < 2.0 * J_1) {
+            return (IdentResult::Implausible, None);
+        }
+        if (Z / self.Z_geo - 1.0).abs() > self.cfg.Z_tolerance {
+            return (IdentResult::ImpedanceOff, None);
+        }
+        // residual as a torque: change of the integrated residual over each tenth
+        let res = |g: &[f64; 4]| g[1] - (J * g[2] + Z * g[3] + m_0 * g[0]);
+        let mut worst: f64 = 0.0;
+        for i in 1..self.n_grid {
+            let (a, b) = (&self.grid[i - 1], &self.grid[i]);
+            let dt = b[0] - a[0];
+            if dt > 0.0 {
+                worst = worst.max(((res(b) - res(a)) / dt).abs());
+            }
+        }
+        if worst > self.cfg.max_residual * self.peak {
+            return (IdentResult::Residual, None);
+        }
+        (IdentResult::Accepted, Some(Identified { J_1: J, Z, m_0 }))
+    }
+
+    /// Dynamic state, for the controller's serialization.
+    pub fn state(&self) -> [f64; 34] {
+        let mut s = [0.0; 34];
+        s[0] = self.rest;
+        s[1] = self.m_lo;
+        s[2] = self.m_hi;
+        s[3] = self.running as u8 as f64;
+        s[4] = self.k as f64;
+        s[5] = self.omega_0;
+        s[6] = self.a;
+        s[7] = self.omega_target;
+        s[8] = self.I_m;
+        s[9] = self.I_w;
+        s[10] = self.dw_last;
+        s[11] = self.peak;
+        for i in 0..3 {
+            for j in 0..3 {
+                s[12 + 3 * i + j] = self.A[(i, j)];
+            }
+            s[21 + i] = self.b[i];
+        }
+        s[24] = self.n_grid as f64;
+        s[25] = self.result as i32 as f64;
+        let l = self.last.unwrap_or(Identified {
+            J_1: 0.0,
+            Z: 0.0,
+            m_0: 0.0,
+        });
+        s[26] = l.J_1;
+        s[27] = l.Z;
+        s[28] = l.m_0;
+        s[29] = self.last.is_some() as u8 as f64;
+        s[30] = self.T;
+        s[31] = self.tail as u8 as f64;
+        s
+    }
+
+    /// Grid points of the residual check (serialized beside [`state`](Self::state)).
+    pub fn grid(&self) -> &[[f64; 4]; GRID] {
+        &self.grid
+    }
+
+    /// Restores [`state`](Self::state) and [`grid`](Self::grid); all-or-nothing.
+    pub fn restore(&mut self, s: &[f64; 34], grid: &[[f64; 4]; GRID]) -> Result<(), String> {
+        let flag = |v: f64| match v {
+            0.0 => Ok(false),
+            1.0 => Ok(true),
+            _ => Err(format!("identifier state: flag {v}")),
+        };
+        let running = flag(s[3])?;
+        let tail = flag(s[31])?;
+        let has_last = flag(s[29])?;
+        let result = IdentResult::from_i32(s[25] as i32)
+            .filter(|r| *r as i32 as f64 == s[25])
+            .ok_or_else(|| format!("identifier state: result {}", s[25]))?;
+        let n_grid = s[24];
+        if !(n_grid >= 0.0 && n_grid <= GRID as f64 && n_grid.fract() == 0.0) {
+            return Err(format!("identifier state: grid count {n_grid}"));
+        }
+        if !(s[4] >= 0.0 && s[4] < 9.0e15 && s[4].fract() == 0.0) {
+            return Err(format!("identifier state: sample count {}", s[4]));
+        }
+        if !(s[30].is_finite() && s[30] > 0.0) {
+            return Err(format!("identifier state: sample time {}", s[30]));
+        }
+        if has_last && !(s[26].is_finite() && s[26] > 0.0) {
+            return Err(format!("identifier state: identified J_1 {}", s[26]));
+        }
+        self.rest = s[0];
+        self.m_lo = s[1];
+        self.m_hi = s[2];
+        self.running = running;
+        self.tail = tail;
+        self.k = s[4] as u64;
+        self.omega_0 = s[5];
+        self.a = s[6];
+        self.omega_target = s[7];
+        self.I_m = s[8];
+        self.I_w = s[9];
+        self.dw_last = s[10];
+        self.peak = s[11];
+        for i in 0..3 {
+            for j in 0..3 {
+                self.A[(i, j)] = s[12 + 3 * i + j];
+            }
+            self.b[i] = s[21 + i];
+        }
+        self.n_grid = n_grid as usize;
+        self.result = result;
+        self.last = has_last.then_some(Identified {
+            J_1: s[26],
+            Z: s[27],
+            m_0: s[28],
+        });
+        self.T = s[30];
+        self.grid = *grid;
+        Ok(())
+    }
+}

@@ -1,0 +1,188 @@
+//! In-process closed loop of the two FMU models (no C API): the plant and controller models
+//! of [`crate::fmus`] stepped by a Gauss-Seidel or Jacobi master, as the Python masters
+//! connect the packaged FMUs (controller `m_1R` -> plant; plant `omega_1`, `m_1` ->
+//! controller). Used by the robustness tests and experiments; records every communication
+//! point. The health metrics of a settled window are in [`Health`].
+
+use crate::control::controller::{ControllerInputs, ControllerOutputs, ControllerParams};
+use crate::fmi2::Fmi2Model;
+use crate::fmus::controller::ControllerFmu;
+use crate::fmus::plant::PlantFmu;
+use crate::plant::{PlantOutputs, PlantParams};
+
+/// The operator's inputs at one communication point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Operator {
+    pub omega_R_op: f64,
+    pub WoB: f64,
+    pub M_max_op: f64,
+    pub bit_on_bottom: bool,
+    pub autotune: bool,
+}
+
+impl Default for Operator {
+    fn default() -> Self {
+        Operator {
+            omega_R_op: 0.0,
+            WoB: 0.0,
+            M_max_op: 50e3,
+            bit_on_bottom: false,
+            autotune: false,
+        }
+    }
+}
+
+/// Exchange order of the master.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Scheme {
+    /// the controller steps first, the plant then steps with its fresh `m_1R`
+    GaussSeidel,
+    /// both step from the values exchanged at `t` (the command arrives one step later)
+    Jacobi,
+}
+
+/// One recorded communication point.
+#[derive(Clone, Copy, Debug)]
+pub struct Point {
+    pub t: f64,
+    pub plant: PlantOutputs,
+    pub ctrl: ControllerOutputs,
+}
+
+/// A closed loop of the two models.
+pub struct ClosedLoop {
+    pub plant: PlantFmu,
+    pub ctrl: ControllerFmu,
+    pub t: f64,
+    pub h: f64,
+    pub scheme: Scheme,
+}
+
+impl ClosedLoop {
+    /// Both models initialized with these parameters (the controller's `J_2`/`c` overrides
+    /// as in `p.J_2`/`p.c`).
+    pub fn new(
+        plant: &PlantParams,
+        ctrl: &ControllerParams,
+        h: f64,
+        scheme: Scheme,
+    ) -> Result<Self, String> {
+        let mut pf = PlantFmu::blank();
+        pf.p = *plant;
+        pf.initialize()?;
+        let mut cf = ControllerFmu::blank();
+        cf.p = ctrl.clone();
+        cf.J_2_override = ctrl.J_2.unwrap_or(0.0);
+        cf.c_override = ctrl.c.unwrap_or(0.0);
+        cf.initialize()?;
+        Ok(ClosedLoop {
+            plant: pf,
+            ctrl: cf,
+            t: 0.0,
+            h,
+            scheme,
+        })
+    }
+
+    pub fn plant_outputs(&self) -> PlantOutputs {
+        self.plant.outputs()
+    }
+
+    pub fn ctrl_outputs(&self) -> ControllerOutputs {
+        *self.ctrl.outputs()
+    }
+
+    /// One communication step with the operator's inputs at `t`.
+    pub fn step(&mut self, op: &Operator) -> Result<(), String> {
+        let y = self.plant.outputs();
+        self.ctrl.u = ControllerInputs {
+            omega_R_op: op.omega_R_op,
+            omega_1: y.omega_1,
+            m_1: y.m_1,
+            M_max_op: op.M_max_op,
+            autotune: op.autotune,
+            bit_on_bottom: op.bit_on_bottom,
+        };
+        self.plant.WoB = op.WoB;
+        match self.scheme {
+            Scheme::GaussSeidel => {
+                self.ctrl.do_step(self.t, self.h)?;
+                self.plant.m_1R = self.ctrl.outputs().m_1R;
+                self.plant.do_step(self.t, self.h)?;
+            }
+            Scheme::Jacobi => {
+                self.plant.m_1R = self.ctrl.outputs().m_1R;
+                self.ctrl.do_step(self.t, self.h)?;
+                self.plant.do_step(self.t, self.h)?;
+            }
+        }
+        self.t += self.h;
+        Ok(())
+    }
+
+    /// Runs until `t_end` with the operator `op(t, controller outputs)`, recording every
+    /// `every`-th communication point (the first one included).
+    pub fn run(
+        &mut self,
+        t_end: f64,
+        every: usize,
+        mut op: impl FnMut(f64, &ControllerOutputs) -> Operator,
+    ) -> Result<Vec<Point>, String> {
+        let n = ((t_end - self.t) / self.h).round() as usize;
+        let mut rec = Vec::with_capacity(n / every.max(1) + 1);
+        for k in 0..n {
+            let o = op(self.t, self.ctrl.outputs());
+            if k % every.max(1) == 0 {
+                rec.push(Point {
+                    t: self.t,
+                    plant: self.plant.outputs(),
+                    ctrl: *self.ctrl.outputs(),
+                });
+            }
+            self.step(&o)?;
+        }
+        Ok(rec)
+    }
+}
+
+/// Health of a settled window: the stick-slip severity of the bit speed, the mean bit speed
+/// against the reference, the peak-to-peak of the torque command.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Health {
+    /// `(max omega_2 - min omega_2) / (2 mean omega_2)`
+    pub SSS: f64,
+    /// mean bit speed over the reference, minus 1
+    pub speed_error: f64,
+    /// peak-to-peak of `m_1R` (N.m)
+    pub m_1R_p2p: f64,
+}
+
+/// Largest torque-command peak-to-peak of a healthy settled window (N.m).
+pub const HEALTHY_M_1R_P2P: f64 = 20e3;
+
+impl Health {
+    /// Over the points with `from <= t <= to`, against the speed reference `omega_ref`.
+    pub fn of(rec: &[Point], from: f64, to: f64, omega_ref: f64) -> Health {
+        let w: Vec<&Point> = rec.iter().filter(|p| p.t >= from && p.t <= to).collect();
+        let (mut lo, mut hi, mut sum) = (f64::INFINITY, f64::NEG_INFINITY, 0.0);
+        let (mut mlo, mut mhi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for p in &w {
+            lo = lo.min(p.plant.omega_2);
+            hi = hi.max(p.plant.omega_2);
+            sum += p.plant.omega_2;
+            mlo = mlo.min(p.ctrl.m_1R);
+            mhi = mhi.max(p.ctrl.m_1R);
+        }
+        let mean = sum / w.len().max(1) as f64;
+        Health {
+            SSS: (hi - lo) / (2.0 * mean),
+            speed_error: mean / omega_ref - 1.0,
+            m_1R_p2p: mhi - mlo,
+        }
+    }
+
+    /// SSS < 0.1, mean bit speed within 5 %, command peak-to-peak below 20 kN.m.
+    pub fn stick_slip_free(&self) -> bool {
+        self.SSS < 0.1 && self.speed_error.abs() <= 0.05 && self.m_1R_p2p < HEALTHY_M_1R_P2P
+    }
+}
