@@ -42,6 +42,8 @@ fn main() {
                                         geometry,
                                         J_1: J1,
                                         k_T: kT,
+                                        T_sigma: g("Ts", "0.01")[0],
+                                        mu_c: 0.8 * g("fr", "0.625")[0],
                                         omega_init: if startup { 0.0 } else { w },
                                         ..PlantParams::default()
                                     };

@@ -418,6 +418,23 @@ impl Autotuner {
         Ok(())
     }
 
+    /// The controller runs at another sample time; only while no experiment runs.
+    pub fn set_sample_time(&mut self, T: f64) -> Result<(), String> {
+        if self.running() {
+            return Err("autotune: sample time cannot change during an experiment".into());
+        }
+        self.T = T;
+        Ok(())
+    }
+
+    /// An experiment or a wait for the driller is in progress.
+    pub fn running(&self) -> bool {
+        !matches!(
+            self.state,
+            AutotuneState::Idle | AutotuneState::Done | AutotuneState::Failed
+        )
+    }
+
     fn new_estimator(&self) -> Result<FreqEstimator, AutotuneFailure> {
         let cfg = FreqEstimatorConfig::new(self.T, self.Omega_exp);
         FreqEstimator::new(&cfg).map_err(|_| AutotuneFailure::ImplausibleFrequency)

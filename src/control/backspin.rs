@@ -193,6 +193,11 @@ impl Backspin {
         self.state
     }
 
+    /// The controller runs at another sample time.
+    pub fn set_sample_time(&mut self, T: f64) {
+        self.T = T;
+    }
+
     /// The inertia in use changed (identification, fallback).
     pub fn set_J_1(&mut self, J_1: f64) {
         self.J_1 = J_1;

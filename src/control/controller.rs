@@ -307,13 +307,36 @@ pub struct Controller {
     /// loop-health watchdog; `fallback` while the fallback tuning runs, `J_1_full` the
     /// inertia of the full design then
     wd: Watchdog,
-    fallback: bool,
+    fallback: Fallback,
     J_1_full: f64,
     /// the tuning the PI runs now: `p.mode`, or the stiff PI while the auto-tuner's
     /// experiment (a) or the back-spin supervisor holds the string (derived from `drive` and
     /// the supervisor state, see [`Controller::wanted_mode`])
     active: ControlMode,
     out: ControllerOutputs,
+}
+
+/// One-sample decay `exp(-T/T_sigma)` of the torque-lag model and the interval-average
+/// weight `(T_sigma/T)(1 - exp(-T/T_sigma))` of its initial value.
+fn lag_weights(T: f64, T_sigma: f64) -> (f64, f64) {
+    if T_sigma > 0.0 {
+        let a = (-T / T_sigma).exp();
+        (a, T_sigma / T * (1.0 - a))
+    } else {
+        (0.0, 0.0)
+    }
+}
+
+/// Which tuning the watchdog left in place (`watchdog_state`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(i32)]
+enum Fallback {
+    /// the full design for the inertia in use
+    Full = 0,
+    /// the design for `fallback_ratio` times it
+    Reduced = 1,
+    /// the soft-speed PI (the reduced design chattered too)
+    SoftSpeed = 2,
 }
 
 /// `Controller::drive`: which drive the auto-tuner asked for (SPEC 7.2).
@@ -328,12 +351,7 @@ impl Controller {
         model.validate()?;
         let gains = mode_gains(p, &model, p.mode)?;
         let eg = Self::estimator_gains(p, &model)?;
-        let (a_lag, a_avg) = if p.T_sigma > 0.0 {
-            let a = (-p.T / p.T_sigma).exp();
-            (a, p.T_sigma / p.T * (1.0 - a))
-        } else {
-            (0.0, 0.0)
-        };
+        let (a_lag, a_avg) = lag_weights(p.T, p.T_sigma);
         let mut c = Controller {
             p: p.clone(),
             model,
@@ -353,7 +371,7 @@ impl Controller {
             m_1_last: 0.0,
             id_stiff: false,
             wd: Watchdog::new(p.T),
-            fallback: false,
+            fallback: Fallback::Full,
             J_1_full: p.J_1,
             active: p.mode,
             out: ControllerOutputs::default(),
@@ -566,7 +584,7 @@ impl Controller {
             let model = TwoMass { J_1, ..self.model };
             if self.retune(model).is_ok() {
                 self.J_1_full = J_1;
-                self.fallback = false;
+                self.fallback = Fallback::Full;
                 self.wd.reset(self.out.m_1R);
             }
         }
@@ -588,10 +606,12 @@ impl Controller {
 
     /// Watchdog hook (docs/robustness.md): while the full PI + torque-feedback design runs,
     /// a chattering command switches to the fallback tuning (the design for
-    /// `fallback_ratio` times the inertia in use), bumplessly.
+    /// `fallback_ratio` times the inertia in use); if that chatters too, to the soft-speed
+    /// PI (no torque feedback). Bumpless; an accepted identification restores the full
+    /// design.
     fn check_health(&mut self, m_1R: f64, M_max: f64) {
         let watched = self.p.watchdog
-            && !self.fallback
+            && self.fallback != Fallback::SoftSpeed
             && self.active == ControlMode::PiTorqueFeedback
             && self.at.state() == super::autotune::AutotuneState::Idle;
         if !watched {
@@ -602,14 +622,24 @@ impl Controller {
         // (at most 1.5 s, so that the fallback is in place within 2 s)
         let window = (4.0 * std::f64::consts::PI / self.model.Omega_02()).min(1.5);
         if self.wd.step(m_1R, 0.25 * M_max, window) {
-            let model = TwoMass {
-                J_1: self.p.fallback_ratio * self.model.J_1,
-                ..self.model
-            };
-            let J_1_full = self.model.J_1;
-            if self.retune(model).is_ok() {
-                self.fallback = true;
-                self.J_1_full = J_1_full;
+            self.wd.reset(m_1R);
+            if self.fallback == Fallback::Full {
+                let model = TwoMass {
+                    J_1: self.p.fallback_ratio * self.model.J_1,
+                    ..self.model
+                };
+                let J_1_full = self.model.J_1;
+                if self.retune(model).is_ok() {
+                    self.fallback = Fallback::Reduced;
+                    self.J_1_full = J_1_full;
+                }
+            } else {
+                self.fallback = Fallback::SoftSpeed;
+                let m_next = self
+                    .pi
+                    .output(self.last_e, self.last_m_hat)
+                    .clamp(-M_max, M_max);
+                self.switch_mode(ControlMode::SoftSpeed, m_next, self.last_e, self.last_m_hat);
             }
         }
         self.out.watchdog_state = self.fallback as i32;
@@ -621,6 +651,8 @@ impl Controller {
     fn wanted_mode(&self) -> ControlMode {
         if self.drive == DRIVE_STIFF || self.bs.holds_stiff() || self.id_stiff {
             ControlMode::StiffPi
+        } else if self.fallback == Fallback::SoftSpeed {
+            ControlMode::SoftSpeed
         } else {
             self.p.mode
         }
@@ -662,6 +694,56 @@ impl Controller {
             o.c_hat = m.c;
             o.J_2_hat = m.J_2;
         }
+    }
+
+    /// The sample time the controller runs at (s): the parameter `T`, or the longer period
+    /// set by [`set_sample_time`](Self::set_sample_time).
+    pub fn sample_time(&self) -> f64 {
+        self.p.T
+    }
+
+    /// Runs at sample time `T` from the next sample on: the PI gains (`T_Sigma` includes
+    /// `T/2`), the estimator's gains and discretization, the torque-lag model and the
+    /// supervisors' rates are those of `T`; the switch is bumpless (the next `m_1R` equals
+    /// what the old gains would give, the estimator state is kept). Refused, changing
+    /// nothing, while an auto-tuning experiment runs or when the tuning fails for `T`.
+    pub fn set_sample_time(&mut self, T: f64) -> Result<(), String> {
+        if T == self.p.T {
+            return Ok(());
+        }
+        if !(T.is_finite() && (1e-4..=0.1).contains(&T)) {
+            return Err(format!("sample time {T} s is outside [1e-4, 0.1] s"));
+        }
+        let mut p = self.p.clone();
+        p.T = T;
+        let gains = mode_gains(&p, &self.model, self.active)?;
+        let mut est =
+            TorqueEstimator::new(self.model.J_1, Self::estimator_gains(&p, &self.model)?, T)?;
+        est.set_state(self.est.state());
+        let mut at = self.at.clone();
+        at.set_sample_time(T)?;
+        let mut pi = PiController::new(*self.pi.gains(), T)?;
+        pi.set_x_I(self.pi.x_I());
+        if self.initialized {
+            let m_next = pi
+                .output(self.last_e, self.last_m_hat)
+                .clamp(-self.last_M_max, self.last_M_max);
+            pi.switch_gains(gains, m_next, self.last_e, self.last_m_hat)?;
+        } else {
+            pi = PiController::new(gains, T)?;
+        }
+        let (a_lag, a_avg) = lag_weights(T, p.T_sigma);
+        self.p = p;
+        self.pi = pi;
+        self.est = est;
+        self.at = at;
+        self.a_lag = a_lag;
+        self.a_avg = a_avg;
+        self.bs.set_sample_time(T);
+        self.id.set_sample_time(T);
+        self.wd.set_sample_time(T);
+        self.report_design();
+        Ok(())
     }
 
     /// The auto-tuner (state, identified values, durations of the experiments).
@@ -771,7 +853,7 @@ impl Controller {
         }
         w.f64s(&self.wd.state());
         w.bool(self.id_stiff);
-        w.bool(self.fallback);
+        w.u64(self.fallback as u64);
         w.f64s(&[
             self.J_1_full,
             self.m_1_last,
@@ -780,6 +862,7 @@ impl Controller {
         ]);
         w.i64(self.out.J_1_ident as i64);
         w.i64(self.out.watchdog_state as i64);
+        w.f64(self.p.T);
     }
 
     /// Restores a state written by [`write_state`](Self::write_state) of a controller with
@@ -821,14 +904,20 @@ impl Controller {
         let mut wd = self.wd.clone();
         wd.restore(&wd_s)?;
         let id_stiff = r.bool()?;
-        let fallback = r.bool()?;
+        let fallback = match r.u64()? {
+            0 => Fallback::Full,
+            1 => Fallback::Reduced,
+            2 => Fallback::SoftSpeed,
+            v => return Err(format!("controller state: fallback {v}")),
+        };
         let mut extra = [0.0; 4];
         r.f64s_into(&mut extra)?;
         let J_1_ident = to_i32(r.i64()?)?;
         let watchdog_state = to_i32(r.i64()?)?;
-        if IdentResult::from_i32(J_1_ident).is_none() || !(0..=1).contains(&watchdog_state) {
+        if IdentResult::from_i32(J_1_ident).is_none() || !(0..=2).contains(&watchdog_state) {
             return Err("controller state: identification/watchdog output".into());
         }
+        let T_run = r.f64()?;
         let model = TwoMass {
             J_1: m[0],
             J_2: m[1],
@@ -876,6 +965,7 @@ impl Controller {
         }
         // rebuild gains and discrete matrices for the stored model (deterministic)
         let mut c = self.clone();
+        c.set_sample_time(T_run)?;
         c.drive = drive;
         c.at = at;
         c.bs = bs;

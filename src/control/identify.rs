@@ -8,9 +8,15 @@
 //! the string torque at the top is `Z (omega_1 - omega_1(0))`. The motor equation integrated
 //! from the start,
 //! ```text
-//! int_0^t m_1 dtau = J_1 Delta omega_1(t) + Z int_0^t Delta omega_1 dtau + m_0 t,
+//! int_0^t (m_1 - m_0) dtau = J_1 Delta omega_1(t) + Z int_0^t Delta omega_1 dtau,
 //! ```
-//! is linear in `J_1`, `Z` and a constant torque `m_0` (a residual twist or drive friction).
+//! with `m_0` the torque that held the string at rest before the start (a residual twist),
+//! is linear in `J_1` and `Z`. (A fitted constant torque would be collinear with `J_1` on a
+//! constant-acceleration ramp: `J_1 a t + m_0 t`.) A constant `b_0` is fitted beside them:
+//! an error of the torque-lag model shifts the integrated torque by `Delta T_sigma m_1` once
+//! the start transient has passed, which a fit with `Delta omega ~ t` and `int Delta omega ~
+//! t^2` alone would turn into an inertia error of `4 b_0 / (a t_w)` (1 % for a 33 % lag
+//! error on a 2.5 km string).
 //! A least-squares fit over the window `[0, 0.9 t_r]` of a short speed ramp under the stiff
 //! speed loop gives `J_1`; `Z` comes out as a by-product and checks the geometry.
 //! Integrating keeps the fit insensitive to speed noise (no differentiation) and to the
@@ -176,7 +182,7 @@ pub struct Identified {
     pub J_1: f64,
     /// identified impedance (N.m.s/rad)
     pub Z: f64,
-    /// identified constant torque (N.m)
+    /// torque that held the string at rest before the start (N.m)
     pub m_0: f64,
 }
 
@@ -204,7 +210,11 @@ pub struct Identifier {
     I_w: f64,
     dw_last: f64,
     peak: f64,
-    /// normal equations of [Delta omega, int Delta omega, t] -> int m
+    /// torque at rest before the start (N.m)
+    m_0: f64,
+    /// the fit starts after the torque lag's start transient (s)
+    t_skip: f64,
+    /// normal equations of [Delta omega, int Delta omega, 1] -> int (m_1 - m_0)
     A: Matrix3<f64>,
     b: Vector3<f64>,
     /// residual grid: (t, int m, Delta omega, int Delta omega)
@@ -247,6 +257,8 @@ impl Identifier {
             I_w: 0.0,
             dw_last: 0.0,
             peak: 0.0,
+            m_0: 0.0,
+            t_skip: 0.0,
             A: Matrix3::zeros(),
             b: Vector3::zeros(),
             grid: [[0.0; 4]; GRID],
@@ -358,7 +370,7 @@ impl Identifier {
             } else if ringing {
                 IdentResult::Ringing
             } else {
-                self.start(omega_R_op, omega_1, a);
+                self.start(omega_R_op, omega_1, a, m_1, T_sigma);
                 IdentResult::Running
             };
             if self.running {
@@ -394,8 +406,11 @@ impl Identifier {
         (IdentDrive::Idle, None)
     }
 
-    fn start(&mut self, omega_R_op: f64, omega_1: f64, a: f64) {
+    fn start(&mut self, omega_R_op: f64, omega_1: f64, a: f64, m_0: f64, T_sigma: f64) {
         self.running = true;
+        self.m_0 = m_0;
+        // the stiff loop takes up the ramp within a few torque-lag constants
+        self.t_skip = (8.0 * T_sigma + 2.0 * self.T).min(0.2 * self.window());
         self.k = 0;
         self.omega_0 = omega_1;
         // ramp to the operator's reference, never faster than a; slower when the reference
@@ -410,7 +425,7 @@ impl Identifier {
         self.A = Matrix3::zeros();
         self.b = Vector3::zeros();
         self.grid = [[0.0; 4]; GRID];
-        self.n_grid = 1;
+        self.n_grid = 0;
     }
 
     /// The ramp reference `k` samples after the start.
@@ -448,15 +463,17 @@ impl Identifier {
         self.k += 1;
         let t = self.k as f64 * self.T;
         let dw = omega_1 - self.omega_0;
-        self.I_m += m_1 * self.T;
+        self.I_m += (m_1 - self.m_0) * self.T;
         self.I_w += 0.5 * (self.dw_last + dw) * self.T;
         self.dw_last = dw;
-        self.peak = self.peak.max(m_1.abs());
-        let phi = Vector3::new(dw, self.I_w, t);
-        self.A += phi * phi.transpose();
-        self.b += phi * self.I_m;
+        self.peak = self.peak.max((m_1 - self.m_0).abs());
         let w = self.window();
-        let next_grid = self.n_grid as f64 * w / (GRID - 1) as f64;
+        if t >= self.t_skip - 0.5 * self.T {
+            let phi = Vector3::new(dw, self.I_w, 1.0);
+            self.A += phi * phi.transpose();
+            self.b += phi * self.I_m;
+        }
+        let next_grid = self.t_skip + self.n_grid as f64 * (w - self.t_skip) / (GRID - 1) as f64;
         if self.n_grid < GRID && t >= next_grid - 0.5 * self.T {
             self.grid[self.n_grid] = [t, self.I_m, dw, self.I_w];
             self.n_grid += 1;
@@ -494,7 +511,7 @@ impl Identifier {
             return (IdentResult::Implausible, None);
         };
         let x = S * (inv * (S * self.b));
-        let (J, Z, m_0) = (x[0], x[1], x[2]);
+        let (J, Z, m_0) = (x[0], x[1], self.m_0);
         if !(J.is_finite() && J > 0.5 * J_1 && J < 2.0 * J_1) {
             return (IdentResult::Implausible, None);
         }
@@ -502,7 +519,7 @@ impl Identifier {
             return (IdentResult::ImpedanceOff, None);
         }
         // residual as a torque: change of the integrated residual over each tenth
-        let res = |g: &[f64; 4]| g[1] - (J * g[2] + Z * g[3] + m_0 * g[0]);
+        let res = |g: &[f64; 4]| g[1] - (J * g[2] + Z * g[3]);
         let mut worst: f64 = 0.0;
         for i in 1..self.n_grid {
             let (a, b) = (&self.grid[i - 1], &self.grid[i]);
@@ -538,6 +555,8 @@ impl Identifier {
             }
             s[21 + i] = self.b[i];
         }
+        s[32] = self.m_0;
+        s[33] = self.t_skip;
         s[24] = self.n_grid as f64;
         s[25] = self.result as i32 as f64;
         let l = self.last.unwrap_or(Identified {
@@ -604,6 +623,8 @@ impl Identifier {
             }
             self.b[i] = s[21 + i];
         }
+        self.m_0 = s[32];
+        self.t_skip = s[33];
         self.n_grid = n_grid as usize;
         self.result = result;
         self.last = has_last.then_some(Identified {

@@ -212,12 +212,12 @@ static VARIABLES: &[V<ControllerFmu>] = variable_table!(ControllerFmu;
     .integer_range(-8, 2),
     V::integer(
         "watchdog_state",
-        "0 full design, 1 fallback tuning (chattering command detected)",
+        "0 full design, 1 fallback tuning for fallback_ratio J_1 (chattering command detected), 2 soft-speed PI (the fallback chattered too)",
         Output,
         Discrete,
         |m: &ControllerFmu| m.out().watchdog_state,
     )
-    .integer_range(0, 1),
+    .integer_range(0, 2),
     // calculated parameters: the design values in use at start (SPEC 2)
     V::real(
         "J_2",
@@ -432,7 +432,27 @@ fn autotune_message(t: f64, o: &ControllerOutputs, failure: Option<&'static str>
     format!("t = {t:.3} s: autotune_state {}: {what}", o.autotune_state)
 }
 
+/// Longest communication step, in sample times, on which the controller runs one sample
+/// designed for that step (beyond it runs samples at `T` on the held inputs).
+const MAX_STRETCH: f64 = 4.0;
+
 impl ControllerFmu {
+    /// Queues the log line of an auto-tuner state change seen at time `t`.
+    fn note_autotune(&mut self, s: i32, t: f64) {
+        if s == self.autotune_state {
+            return;
+        }
+        self.autotune_state = s;
+        let Some(ctrl) = self.ctrl.as_ref() else {
+            return;
+        };
+        if self.log_len < LOG_CAPACITY {
+            let failure = ctrl.autotune_failure().map(|f| f.reason());
+            self.log[self.log_len] = (t, *ctrl.outputs(), failure);
+            self.log_len += 1;
+        }
+    }
+
     /// The outputs of the last sample (zero before initialization).
     pub fn outputs(&self) -> &ControllerOutputs {
         self.out()
@@ -510,21 +530,32 @@ impl Fmi2Model for ControllerFmu {
         // sample instants are k T; tolerance so that a communication grid of multiples of T
         // hits every sample exactly once despite rounding
         let eps = 1e-6 * T;
+        // a communication step longer than T (up to MAX_STRETCH T) brings one new measurement:
+        // the controller runs one sample on it, designed for the period h it actually gets
+        if h > T + eps && h <= MAX_STRETCH * T + eps && ctrl.set_sample_time(h).is_ok() {
+            let s = ctrl.sample(&self.u).autotune_state;
+            self.note_autotune(s, t);
+            self.next_sample = Some(((t + h - eps) / T).ceil() as i64);
+            return Ok(());
+        }
+        if ctrl.sample_time() != T {
+            ctrl.set_sample_time(T)?;
+        }
         let k = self
             .next_sample
             .get_or_insert(((t - eps) / T).ceil() as i64);
-        while (*k as f64) * T < t + h - eps {
-            let s = ctrl.sample(&self.u).autotune_state;
-            if s != self.autotune_state {
-                self.autotune_state = s;
-                if self.log_len < LOG_CAPACITY {
-                    let failure = ctrl.autotune_failure().map(|f| f.reason());
-                    self.log[self.log_len] = ((*k as f64) * T, *ctrl.outputs(), failure);
-                    self.log_len += 1;
-                }
-            }
-            *k += 1;
+        let mut k = *k;
+        while (k as f64) * T < t + h - eps {
+            let s = self
+                .ctrl
+                .as_mut()
+                .expect("initialized")
+                .sample(&self.u)
+                .autotune_state;
+            self.note_autotune(s, k as f64 * T);
+            k += 1;
         }
+        self.next_sample = Some(k);
         Ok(())
     }
     fn take_log(&mut self) -> Option<String> {
