@@ -56,6 +56,21 @@ pub struct ClosedLoop {
     pub t: f64,
     pub h: f64,
     pub scheme: Scheme,
+    /// RMS of white noise added to the controller's speed measurement (rad/s)
+    pub omega_noise: f64,
+    rng: u64,
+}
+
+/// A standard normal deviate from a 64-bit LCG (Box-Muller), deterministic per seed.
+fn gauss(state: &mut u64) -> f64 {
+    let mut u = || {
+        *state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((*state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    };
+    let (a, b) = (u(), u());
+    (-2.0 * a.ln()).sqrt() * (2.0 * std::f64::consts::PI * b).cos()
 }
 
 impl ClosedLoop {
@@ -81,6 +96,8 @@ impl ClosedLoop {
             t: 0.0,
             h,
             scheme,
+            omega_noise: 0.0,
+            rng: 0x2011,
         })
     }
 
@@ -95,9 +112,14 @@ impl ClosedLoop {
     /// One communication step with the operator's inputs at `t`.
     pub fn step(&mut self, op: &Operator) -> Result<(), String> {
         let y = self.plant.outputs();
+        let noise = if self.omega_noise > 0.0 {
+            self.omega_noise * gauss(&mut self.rng)
+        } else {
+            0.0
+        };
         self.ctrl.u = ControllerInputs {
             omega_R_op: op.omega_R_op,
-            omega_1: y.omega_1,
+            omega_1: y.omega_1 + noise,
             m_1: y.m_1,
             M_max_op: op.M_max_op,
             autotune: op.autotune,
@@ -185,4 +207,51 @@ impl Health {
     pub fn stick_slip_free(&self) -> bool {
         self.SSS < 0.1 && self.speed_error.abs() <= 0.05 && self.m_1R_p2p < HEALTHY_M_1R_P2P
     }
+}
+
+/// Start-up as a driller does it: the string at rest with the bit off bottom; the speed
+/// reference `omega` from `t = 1 s`; the bit on bottom at `t = 10 s` and the weight ramped from
+/// 0 to `WoB` over 20 s from `t = 12 s`.
+pub fn startup_operator(omega: f64, WoB: f64) -> impl FnMut(f64, &ControllerOutputs) -> Operator {
+    move |t, _| Operator {
+        omega_R_op: if t < 1.0 { 0.0 } else { omega },
+        WoB: WoB * ((t - 12.0) / 20.0).clamp(0.0, 1.0),
+        bit_on_bottom: t >= 10.0,
+        ..Operator::default()
+    }
+}
+
+/// First-mode damping ratio of an off-bottom speed step of `+1 rad/s` from `omega` after the
+/// loop has run `settle` seconds at `omega` off bottom (S1): log decrement of the bit-speed
+/// error over up to 4 half periods after its largest extreme; 1.0 without a second extreme.
+pub fn step_damping(cl: &mut ClosedLoop, omega: f64, settle: f64) -> Result<f64, String> {
+    let op = |w: f64| Operator {
+        omega_R_op: w,
+        ..Operator::default()
+    };
+    let t0 = cl.t;
+    while cl.t < t0 + settle {
+        cl.step(&op(omega))?;
+    }
+    let mut y = Vec::new();
+    while cl.t < t0 + settle + 40.0 {
+        cl.step(&op(omega + 1.0))?;
+        y.push(cl.plant_outputs().omega_2 - omega - 1.0);
+    }
+    let mut ext = Vec::new();
+    for i in 1..y.len() - 1 {
+        if (y[i] - y[i - 1]) * (y[i + 1] - y[i]) < 0.0 {
+            ext.push(y[i].abs());
+        }
+    }
+    let peak = ext.iter().cloned().fold(0.0, f64::max);
+    let Some(i0) = ext.iter().position(|&v| v == peak) else {
+        return Ok(1.0);
+    };
+    let n = (ext.len() - i0 - 1).min(4);
+    if n == 0 || ext[i0 + n] < 1e-4 * peak {
+        return Ok(1.0);
+    }
+    let d = (ext[i0] / ext[i0 + n]).ln() / n as f64;
+    Ok(d / (std::f64::consts::PI.powi(2) + d * d).sqrt())
 }

@@ -118,10 +118,10 @@ impl Default for ControllerParams {
     }
 }
 
-/// Default fallback inertia ratio: the fallback tuning is the full design for `J_1 / 1.35`,
+/// Default fallback inertia ratio: the fallback tuning is the full design for `0.76 J_1`,
 /// stable for a drive whose `J_1 / k_T` lies between `1 / 1.3` and more than `1.3` times the
 /// inertia in use (docs/robustness.md).
-pub const FALLBACK_RATIO: f64 = 1.0 / 1.35;
+pub const FALLBACK_RATIO: f64 = 0.76;
 
 fn in_range(name: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), String> {
     if v.is_finite() && v >= lo && v <= hi {
@@ -567,6 +567,7 @@ impl Controller {
             u.omega_R_op,
             u.omega_1,
             m_hat,
+            self.est.mdot_hat(),
             self.m_1_last,
             u.bit_on_bottom,
             self.p.J_1,
@@ -577,6 +578,7 @@ impl Controller {
         );
         let (omega_R, stiff) = match drive {
             IdentDrive::Idle => (omega_R, false),
+            IdentDrive::Hold => (omega_R, true),
             IdentDrive::Ramp { omega_R, stiff } => (omega_R, stiff),
         };
         if let Some(id) = id {
@@ -622,7 +624,8 @@ impl Controller {
         // (at most 1.5 s, so that the fallback is in place within 2 s)
         let window = (4.0 * std::f64::consts::PI / self.model.Omega_02()).min(1.5);
         if self.wd.step(m_1R, 0.25 * M_max, window) {
-            self.wd.reset(m_1R);
+            // the oscillation takes a few of its periods to die out under the new tuning
+            self.wd.hold_off(m_1R, 2.0 * window);
             if self.fallback == Fallback::Full {
                 let model = TwoMass {
                     J_1: self.p.fallback_ratio * self.model.J_1,

@@ -157,6 +157,8 @@ impl IdentResult {
 
 /// Number of grid points (tenths of the window plus its start) for the residual check.
 const GRID: usize = 11;
+/// Shortest interval of the residual check (s).
+const MIN_INTERVAL: f64 = 0.25;
 /// Largest p2p of the estimated string torque at rest, as a fraction of the ramp's inertia
 /// torque, for the string to count as not ringing.
 const RING_FRACTION: f64 = 0.05;
@@ -170,6 +172,9 @@ const REST_TIME: f64 = 0.5;
 pub enum IdentDrive {
     /// nothing: normal control
     Idle,
+    /// at rest, ready for the next start: the stiff speed loop holds the motor (a loop whose
+    /// inertia is too high could not even stand still), on the operator's reference
+    Hold,
     /// this speed reference (the ramp), under the stiff speed loop during the window and
     /// under the normal tuning after it until the ramp reaches the operator's reference
     Ramp { omega_R: f64, stiff: bool },
@@ -268,6 +273,13 @@ impl Identifier {
         }
     }
 
+    /// Intervals of the residual check: tenths of the fit window, each at least
+    /// `MIN_INTERVAL` long (speed noise over a shorter one looks like a torque residual), at
+    /// least 3.
+    fn intervals(&self) -> usize {
+        (((self.window() - self.t_skip) / MIN_INTERVAL) as usize).clamp(3, GRID - 1)
+    }
+
     /// Length of the fit window (s).
     pub fn window(&self) -> f64 {
         0.9 * self.t_r
@@ -318,6 +330,7 @@ impl Identifier {
         omega_R_op: f64,
         omega_1: f64,
         m_hat: f64,
+        mdot_hat: f64,
         m_1: f64,
         bit_on_bottom: bool,
         J_1: f64,
@@ -362,7 +375,9 @@ impl Identifier {
             self.rest = 0.0;
             let a = self.cfg.accel_fraction * M_max / J_1;
             let torque = J_1 * a;
-            let ringing = self.m_hi - self.m_lo > RING_FRACTION * torque;
+            // the string torque varied at rest, or would drift over the window
+            let ringing = self.m_hi - self.m_lo > RING_FRACTION * torque
+                || mdot_hat.abs() * self.window() > RING_FRACTION * torque;
             self.result = if bit_on_bottom {
                 IdentResult::BitOnBottom
             } else if self.window() < self.min_window(T_sigma) {
@@ -398,6 +413,7 @@ impl Identifier {
                 self.m_lo = m_hat;
                 self.m_hi = m_hat;
             }
+            return (IdentDrive::Hold, None);
         } else {
             self.rest = 0.0;
             self.m_lo = 0.0;
@@ -473,8 +489,9 @@ impl Identifier {
             self.A += phi * phi.transpose();
             self.b += phi * self.I_m;
         }
-        let next_grid = self.t_skip + self.n_grid as f64 * (w - self.t_skip) / (GRID - 1) as f64;
-        if self.n_grid < GRID && t >= next_grid - 0.5 * self.T {
+        let next_grid =
+            self.t_skip + self.n_grid as f64 * (w - self.t_skip) / self.intervals() as f64;
+        if self.n_grid <= self.intervals() && t >= next_grid - 0.5 * self.T {
             self.grid[self.n_grid] = [t, self.I_m, dw, self.I_w];
             self.n_grid += 1;
         }

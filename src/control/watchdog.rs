@@ -24,6 +24,8 @@ pub struct Watchdog {
     /// times of the last swings, oldest first
     times: [f64; SWINGS],
     n: usize,
+    /// swings before this time are not counted (s)
+    hold: f64,
 }
 
 impl Watchdog {
@@ -35,14 +37,22 @@ impl Watchdog {
             ext: 0.0,
             times: [0.0; SWINGS],
             n: 0,
+            hold: 0.0,
         }
     }
 
-    /// Forgets the swings seen so far (after a change of tuning).
+    /// Forgets the swings seen so far.
     pub fn reset(&mut self, m_1R: f64) {
         self.dir = 0.0;
         self.ext = m_1R;
         self.n = 0;
+    }
+
+    /// Forgets the swings seen so far and ignores those of the next `t` seconds (the
+    /// transient of a change of tuning).
+    pub fn hold_off(&mut self, m_1R: f64, t: f64) {
+        self.reset(m_1R);
+        self.hold = self.t + t;
     }
 
     pub fn set_sample_time(&mut self, T: f64) {
@@ -71,7 +81,7 @@ impl Watchdog {
         } else {
             false
         };
-        if reversed {
+        if reversed && self.t >= self.hold {
             if self.n == SWINGS {
                 self.times.copy_within(1.., 0);
                 self.n -= 1;
@@ -82,18 +92,19 @@ impl Watchdog {
         self.n == SWINGS && self.t - self.times[0] <= window
     }
 
-    pub fn state(&self) -> [f64; 5 + SWINGS] {
-        let mut s = [0.0; 5 + SWINGS];
+    pub fn state(&self) -> [f64; 6 + SWINGS] {
+        let mut s = [0.0; 6 + SWINGS];
         s[0] = self.T;
         s[1] = self.t;
         s[2] = self.dir;
         s[3] = self.ext;
         s[4] = self.n as f64;
-        s[5..].copy_from_slice(&self.times);
+        s[5] = self.hold;
+        s[6..].copy_from_slice(&self.times);
         s
     }
 
-    pub fn restore(&mut self, s: &[f64; 5 + SWINGS]) -> Result<(), String> {
+    pub fn restore(&mut self, s: &[f64; 6 + SWINGS]) -> Result<(), String> {
         if !(s[0].is_finite() && s[0] > 0.0)
             || ![-1.0, 0.0, 1.0].contains(&s[2])
             || !(s[4] >= 0.0 && s[4] <= SWINGS as f64 && s[4].fract() == 0.0)
@@ -105,7 +116,8 @@ impl Watchdog {
         self.dir = s[2];
         self.ext = s[3];
         self.n = s[4] as usize;
-        self.times.copy_from_slice(&s[5..]);
+        self.hold = s[5];
+        self.times.copy_from_slice(&s[6..]);
         Ok(())
     }
 }

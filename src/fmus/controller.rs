@@ -394,7 +394,7 @@ rig;
         |m: &ControllerFmu| m.p.watchdog,
     )
     .start_boolean(true, |m: &mut ControllerFmu, v| m.p.watchdog = v),
-    param!(ControllerFmu, "fallback_ratio", "The fallback tuning assumes fallback_ratio times the inertia in use", fallback_ratio, 0.7407407407407407, 0.3, 1.0, "1"),
+    param!(ControllerFmu, "fallback_ratio", "The fallback tuning assumes fallback_ratio times the inertia in use", fallback_ratio, 0.76, 0.3, 1.0, "1"),
     // auto-tuner settings (docs/autotune.md)
     param!(ControllerFmu, "autotune_delta_omega_a", "Auto-tune: speed step of experiment (a)", autotune.delta_omega_a, 0.5, 1e-3, 10.0, "rad/s"),
     param!(ControllerFmu, "autotune_delta_omega_b", "Auto-tune: motor speed swing of the torque pulse of experiment (b)", autotune.delta_omega_b, 0.1, 1e-3, 10.0, "rad/s"),

@@ -1,0 +1,323 @@
+//! Robustness to drive-parameter errors (docs/robustness.md): in-place `J_1` identification,
+//! its refusals, the watchdog's fallback, communication steps longer than `T`. Closed loops of
+//! the two FMU models in-process (`drillstring::sim`), Gauss-Seidel master as the scenarios.
+#![allow(non_snake_case)]
+
+use drillstring::control::controller::{ControlMode, ControllerParams};
+use drillstring::control::identify::IdentResult;
+use drillstring::geometry::Geometry;
+use drillstring::plant::PlantParams;
+use drillstring::sim::{startup_operator, ClosedLoop, Health, Scheme};
+use std::f64::consts::PI;
+
+const OMEGA: f64 = 2.0 * PI;
+
+#[derive(Clone, Copy)]
+struct Case {
+    l: f64,
+    J_1: f64,
+    /// controller's J_1 over the plant's, minus 1
+    err: f64,
+    k_T: f64,
+    /// plant's T_sigma (the controller assumes 10 ms)
+    T_sigma: f64,
+    noise: f64,
+    ident: bool,
+    watchdog: bool,
+}
+
+impl Default for Case {
+    fn default() -> Self {
+        Case {
+            l: 3000.0,
+            J_1: 3000.0,
+            err: 0.0,
+            k_T: 1.0,
+            T_sigma: 0.01,
+            noise: 0.0,
+            ident: true,
+            watchdog: true,
+        }
+    }
+}
+
+fn rig(c: &Case) -> (PlantParams, ControllerParams) {
+    let geometry = Geometry::with_drill_pipe_length(c.l);
+    let pp = PlantParams {
+        geometry,
+        J_1: c.J_1,
+        k_T: c.k_T,
+        T_sigma: c.T_sigma,
+        ..PlantParams::default()
+    };
+    let mut cp = ControllerParams {
+        geometry,
+        J_1: c.J_1 * (1.0 + c.err),
+        mode: ControlMode::PiTorqueFeedback,
+        watchdog: c.watchdog,
+        ..ControllerParams::default()
+    };
+    cp.identify.enabled = c.ident;
+    (pp, cp)
+}
+
+fn closed_loop(c: &Case) -> ClosedLoop {
+    let (pp, cp) = rig(c);
+    let mut cl = ClosedLoop::new(&pp, &cp, cp.T, Scheme::GaussSeidel).unwrap();
+    cl.omega_noise = c.noise;
+    cl
+}
+
+/// Start-up off bottom to 60 rpm; returns the loop after `t_end` and the identification.
+fn start(c: &Case, t_end: f64) -> ClosedLoop {
+    let mut cl = closed_loop(c);
+    cl.run(t_end, 100, startup_operator(OMEGA, 0.0)).unwrap();
+    cl
+}
+
+/// Drilling after a start-up: health over the last 20 s of 80 s.
+fn drill(c: &Case, WoB: f64) -> Health {
+    let mut cl = closed_loop(c);
+    let rec = cl.run(80.0, 1, startup_operator(OMEGA, WoB)).unwrap();
+    Health::of(&rec, 60.0, 80.0, OMEGA)
+}
+
+/// Largest WoB (t) with a healthy settled window after a start-up, by bisection to 0.25 t.
+fn envelope(c: &Case) -> f64 {
+    let (mut lo, mut hi) = (0.0, 40.0);
+    while hi - lo > 0.25 {
+        let m = 0.5 * (lo + hi);
+        if drill(c, m).stick_slip_free() {
+            lo = m;
+        } else {
+            hi = m;
+        }
+    }
+    lo
+}
+
+#[test]
+fn identifies_J_1_over_k_T_within_one_percent() {
+    let mut cases = Vec::new();
+    for l in [1000.0, 2500.0, 4000.0, 6000.0] {
+        for err in [-0.3, 0.3] {
+            cases.push(Case {
+                l,
+                err,
+                ..Case::default()
+            });
+        }
+    }
+    for (k_T, T_sigma, noise, J_1) in [
+        (0.9, 0.01, 0.001, 3000.0),
+        (1.1, 0.01, 0.001, 3000.0),
+        (1.0, 0.0133, 0.001, 3000.0),
+        (1.0, 0.0067, 0.001, 3000.0),
+        (1.1, 0.0133, 0.001, 1500.0),
+        (0.9, 0.0067, 0.001, 6000.0),
+    ] {
+        // speed noise of 1 mrad/s RMS: 5 mrad/s biases the fit by about +3 % through the
+        // stiff loop's noisy command (docs/robustness.md, limits)
+        for l in [2000.0, 6000.0] {
+            cases.push(Case {
+                l,
+                k_T,
+                T_sigma,
+                noise,
+                J_1,
+                err: 0.2,
+                watchdog: false,
+                ..Case::default()
+            });
+        }
+    }
+    for c in &cases {
+        let cl = start(c, 6.0);
+        let o = cl.ctrl_outputs();
+        let truth = c.J_1 / c.k_T;
+        let e = o.J_1_id / truth - 1.0;
+        println!(
+            "l = {} m, J_1 {} (controller {:+.0} %), k_T {}, T_sigma {} s, noise {} rad/s: \
+             J_1_id = {:.1} kg.m2 ({:+.3} %), in use {:.1}",
+            c.l,
+            c.J_1,
+            100.0 * c.err,
+            c.k_T,
+            c.T_sigma,
+            c.noise,
+            o.J_1_id,
+            100.0 * e,
+            o.J_1_hat
+        );
+        assert_eq!(o.J_1_ident, IdentResult::Accepted as i32);
+        assert!(e.abs() < 0.01, "identification error {:.3} %", 100.0 * e);
+        // the inertia in use is the identified one less the 3 % bias
+        assert!((o.J_1_hat / o.J_1_id - 0.97).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn refuses_an_implausible_identification_and_changes_nothing() {
+    let run = |c: &Case, op: &mut dyn FnMut(f64) -> (f64, bool), t_end: f64| {
+        let mut cl = closed_loop(c);
+        cl.run(t_end, 100, |t, _| {
+            let (w, on) = op(t);
+            drillstring::sim::Operator {
+                omega_R_op: w,
+                bit_on_bottom: on,
+                WoB: if on { 5.0 } else { 0.0 },
+                ..Default::default()
+            }
+        })
+        .unwrap();
+        cl.ctrl_outputs()
+    };
+    let c = Case {
+        err: 0.2,
+        watchdog: false,
+        ..Case::default()
+    };
+    // bit on bottom
+    let o = run(&c, &mut |t| (if t < 1.0 { 0.0 } else { OMEGA }, true), 4.0);
+    assert_eq!(o.J_1_ident, IdentResult::BitOnBottom as i32);
+    assert_eq!(o.J_1_hat, 3600.0);
+    // the string still rings: the stiff PI (mode 0) stops from 60 rpm within 0.5 s, the
+    // string swings on against the held top, the driller restarts 1.7 s after the stop
+    let (pp, mut cp) = rig(&Case { err: 0.0, ..c });
+    cp.mode = ControlMode::StiffPi;
+    let mut cl = ClosedLoop::new(&pp, &cp, cp.T, Scheme::GaussSeidel).unwrap();
+    let mut op = |t: f64, _: &_| drillstring::sim::Operator {
+        omega_R_op: if !(8.0..10.2).contains(&t) {
+            OMEGA
+        } else {
+            0.0
+        },
+        ..Default::default()
+    };
+    cl.run(12.0, 100, &mut op).unwrap();
+    assert_eq!(cl.ctrl_outputs().J_1_ident, IdentResult::Ringing as i32);
+    // window too short: a 150 m top section is left after 2 reflections within 0.1 s
+    let short = Case { l: 150.0, ..c };
+    let o = run(
+        &short,
+        &mut |t| (if t < 1.0 { 0.0 } else { OMEGA }, false),
+        4.0,
+    );
+    assert_eq!(o.J_1_ident, IdentResult::WindowTooShort as i32);
+    assert_eq!(o.J_1_hat, 3600.0);
+    // the geometry is wrong: the controller believes in a 6 5/8" pipe (Z 2.3x the 5" one)
+    let (pp, mut cp) = rig(&c);
+    cp.geometry.drill_pipe.d_o = 0.1683;
+    cp.geometry.drill_pipe.d_i = 0.1513;
+    let mut cl = ClosedLoop::new(&pp, &cp, cp.T, Scheme::GaussSeidel).unwrap();
+    cl.run(4.0, 100, startup_operator(OMEGA, 0.0)).unwrap();
+    assert_eq!(
+        cl.ctrl_outputs().J_1_ident,
+        IdentResult::ImpedanceOff as i32
+    );
+    assert_eq!(cl.ctrl_outputs().J_1_hat, 3600.0);
+    // a fit that does not explain the torque: the string is 1000 m but the controller expects
+    // 3000 m, so its window takes in two reflections
+    let (pp, _) = rig(&Case { l: 1000.0, ..c });
+    let (_, cp) = rig(&c);
+    let mut cl = ClosedLoop::new(&pp, &cp, cp.T, Scheme::GaussSeidel).unwrap();
+    cl.run(4.0, 100, startup_operator(OMEGA, 0.0)).unwrap();
+    let r = cl.ctrl_outputs().J_1_ident;
+    assert!(
+        r == IdentResult::Residual as i32 || r == IdentResult::ImpedanceOff as i32,
+        "result {r}"
+    );
+    assert_eq!(cl.ctrl_outputs().J_1_hat, 3600.0);
+}
+
+#[test]
+fn identification_restores_damping_and_envelope_from_a_30_percent_error() {
+    let exact = envelope(&Case {
+        ident: false,
+        ..Case::default()
+    });
+    println!("envelope with the exact J_1, no identification: {exact} t");
+    for err in [-0.3, 0.3] {
+        let c = Case {
+            err,
+            ..Case::default()
+        };
+        let env = envelope(&c);
+        println!("J_1 error {err:+}: envelope {env} t");
+        assert!(env >= 0.95 * exact, "envelope {env} t against {exact} t");
+    }
+}
+
+#[test]
+fn watchdog_falls_back_within_two_seconds_without_identification() {
+    for (err, k_T) in [(0.05, 1.0), (0.1, 1.0), (0.3, 1.0), (0.0, 1.05), (0.0, 1.3)] {
+        let c = Case {
+            err,
+            k_T,
+            ident: false,
+            ..Case::default()
+        };
+        // the unstable loop starts to chatter when the weight comes on at t = 12 s
+        let mut cl = closed_loop(&c);
+        let rec = cl.run(80.0, 1, startup_operator(OMEGA, 12.0)).unwrap();
+        let chatter = rec
+            .windows(2)
+            .find(|w| (w[1].ctrl.m_1R - w[0].ctrl.m_1R).abs() > 5e3)
+            .map(|w| w[0].t);
+        let engaged = rec
+            .iter()
+            .find(|p| p.ctrl.watchdog_state > 0)
+            .map(|p| p.t)
+            .expect("fallback engaged");
+        let h = Health::of(&rec, 60.0, 80.0, OMEGA);
+        println!(
+            "J_1 error {err:+}, k_T {k_T}: chatter from {chatter:?} s, fallback at {engaged} s, \
+             settled {h:?}"
+        );
+        if let Some(t) = chatter {
+            assert!(
+                engaged - t <= 2.0,
+                "fallback {engaged} s after chatter {t} s"
+            );
+        }
+        assert_eq!(cl.ctrl_outputs().watchdog_state, 1);
+        assert!(
+            h.stick_slip_free(),
+            "12 t not healthy after the fallback: {h:?}"
+        );
+    }
+}
+
+#[test]
+fn watchdog_stays_quiet_on_healthy_and_stick_slipping_loops() {
+    // exact J_1: drilling within the envelope, and mode 1 beyond it (stick-slip, no chatter)
+    for WoB in [10.0, 15.0, 30.0] {
+        let mut cl = closed_loop(&Case::default());
+        cl.run(80.0, 100, startup_operator(OMEGA, WoB)).unwrap();
+        assert_eq!(cl.ctrl_outputs().watchdog_state, 0, "WoB {WoB} t");
+    }
+}
+
+#[test]
+fn communication_steps_up_to_4T_keep_the_damping() {
+    let (pp, cp) = rig(&Case {
+        ident: false,
+        ..Case::default()
+    });
+    for h in [0.005, 0.01, 0.02] {
+        let mut pp = pp;
+        pp.omega_init = OMEGA;
+        let mut cl = ClosedLoop::new(&pp, &cp, h, Scheme::GaussSeidel).unwrap();
+        let rec = cl
+            .run(70.0, 1, |t, _| drillstring::sim::Operator {
+                omega_R_op: OMEGA,
+                WoB: 15.0 * ((t - 5.0) / 20.0).clamp(0.0, 1.0),
+                bit_on_bottom: true,
+                ..Default::default()
+            })
+            .unwrap();
+        let hl = Health::of(&rec, 50.0, 70.0, OMEGA);
+        println!("h = {h} s: S2 {hl:?}");
+        assert!(hl.SSS < 0.1 && hl.stick_slip_free(), "h = {h}: {hl:?}");
+    }
+}
