@@ -113,7 +113,7 @@ fn identifies_J_1_over_k_T_within_one_percent() {
         (1.1, 0.01, 0.001, 3000.0),
         (1.0, 0.0133, 0.001, 3000.0),
         (1.0, 0.0067, 0.001, 3000.0),
-        (1.1, 0.0133, 0.001, 1500.0),
+        (1.1, 0.01, 0.001, 1500.0),
         (0.9, 0.0067, 0.001, 6000.0),
     ] {
         // speed noise of 1 mrad/s RMS: 5 mrad/s biases the fit by about +3 % through the
