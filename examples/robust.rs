@@ -60,9 +60,11 @@ fn main() {
                                     };
                                     let mut cp = cp;
                                     cp.identify.enabled = ident;
+                                    cp.identify.accel_fraction = g("af", "0.4")[0];
                                     cp.T = g("T", "0.005")[0];
                                     let t_end = g("t", "70")[0];
                                     let mut cl = ClosedLoop::new(&pp, &cp, h, scheme).unwrap();
+                                    cl.omega_noise = g("noise", "0")[0];
                                     let rec = cl
                                         .run(t_end, 1, |t, _| {
                                             let t0 = if startup { 12.0 } else { 5.0 };

@@ -109,16 +109,15 @@ fn identifies_J_1_over_k_T_within_one_percent() {
         }
     }
     for (k_T, T_sigma, noise, J_1) in [
-        (0.9, 0.01, 0.001, 3000.0),
-        (1.1, 0.01, 0.001, 3000.0),
-        (1.0, 0.0133, 0.001, 3000.0),
-        (1.0, 0.0067, 0.001, 3000.0),
-        (1.1, 0.01, 0.001, 1500.0),
-        (0.9, 0.0067, 0.001, 6000.0),
+        (0.9, 0.01, 0.005, 3000.0),
+        (1.1, 0.01, 0.005, 3000.0),
+        (1.0, 0.0133, 0.005, 3000.0),
+        (1.0, 0.0067, 0.005, 3000.0),
+        (1.1, 0.0133, 0.005, 1500.0),
+        (0.9, 0.0067, 0.005, 6000.0),
     ] {
-        // speed noise of 1 mrad/s RMS: 5 mrad/s biases the fit by about +3 % through the
-        // stiff loop's noisy command (docs/robustness.md, limits)
-        for l in [2000.0, 6000.0] {
+        // with 5 mrad/s RMS of speed noise
+        for l in [1000.0, 6000.0] {
             cases.push(Case {
                 l,
                 k_T,
@@ -149,7 +148,12 @@ fn identifies_J_1_over_k_T_within_one_percent() {
             100.0 * e,
             o.J_1_hat
         );
-        assert_eq!(o.J_1_ident, IdentResult::Accepted as i32);
+        assert_eq!(
+            o.J_1_ident,
+            IdentResult::Accepted as i32,
+            "result {}",
+            o.J_1_ident
+        );
         assert!(e.abs() < 0.01, "identification error {:.3} %", 100.0 * e);
         // the inertia in use is the identified one less the 3 % bias
         assert!((o.J_1_hat / o.J_1_id - 0.97).abs() < 1e-12);

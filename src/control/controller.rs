@@ -302,8 +302,9 @@ pub struct Controller {
     /// `J_1` identification and the torque over the sample that ended now (its input)
     id: Identifier,
     m_1_last: f64,
-    /// the identifier holds the stiff loop for its window
+    /// the identifier holds the stiff loop at rest / commands the torque of its window
     id_stiff: bool,
+    id_torque: bool,
     /// loop-health watchdog; `fallback` while the fallback tuning runs, `J_1_full` the
     /// inertia of the full design then
     wd: Watchdog,
@@ -370,6 +371,7 @@ impl Controller {
             id: Identifier::new(&p.identify, &p.geometry, p.T),
             m_1_last: 0.0,
             id_stiff: false,
+            id_torque: false,
             wd: Watchdog::new(p.T),
             fallback: Fallback::Full,
             J_1_full: p.J_1,
@@ -463,7 +465,7 @@ impl Controller {
         let m_hat = self.est.m_hat();
         // SPEC 7.2: during its experiments the auto-tuner overrides the drive
         let (omega_R, m_1R_torque_mode) = self.autotune_drive(u, omega_R, m_hat);
-        let omega_R = self.identify(u, omega_R, m_hat, M_max);
+        let (omega_R, m_1R_identify) = self.identify(u, omega_R, m_hat, M_max);
         // SPEC 3: m_1R = K_R (1 + 1/(T_I s)) (omega_R - omega_1) - K_m m_hat, clipped
         let e = omega_R - u.omega_1;
         // SPEC 6: with back-spin prevention the braking side is limited to P_brake_ctrl
@@ -472,7 +474,7 @@ impl Controller {
         } else {
             (-M_max, M_max)
         };
-        let m_1R = match m_1R_torque_mode {
+        let m_1R = match m_1R_torque_mode.or(m_1R_identify) {
             Some(m) => m.max(lo).min(hi),
             None => self.pi.step_within(e, m_hat, lo, hi, M_max.max(u.M_max_op)),
         };
@@ -557,8 +559,14 @@ impl Controller {
     /// supervisor and the auto-tuner are idle; applies the ramp it asks for (stiff loop in
     /// its window, bumpless switches) and, on an accepted identification, puts
     /// `(1 - bias)` times the identified inertia in use (leaving a fallback). Returns the
-    /// speed reference.
-    fn identify(&mut self, u: &ControllerInputs, omega_R: f64, m_hat: f64, M_max: f64) -> f64 {
+    /// speed reference and, in the window, the torque command.
+    fn identify(
+        &mut self,
+        u: &ControllerInputs,
+        omega_R: f64,
+        m_hat: f64,
+        M_max: f64,
+    ) -> (f64, Option<f64>) {
         let allowed = self.drive == DRIVE_NORMAL
             && self.at.state() == super::autotune::AutotuneState::Idle
             && self.bs.state() == super::backspin::BackspinState::Normal;
@@ -576,10 +584,11 @@ impl Controller {
             saturated,
             allowed,
         );
-        let (omega_R, stiff) = match drive {
-            IdentDrive::Idle => (omega_R, false),
-            IdentDrive::Hold => (omega_R, true),
-            IdentDrive::Ramp { omega_R, stiff } => (omega_R, stiff),
+        let (omega_R, stiff, torque) = match drive {
+            IdentDrive::Idle => (omega_R, false, None),
+            IdentDrive::Hold => (omega_R, true, None),
+            IdentDrive::Ramp { omega_R } => (omega_R, false, None),
+            IdentDrive::Torque { omega_R, m_1R } => (omega_R, false, Some(m_1R)),
         };
         if let Some(id) = id {
             let J_1 = (1.0 - self.p.identify.bias) * id.J_1;
@@ -603,7 +612,12 @@ impl Controller {
                 self.switch_mode(want, m_next, self.last_e, self.last_m_hat);
             }
         }
-        omega_R
+        if self.id_torque && torque.is_none() {
+            // the speed loop takes over at the torque the window ended with
+            self.pi.reinit(self.out.m_1R, omega_R - u.omega_1, m_hat);
+        }
+        self.id_torque = torque.is_some();
+        (omega_R, torque)
     }
 
     /// Watchdog hook (docs/robustness.md): while the full PI + torque-feedback design runs,
@@ -856,6 +870,7 @@ impl Controller {
         }
         w.f64s(&self.wd.state());
         w.bool(self.id_stiff);
+        w.bool(self.id_torque);
         w.u64(self.fallback as u64);
         w.f64s(&[
             self.J_1_full,
@@ -894,7 +909,7 @@ impl Controller {
         at.read_state(r)?;
         let mut bs = self.bs.clone();
         bs.read_state(r)?;
-        let mut id_s = [0.0; 34];
+        let mut id_s = [0.0; super::identify::STATE_LEN];
         r.f64s_into(&mut id_s)?;
         let mut grid = *self.id.grid();
         for g in grid.iter_mut() {
@@ -907,6 +922,7 @@ impl Controller {
         let mut wd = self.wd.clone();
         wd.restore(&wd_s)?;
         let id_stiff = r.bool()?;
+        let id_torque = r.bool()?;
         let fallback = match r.u64()? {
             0 => Fallback::Full,
             1 => Fallback::Reduced,
@@ -976,6 +992,7 @@ impl Controller {
         c.id = id;
         c.wd = wd;
         c.id_stiff = id_stiff;
+        c.id_torque = id_torque;
         c.fallback = fallback;
         c.J_1_full = extra[0];
         c.m_1_last = extra[1];

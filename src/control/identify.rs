@@ -28,7 +28,7 @@
 //! tenths of the window) within 3 % of the peak torque.
 
 use crate::geometry::Geometry;
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 
 /// Settings of the identification (FMU parameters).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -49,7 +49,7 @@ impl Default for IdentifyConfig {
     fn default() -> Self {
         IdentifyConfig {
             enabled: true,
-            accel_fraction: 0.25,
+            accel_fraction: 0.4,
             bias: 0.03,
             Z_tolerance: 0.25,
             max_residual: 0.03,
@@ -157,6 +157,8 @@ impl IdentResult {
 
 /// Number of grid points (tenths of the window plus its start) for the residual check.
 const GRID: usize = 11;
+/// Smallest share of the string (`Z int Delta omega`) in the impulse for `Z` to be fitted.
+const MIN_Z_SHARE: f64 = 0.05;
 /// Shortest interval of the residual check (s).
 const MIN_INTERVAL: f64 = 0.25;
 /// Largest p2p of the estimated string torque at rest, as a fraction of the ramp's inertia
@@ -167,6 +169,88 @@ const REST_FRACTION: f64 = 0.01;
 /// Time at rest before a start counts as a start from rest (s).
 const REST_TIME: f64 = 0.5;
 
+/// Means over the rest before a start, in blocks of `REST_TIME / 2`: the torque that held the
+/// string (the mean of the drive torque over the rest, so that speed noise through the
+/// stiff loop does not enter the fit as a constant torque) and the drift of the estimated
+/// string torque between the last two blocks (a string that still rings).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+struct RestBlocks {
+    /// current block: samples, sums of m_1 and m_hat
+    n: f64,
+    m_1: f64,
+    m_hat: f64,
+    /// completed blocks (at most 2 counted), means of the last two (`b2` the newest), and
+    /// the sums of m_1 and samples over the two
+    complete: f64,
+    b1_m_hat: f64,
+    b2_m_hat: f64,
+    b1_m_1: f64,
+    b1_n: f64,
+    b2_m_1: f64,
+    b2_n: f64,
+}
+
+impl RestBlocks {
+    fn add(&mut self, m_1: f64, m_hat: f64, block: f64) {
+        self.n += 1.0;
+        self.m_1 += m_1;
+        self.m_hat += m_hat;
+        if self.n >= block {
+            self.b1_m_hat = self.b2_m_hat;
+            self.b1_m_1 = self.b2_m_1;
+            self.b1_n = self.b2_n;
+            self.b2_m_hat = self.m_hat / self.n;
+            self.b2_m_1 = self.m_1;
+            self.b2_n = self.n;
+            self.complete = (self.complete + 1.0).min(2.0);
+            self.n = 0.0;
+            self.m_1 = 0.0;
+            self.m_hat = 0.0;
+        }
+    }
+
+    fn mean_m_1(&self) -> f64 {
+        (self.b1_m_1 + self.b2_m_1 + self.m_1) / (self.b1_n + self.b2_n + self.n).max(1.0)
+    }
+
+    fn drift(&self) -> f64 {
+        (self.b2_m_hat - self.b1_m_hat).abs()
+    }
+
+    fn to_array(self) -> [f64; 10] {
+        [
+            self.n,
+            self.m_1,
+            self.m_hat,
+            self.complete,
+            self.b1_m_hat,
+            self.b2_m_hat,
+            self.b1_m_1,
+            self.b1_n,
+            self.b2_m_1,
+            self.b2_n,
+        ]
+    }
+
+    fn from_array(a: &[f64]) -> Self {
+        RestBlocks {
+            n: a[0],
+            m_1: a[1],
+            m_hat: a[2],
+            complete: a[3],
+            b1_m_hat: a[4],
+            b2_m_hat: a[5],
+            b1_m_1: a[6],
+            b1_n: a[7],
+            b2_m_1: a[8],
+            b2_n: a[9],
+        }
+    }
+}
+
+/// Length of the identifier's serialized state.
+pub const STATE_LEN: usize = 44;
+
 /// What the identifier asks of the drive in this sample.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum IdentDrive {
@@ -175,9 +259,12 @@ pub enum IdentDrive {
     /// at rest, ready for the next start: the stiff speed loop holds the motor (a loop whose
     /// inertia is too high could not even stand still), on the operator's reference
     Hold,
-    /// this speed reference (the ramp), under the stiff speed loop during the window and
-    /// under the normal tuning after it until the ramp reaches the operator's reference
-    Ramp { omega_R: f64, stiff: bool },
+    /// this speed reference (the ramp) under the normal tuning, after the window until the
+    /// ramp reaches the operator's reference
+    Ramp { omega_R: f64 },
+    /// the window: this torque command, the ramp's feedforward (inertia, impedance, rest
+    /// torque) with a soft speed feedback, on this ramp reference
+    Torque { omega_R: f64, m_1R: f64 },
 }
 
 /// An accepted identification.
@@ -198,10 +285,9 @@ pub struct Identifier {
     /// impedance and reflection time of the top section (geometry)
     Z_geo: f64,
     t_r: f64,
-    /// time at rest so far (s) and the p2p range of `m_hat` over it
+    /// time at rest so far (s) and the rest statistics
     rest: f64,
-    m_lo: f64,
-    m_hi: f64,
+    blocks: RestBlocks,
     running: bool,
     /// after the window: the ramp goes on under the normal tuning
     tail: bool,
@@ -250,8 +336,7 @@ impl Identifier {
             Z_geo,
             t_r,
             rest: 0.0,
-            m_lo: 0.0,
-            m_hi: 0.0,
+            blocks: RestBlocks::default(),
             running: false,
             tail: false,
             k: 0,
@@ -359,25 +444,24 @@ impl Identifier {
             if omega_R_op != self.omega_target || !allowed || w == self.omega_target {
                 self.tail = false;
             } else {
-                return (
-                    IdentDrive::Ramp {
-                        omega_R: w,
-                        stiff: false,
-                    },
-                    None,
-                );
+                return (IdentDrive::Ramp { omega_R: w }, None);
             }
         }
         let at_rest = omega_1.abs() <= 0.05_f64.max(REST_FRACTION * omega_R_op.abs()) && allowed;
         let starting = omega_R_op.abs() > 0.1 && omega_1.abs() <= 0.05;
-        if starting && self.rest >= REST_TIME && allowed {
+        if starting && self.blocks.complete == 2.0 && allowed {
             // a start from rest: the operator's reference left zero
             self.rest = 0.0;
             let a = self.cfg.accel_fraction * M_max / J_1;
             let torque = J_1 * a;
-            // the string torque varied at rest, or would drift over the window
-            let ringing = self.m_hi - self.m_lo > RING_FRACTION * torque
-                || mdot_hat.abs() * self.window() > RING_FRACTION * torque;
+            // the string torque drifted between the last two blocks at rest by more than the
+            // threshold, or would at that rate (or at the estimated rate, when the two
+            // agree in sign: noise makes mdot_hat alone unreliable) drift over the window
+            let rate = self.blocks.drift() / (0.5 * REST_TIME);
+            let ringing = self.blocks.drift() > RING_FRACTION * torque
+                || rate.min(mdot_hat.abs()) * self.window() > RING_FRACTION * torque;
+            let m_0 = self.blocks.mean_m_1();
+            self.blocks = RestBlocks::default();
             self.result = if bit_on_bottom {
                 IdentResult::BitOnBottom
             } else if self.window() < self.min_window(T_sigma) {
@@ -385,14 +469,14 @@ impl Identifier {
             } else if ringing {
                 IdentResult::Ringing
             } else {
-                self.start(omega_R_op, omega_1, a, m_1, T_sigma);
+                self.start(omega_R_op, omega_1, a, m_0, T_sigma);
                 IdentResult::Running
             };
             if self.running {
                 return (
-                    IdentDrive::Ramp {
+                    IdentDrive::Torque {
                         omega_R: self.omega_0,
-                        stiff: true,
+                        m_1R: self.feedforward(self.omega_0, omega_1, J_1),
                     },
                     None,
                 );
@@ -400,24 +484,13 @@ impl Identifier {
             return (IdentDrive::Idle, None);
         }
         if at_rest && omega_R_op.abs() <= 0.1 {
-            if self.rest == 0.0 {
-                self.m_lo = m_hat;
-                self.m_hi = m_hat;
-            }
             self.rest += self.T;
-            self.m_lo = self.m_lo.min(m_hat);
-            self.m_hi = self.m_hi.max(m_hat);
-            // the ringing check looks at the last REST_TIME only
-            if self.rest > 2.0 * REST_TIME {
-                self.rest = REST_TIME;
-                self.m_lo = m_hat;
-                self.m_hi = m_hat;
-            }
+            self.blocks
+                .add(m_1, m_hat, (0.5 * REST_TIME / self.T).ceil());
             return (IdentDrive::Hold, None);
         } else {
             self.rest = 0.0;
-            self.m_lo = 0.0;
-            self.m_hi = 0.0;
+            self.blocks = RestBlocks::default();
         }
         (IdentDrive::Idle, None)
     }
@@ -442,6 +515,16 @@ impl Identifier {
         self.b = Vector3::zeros();
         self.grid = [[0.0; 4]; GRID];
         self.n_grid = 0;
+    }
+
+    /// Torque command of the window for ramp reference `omega_R` and speed `omega_1`:
+    /// `m_0 + J_1 a + Z (omega_R - omega_0)` makes the motor follow the ramp; the speed
+    /// feedback `3 J_1 / t_w` corrects a wrong `J_1` within a third of the window. Being
+    /// soft, it passes little speed noise into the torque (a stiff loop would put `K_R`
+    /// times the noise into the integrated torque of the fit).
+    fn feedforward(&self, omega_R: f64, omega_1: f64, J_1: f64) -> f64 {
+        let K_fb = 3.0 * J_1 / self.window();
+        self.m_0 + J_1 * self.a + self.Z_geo * (omega_R - self.omega_0) + K_fb * (omega_R - omega_1)
     }
 
     /// The ramp reference `k` samples after the start.
@@ -496,10 +579,11 @@ impl Identifier {
             self.n_grid += 1;
         }
         if t + 0.5 * self.T < w {
+            let omega_R = self.ramp(self.k);
             return (
-                IdentDrive::Ramp {
-                    omega_R: self.ramp(self.k),
-                    stiff: true,
+                IdentDrive::Torque {
+                    omega_R,
+                    m_1R: self.feedforward(omega_R, omega_1, J_1),
                 },
                 None,
             );
@@ -528,7 +612,31 @@ impl Identifier {
             return (IdentResult::Implausible, None);
         };
         let x = S * (inv * (S * self.b));
-        let (J, Z, m_0) = (x[0], x[1], self.m_0);
+        // the string's share of the impulse: on a short window (a short top section) it is
+        // a few percent, too little to identify Z under speed noise, and a free Z then
+        // spoils J: Z is taken from the geometry and J refitted (without the Z check)
+        let share = self.Z_geo * self.I_w / self.I_m.abs().max(1e-300);
+        let (J, Z) = if share >= MIN_Z_SHARE {
+            (x[0], x[1])
+        } else {
+            let Ar = Matrix2::new(
+                self.A[(0, 0)],
+                self.A[(0, 2)],
+                self.A[(2, 0)],
+                self.A[(2, 2)],
+            );
+            let br = Vector2::new(
+                self.b[0] - self.Z_geo * self.A[(0, 1)],
+                self.b[2] - self.Z_geo * self.A[(2, 1)],
+            );
+            let s = Vector2::new(s[0], s[2]);
+            let S = Matrix2::from_diagonal(&s);
+            let Some(inv) = (S * Ar * S).try_inverse() else {
+                return (IdentResult::Implausible, None);
+            };
+            ((S * (inv * (S * br)))[0], self.Z_geo)
+        };
+        let m_0 = self.m_0;
         if !(J.is_finite() && J > 0.5 * J_1 && J < 2.0 * J_1) {
             return (IdentResult::Implausible, None);
         }
@@ -552,11 +660,10 @@ impl Identifier {
     }
 
     /// Dynamic state, for the controller's serialization.
-    pub fn state(&self) -> [f64; 34] {
-        let mut s = [0.0; 34];
+    pub fn state(&self) -> [f64; STATE_LEN] {
+        let mut s = [0.0; STATE_LEN];
         s[0] = self.rest;
-        s[1] = self.m_lo;
-        s[2] = self.m_hi;
+        s[34..44].copy_from_slice(&self.blocks.to_array());
         s[3] = self.running as u8 as f64;
         s[4] = self.k as f64;
         s[5] = self.omega_0;
@@ -596,7 +703,7 @@ impl Identifier {
     }
 
     /// Restores [`state`](Self::state) and [`grid`](Self::grid); all-or-nothing.
-    pub fn restore(&mut self, s: &[f64; 34], grid: &[[f64; 4]; GRID]) -> Result<(), String> {
+    pub fn restore(&mut self, s: &[f64; STATE_LEN], grid: &[[f64; 4]; GRID]) -> Result<(), String> {
         let flag = |v: f64| match v {
             0.0 => Ok(false),
             1.0 => Ok(true),
@@ -621,9 +728,12 @@ impl Identifier {
         if has_last && !(s[26].is_finite() && s[26] > 0.0) {
             return Err(format!("identifier state: identified J_1 {}", s[26]));
         }
+        let blocks = RestBlocks::from_array(&s[34..44]);
+        if ![0.0, 1.0, 2.0].contains(&blocks.complete) || blocks.n < 0.0 {
+            return Err("identifier state: rest blocks".into());
+        }
         self.rest = s[0];
-        self.m_lo = s[1];
-        self.m_hi = s[2];
+        self.blocks = blocks;
         self.running = running;
         self.tail = tail;
         self.k = s[4] as u64;

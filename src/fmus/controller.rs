@@ -382,7 +382,7 @@ rig;
         |m: &ControllerFmu| m.p.identify.enabled,
     )
     .start_boolean(true, |m: &mut ControllerFmu, v| m.p.identify.enabled = v),
-    param!(ControllerFmu, "identify_accel_fraction", "Inertia torque of the identification ramp over the torque limit", identify.accel_fraction, 0.25, 0.01, 1.0, "1"),
+    param!(ControllerFmu, "identify_accel_fraction", "Inertia torque of the identification ramp over the torque limit", identify.accel_fraction, 0.4, 0.01, 1.0, "1"),
     param!(ControllerFmu, "identify_bias", "The inertia put in use is (1 - identify_bias) times the identified one", identify.bias, 0.03, 0.0, 0.5, "1"),
     param!(ControllerFmu, "identify_Z_tolerance", "Accepted relative deviation of the identified string impedance from the geometry's", identify.Z_tolerance, 0.25, 0.01, 1.0, "1"),
     param!(ControllerFmu, "identify_max_residual", "Accepted identification fit residual over the peak torque", identify.max_residual, 0.03, 0.001, 1.0, "1"),
