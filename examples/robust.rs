@@ -20,7 +20,7 @@ fn main() {
             .map(|x| x.parse().unwrap())
             .collect()
     };
-    let startup = kv.get("startup").is_some();
+    let startup = kv.contains_key("startup");
     let ident = kv.get("ident").map(|s| s != "0").unwrap_or(true);
     let wdog = kv.get("wd").map(|s| s != "0").unwrap_or(true);
     let scheme = if kv.get("scheme").map(|s| s.as_str()) == Some("j") {
@@ -62,6 +62,7 @@ fn main() {
                                     cp.identify.enabled = ident;
                                     cp.identify.accel_fraction = g("af", "0.4")[0];
                                     cp.T = g("T", "0.005")[0];
+                                    cp.use_measured_torque = kv.contains_key("meas");
                                     let t_end = g("t", "70")[0];
                                     let mut cl = ClosedLoop::new(&pp, &cp, h, scheme).unwrap();
                                     cl.omega_noise = g("noise", "0")[0];

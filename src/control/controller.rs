@@ -436,6 +436,18 @@ impl Controller {
             c: self.model.c,
             T_e: self.pi.gains().T_I,
         });
+        if bs.state != super::backspin::BackspinState::Normal && self.fallback != Fallback::Full {
+            // the supervisor judges the string by m_hat, and it holds with the stiff loop
+            // (no torque feedback): the estimator goes back to the drive's inertia
+            let model = TwoMass {
+                J_1: self.J_1_full,
+                ..self.model
+            };
+            if self.retune(model).is_ok() {
+                self.fallback = Fallback::Full;
+                self.out.watchdog_state = Fallback::Full as i32;
+            }
+        }
         let e = bs.omega_R - u.omega_1;
         let want = self.wanted_mode();
         if want != self.active {
@@ -594,6 +606,9 @@ impl Controller {
             let J_1 = (1.0 - self.p.identify.bias) * id.J_1;
             let model = TwoMass { J_1, ..self.model };
             if self.retune(model).is_ok() {
+                // the supervisor's stopping rates use the drive's inertia: the identified
+                // one (never the fallback's design value)
+                self.bs.set_J_1(J_1);
                 self.J_1_full = J_1;
                 self.fallback = Fallback::Full;
                 self.wd.reset(self.out.m_1R);
@@ -815,7 +830,6 @@ impl Controller {
             self.pi = PiController::new(gains, self.p.T)?;
         }
         self.est = est;
-        self.bs.set_J_1(model.J_1);
         self.model = model;
         self.report_design();
         Ok(())
@@ -953,9 +967,8 @@ impl Controller {
         // the inertia in use: identified (within 2x of the parameter, less the bias) or the
         // fallback's fraction of it
         let ratio = model.J_1 / self.p.J_1;
-        if !(0.1..=2.5).contains(&ratio)
-            || !(extra[0] / self.p.J_1 > 0.1 && extra[0] / self.p.J_1 <= 2.5)
-        {
+        let full = extra[0] / self.p.J_1;
+        if !((0.1..=2.5).contains(&ratio) && full > 0.1 && full <= 2.5) {
             return Err(format!(
                 "controller state: J_1 in use {} kg.m2 is implausible for the parameter {} kg.m2",
                 model.J_1, self.p.J_1
@@ -988,7 +1001,7 @@ impl Controller {
         c.drive = drive;
         c.at = at;
         c.bs = bs;
-        c.bs.set_J_1(model.J_1);
+        c.bs.set_J_1(extra[0]);
         c.id = id;
         c.wd = wd;
         c.id_stiff = id_stiff;

@@ -159,6 +159,9 @@ impl IdentResult {
 const GRID: usize = 11;
 /// Smallest share of the string (`Z int Delta omega`) in the impulse for `Z` to be fitted.
 const MIN_Z_SHARE: f64 = 0.05;
+/// Largest string torque at rest, as a fraction of the torque limit, for the string to count
+/// as relaxed.
+const RELAXED_FRACTION: f64 = 0.1;
 /// Shortest interval of the residual check (s).
 const MIN_INTERVAL: f64 = 0.25;
 /// Largest p2p of the estimated string torque at rest, as a fraction of the ramp's inertia
@@ -166,6 +169,8 @@ const MIN_INTERVAL: f64 = 0.25;
 const RING_FRACTION: f64 = 0.05;
 /// The motor counts as at rest below this fraction of the operator's new reference.
 const REST_FRACTION: f64 = 0.01;
+/// Motor speed that ends a hold (rad/s).
+const HOLD_RELEASE_SPEED: f64 = 0.2;
 /// Time at rest before a start counts as a start from rest (s).
 const REST_TIME: f64 = 0.5;
 
@@ -249,15 +254,16 @@ impl RestBlocks {
 }
 
 /// Length of the identifier's serialized state.
-pub const STATE_LEN: usize = 44;
+pub const STATE_LEN: usize = 45;
 
 /// What the identifier asks of the drive in this sample.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum IdentDrive {
     /// nothing: normal control
     Idle,
-    /// at rest, ready for the next start: the stiff speed loop holds the motor (a loop whose
-    /// inertia is too high could not even stand still), on the operator's reference
+    /// at rest with the bit off bottom, ready for the next start: the stiff speed loop
+    /// holds the motor (a loop whose inertia is too high could not even stand still), on the
+    /// operator's reference
     Hold,
     /// this speed reference (the ramp) under the normal tuning, after the window until the
     /// ramp reaches the operator's reference
@@ -287,6 +293,8 @@ pub struct Identifier {
     t_r: f64,
     /// time at rest so far (s) and the rest statistics
     rest: f64,
+    /// the stiff loop holds the motor at rest
+    holding: bool,
     blocks: RestBlocks,
     running: bool,
     /// after the window: the ramp goes on under the normal tuning
@@ -337,6 +345,7 @@ impl Identifier {
             t_r,
             rest: 0.0,
             blocks: RestBlocks::default(),
+            holding: false,
             running: false,
             tail: false,
             k: 0,
@@ -447,7 +456,11 @@ impl Identifier {
                 return (IdentDrive::Ramp { omega_R: w }, None);
             }
         }
-        let at_rest = omega_1.abs() <= 0.05_f64.max(REST_FRACTION * omega_R_op.abs()) && allowed;
+        // at rest: the motor stands still and the string is relaxed (a wound string, e.g. on
+        // a stuck bit, is not at rest: the supervisor's business, not the identifier's)
+        let at_rest = omega_1.abs() <= 0.05_f64.max(REST_FRACTION * omega_R_op.abs())
+            && m_hat.abs() <= RELAXED_FRACTION * M_max
+            && allowed;
         let starting = omega_R_op.abs() > 0.1 && omega_1.abs() <= 0.05;
         if starting && self.blocks.complete == 2.0 && allowed {
             // a start from rest: the operator's reference left zero
@@ -487,10 +500,24 @@ impl Identifier {
             self.rest += self.T;
             self.blocks
                 .add(m_1, m_hat, (0.5 * REST_TIME / self.T).ceil());
-            return (IdentDrive::Hold, None);
+            if !bit_on_bottom {
+                self.holding = true;
+                return (IdentDrive::Hold, None);
+            }
         } else {
             self.rest = 0.0;
             self.blocks = RestBlocks::default();
+        }
+        // a hold lasts, with hysteresis, until the operator starts, the bit is put on bottom,
+        // the motor is turned away or the string winds (no toggling of the tuning at the edge
+        // of the rest conditions)
+        self.holding &= omega_R_op.abs() <= 0.1
+            && !bit_on_bottom
+            && allowed
+            && omega_1.abs() <= HOLD_RELEASE_SPEED
+            && m_hat.abs() <= 2.0 * RELAXED_FRACTION * M_max;
+        if self.holding {
+            return (IdentDrive::Hold, None);
         }
         (IdentDrive::Idle, None)
     }
@@ -664,6 +691,7 @@ impl Identifier {
         let mut s = [0.0; STATE_LEN];
         s[0] = self.rest;
         s[34..44].copy_from_slice(&self.blocks.to_array());
+        s[44] = self.holding as u8 as f64;
         s[3] = self.running as u8 as f64;
         s[4] = self.k as f64;
         s[5] = self.omega_0;
@@ -732,6 +760,7 @@ impl Identifier {
         if ![0.0, 1.0, 2.0].contains(&blocks.complete) || blocks.n < 0.0 {
             return Err("identifier state: rest blocks".into());
         }
+        self.holding = flag(s[44])?;
         self.rest = s[0];
         self.blocks = blocks;
         self.running = running;
