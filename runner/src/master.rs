@@ -1,0 +1,308 @@
+//! The closed loop of the two packaged FMUs through the FMI 2.0 C API (the `fmi` crate:
+//! the `.fmu` is unzipped once, every run instantiates both FMUs afresh). Variables are
+//! resolved by name from each FMU's modelDescription; the call sequence is that of
+//! `drillsim.master.simulate` (the fmpy master): parameters, initialization with one
+//! exchange, then at every communication point operator inputs, connections, recording, and
+//! the steps of the scheme.
+
+use crate::operator::{Operator, INPUTS};
+use crate::scenario::{split_signal, Num, ResolvedCase, Scheme};
+use fmi::fmi2::import::Fmi2Import;
+use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
+use fmi::schema::fmi2::ScalarVariableElement;
+use fmi::traits::FmiImport;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+/// (from instance, variable) -> (to instance, variable), as `drillsim.master.CONNECTIONS`
+pub const CONNECTIONS: [((Inst, &str), (Inst, &str)); 3] = [
+    ((Inst::Controller, "m_1R"), (Inst::Plant, "m_1R")),
+    ((Inst::Plant, "omega_1"), (Inst::Controller, "omega_1")),
+    ((Inst::Plant, "m_1"), (Inst::Controller, "m_1")),
+];
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Inst {
+    Plant,
+    Controller,
+}
+
+impl Inst {
+    fn parse(s: &str) -> Inst {
+        if s == "plant" {
+            Inst::Plant
+        } else {
+            Inst::Controller
+        }
+    }
+    fn idx(self) -> usize {
+        self as usize
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Ty {
+    Real,
+    Integer,
+    Boolean,
+}
+
+/// A variable: instance, value reference, type.
+#[derive(Debug, Clone, Copy)]
+pub struct Var {
+    inst: Inst,
+    vr: u32,
+    ty: Ty,
+}
+
+struct Fmu {
+    import: Fmi2Import,
+    name: String,
+    vars: HashMap<String, (u32, Ty)>,
+}
+
+impl Fmu {
+    fn load(path: &Path) -> Result<Fmu, String> {
+        let import: Fmi2Import = fmi::import::from_path(path)
+            .map_err(|e| format!("{}: cannot import the FMU: {e}", path.display()))?;
+        let md = import.model_description();
+        let name = md.model_name.clone();
+        let mut vars = HashMap::new();
+        for v in &md.model_variables.variables {
+            let ty = match v.elem {
+                ScalarVariableElement::Real(_) => Ty::Real,
+                ScalarVariableElement::Integer(_) => Ty::Integer,
+                ScalarVariableElement::Boolean(_) => Ty::Boolean,
+                _ => continue,
+            };
+            vars.insert(v.name.clone(), (v.value_reference, ty));
+        }
+        Ok(Fmu { import, name, vars })
+    }
+}
+
+/// The two FMUs, imported once for any number of runs.
+pub struct Fmus {
+    fmus: [Fmu; 2],
+    pub plant_path: PathBuf,
+    pub controller_path: PathBuf,
+}
+
+/// The recorded signals of one run, `rows x (1 + names.len())` row-major with the time first.
+#[derive(Debug, Clone)]
+pub struct Run {
+    pub label: String,
+    pub names: Vec<String>,
+    pub data: Vec<f64>,
+    /// (phase, start time) of every phase that started
+    pub starts: Vec<(String, f64)>,
+    pub h: f64,
+    pub scheme: Scheme,
+}
+
+impl Run {
+    pub fn rows(&self) -> usize {
+        self.data.len() / (self.names.len() + 1)
+    }
+}
+
+fn status<T, E: std::fmt::Display>(r: Result<T, E>, what: &str, t: f64) -> Result<T, String> {
+    r.map_err(|e| format!("{what} at t = {t} s: {e}"))
+}
+
+impl Fmus {
+    pub fn load(plant: &Path, controller: &Path) -> Result<Fmus, String> {
+        Ok(Fmus {
+            fmus: [Fmu::load(plant)?, Fmu::load(controller)?],
+            plant_path: plant.to_path_buf(),
+            controller_path: controller.to_path_buf(),
+        })
+    }
+
+    pub fn var(&self, inst: Inst, name: &str) -> Result<Var, String> {
+        let f = &self.fmus[inst.idx()];
+        let &(vr, ty) = f
+            .vars
+            .get(name)
+            .ok_or_else(|| format!("{} has no variable {name:?}", f.name))?;
+        Ok(Var { inst, vr, ty })
+    }
+
+    fn signal(&self, s: &str) -> Result<Var, String> {
+        let (inst, var) = split_signal(s)?;
+        self.var(Inst::parse(inst), var)
+    }
+
+    /// Simulate one resolved case.
+    pub fn run(&self, case: &ResolvedCase) -> Result<Run, String> {
+        let mut op = Operator::new(&case.phases, case.input_step)?;
+        let fb_vars: Vec<Var> = op
+            .feedback
+            .iter()
+            .map(|s| self.signal(s))
+            .collect::<Result<_, _>>()?;
+        let in_vars: Vec<Var> = INPUTS
+            .iter()
+            .map(|(n, i)| self.var(Inst::parse(i), n))
+            .collect::<Result<_, _>>()?;
+        let conn: Vec<(Var, Var)> = CONNECTIONS
+            .iter()
+            .map(|((a, av), (b, bv))| Ok((self.var(*a, av)?, self.var(*b, bv)?)))
+            .collect::<Result<_, String>>()?;
+        let rec: Vec<Var> = case
+            .record
+            .iter()
+            .map(|s| self.signal(s))
+            .collect::<Result<_, _>>()?;
+
+        let t_end = case.duration;
+        let h = case.h;
+        let stop = Some(t_end + 10.0 * h);
+        let mut inst: Vec<InstanceCS> = Vec::with_capacity(2);
+        for (f, params, name) in [
+            (&self.fmus[0], &case.plant, "plant"),
+            (&self.fmus[1], &case.controller, "controller"),
+        ] {
+            let mut i = f
+                .import
+                .instantiate_cs(name, false, false)
+                .map_err(|e| format!("{}: instantiate: {e}", f.name))?;
+            status(i.setup_experiment(None, 0.0, stop), "setupExperiment", 0.0)?;
+            let which = if name == "plant" {
+                Inst::Plant
+            } else {
+                Inst::Controller
+            };
+            for (k, v) in params {
+                let var = self.var(which, k)?;
+                set(&mut i, var, param_value(var, *v), 0.0)
+                    .map_err(|e| format!("{name} parameter {k}: {e}"))?;
+            }
+            inst.push(i);
+        }
+        for i in inst.iter_mut() {
+            status(
+                i.enter_initialization_mode(),
+                "enterInitializationMode",
+                0.0,
+            )?;
+        }
+        let mut fb = vec![0.0; fb_vars.len()];
+        let mut inputs = Vec::with_capacity(INPUTS.len());
+        let mut conn_values = vec![0.0; conn.len()];
+        let mut exchange = |inst: &mut [InstanceCS], t: f64| -> Result<(), String> {
+            for (x, v) in fb.iter_mut().zip(&fb_vars) {
+                *x = get(inst, *v, t)?;
+            }
+            op.inputs(t, &fb, &mut inputs);
+            for &(k, value) in &inputs {
+                set(&mut inst[in_vars[k].inst.idx()], in_vars[k], value, t)?;
+            }
+            for (x, (a, _)) in conn_values.iter_mut().zip(&conn) {
+                *x = get(inst, *a, t)?;
+            }
+            for (&x, (_, b)) in conn_values.iter().zip(&conn) {
+                set(&mut inst[b.inst.idx()], *b, x, t)?;
+            }
+            Ok(())
+        };
+        exchange(&mut inst, 0.0)?;
+        for i in inst.iter_mut() {
+            status(i.exit_initialization_mode(), "exitInitializationMode", 0.0)?;
+        }
+        let n = (t_end / h).round_ties_even() as usize;
+        let cols = rec.len() + 1;
+        let mut data = Vec::with_capacity((n / case.record_every + 2) * cols);
+        let c_to_p: Vec<(Var, Var)> = conn
+            .iter()
+            .filter(|(a, _)| a.inst == Inst::Controller)
+            .copied()
+            .collect();
+        for k in 0..=n {
+            let t = k as f64 * h;
+            exchange(&mut inst, t)?;
+            if k % case.record_every == 0 {
+                data.push(t);
+                for v in &rec {
+                    data.push(get(&mut inst, *v, t)?);
+                }
+            }
+            if k == n {
+                break;
+            }
+            match case.scheme {
+                Scheme::Jacobi => {
+                    for i in inst.iter_mut() {
+                        status(i.do_step(t, h, true), "doStep", t)?;
+                    }
+                }
+                Scheme::GaussSeidel => {
+                    status(inst[1].do_step(t, h, true), "controller doStep", t)?;
+                    for (a, b) in &c_to_p {
+                        let x = get(&mut inst, *a, t)?;
+                        set(&mut inst[0], *b, x, t)?;
+                    }
+                    status(inst[0].do_step(t, h, true), "plant doStep", t)?;
+                }
+            }
+        }
+        drop(exchange);
+        for i in inst.iter_mut() {
+            // as the fmpy master: a failing terminate does not spoil a completed run
+            let _ = i.terminate();
+        }
+        Ok(Run {
+            label: case.label.clone(),
+            names: case.record.clone(),
+            data,
+            starts: op.starts.clone(),
+            h,
+            scheme: case.scheme,
+        })
+    }
+}
+
+/// A parameter in the variable's type: Integer parameters truncate (`int(x)`), Booleans are
+/// true when nonzero.
+fn param_value(var: Var, v: Num) -> f64 {
+    let x = v.as_f64();
+    match var.ty {
+        Ty::Real => x,
+        Ty::Integer => x.trunc(),
+        Ty::Boolean => f64::from(u8::from(x != 0.0)),
+    }
+}
+
+fn get(inst: &mut [InstanceCS], v: Var, t: f64) -> Result<f64, String> {
+    let i = &mut inst[v.inst.idx()];
+    match v.ty {
+        Ty::Real => {
+            let mut x = [0.0];
+            status(i.get_real(&[v.vr], &mut x), "getReal", t)?;
+            Ok(x[0])
+        }
+        Ty::Integer => {
+            let mut x = [0];
+            status(i.get_integer(&[v.vr], &mut x), "getInteger", t)?;
+            Ok(f64::from(x[0]))
+        }
+        Ty::Boolean => {
+            let mut x = [0];
+            status(i.get_boolean(&[v.vr], &mut x), "getBoolean", t)?;
+            Ok(f64::from(u8::from(x[0] != 0)))
+        }
+    }
+}
+
+fn set(i: &mut InstanceCS, v: Var, x: f64, t: f64) -> Result<(), String> {
+    match v.ty {
+        Ty::Real => status(i.set_real(&[v.vr], &[x]), "setReal", t).map(|_| ()),
+        Ty::Integer => status(i.set_integer(&[v.vr], &[x as i32]), "setInteger", t).map(|_| ()),
+        Ty::Boolean => status(
+            i.set_boolean(&[v.vr], &[i32::from(x != 0.0)]),
+            "setBoolean",
+            t,
+        )
+        .map(|_| ()),
+    }
+}

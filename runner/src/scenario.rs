@@ -1,0 +1,455 @@
+//! Scenario files (`scenarios/*.json`, and the one-case scenarios the sweep writes) as typed
+//! structs. The format is the one `python/drillsim/scenarios.py` documents: `rig` parameters,
+//! operator `phases` of input tables with a start condition, `cases` (and `variants` x
+//! `modes`), `duration`, `comm_step`, `scheme`, `input_step`, `record_step`, and an optional
+//! `record` list of the signals to record. Keys the runner does not use itself (`windows`,
+//! `plots`, `envelope`, ...) belong to the Python metrics and report and are accepted as they
+//! are; any other key is an error that names the file, line, column and the valid keys.
+
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::f64::consts::PI;
+use std::path::Path;
+
+/// rad/s per rpm
+pub const RPM: f64 = PI / 30.0;
+
+/// The signals recorded when a scenario gives no `record` list (those of
+/// `drillsim.scenarios.RECORD`).
+pub const DEFAULT_RECORD: [&str; 22] = [
+    "plant.omega_1",
+    "plant.omega_2",
+    "plant.m",
+    "plant.m_1",
+    "plant.m_f2",
+    "plant.P_1",
+    "plant.delta_alpha",
+    "plant.theta_1",
+    "plant.bit_stuck",
+    "controller.m_1R",
+    "controller.m_hat",
+    "controller.omega_R",
+    "controller.M_max",
+    "controller.backspin_state",
+    "controller.autotune_state",
+    "controller.Omega_01_hat",
+    "controller.Omega_02_hat",
+    "controller.J_2_hat",
+    "controller.c_hat",
+    "controller.K_R",
+    "controller.T_I",
+    "controller.K_m",
+];
+
+/// A number or a boolean (JSON tables and parameters hold both; `true` counts as 1).
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[serde(untagged, expecting = "a number or true/false")]
+pub enum Num {
+    Bool(bool),
+    Num(f64),
+}
+
+impl Num {
+    pub fn as_f64(self) -> f64 {
+        match self {
+            Num::Bool(b) => f64::from(u8::from(b)),
+            Num::Num(x) => x,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+pub enum Unit {
+    #[serde(rename = "rpm")]
+    Rpm,
+    #[serde(rename = "rad/s")]
+    RadPerS,
+    #[serde(rename = "t")]
+    Tonne,
+    #[serde(rename = "N.m")]
+    NewtonMetre,
+}
+
+/// `[[t, value], ...]`, or a single value (held from t = 0).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(untagged, expecting = "a list of [t, value] points or a single value")]
+pub enum Points {
+    List(Vec<(f64, Num)>),
+    Single(Num),
+}
+
+impl Points {
+    pub fn points(&self) -> Vec<(f64, Num)> {
+        match self {
+            Points::List(p) => p.clone(),
+            Points::Single(v) => vec![(0.0, *v)],
+        }
+    }
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UnitTable {
+    #[serde(default)]
+    pub unit: Option<Unit>,
+    pub points: Points,
+}
+
+/// One operator input over a phase: piecewise linear (numbers) or piecewise constant
+/// (booleans), t relative to the phase start.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(
+    untagged,
+    expecting = "a table: [[t, value], ...], a single value, or {\"unit\": \"rpm\", \"points\": [[t, value], ...]}"
+)]
+pub enum TableSpec {
+    WithUnit(UnitTable),
+    Plain(Points),
+}
+
+/// When a phase starts: `{"t": dt}` (dt after the previous phase started) or
+/// `{"signal": "controller.autotune_state", "in": [..], "not_before": dt}`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Start {
+    #[serde(default)]
+    pub t: Option<f64>,
+    #[serde(default)]
+    pub signal: Option<String>,
+    #[serde(default, rename = "in")]
+    pub values: Option<Vec<f64>>,
+    #[serde(default)]
+    pub not_before: Option<f64>,
+}
+
+/// A phase of the operator (also the shape of a case's per-phase override: the keys it has
+/// replace the phase's).
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(non_snake_case)]
+pub struct Phase {
+    #[serde(default)]
+    pub name: Option<String>,
+    #[serde(default)]
+    pub start: Option<Start>,
+    #[serde(default)]
+    pub omega_R_op: Option<TableSpec>,
+    #[serde(default)]
+    pub WoB: Option<TableSpec>,
+    #[serde(default)]
+    pub M_max_op: Option<TableSpec>,
+    #[serde(default)]
+    pub bit_on_bottom: Option<TableSpec>,
+    #[serde(default)]
+    pub autotune: Option<TableSpec>,
+}
+
+impl Phase {
+    /// The tables of the phase, by operator-input name.
+    pub fn tables(&self) -> Vec<(&'static str, &TableSpec)> {
+        [
+            ("omega_R_op", &self.omega_R_op),
+            ("WoB", &self.WoB),
+            ("M_max_op", &self.M_max_op),
+            ("bit_on_bottom", &self.bit_on_bottom),
+            ("autotune", &self.autotune),
+        ]
+        .into_iter()
+        .filter_map(|(k, v)| v.as_ref().map(|t| (k, t)))
+        .collect()
+    }
+
+    /// `self` with the keys `over` has replaced.
+    fn updated(&self, over: &Phase) -> Phase {
+        fn pick<T: Clone>(a: &Option<T>, b: &Option<T>) -> Option<T> {
+            b.clone().or_else(|| a.clone())
+        }
+        Phase {
+            name: pick(&self.name, &over.name),
+            start: pick(&self.start, &over.start),
+            omega_R_op: pick(&self.omega_R_op, &over.omega_R_op),
+            WoB: pick(&self.WoB, &over.WoB),
+            M_max_op: pick(&self.M_max_op, &over.M_max_op),
+            bit_on_bottom: pick(&self.bit_on_bottom, &over.bit_on_bottom),
+            autotune: pick(&self.autotune, &over.autotune),
+        }
+    }
+}
+
+pub type Params = BTreeMap<String, Num>;
+
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Rig {
+    #[serde(default)]
+    pub plant: Params,
+    #[serde(default)]
+    pub controller: Params,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OperatorSpec {
+    pub phases: Vec<Phase>,
+}
+
+/// A case (or a variant, which `modes` multiplies).
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CaseSpec {
+    pub label: String,
+    #[serde(default)]
+    pub plant: Params,
+    #[serde(default)]
+    pub controller: Params,
+    #[serde(default)]
+    pub operator: BTreeMap<String, Phase>,
+    #[serde(default)]
+    pub duration: Option<f64>,
+    #[serde(default)]
+    pub comm_step: Option<f64>,
+    #[serde(default)]
+    pub variant: Option<String>,
+    #[serde(default)]
+    pub mode: Option<i64>,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+pub enum Scheme {
+    /// both FMUs step from the values exchanged at t
+    #[serde(rename = "jacobi")]
+    Jacobi,
+    /// the controller steps first, the plant then steps with its fresh command
+    #[serde(rename = "gauss-seidel")]
+    GaussSeidel,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    pub id: String,
+    #[serde(default)]
+    pub title: Option<String>,
+    #[serde(default)]
+    pub description: Option<String>,
+    #[serde(default)]
+    pub rig: Rig,
+    pub operator: OperatorSpec,
+    #[serde(default)]
+    pub cases: Vec<CaseSpec>,
+    #[serde(default)]
+    pub variants: Vec<CaseSpec>,
+    #[serde(default)]
+    pub modes: Option<Vec<i64>>,
+    pub duration: f64,
+    #[serde(default)]
+    pub comm_step: Option<f64>,
+    #[serde(default)]
+    pub scheme: Option<Scheme>,
+    #[serde(default)]
+    pub input_step: Option<f64>,
+    #[serde(default)]
+    pub record_step: Option<f64>,
+    /// signals to record, `"plant.<var>"` / `"controller.<var>"`
+    #[serde(default)]
+    pub record: Option<Vec<String>>,
+    // used by the Python metrics and report only
+    #[serde(default)]
+    pub windows: Option<serde_json::Value>,
+    #[serde(default)]
+    pub plots: Option<serde_json::Value>,
+    #[serde(default)]
+    pub envelope: Option<serde_json::Value>,
+    #[serde(default)]
+    pub slow_ramp: Option<serde_json::Value>,
+    #[serde(default)]
+    pub modal_f_max: Option<serde_json::Value>,
+}
+
+/// The top-level keys of a scenario file (for error messages).
+pub const SCENARIO_KEYS: &str = "id, title, description, rig {plant, controller}, operator \
+     {phases: [{name, start {t | signal, in, not_before}, omega_R_op, WoB, M_max_op, \
+     bit_on_bottom, autotune}]}, cases [{label, plant, controller, operator, duration, \
+     comm_step}], variants, modes, duration, comm_step, scheme (jacobi | gauss-seidel), \
+     input_step, record_step, record, windows, plots, envelope, slow_ramp, modal_f_max";
+
+/// Parse a scenario; an error names `origin`, the line and column, and the valid keys.
+pub fn parse(text: &str, origin: &str) -> Result<Scenario, String> {
+    let sc: Scenario = serde_json::from_str(text).map_err(|e| {
+        format!(
+            "{origin}:{}:{}: {e}\n(valid scenario keys: {SCENARIO_KEYS})",
+            e.line(),
+            e.column()
+        )
+    })?;
+    sc.validate().map_err(|e| format!("{origin}: {e}"))?;
+    Ok(sc)
+}
+
+pub fn load(path: &Path) -> Result<Scenario, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    parse(&text, &path.display().to_string())
+}
+
+/// One case of a scenario with everything resolved: SI parameters (`*_rpm` converted),
+/// the phases with the case's overrides, and the simulation settings.
+#[derive(Debug, Clone)]
+pub struct ResolvedCase {
+    pub label: String,
+    pub plant: Params,
+    pub controller: Params,
+    pub phases: Vec<Phase>,
+    pub duration: f64,
+    /// communication step h
+    pub h: f64,
+    /// the grid on which operator inputs are sampled
+    pub input_step: f64,
+    /// record every n-th communication point
+    pub record_every: usize,
+    pub scheme: Scheme,
+    pub record: Vec<String>,
+}
+
+/// `{"omega_init_rpm": 60}` -> `{"omega_init": 6.283...}`; keys starting with `_` dropped.
+pub fn si_params(p: &Params) -> Params {
+    let mut out = Params::new();
+    for (k, v) in p {
+        if k.starts_with('_') {
+            continue;
+        }
+        match k.strip_suffix("_rpm") {
+            Some(base) => {
+                out.insert(base.to_string(), Num::Num(v.as_f64() * RPM));
+            }
+            None => {
+                out.insert(k.clone(), *v);
+            }
+        }
+    }
+    out
+}
+
+/// Overrides of the command line (or of a caller) for every case.
+#[derive(Debug, Clone, Default)]
+pub struct Overrides {
+    pub comm_step: Option<f64>,
+    pub scheme: Option<Scheme>,
+    pub record_step: Option<f64>,
+}
+
+impl Scenario {
+    fn validate(&self) -> Result<(), String> {
+        for (i, ph) in self.operator.phases.iter().enumerate() {
+            let what = ph.name.clone().unwrap_or_else(|| format!("phase {i}"));
+            if let Some(st) = &ph.start {
+                if st.signal.is_some() != st.values.is_some() {
+                    return Err(format!(
+                        "{what}: a signal start needs both `signal` and `in`"
+                    ));
+                }
+                if let Some(s) = &st.signal {
+                    split_signal(s).map_err(|e| format!("{what}: {e}"))?;
+                }
+            }
+            for (k, t) in ph.tables() {
+                crate::operator::Table::new(t, crate::operator::is_boolean(k))
+                    .map_err(|e| format!("{what}, {k}: {e}"))?;
+            }
+        }
+        if self.cases.is_empty() && self.variants.is_empty() {
+            return Err("no `cases` and no `variants`".into());
+        }
+        if !(self.duration.is_finite() && self.duration > 0.0) {
+            return Err(format!("duration must be > 0, got {}", self.duration));
+        }
+        for s in self.record.iter().flatten() {
+            split_signal(s)?;
+        }
+        Ok(())
+    }
+
+    /// The explicit `cases`, then every `variants` x `modes`.
+    pub fn case_specs(&self) -> Vec<CaseSpec> {
+        let mut out = self.cases.clone();
+        for v in &self.variants {
+            match &self.modes {
+                None => out.push(v.clone()),
+                Some(modes) => {
+                    for &m in modes {
+                        let mut c = v.clone();
+                        c.controller.insert("mode".into(), Num::Num(m as f64));
+                        c.label = format!("{}, mode {m}", v.label);
+                        c.variant = Some(v.label.clone());
+                        c.mode = Some(m);
+                        out.push(c);
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    pub fn resolve(&self, case: &CaseSpec, o: &Overrides) -> Result<ResolvedCase, String> {
+        let merge = |a: &Params, b: &Params| {
+            let mut m = a.clone();
+            m.extend(b.iter().map(|(k, v)| (k.clone(), *v)));
+            si_params(&m)
+        };
+        let plant = merge(&self.rig.plant, &case.plant);
+        let controller = merge(&self.rig.controller, &case.controller);
+        let mut phases = self.operator.phases.clone();
+        for (name, over) in &case.operator {
+            let p = phases
+                .iter_mut()
+                .find(|p| p.name.as_deref() == Some(name.as_str()))
+                .ok_or_else(|| {
+                    format!(
+                        "case {:?}: operator override of an unknown phase {name:?}",
+                        case.label
+                    )
+                })?;
+            *p = p.updated(over);
+        }
+        let t_sample = controller.get("T").map(|v| v.as_f64()).unwrap_or(0.005);
+        // the communication step never exceeds T: the controller must see a fresh
+        // measurement at each of its samples
+        let h = o.comm_step.unwrap_or_else(|| {
+            case.comm_step
+                .or(self.comm_step)
+                .unwrap_or(t_sample)
+                .min(t_sample)
+        });
+        if !(h.is_finite() && h > 0.0) {
+            return Err(format!("case {:?}: communication step {h}", case.label));
+        }
+        let rec_dt = o
+            .record_step
+            .unwrap_or_else(|| h.max(self.record_step.unwrap_or(0.01)));
+        let record_every = ((rec_dt / h).round_ties_even() as usize).max(1);
+        Ok(ResolvedCase {
+            label: case.label.clone(),
+            plant,
+            controller,
+            phases,
+            duration: case.duration.unwrap_or(self.duration),
+            h,
+            input_step: self.input_step.unwrap_or(t_sample),
+            record_every,
+            scheme: o.scheme.or(self.scheme).unwrap_or(Scheme::GaussSeidel),
+            record: self
+                .record
+                .clone()
+                .unwrap_or_else(|| DEFAULT_RECORD.iter().map(|s| s.to_string()).collect()),
+        })
+    }
+}
+
+/// `"controller.autotune_state"` -> `("controller", "autotune_state")`.
+pub fn split_signal(s: &str) -> Result<(&str, &str), String> {
+    match s.split_once('.') {
+        Some((inst @ ("plant" | "controller"), var)) if !var.is_empty() => Ok((inst, var)),
+        _ => Err(format!(
+            "signal {s:?}: expected \"plant.<variable>\" or \"controller.<variable>\""
+        )),
+    }
+}
