@@ -32,6 +32,47 @@ def stick_slip_severity(omega_2: np.ndarray) -> float:
     return float((np.max(omega_2) - np.min(omega_2)) / (2.0 * mean))
 
 
+# --- the stick-slip-free verdict ----------------------------------------------------------
+
+SSS_FREE = 0.1  # SPEC 9 / S2: stick-slip-free needs SSS < 0.1 over the settled window
+SPEED_TOL = 0.05  # and the mean bit speed within 5 % of the reference
+# and the torque command m_1R within 20 kN.m peak to peak (40 % of the default M_max 50 kN.m):
+# a loop that chatters its command turns the bit smoothly but too fast, with a tiny SSS
+M_CMD_P2P_MAX = 20e3
+
+
+def speed_error(omega_2: np.ndarray, omega_ref: float) -> float:
+    """Relative error of the mean bit speed, |mean omega_2 - omega_ref| / |omega_ref|."""
+    if omega_ref == 0.0:
+        return float("inf")
+    return float(abs(np.mean(omega_2) - omega_ref) / abs(omega_ref))
+
+
+def healthy(speed_err, m_cmd_p2p):
+    """The loop is healthy over the settled window: mean bit speed within SPEED_TOL of the
+    reference and the torque command's peak-to-peak below M_CMD_P2P_MAX (N.m). Scalars or
+    arrays (elementwise); NaN (no settled window) is not healthy."""
+    return np.logical_and(np.less_equal(speed_err, SPEED_TOL),
+                          np.less(m_cmd_p2p, M_CMD_P2P_MAX))
+
+
+def stick_slip_free(sss, speed_err, m_cmd_p2p):
+    """The stick-slip-free verdict of every report, test and sweep: SSS < SSS_FREE and a
+    healthy loop (`healthy`). Scalars or arrays (elementwise); NaN counts as not free."""
+    return np.logical_and(np.less(sss, SSS_FREE), healthy(speed_err, m_cmd_p2p))
+
+
+def settled_verdict(omega_2: np.ndarray, m_1R: np.ndarray, omega_ref: float) -> dict:
+    """The settled-window figures behind the verdict: SSS, speed error, command
+    peak-to-peak, healthy and stick_slip_free (bools)."""
+    sss = stick_slip_severity(omega_2)
+    err = speed_error(omega_2, omega_ref)
+    p2p = torque_peak_to_peak(m_1R)
+    return {"SSS": sss, "speed_error": err, "m_1R_p2p": p2p,
+            "healthy": bool(healthy(err, p2p)),
+            "stick_slip_free": bool(stick_slip_free(sss, err, p2p))}
+
+
 def iae(t: np.ndarray, err: np.ndarray) -> float:
     """Integral of the absolute error (trapezoidal), e.g. of omega_R_op - omega_1 (SPEC 9)."""
     a = np.abs(err)

@@ -72,10 +72,11 @@ import numpy as np
 
 from . import metrics as M
 from .master import CONTROLLER_FMU, PLANT_FMU, ROOT, simulate
-from .scenarios import RPM, Operator
+from .metrics import SSS_FREE  # noqa: F401 (the report's threshold, re-exported)
+from .runner import RUNNER_BIN, Runner
+from .scenarios import RPM, Operator, case_setup
 
 SWEEP_DIR = ROOT / "sweeps"
-SSS_FREE = 0.1  # SPEC 9 / S2: stick-slip-free means SSS < 0.1
 
 # case keys, their types and defaults (the defaults are the SPEC 8 rig and the S2 drilling)
 CASE_KEYS: Dict[str, Any] = {
@@ -90,10 +91,11 @@ SETTINGS: Dict[str, Any] = {
 INT_KEYS = ("mode",)
 BOOL_KEYS = ("autotune",)
 RECORD = ["plant.omega_1", "plant.omega_2", "plant.m", "controller.m_hat", "plant.bit_stuck",
-          "controller.autotune_state", "controller.Omega_01_hat", "controller.Omega_02_hat"]
+          "controller.autotune_state", "controller.Omega_01_hat", "controller.Omega_02_hat",
+          "controller.m_1R"]
 METRICS = ["SSS", "IAE_omega_1", "m_peak", "m_p2p", "estimator_rms", "stuck_fraction",
-           "omega_2_mean", "backspin_speed", "t_drill", "Omega_01_hat", "Omega_02_hat",
-           "autotune_state_final", "wall_s"]
+           "omega_2_mean", "speed_error", "m_1R_p2p", "stick_slip_free", "backspin_speed",
+           "t_drill", "Omega_01_hat", "Omega_02_hat", "autotune_state_final", "wall_s"]
 
 
 # --- sweep definition -> cases ------------------------------------------------------------
@@ -257,24 +259,76 @@ def operator_phases(case: Mapping[str, Any]) -> List[Dict[str, Any]]:
     ]
 
 
+def case_scenario(case: Mapping[str, Any]) -> Dict[str, Any]:
+    """The case as a one-case scenario (the scenarios/*.json format): what the runner and the
+    fmpy master both simulate."""
+    plant, ctrl = fmu_params(case)
+    T = case["T"]
+    return {
+        "id": "sweep", "rig": {"plant": plant, "controller": ctrl},
+        "operator": {"phases": operator_phases(case)},
+        "cases": [{"label": case.get("case_id", "case")}],
+        "duration": case["duration"] + (case["autotune_budget"] if case["autotune"] else 0.0),
+        "comm_step": min(case["comm_step"], T), "input_step": T, "scheme": case["scheme"],
+        "record_step": case["record_step"], "record": RECORD,
+    }
+
+
+def simulate_fmpy(sc: Mapping[str, Any], plant_fmu: os.PathLike = PLANT_FMU,
+                  controller_fmu: os.PathLike = CONTROLLER_FMU):
+    """The one case of scenario `sc` through the fmpy master (`drillsim.master.simulate` with
+    `drillsim.scenarios.Operator`): the independent cross-check of the runner. Returns the
+    recorded signals and the phase start times."""
+    case = sc["cases"][0]
+    plant, ctrl, phases = case_setup(sc, case)
+    op = Operator(phases, sc["input_step"])
+    h = sc["comm_step"]
+    every = max(1, int(round(max(h, sc["record_step"]) / h)))
+    res = simulate(op, sc["duration"], h, plant_params=plant, controller_params=ctrl,
+                   record=sc["record"], record_every=every, scheme=sc["scheme"],
+                   feedback=op.feedback, plant_fmu=plant_fmu, controller_fmu=controller_fmu)
+    return res, dict(op.starts)
+
+
+_RUNNERS: Dict[tuple, Any] = {}  # (runner binary, plant, controller) -> Runner, per process
+
+
+def simulate_runner(sc: Mapping[str, Any], plant_fmu: os.PathLike = PLANT_FMU,
+                    controller_fmu: os.PathLike = CONTROLLER_FMU,
+                    runner_bin: os.PathLike = RUNNER_BIN):
+    """The one case of scenario `sc` through the native runner (one `drillsim-run --serve`
+    process per worker process, kept for all its cases)."""
+    key = (str(runner_bin), str(plant_fmu), str(controller_fmu))
+    r = _RUNNERS.get(key)
+    if r is None:
+        r = _RUNNERS[key] = Runner(plant_fmu, controller_fmu, runner_bin)
+    run = r.run(sc)[0]
+    return run.result, run.starts
+
+
+def close_runners() -> None:
+    while _RUNNERS:
+        _RUNNERS.popitem()[1].close()
+
+
 def run_case(case: Mapping[str, Any], plant_fmu: os.PathLike = PLANT_FMU,
-             controller_fmu: os.PathLike = CONTROLLER_FMU) -> Dict[str, Any]:
+             controller_fmu: os.PathLike = CONTROLLER_FMU, backend: str = "runner",
+             runner_bin: os.PathLike = RUNNER_BIN) -> Dict[str, Any]:
     """Simulate one case and return its result row (case parameters + metrics + status).
+    backend "runner" (the native runner, default) or "fmpy" (the fmpy master).
     A simulation error does not raise: the row carries status 'error' and the message."""
     t_wall = time.perf_counter()
     row: Dict[str, Any] = {k: np.nan for k in METRICS}
     row["status"], row["message"], row["autotune_result"] = "ok", "", "not requested"
     try:
-        plant, ctrl = fmu_params(case)
-        T = case["T"]
-        h = min(case["comm_step"], T)
-        op = Operator(operator_phases(case), T)
-        t_end = case["duration"] + (case["autotune_budget"] if case["autotune"] else 0.0)
-        every = max(1, int(round(case["record_step"] / h)))
-        res = simulate(op, t_end, h, plant_params=plant, controller_params=ctrl, record=RECORD,
-                       record_every=every, scheme=case["scheme"], feedback=op.feedback,
-                       plant_fmu=plant_fmu, controller_fmu=controller_fmu)
-        row.update(case_metrics(case, res, op.starts))
+        sc = case_scenario(case)
+        if backend == "runner":
+            res, starts = simulate_runner(sc, plant_fmu, controller_fmu, runner_bin)
+        elif backend == "fmpy":
+            res, starts = simulate_fmpy(sc, plant_fmu, controller_fmu)
+        else:
+            raise ValueError(f"unknown backend {backend!r}")
+        row.update(case_metrics(case, res, starts))
         if case["autotune"]:
             st = res["controller.autotune_state"]
             if np.any(st == 4):
@@ -287,7 +341,7 @@ def run_case(case: Mapping[str, Any], plant_fmu: os.PathLike = PLANT_FMU,
                 row["autotune_result"] = "unfinished"
             if row["autotune_result"] != "done":
                 row["status"] = "autotune " + row["autotune_result"]
-        if "drill" not in op.starts:  # the tuning outlasted its budget: no metrics
+        if "drill" not in starts:  # the tuning outlasted its budget: no metrics
             row["status"] = "no drilling phase" + (
                 f" (autotune {row['autotune_result']})" if case["autotune"] else "")
     except Exception as e:  # recorded, not raised: the sweep goes on (deterministic errors)
@@ -310,7 +364,9 @@ def case_metrics(case: Mapping[str, Any], res, starts: Mapping[str, float]) -> D
     d = t >= td - 1e-9
     s = (t >= td + case["settled"][0] - 1e-9) & (t <= td + case["settled"][1] + 1e-9)
     omega_R_op = case["rpm"] * RPM  # constant while drilling
-    out["SSS"] = M.stick_slip_severity(w2[s])
+    v = M.settled_verdict(w2[s], res["controller.m_1R"][s], omega_R_op)
+    out["SSS"], out["speed_error"], out["m_1R_p2p"] = v["SSS"], v["speed_error"], v["m_1R_p2p"]
+    out["stick_slip_free"] = float(v["stick_slip_free"])  # 1 / 0 (NaN: no settled window)
     out["IAE_omega_1"] = M.iae(t[d], omega_R_op - w1[d])
     out["m_peak"] = M.torque_peak(m[d])
     out["m_p2p"] = M.torque_peak_to_peak(m[s])
@@ -437,7 +493,7 @@ def flat_row(case: Mapping[str, Any], result: Mapping[str, Any],
                                   sort_keys=True)
     for k in METRICS:
         row[k] = float(result.get(k, np.nan))
-    for k in ("status", "message", "autotune_result"):
+    for k in ("status", "message", "autotune_result", "backend"):
         row[k] = str(result.get(k, ""))
     row["plant_fmu_sha256"], row["controller_fmu_sha256"] = digests
     row["worker_pid"] = int(result.get("worker_pid", os.getpid()))
@@ -446,7 +502,7 @@ def flat_row(case: Mapping[str, Any], result: Mapping[str, Any],
 
 # --- Dask -------------------------------------------------------------------------------
 
-_FMU_PATHS: Dict[str, str] = {}  # sha256 -> path of the FMU file on this worker
+_FMU_PATHS: Dict[str, str] = {}  # sha256 -> path of the FMU (or runner) file on this worker
 
 
 try:
@@ -456,13 +512,14 @@ except ImportError:  # dask not installed: serial execution only
 
 
 class FMUFiles(_WorkerPluginBase):
-    """Worker plugin carrying the FMU files as bytes; each worker (also one that joins or is
-    restarted later) writes them to its own temporary directory."""
+    """Worker plugin carrying the FMU files (and the runner executable) as bytes; each worker
+    (also one that joins or is restarted later) writes them to its own temporary directory."""
 
     name = "drillsim-fmus"
 
-    def __init__(self, blobs: Mapping[str, bytes]):
+    def __init__(self, blobs: Mapping[str, bytes], executables: Iterable[str] = ()):
         self.blobs = dict(blobs)  # sha256 -> bytes
+        self.executables = set(executables)  # the digests among them that are programs
         self.dir: Optional[str] = None
 
     def setup(self, worker=None):
@@ -470,25 +527,35 @@ class FMUFiles(_WorkerPluginBase):
         for digest, data in self.blobs.items():
             if hashlib.sha256(data).hexdigest() != digest:
                 raise RuntimeError("FMU bytes corrupted in transfer")
-            p = Path(self.dir) / f"{digest}.fmu"
-            p.write_bytes(data)
+            if digest in self.executables:
+                p = Path(self.dir) / f"{digest}-drillsim-run"
+                p.write_bytes(data)
+                p.chmod(0o755)
+            else:
+                p = Path(self.dir) / f"{digest}.fmu"
+                p.write_bytes(data)
             _FMU_PATHS[digest] = str(p)
 
     def teardown(self, worker=None):
         import shutil
 
+        close_runners()
         for digest in self.blobs:
             _FMU_PATHS.pop(digest, None)
         if self.dir:
             shutil.rmtree(self.dir, ignore_errors=True)
 
 
-def _run_on_worker(case: Dict[str, Any], digests: tuple[str, str]) -> Dict[str, Any]:
-    missing = [d for d in digests if d not in _FMU_PATHS]
+def _run_on_worker(case: Dict[str, Any], digests: tuple[str, str], backend: str = "runner",
+                   runner_digest: Optional[str] = None) -> Dict[str, Any]:
+    need = list(digests) + ([runner_digest] if backend == "runner" else [])
+    missing = [d for d in need if d not in _FMU_PATHS]
     if missing:
-        raise RuntimeError(f"FMU files {missing} not installed on this worker")
-    res = run_case(case, _FMU_PATHS[digests[0]], _FMU_PATHS[digests[1]])
+        raise RuntimeError(f"files {missing} not installed on this worker")
+    kw = {"runner_bin": _FMU_PATHS[runner_digest]} if backend == "runner" else {}
+    res = run_case(case, _FMU_PATHS[digests[0]], _FMU_PATHS[digests[1]], backend=backend, **kw)
     res["worker_pid"] = os.getpid()
+    res["backend"] = backend
     return res
 
 
@@ -542,11 +609,15 @@ def run_sweep(sweep: Mapping[str, Any] | List[Dict[str, Any]], out: os.PathLike,
               plant_fmu: os.PathLike = PLANT_FMU, controller_fmu: os.PathLike = CONTROLLER_FMU,
               sample: Optional[int] = None, progress: bool = True,
               on_batch: Optional[Callable[[Any, int], None]] = None,
-              allow_fmu_change: bool = False) -> Dict[str, Any]:
+              allow_fmu_change: bool = False, backend: str = "runner",
+              runner_bin: os.PathLike = RUNNER_BIN) -> Dict[str, Any]:
     """Run the cases of `sweep` (a definition, or a list of cases from `expand`) not yet in
     `out`; returns a summary (cases total / run / skipped, wall time, cases/s).
     workers: LocalCluster worker processes (default: all cores); 0 = serial in this process.
+    backend: "runner" (the native runner, shipped to the workers with the FMUs) or "fmpy".
     on_batch(client, n_done): called after each stored batch (tests use it to kill a worker)."""
+    if backend not in ("runner", "fmpy"):
+        raise ValueError(f"unknown backend {backend!r}")
     cases = expand(sweep) if isinstance(sweep, Mapping) else list(sweep)
     if sample is not None:
         cases = subsample(cases, sample)
@@ -554,6 +625,16 @@ def run_sweep(sweep: Mapping[str, Any] | List[Dict[str, Any]], out: os.PathLike,
     # are rebuilt meanwhile
     blobs = [Path(plant_fmu).read_bytes(), Path(controller_fmu).read_bytes()]
     digests = (hashlib.sha256(blobs[0]).hexdigest(), hashlib.sha256(blobs[1]).hexdigest())
+    files = dict(zip(digests, blobs))
+    runner_digest = None
+    if backend == "runner":
+        if not Path(runner_bin).exists():
+            raise FileNotFoundError(f"{runner_bin} missing: run `make runner`")
+        exe = Path(runner_bin).read_bytes()
+        runner_digest = hashlib.sha256(exe).hexdigest()
+        files[runner_digest] = exe
+    plugin = FMUFiles(files, executables=[runner_digest] if runner_digest else [])
+    task = (digests, backend, runner_digest)
     store = ResultStore(out)
     old = store.fmu_digests() - {digests}
     if old and not allow_fmu_change:
@@ -565,11 +646,11 @@ def run_sweep(sweep: Mapping[str, Any] | List[Dict[str, Any]], out: os.PathLike,
     bar = Progress(len(todo), progress)
     try:
         if todo and workers == 0 and scheduler is None:
-            local = FMUFiles(dict(zip(digests, blobs)))
+            local = plugin
             local.setup()
             try:
                 for c in todo:
-                    store.add([flat_row(c, _run_on_worker(c, digests), digests)])
+                    store.add([flat_row(c, _run_on_worker(c, *task), digests)])
                     summary["run"] += 1
                     bar.update(1)
                     if on_batch:
@@ -577,8 +658,8 @@ def run_sweep(sweep: Mapping[str, Any] | List[Dict[str, Any]], out: os.PathLike,
             finally:
                 local.teardown()
         elif todo:
-            summary["run"] = _run_dask(todo, store, dict(zip(digests, blobs)), digests,
-                                       workers, scheduler, bar, on_batch)
+            summary["run"] = _run_dask(todo, store, plugin, task, digests, workers, scheduler,
+                                       bar, on_batch)
     finally:
         store.close()
         bar.close()
@@ -588,7 +669,7 @@ def run_sweep(sweep: Mapping[str, Any] | List[Dict[str, Any]], out: os.PathLike,
     return summary
 
 
-def _run_dask(todo, store, blobs, digests, workers, scheduler, bar, on_batch) -> int:
+def _run_dask(todo, store, plugin, task, digests, workers, scheduler, bar, on_batch) -> int:
     import logging
 
     from distributed import Client, LocalCluster, as_completed
@@ -605,11 +686,11 @@ def _run_dask(todo, store, blobs, digests, workers, scheduler, bar, on_batch) ->
         client = Client(cluster)
     n_run = 0
     try:
-        client.register_plugin(FMUFiles(blobs), name=FMUFiles.name)
+        client.register_plugin(plugin, name=FMUFiles.name)
         by_key = {}
         futures = []
         for c in todo:
-            f = client.submit(_run_on_worker, c, digests, key=f"drillsim-case-{c['case_id']}",
+            f = client.submit(_run_on_worker, c, *task, key=f"drillsim-case-{c['case_id']}",
                               pure=False)
             by_key[f.key] = c
             futures.append(f)
@@ -651,13 +732,18 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument("--sample", type=int, help="run only N cases spread evenly over the sweep")
     ap.add_argument("--plant-fmu", default=str(PLANT_FMU))
     ap.add_argument("--controller-fmu", default=str(CONTROLLER_FMU))
+    ap.add_argument("--backend", choices=("runner", "fmpy"), default="runner",
+                    help="runner: the native closed-loop runner (drillsim-run, default); "
+                    "fmpy: the fmpy master (the cross-check, 100x slower)")
+    ap.add_argument("--runner", default=str(RUNNER_BIN), help="the drillsim-run executable")
     ap.add_argument("--no-progress", action="store_true")
     ap.add_argument("--allow-fmu-change", action="store_true",
                     help="resume a file whose rows came from other FMU builds")
     a = ap.parse_args(argv)
     s = run_sweep(load(a.sweep), a.out, workers=a.workers, scheduler=a.scheduler,
                   plant_fmu=a.plant_fmu, controller_fmu=a.controller_fmu, sample=a.sample,
-                  progress=not a.no_progress, allow_fmu_change=a.allow_fmu_change)
+                  progress=not a.no_progress, allow_fmu_change=a.allow_fmu_change,
+                  backend=a.backend, runner_bin=a.runner)
     print(f"{a.out}: {s['cases']} cases, {s['skipped']} already done, {s['run']} run in "
           f"{s['wall_s']:.1f} s ({s['cases_per_s']:.2f} cases/s), {s['stored']} stored")
     return 0

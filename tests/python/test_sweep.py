@@ -4,10 +4,12 @@ deterministic), resume without rerunning stored cases, survive an interruption a
 killed mid-sweep with every case stored exactly once."""
 from __future__ import annotations
 
+import hashlib
 import math
 import os
 import shutil
 import signal
+import time
 
 import numpy as np
 import pandas as pd
@@ -104,31 +106,79 @@ def test_dask_equals_serial_and_resumes(tmp_path, fmus, cases, serial):
     print(f"dask 2 workers: {s2['cases_per_s']:.2f} cases/s (150 cases, incl. cluster start)")
 
 
+def _runner_pids():
+    """On a worker: the pids of its drillsim-run processes."""
+    from drillsim import sweep
+
+    return [r.proc.pid for r in sweep._RUNNERS.values() if r.proc is not None]
+
+
+def _installed():
+    """On a worker: the digests of the files the plugin installed."""
+    from drillsim import sweep
+
+    return sorted(sweep._FMU_PATHS)
+
+
+def _alive(pid: int) -> bool:
+    """pid exists and is not a zombie."""
+    try:
+        with open(f"/proc/{pid}/status") as f:
+            return not any(ln.startswith("State:") and "Z" in ln.split()[1] for ln in f)
+    except FileNotFoundError:
+        return False
+
+
 def test_worker_killed_mid_sweep(tmp_path, fmus, cases, serial):
     """SIGKILL one of the two worker processes while cases are in flight: the nanny restarts
-    it, the scheduler recomputes its cases, and every case is stored exactly once, with the
-    same results."""
-    sub = cases[::3]
+    it, the restarted worker gets the FMUs and the runner again and computes a case as the
+    others do, the scheduler recomputes the killed worker's cases, its runner process ends
+    with it, and every case is stored exactly once, with the same results."""
+    sub = cases
     out = tmp_path / "killed.parquet"
     killed = {}
+    digests = tuple(hashlib.sha256(p.read_bytes()).hexdigest() for p in fmus)
+    task = (digests, "runner", hashlib.sha256(S.RUNNER_BIN.read_bytes()).hexdigest())
 
     def kill_one(client, n):
         if n >= 10 and not killed:
             pids = client.run(os.getpid)
             addr, pid = sorted(pids.items())[0]
+            runners = client.run(_runner_pids, workers=[addr])[addr]
+            files = client.run(_installed, workers=[addr])[addr]
             os.kill(pid, signal.SIGKILL)
-            killed.update(addr=addr, pid=pid, at=n)
+            killed.update(addr=addr, pid=pid, at=n, runners=runners, files=files)
+            # the nanny restarts it; the plugin installs the files on the newcomer
+            deadline = time.monotonic() + 60
+            while True:
+                ws = client.scheduler_info()["workers"]
+                if len(ws) == 2 and addr not in ws:
+                    break
+                assert time.monotonic() < deadline, "no restarted worker within 60 s"
+                time.sleep(0.05)
+            installed = client.run(_installed)
+            assert all(v == files for v in installed.values()), (installed, files)
+            # the restarted worker computes a case as the others do
+            (new,) = set(ws) - set(pids)
+            f = client.submit(S._run_on_worker, sub[0], *task, workers=[new], pure=False)
+            killed["newcomer"] = f.result()
 
     s = S.run_sweep(sub, out, workers=2, plant_fmu=fmus[0], controller_fmu=fmus[1],
                     progress=False, on_batch=kill_one)
     assert killed and killed["at"] < len(sub) - 10, "the kill happened mid-sweep"
+    assert len(killed["files"]) == 3 and killed["runners"], "FMUs + runner, one runner process"
     with pytest.raises(ProcessLookupError):
         os.kill(killed["pid"], 0)
+    assert not any(_alive(p) for p in killed["runners"]), "the runner ended with its worker"
     df = pd.read_parquet(out)
     assert len(df) == len(sub) == s["stored"] and df.case_id.is_unique
     assert set(df.case_id) == {c["case_id"] for c in sub}
-    pids = set(df.worker_pid)
-    assert len(pids - {killed["pid"]}) >= 2, "a restarted worker took over"
+    new = killed["newcomer"]
+    assert new["worker_pid"] != killed["pid"] and new["status"] == "ok", new
+    ref = serial.loc[sub[0]["case_id"]]
+    assert all(new[k] == ref[k] or (np.isnan(new[k]) and np.isnan(ref[k]))
+               for k in EXACT if isinstance(new[k], float)), (new, ref)
+    assert (df.backend == "runner").all()
     assert_same(df, serial.loc[sorted(c["case_id"] for c in sub)])
 
 
