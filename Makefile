@@ -9,7 +9,7 @@ FMU_DIR := target/fmu
 FMUS := $(FMU_DIR)/DrillStringPlant.fmu $(FMU_DIR)/DrillStringController.fmu
 export PYTHONPATH := $(CURDIR)/python
 
-.PHONY: all deps venv fmus xml readme test test-rust test-python lint demo bench sweep clean fuzz
+.PHONY: all deps venv fmus runner xml readme test test-rust test-python lint demo bench sweep clean fuzz
 
 all: fmus
 
@@ -38,6 +38,10 @@ venv: deps $(VENV)/.stamp
 fmus: deps
 	$(CARGO) run --release --locked -p fmu_build
 
+# the native closed-loop runner (runner/): target/release/drillsim-run, used by the sweep
+runner: deps
+	$(CARGO) build --release --locked -p drillsim-runner
+
 xml: deps
 	$(CARGO) run --release --locked -p fmu_build -- --xml-only
 
@@ -52,15 +56,15 @@ lint: deps
 test-rust: fmus
 	$(CARGO) test --workspace --release --locked
 
-test-python: fmus venv
+test-python: fmus runner venv
 	$(PY) -m pytest -q tests/python
 
 test: lint test-rust test-python
 
-demo: fmus venv
+demo: fmus runner venv
 	$(PY) -m drillsim.demo --out out
 
-bench: fmus venv
+bench: fmus runner venv
 	$(CARGO) bench --locked -p drillstring
 	$(PY) -m drillsim.bench --out out
 
@@ -68,7 +72,7 @@ bench: fmus venv
 # SWEEP_ARGS="--scheduler tcp://host:8786" or SWEEP_ARGS="--sample 400"
 SWEEP ?= sweeps/default.json
 SWEEP_OUT ?= out/sweep
-sweep: fmus venv
+sweep: fmus runner venv
 	$(PY) -m drillsim.sweep $(SWEEP) --out $(SWEEP_OUT)/$(basename $(notdir $(SWEEP))).parquet $(SWEEP_ARGS)
 	$(PY) -m drillsim.sweep_report $(SWEEP_OUT)/$(basename $(notdir $(SWEEP))).parquet --out $(SWEEP_OUT)
 

@@ -14,8 +14,11 @@ use fmi::traits::FmiImport;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
+/// An instance's variable by name.
+pub type Port = (Inst, &'static str);
+
 /// (from instance, variable) -> (to instance, variable), as `drillsim.master.CONNECTIONS`
-pub const CONNECTIONS: [((Inst, &str), (Inst, &str)); 3] = [
+pub const CONNECTIONS: [(Port, Port); 3] = [
     ((Inst::Controller, "m_1R"), (Inst::Plant, "m_1R")),
     ((Inst::Plant, "omega_1"), (Inst::Controller, "omega_1")),
     ((Inst::Plant, "m_1"), (Inst::Controller, "m_1")),
@@ -246,7 +249,6 @@ impl Fmus {
                 }
             }
         }
-        drop(exchange);
         for i in inst.iter_mut() {
             // as the fmpy master: a failing terminate does not spoil a completed run
             let _ = i.terminate();

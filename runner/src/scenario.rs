@@ -453,3 +453,73 @@ pub fn split_signal(s: &str) -> Result<(&str, &str), String> {
         )),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scenario_dir() -> std::path::PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios")
+    }
+
+    #[test]
+    fn every_scenario_file_parses_and_resolves() {
+        let mut n = 0;
+        for e in std::fs::read_dir(scenario_dir()).unwrap() {
+            let p = e.unwrap().path();
+            if p.extension().and_then(|x| x.to_str()) != Some("json") {
+                continue;
+            }
+            let sc = load(&p).unwrap_or_else(|e| panic!("{e}"));
+            for c in sc.case_specs() {
+                let rc = sc.resolve(&c, &Overrides::default()).unwrap();
+                assert!(
+                    rc.h > 0.0 && rc.h <= 0.005 + 1e-15,
+                    "{}: h {}",
+                    c.label,
+                    rc.h
+                );
+                assert!(rc.duration > 0.0 && rc.record_every >= 1);
+            }
+            n += 1;
+        }
+        assert!(n >= 5, "the five reference scenarios");
+    }
+
+    #[test]
+    fn rpm_parameters_and_mode_variants_resolve_in_si() {
+        let text = r#"{"id": "X", "rig": {"plant": {"omega_init_rpm": 60, "_note": 1}},
+            "operator": {"phases": [{"name": "a", "omega_R_op": 1.0}]},
+            "variants": [{"label": "v", "controller": {"T": 0.01}}], "modes": [0, 2],
+            "duration": 1.0, "comm_step": 0.02}"#;
+        let sc = parse(text, "x.json").unwrap();
+        let cases = sc.case_specs();
+        assert_eq!(cases.len(), 2);
+        assert_eq!(cases[1].label, "v, mode 2");
+        let rc = sc.resolve(&cases[1], &Overrides::default()).unwrap();
+        assert_eq!(rc.plant.get("omega_init"), Some(&Num::Num(60.0 * RPM)));
+        assert!(!rc.plant.contains_key("_note") && !rc.plant.contains_key("omega_init_rpm"));
+        assert_eq!(rc.controller.get("mode"), Some(&Num::Num(2.0)));
+        // the communication step is capped at the controller's sample time
+        assert_eq!(rc.h, 0.01);
+    }
+
+    #[test]
+    fn errors_name_the_file_line_column_and_the_valid_keys() {
+        let text = "{\"id\": \"X\",\n \"operator\": {\"phases\": []},\n \"duraton\": 3}";
+        let e = parse(text, "bad.json").unwrap_err();
+        assert!(e.starts_with("bad.json:3:"), "{e}");
+        assert!(
+            e.contains("unknown field `duraton`") && e.contains("`duration`"),
+            "{e}"
+        );
+        let text = "{\"id\": \"X\", \"operator\": {\"phases\": [{\"WoB\": \"x\"}]},\n \
+                    \"duration\": 1, \"cases\": [{\"label\": \"a\"}]}";
+        let e = parse(text, "t.json").unwrap_err();
+        assert!(e.starts_with("t.json:1:") && e.contains("a table:"), "{e}");
+        let text = "{\"id\": \"X\", \"operator\": {\"phases\": [{\"start\": {\"signal\": \
+                    \"controller.autotune_state\"}}]}, \"duration\": 1, \"cases\": [{\"label\": \"a\"}]}";
+        let e = parse(text, "s.json").unwrap_err();
+        assert!(e.contains("needs both `signal` and `in`"), "{e}");
+    }
+}
