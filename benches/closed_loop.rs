@@ -8,12 +8,19 @@
 //! FMUs are unzipped once, as any master caches them). The run is checked against the
 //! in-process closed loop (bit-identical bit speed), and its SSS over 40-60 s is recorded in
 //! `closed_loop.json` beside the wall time so `bench.py` can compare masters on equal work.
+//!
+//! `runner_s2_60s` is the same run through the closed-loop runner of the sweep
+//! (`drillsim_runner`, the library of `drillsim-run`): the S2 scenario as JSON (the WoB ramp
+//! a table), the same 17 signals recorded every step, both FMUs instantiated and freed per
+//! run; its cost per simulated second is compared with the native master's.
 #![allow(non_snake_case)]
 
 mod common;
 
 use common::*;
 use criterion::{criterion_group, criterion_main, Criterion};
+use drillsim_runner::master::Fmus;
+use drillsim_runner::scenario::{self, Overrides, ResolvedCase, DEFAULT_RECORD};
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common};
 use std::hint::black_box;
@@ -164,9 +171,66 @@ fn bench_closed_loop(c: &mut Criterion) {
     );
 }
 
+/// S2 as a runner scenario: the inputs of `Master::run` (omega_R_op, M_max_op, bit on
+/// bottom constant; WoB 0 -> 15 t over 20 s as a table), Jacobi, h = T, every step recorded.
+fn runner_case() -> ResolvedCase {
+    let record: Vec<String> = DEFAULT_RECORD[..17]
+        .iter()
+        .map(|s| format!("\"{s}\""))
+        .collect();
+    let json = format!(
+        r#"{{"id": "bench-S2",
+            "rig": {{"plant": {{"omega_init": {OMEGA_OP:?}}}, "controller": {{"mode": 1, "T": {H:?}}}}},
+            "operator": {{"phases": [{{"name": "drill", "omega_R_op": {OMEGA_OP:?},
+                "M_max_op": {M_MAX_OP:?}, "WoB": [[0, 0.0], [20.0, 15.0]], "bit_on_bottom": true}}]}},
+            "cases": [{{"label": "S2"}}], "duration": {T_END:?}, "comm_step": {H:?},
+            "scheme": "jacobi", "record_step": {H:?}, "record": [{}]}}"#,
+        record.join(",")
+    );
+    let sc = scenario::parse(&json, "bench-S2").expect("the bench scenario parses");
+    sc.resolve(&sc.case_specs()[0], &Overrides::default())
+        .expect("resolves")
+}
+
+fn bench_runner(c: &mut Criterion) {
+    let fmus = Fmus::load(
+        &fmu_path("DrillStringPlant"),
+        &fmu_path("DrillStringController"),
+    )
+    .expect("the runner imports the FMUs");
+    let case = runner_case();
+    let run = fmus.run(&case).expect("runner S2");
+    assert_eq!(run.rows(), n_steps() + 1);
+    // the runner's inputs are the native master's up to the rounding of the WoB table
+    let m = Master::new();
+    let mut rec = Vec::new();
+    m.run(&mut rec);
+    let cols = run.names.len() + 1;
+    let dev = run
+        .data
+        .chunks(cols)
+        .zip(omega_2_column(&rec))
+        .map(|(r, (_, w))| (r[2] - w).abs())
+        .fold(0.0, f64::max);
+    let mut g = c.benchmark_group("closed_loop");
+    g.sample_size(10);
+    g.bench_function("runner_s2_60s", |b| {
+        b.iter(|| black_box(fmus.run(&case).expect("runner S2").data.len()))
+    });
+    g.finish();
+    write_meta(
+        "closed_loop_runner",
+        &[
+            ("steps", n_steps() as f64),
+            ("recorded_signals", run.names.len() as f64),
+            ("max_dev_omega_2_vs_native", dev),
+        ],
+    );
+}
+
 criterion_group! {
     name = benches;
     config = criterion();
-    targets = bench_closed_loop
+    targets = bench_closed_loop, bench_runner
 }
 criterion_main!(benches);

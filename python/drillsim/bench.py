@@ -4,6 +4,11 @@ the timed co-simulations and the Python baselines, and writes out/bench.json and
 Everything is measured in this one run on this machine (noted in the output):
 - from criterion (medians): controller ns per sample and per fmi2DoStep (dlopen'ed .so), plant
   real-time factor at 1x/2x/4x elements, the native Rust master's 60 s of S2;
+- here: 60 s of S2 through the native runner (`drillsim-run --serve` from Python, the sweep's
+  path: scenario JSON in, the same 17 signals recorded every step out; the process started
+  once, each run instantiates and frees both FMUs as the native master does), its cost per
+  simulated second against the native master's; the sweep's throughput (cases/s) on a sample
+  of sweeps/default.json with 1 and 2 Dask workers;
 - here: 60 s of S2 through the fmpy master (`drillsim.master.simulate`) and through libcosim
   (libcosimpy: stepped from Python with an override manipulator, and run by libcosim alone with
   a scenario file via `simulate_until`), wall time and steps/s, median of `--repeat` runs;
@@ -48,6 +53,7 @@ TARGETS = {
     "controller_fmi2DoStep_ns": 1000.0,
     "plant_rtf_default": 2000.0,
     "native_closed_loop_s": 0.1,
+    "runner_over_native": 2.0,  # runner cost per simulated second / native master's
 }
 
 
@@ -148,6 +154,41 @@ def run_fmpy() -> master.Result:
     return master.simulate(operator, T_END, H, plant_params=PLANT_S2, controller_params=CTRL_S2,
                            plant_fmu=fmu("DrillStringPlant"),
                            controller_fmu=fmu("DrillStringController"))
+
+
+# S2 as a scenario for the runner: the inputs of `operator` (the WoB ramp as a table)
+S2_SCENARIO = {
+    "id": "bench-S2", "rig": {"plant": PLANT_S2, "controller": CTRL_S2},
+    "operator": {"phases": [{"name": "drill", "omega_R_op": [[0, OMEGA_OP]],
+                             "WoB": [[0, 0.0], [20.0, 15.0]], "bit_on_bottom": [[0, True]]}]},
+    "cases": [{"label": "S2"}], "duration": T_END, "comm_step": H, "scheme": "jacobi",
+    "record_step": H, "record": master.DEFAULT_RECORD,
+}
+
+
+def runner_s2(repeat: int):
+    """Median wall time of 60 s of S2 through the runner (process started beforehand)."""
+    from drillsim.runner import Runner
+
+    with Runner(fmu("DrillStringPlant"), fmu("DrillStringController")) as r:
+        r.run(S2_SCENARIO)  # warm-up: process start, FMU import
+        return median_time(lambda: r.run(S2_SCENARIO)[0].result, repeat)
+
+
+def sweep_throughput(n: int, workers: int) -> dict:
+    """cases/s of `drillsim.sweep` (runner backend) on n cases of sweeps/default.json spread
+    over the study, with a LocalCluster of `workers` processes (cluster start included)."""
+    from drillsim import sweep
+
+    cases = sweep.subsample(sweep.expand(sweep.load(ROOT / "sweeps" / "default.json")), n)
+    with tempfile.TemporaryDirectory() as td:
+        t0 = time.perf_counter()
+        s = sweep.run_sweep(cases, Path(td) / "bench.parquet", workers=workers,
+                            plant_fmu=fmu("DrillStringPlant"),
+                            controller_fmu=fmu("DrillStringController"), progress=False)
+        wall = time.perf_counter() - t0
+    return {"cases": s["run"], "workers": workers, "wall_s": wall,
+            "cases_per_s": s["run"] / wall}
 
 
 def vrs(fmu: Path) -> dict:
@@ -402,6 +443,8 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument("--repeat", type=int, default=3, help="runs per timed co-simulation")
     ap.add_argument("--scipy-seconds", type=float, default=10.0,
                     help="simulated seconds of the (slow) solve_ivp baseline")
+    ap.add_argument("--sweep-sample", type=int, default=300,
+                    help="cases of sweeps/default.json for the 1- and 2-worker throughput")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -466,6 +509,31 @@ def main(argv: Optional[List[str]] = None) -> int:
             "omega_2_end": float(w2[-1])}
     except Exception as e:  # noqa: BLE001 - reported, the other figures still count
         errors["fmpy"] = repr(e)
+    ns = c("closed_loop/runner_s2_60s")
+    if ns:
+        rm = meta(crit_dir, "closed_loop_runner")
+        masters["runner library (drillsim_runner, criterion)"] = {
+            "wall_s": ns * 1e-9, "steps_per_s": N / (ns * 1e-9),
+            "max_dev_omega_2_vs_native": rm.get("max_dev_omega_2_vs_native")}
+    # the native runner (the sweep's path)
+    try:
+        wall, times, rres = runner_s2(max(args.repeat, 10))
+        masters["runner (drillsim-run --serve, from Python)"] = {
+            "wall_s": wall, "runs_s": times, "steps_per_s": N / wall,
+            "omega_2_end": float(rres["plant.omega_2"][-1]),
+            "max_dev_omega_2_vs_fmpy": (float(np.abs(rres["plant.omega_2"] -
+                                                     ref["plant.omega_2"]).max())
+                                        if ref is not None else None)}
+    except Exception as e:  # noqa: BLE001
+        errors["runner"] = repr(e)
+    # the sweep's throughput with 1 and 2 workers
+    thr = {}
+    for w in (1, 2):
+        try:
+            thr[str(w)] = sweep_throughput(args.sweep_sample, w)
+        except Exception as e:  # noqa: BLE001
+            errors[f"sweep_{w}_workers"] = repr(e)
+    fig["sweep_throughput"] = thr
     # libcosim
     try:
         vr = {"plant": vrs(fmu("DrillStringPlant")),
@@ -483,6 +551,16 @@ def main(argv: Optional[List[str]] = None) -> int:
         errors["libcosim"] = repr(e)
     fig["closed_loop"] = masters
     fig["native_closed_loop_s"] = masters.get("native Rust (fmi crate)", {}).get("wall_s")
+    # the runner's cost: its own loop (criterion, same process and conditions as the native
+    # master) for the target; through --serve from Python (the sweep's path) beside it
+    rw = masters.get("runner library (drillsim_runner, criterion)", {}).get("wall_s")
+    sw = masters.get("runner (drillsim-run --serve, from Python)", {}).get("wall_s")
+    nw = fig["native_closed_loop_s"]
+    fig["runner_s_per_sim_s"] = rw / T_END if rw else None
+    fig["runner_serve_s_per_sim_s"] = sw / T_END if sw else None
+    fig["native_s_per_sim_s"] = nw / T_END if nw else None
+    fig["runner_over_native"] = rw / nw if rw and nw else None
+    fig["runner_serve_over_native"] = sw / nw if sw and nw else None
     # baselines, replaying the plant inputs of the fmpy run (Jacobi: the m_1R read at t_k is
     # what the plant holds over [t_k, t_k+1))
     base = {}
@@ -513,6 +591,7 @@ def main(argv: Optional[List[str]] = None) -> int:
         "controller_fmi2DoStep_ns": (fig.get("controller_fmi2DoStep_ns"), "<="),
         "plant_rtf_default": (fig.get("plant_rtf_default"), ">="),
         "native_closed_loop_s": (fig.get("native_closed_loop_s"), "<="),
+        "runner_over_native": (fig.get("runner_over_native"), "<="),
     }
     res["targets"] = {
         k: {"value": v, "target": TARGETS[k], "op": op,
@@ -560,6 +639,19 @@ def table(res: dict) -> str:
         met = ok("native_closed_loop_s") if name.startswith("native") else ""
         L.append(f"| closed loop 60 s S2, {name} | {fmt(r['wall_s'], '.3f')} s, "
                  f"{fmt(r['steps_per_s'], '.0f')} steps/s | {tgt} | {met} |")
+    def ms(k: str) -> str:
+        return fmt(f.get(k) * 1e3 if f.get(k) else None, ".3f")
+
+    L.append(f"| runner cost per simulated second / native master's (criterion, same run) | "
+             f"{ms('runner_s_per_sim_s')} ms / {ms('native_s_per_sim_s')} ms = "
+             f"{fmt(f.get('runner_over_native'), '.2f')} | <= 2 | {ok('runner_over_native')} |")
+    L.append(f"| the same through `drillsim-run --serve` from Python (sweep path, 17 signals x "
+             f"12 001 rows returned) | {ms('runner_serve_s_per_sim_s')} ms = "
+             f"{fmt(f.get('runner_serve_over_native'), '.2f')} x native | | |")
+    for w, r in f.get("sweep_throughput", {}).items():
+        L.append(f"| sweep throughput, {w} worker{'s' if w != '1' else ''} ({r['cases']} cases "
+                 f"of sweeps/default.json, cluster start included) | "
+                 f"{fmt(r['cases_per_s'], '.1f')} cases/s ({fmt(r['wall_s'], '.1f')} s) | | |")
     for name, b in f.get("baselines", {}).items():
         L.append(f"| plant baseline {name} ({fmt(b['sim_s'], '.0f')} s simulated) | RTF "
                  f"{fmt(b['rtf'], '.2f')}; Rust is {fmt(b['rust_over_this'], '.0f')}x faster "

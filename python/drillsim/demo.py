@@ -18,6 +18,7 @@ import numpy as np
 
 from . import scenarios as S
 from .master import CONTROLLER_FMU, PLANT_FMU
+from .metrics import M_CMD_P2P_MAX, SPEED_TOL, SSS_FREE
 
 RPM = S.RPM
 
@@ -27,6 +28,9 @@ COLUMNS = {
     "Omega_modal": ("its Omega_n (rad/s)", 1.0, "{:.3f}"),
     "zeta_logdec_m_hat": ("zeta log-decrement m_hat", 1.0, "{:.3f}"),
     "SSS": ("SSS (settled)", 1.0, "{:.3f}"),
+    "speed_error": ("bit speed error (settled)", 100.0, "{:.1f} %"),
+    "m_1R_p2p": ("p-p m_1R settled (kN.m)", 1e-3, "{:.2f}"),
+    "stick_slip_free": ("stick-slip-free", 1.0, None),
     "t_suppress": ("t suppress (s)", 1.0, "{:.1f}"),
     "IAE_omega_1": ("IAE omega_1 (rad)", 1.0, "{:.2f}"),
     "m_peak": ("peak m (kN.m)", 1e-3, "{:.2f}"),
@@ -44,12 +48,14 @@ COLUMNS = {
 SCENARIO_COLUMNS = {
     "S1": ["zeta_modal", "Omega_modal", "zeta_logdec_m_hat", "IAE_omega_1", "m_peak",
            "estimator_rms"],
-    "S2": ["SSS", "t_suppress", "IAE_omega_1", "m_peak", "m_p2p", "estimator_rms"],
-    "S3": ["zeta_modal", "Omega_modal", "SSS", "t_suppress", "autotune_state_final",
-           "Omega_01_hat", "Omega_02_hat", "estimator_rms"],
+    "S2": ["SSS", "speed_error", "m_1R_p2p", "stick_slip_free", "t_suppress", "IAE_omega_1",
+           "m_peak", "m_p2p", "estimator_rms"],
+    "S3": ["zeta_modal", "Omega_modal", "SSS", "stick_slip_free", "t_suppress",
+           "autotune_state_final", "Omega_01_hat", "Omega_02_hat", "estimator_rms"],
     "S4": ["backspin_speed", "backspin_angle", "P_1_min", "m_peak", "t_release_5pct",
            "backspin_state_max"],
-    "S5": ["zeta_modal", "SSS", "t_suppress", "IAE_omega_1", "m_peak", "estimator_rms"],
+    "S5": ["zeta_modal", "SSS", "stick_slip_free", "t_suppress", "IAE_omega_1", "m_peak",
+           "estimator_rms"],
 }
 SIGNAL_UNITS = {"omega": ("rpm", 1 / RPM), "Omega": ("rad/s", 1.0), "m": ("kN.m", 1e-3),
                 "M": ("kN.m", 1e-3), "P": ("kW", 1e-3)}
@@ -59,6 +65,8 @@ def fmt(key: str, v: Optional[float]) -> str:
     if v is None:
         return "-"
     _, scale, f = COLUMNS[key]
+    if key == "stick_slip_free":  # the verdict of drillsim.metrics.stick_slip_free
+        return "yes" if v == 1.0 else "no"
     if isinstance(v, float) and math.isinf(v):
         return "not reached"
     return f.format(v * scale)
@@ -98,29 +106,34 @@ def slow_ramp_point(args) -> Dict[str, float]:
                                    "to": sr["settled"][1]}}}
     c = envelope_case(sc, mode, sr["rpm"], wob)
     c["operator"]["drill"]["WoB"] = [[0, 0.0], [sr["ramp"][0], 0.0], [sr["ramp"][1], wob]]
-    return {"mode": mode, "WoB": wob, "SSS": S.run_case(sc2, c).metrics["SSS"]}
+    m = S.run_case(sc2, c).metrics
+    return {"mode": mode, "WoB": wob, "SSS": m["SSS"], "free": m["stick_slip_free"] == 1.0}
 
 
 def envelope_point(args) -> Dict[str, float]:
-    """Largest final WoB with settled SSS < threshold, by bisection on [0, WoB_max]
+    """Largest stick-slip-free final WoB (drillsim.metrics.stick_slip_free over the settled
+    window: SSS below the threshold and a healthy loop), by bisection on [0, WoB_max]
     (assumes one crossing; every probe is reported)."""
     path, mode, rpm = args
     sc = S.load(path)
     env = sc["envelope"]
-    thr, tol, hi = env["SSS_threshold"], env["tol"], env["WoB_max"]
+    tol, hi = env["tol"], env["WoB_max"]
+    if env["SSS_threshold"] != SSS_FREE:
+        raise ValueError(f"S2 envelope SSS_threshold {env['SSS_threshold']} is not the "
+                         f"verdict's {SSS_FREE}")
     probes = []
 
-    def sss(w):
-        m = S.run_case(sc, envelope_case(sc, mode, rpm, w)).metrics["SSS"]
-        probes.append((w, m))
-        return m
+    def free(w):
+        m = S.run_case(sc, envelope_case(sc, mode, rpm, w)).metrics
+        probes.append((w, m["SSS"], m["stick_slip_free"] == 1.0))
+        return m["stick_slip_free"] == 1.0
 
     lo = 0.0
-    if sss(hi) < thr:
+    if free(hi):
         return {"mode": mode, "rpm": rpm, "WoB": hi, "bounded": False, "probes": probes}
     while hi - lo > tol:
         mid = 0.5 * (lo + hi)
-        if sss(mid) < thr:
+        if free(mid):
             lo = mid
         else:
             hi = mid
@@ -240,7 +253,7 @@ def plot_envelope(env: List[dict], out: Path) -> str:
         ax.bar(np.arange(len(rpms)) + (k - (len(modes) - 1) / 2) * w, vals, w,
                label=f"mode {m}")
     ax.set_xticks(np.arange(len(rpms)), [f"{r:g} rpm" for r in rpms])
-    ax.set_ylabel("largest WoB with SSS < 0.1 (t)")
+    ax.set_ylabel("largest stick-slip-free WoB (t)")
     ax.legend()
     ax.grid(alpha=0.3, axis="y")
     fig.tight_layout()
@@ -322,8 +335,10 @@ def main(argv=None) -> int:
                 md += ["### S2 with a slow WoB ramp", "", sr["description"], "",
                        "| mode | " + " | ".join(f"SSS at {w:g} t" for w in sr["WoB"]) + " |",
                        "|---" * (len(sr["WoB"]) + 1) + "|"]
-                md += [f"| {m} | " + " | ".join(f"{p['SSS']:.3f}" for p in slow
-                                                if p["mode"] == m) + " |" for m in sr["modes"]]
+                md += [f"| {m} | " + " | ".join(f"{p['SSS']:.3f}" + ("" if p["free"] else "*")
+                                                for p in slow if p["mode"] == m) + " |"
+                       for m in sr["modes"]]
+                md += ["", "(* = not stick-slip-free: SSS, bit speed or command p-p)"]
                 md += [""]
                 print(f" done in {time.time() - t0:.0f} s")
                 summary.append(("envelope", env))
@@ -347,7 +362,9 @@ def envelope_md(env: List[dict], spec: dict) -> List[str]:
     modes = sorted({e["mode"] for e in env})
     rpms = sorted({e["rpm"] for e in env})
     lines = ["### S2 stick-slip-free envelope", "",
-             f"Largest final WoB (t) with settled SSS < {spec['SSS_threshold']} (window "
+             "Largest stick-slip-free final WoB (t): settled SSS < "
+             f"{spec['SSS_threshold']}, mean bit speed within {100 * SPEED_TOL:g} % of the "
+             f"reference and torque command p-p below {M_CMD_P2P_MAX / 1e3:g} kN.m (window "
              f"50-70 s, WoB ramp over {spec['ramp'][0]:g}-{spec['ramp'][1]:g} s), bisection on "
              f"[0, {spec['WoB_max']:g}] t to {spec['tol']:g} t; '>=' means no stick-slip even "
              "at the upper end of the search.", "",
@@ -359,10 +376,11 @@ def envelope_md(env: List[dict], spec: dict) -> List[str]:
             e = next(e for e in env if e["mode"] == m and e["rpm"] == r)
             cells.append((">= " if not e["bounded"] else "") + f"{e['WoB']:.2f}")
         lines.append(f"| {m} | " + " | ".join(cells) + " |")
-    lines += ["", "Probes (WoB t: SSS), in bisection order:", ""]
+    lines += ["", "Probes (WoB t: SSS, * = not stick-slip-free), in bisection order:", ""]
     for e in env:
         lines.append(f"- mode {e['mode']}, {e['rpm']:g} rpm: " +
-                     ", ".join(f"{w:.2f}: {s:.3f}" for w, s in e["probes"]))
+                     ", ".join(f"{w:.2f}: {s:.3f}{'' if ok else '*'}"
+                               for w, s, ok in e["probes"]))
     e60 = {e["mode"]: e["WoB"] for e in env if e["rpm"] == 60}
     if 1 in e60:
         ratios = ", ".join(f"mode 1 / mode {m} = {e60[1] / e60[m]:.2f}" if e60[m] > 0

@@ -235,7 +235,11 @@ def compute_metrics(sc: dict, run: CaseRun, op: Operator) -> Dict[str, float]:
     se = _window(sc, run, "settled")
     if se:
         sel = (t >= se[0]) & (t <= se[1])
-        out["SSS"] = M.stick_slip_severity(w2[sel])
+        # the verdict against the mean reference the driller gave over the window
+        v = M.settled_verdict(w2[sel], r["controller.m_1R"][sel], float(np.mean(omega_R_op[sel])))
+        out["SSS"], out["speed_error"], out["m_1R_p2p"] = v["SSS"], v["speed_error"], \
+            v["m_1R_p2p"]
+        out["stick_slip_free"] = float(v["stick_slip_free"])  # 1 / 0
         out["m_p2p"] = M.torque_peak_to_peak(m[sel])
         out["estimator_rms_settled"] = M.estimator_rms_error(m_hat[sel], m[sel])
         out["omega_2_mean"] = float(np.mean(w2[sel]))

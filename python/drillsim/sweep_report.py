@@ -7,11 +7,14 @@ Writes
   WoB, one panel per controller mode, for every group that is a grid over l_dp and WoB
   (median over any other parameter the group varies; cells without a case stay blank);
 - `robustness.md` and `robustness.csv`: per group and mode (and auto-tune on/off where the
-  group has both), the number of cases, the fraction of stick-slip-free cases (SSS < 0.1
-  over the settled window), worst and median SSS, median IAE of omega_1, worst peak string
-  torque, median estimator RMS error and stuck fraction. Only cases with status `ok` enter
-  the statistics; the others (errors, auto-tuning that did not complete) are counted in
-  their own column, never as results.
+  group has both), the number of cases, the fraction of stick-slip-free cases (the verdict
+  of `drillsim.metrics.stick_slip_free` over the settled window: SSS < 0.1, mean bit speed
+  within 5 % of the reference, torque command peak-to-peak below 20 kN.m), the fraction
+  with SSS < 0.1 alone, the fraction of unhealthy loops, worst and median SSS, median IAE of
+  omega_1, worst peak string torque, worst command peak-to-peak, median estimator RMS error
+  and stuck fraction. Only cases with status `ok` enter the statistics; the others (errors,
+  auto-tuning that did not complete) are counted in their own column, never as results.
+  The heat-map titles give the same verdict's share.
 """
 from __future__ import annotations
 
@@ -22,7 +25,8 @@ from typing import List, Optional
 
 import numpy as np
 
-from .sweep import SSS_FREE
+from . import metrics as M
+from .metrics import M_CMD_P2P_MAX, SPEED_TOL, SSS_FREE
 
 MODE_NAMES = {0: "mode 0 (stiff PI)", 1: "mode 1 (PI + torque feedback)",
               2: "mode 2 (soft speed)"}
@@ -31,6 +35,12 @@ SSS_CLIP = 2.0  # colour scale top; stuck bits (SSS -> inf) show at the top colo
 
 def _slug(s: str) -> str:
     return re.sub(r"[^a-z0-9]+", "_", s.lower()).strip("_")
+
+
+def free(df) -> np.ndarray:
+    """The stick-slip-free verdict of every row (drillsim.metrics.stick_slip_free)."""
+    return np.asarray(M.stick_slip_free(df.SSS.to_numpy(), df.speed_error.to_numpy(),
+                                        df.m_1R_p2p.to_numpy()), dtype=bool)
 
 
 def heatmaps(df, out: Path) -> List[Path]:
@@ -66,9 +76,9 @@ def heatmaps(df, out: Path) -> List[Path]:
             ax.set_yticks(range(len(ws)), [f"{x:g}" for x in ws], fontsize=8)
             ax.set_xlabel("drill-pipe length l_dp (km)")
             ax.set_ylabel("WoB (t)")
-            free = float(np.mean(gm.SSS < SSS_FREE)) if len(gm) else float("nan")
+            share = float(np.mean(free(gm))) if len(gm) else float("nan")
             ax.set_title(f"{MODE_NAMES.get(int(mode), f'mode {mode}')}\n"
-                         f"stick-slip-free {100 * free:.0f} % of {len(gm)}", fontsize=9)
+                         f"stick-slip-free {100 * share:.0f} % of {len(gm)}", fontsize=9)
         fig.colorbar(im, ax=axes[0].tolist(), label=f"SSS (clipped at {SSS_CLIP:g}); "
                      f"cyan: SSS = {SSS_FREE:g}")
         fig.suptitle(f"Stick-slip severity, group '{group}'", fontsize=10)
@@ -87,14 +97,19 @@ def robustness_table(df):
     for (group, mode, at), g in df.groupby(keys, sort=False):
         ok = g[g.status == "ok"]
         sss = ok.SSS.to_numpy()
+        healthy = np.asarray(M.healthy(ok.speed_error.to_numpy(), ok.m_1R_p2p.to_numpy()),
+                             dtype=bool)
         rows.append({
             "group": group, "mode": int(mode), "autotune": bool(at), "cases": len(g),
             "not ok": int(len(g) - len(ok)),
-            "stick-slip-free": float(np.mean(sss < SSS_FREE)) if len(ok) else np.nan,
+            "stick-slip-free": float(np.mean(free(ok))) if len(ok) else np.nan,
+            "SSS < 0.1 only": float(np.mean(sss < SSS_FREE)) if len(ok) else np.nan,
+            "unhealthy": float(np.mean(~healthy)) if len(ok) else np.nan,
             "worst SSS": float(np.max(sss)) if len(ok) else np.nan,
             "median SSS": float(np.median(sss)) if len(ok) else np.nan,
             "median IAE omega_1 (rad)": float(np.median(ok.IAE_omega_1)) if len(ok) else np.nan,
             "worst m_peak (kN.m)": float(np.max(ok.m_peak)) / 1e3 if len(ok) else np.nan,
+            "worst m_1R p-p (kN.m)": float(np.max(ok.m_1R_p2p)) / 1e3 if len(ok) else np.nan,
             "median estimator RMS (kN.m)": float(np.median(ok.estimator_rms)) / 1e3
             if len(ok) else np.nan,
             "median stuck fraction": float(np.median(ok.stuck_fraction)) if len(ok) else np.nan,
@@ -111,7 +126,7 @@ def _markdown(t) -> str:
         cells = []
         for c in cols:
             v = r[c]
-            if c == "stick-slip-free":
+            if c in ("stick-slip-free", "SSS < 0.1 only", "unhealthy"):
                 cells.append(f"{100 * v:.0f} %" if v == v else "-")
             elif isinstance(v, (bool, np.bool_)):
                 cells.append("on" if v else "off")
@@ -137,7 +152,11 @@ def report(parquet: Path, out: Path) -> dict:
           f"{len(df)} cases; status: " + ", ".join(f"{k} {v}" for k, v in status.items()) + ".",
           f"Simulation time per case: median {df.wall_s.median():.2f} s, total {wall:.0f} "
           "CPU-s.", "",
-          f"Stick-slip-free: SSS < {SSS_FREE:g} over the settled window (SPEC 9). "
+          f"Stick-slip-free: over the settled window SSS < {SSS_FREE:g} (SPEC 9) and a healthy "
+          f"loop: mean bit speed within {100 * SPEED_TOL:g} % of the reference and torque "
+          f"command m_1R peak-to-peak below {M_CMD_P2P_MAX / 1e3:g} kN.m "
+          "(`drillsim.metrics.stick_slip_free`); `SSS < 0.1 only` is the share by SSS "
+          "alone, `unhealthy` the share failing the speed or command condition. "
           "Statistics over the cases with status ok; `not ok` counts the others.", "",
           _markdown(t), ""]
     md += [f"![{p.stem}]({p.name})" for p in maps]

@@ -58,6 +58,109 @@ pub struct Var {
     ty: Ty,
 }
 
+/// Variables read or written together: one `fmi2Get*`/`fmi2Set*` call per instance and type
+/// (the FMUs see the same values as with one call per variable, in fewer calls).
+struct Batch {
+    groups: Vec<Group>,
+}
+
+struct Group {
+    inst: Inst,
+    ty: Ty,
+    vrs: Vec<u32>,
+    /// position of each variable in the batch's value slice
+    idx: Vec<usize>,
+    reals: Vec<f64>,
+    ints: Vec<i32>,
+}
+
+impl Batch {
+    fn new(vars: &[Var]) -> Batch {
+        let mut groups: Vec<Group> = Vec::new();
+        for (k, v) in vars.iter().enumerate() {
+            let g = match groups
+                .iter_mut()
+                .position(|g| g.inst == v.inst && g.ty == v.ty)
+            {
+                Some(i) => &mut groups[i],
+                None => {
+                    groups.push(Group {
+                        inst: v.inst,
+                        ty: v.ty,
+                        vrs: Vec::new(),
+                        idx: Vec::new(),
+                        reals: Vec::new(),
+                        ints: Vec::new(),
+                    });
+                    groups.last_mut().expect("just pushed")
+                }
+            };
+            g.vrs.push(v.vr);
+            g.idx.push(k);
+            g.reals.push(0.0);
+            g.ints.push(0);
+        }
+        Batch { groups }
+    }
+
+    /// Read every variable into `out` (in the order the batch was made with).
+    fn get(&mut self, inst: &mut [InstanceCS], out: &mut [f64], t: f64) -> Result<(), String> {
+        for g in &mut self.groups {
+            let i = &mut inst[g.inst.idx()];
+            match g.ty {
+                Ty::Real => {
+                    status(i.get_real(&g.vrs, &mut g.reals), "getReal", t)?;
+                    for (&k, &x) in g.idx.iter().zip(&g.reals) {
+                        out[k] = x;
+                    }
+                }
+                Ty::Integer => {
+                    status(i.get_integer(&g.vrs, &mut g.ints), "getInteger", t)?;
+                    for (&k, &x) in g.idx.iter().zip(&g.ints) {
+                        out[k] = f64::from(x);
+                    }
+                }
+                Ty::Boolean => {
+                    status(i.get_boolean(&g.vrs, &mut g.ints), "getBoolean", t)?;
+                    for (&k, &x) in g.idx.iter().zip(&g.ints) {
+                        out[k] = f64::from(u8::from(x != 0));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Write `values` (in the order the batch was made with); Integer values truncate,
+    /// Booleans are true when nonzero.
+    fn set(&mut self, inst: &mut [InstanceCS], values: &[f64], t: f64) -> Result<(), String> {
+        for g in &mut self.groups {
+            let i = &mut inst[g.inst.idx()];
+            match g.ty {
+                Ty::Real => {
+                    for (r, &k) in g.reals.iter_mut().zip(&g.idx) {
+                        *r = values[k];
+                    }
+                    status(i.set_real(&g.vrs, &g.reals), "setReal", t)?;
+                }
+                Ty::Integer => {
+                    for (r, &k) in g.ints.iter_mut().zip(&g.idx) {
+                        *r = values[k] as i32;
+                    }
+                    status(i.set_integer(&g.vrs, &g.ints), "setInteger", t)?;
+                }
+                Ty::Boolean => {
+                    for (r, &k) in g.ints.iter_mut().zip(&g.idx) {
+                        *r = i32::from(values[k] != 0.0);
+                    }
+                    status(i.set_boolean(&g.vrs, &g.ints), "setBoolean", t)?;
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
 struct Fmu {
     import: Fmi2Import,
     name: String,
@@ -178,7 +281,7 @@ impl Fmus {
             };
             for (k, v) in params {
                 let var = self.var(which, k)?;
-                set(&mut i, var, param_value(var, *v), 0.0)
+                set_one(&mut i, var, param_value(var, *v))
                     .map_err(|e| format!("{name} parameter {k}: {e}"))?;
             }
             inst.push(i);
@@ -191,23 +294,29 @@ impl Fmus {
             )?;
         }
         let mut fb = vec![0.0; fb_vars.len()];
+        let mut fb_batch = Batch::new(&fb_vars);
         let mut inputs = Vec::with_capacity(INPUTS.len());
+        // one batch per set of inputs the operator gives (a bit mask over INPUTS)
+        let mut in_batches: Vec<Option<Batch>> = (0..1 << INPUTS.len()).map(|_| None).collect();
+        let mut in_values = Vec::with_capacity(INPUTS.len());
+        let (conn_from, conn_to): (Vec<Var>, Vec<Var>) = conn.iter().copied().unzip();
+        let mut conn_get = Batch::new(&conn_from);
+        let mut conn_set = Batch::new(&conn_to);
         let mut conn_values = vec![0.0; conn.len()];
         let mut exchange = |inst: &mut [InstanceCS], t: f64| -> Result<(), String> {
-            for (x, v) in fb.iter_mut().zip(&fb_vars) {
-                *x = get(inst, *v, t)?;
-            }
+            fb_batch.get(inst, &mut fb, t)?;
             op.inputs(t, &fb, &mut inputs);
-            for &(k, value) in &inputs {
-                set(&mut inst[in_vars[k].inst.idx()], in_vars[k], value, t)?;
-            }
-            for (x, (a, _)) in conn_values.iter_mut().zip(&conn) {
-                *x = get(inst, *a, t)?;
-            }
-            for (&x, (_, b)) in conn_values.iter().zip(&conn) {
-                set(&mut inst[b.inst.idx()], *b, x, t)?;
-            }
-            Ok(())
+            let mask = inputs.iter().fold(0usize, |m, (k, _)| m | 1 << k);
+            let batch = in_batches[mask].get_or_insert_with(|| {
+                let vars: Vec<Var> = inputs.iter().map(|(k, _)| in_vars[*k]).collect();
+                Batch::new(&vars)
+            });
+            in_values.clear();
+            in_values.extend(inputs.iter().map(|(_, v)| *v));
+            batch.set(inst, &in_values, t)?;
+            // connections: read every output at t, then set (the values of t everywhere)
+            conn_get.get(inst, &mut conn_values, t)?;
+            conn_set.set(inst, &conn_values, t)
         };
         exchange(&mut inst, 0.0)?;
         for i in inst.iter_mut() {
@@ -216,19 +325,23 @@ impl Fmus {
         let n = (t_end / h).round_ties_even() as usize;
         let cols = rec.len() + 1;
         let mut data = Vec::with_capacity((n / case.record_every + 2) * cols);
-        let c_to_p: Vec<(Var, Var)> = conn
+        let mut rec_batch = Batch::new(&rec);
+        let mut row = vec![0.0; rec.len()];
+        let (c_from, c_to): (Vec<Var>, Vec<Var>) = conn
             .iter()
             .filter(|(a, _)| a.inst == Inst::Controller)
             .copied()
-            .collect();
+            .unzip();
+        let mut gs_get = Batch::new(&c_from);
+        let mut gs_set = Batch::new(&c_to);
+        let mut gs_values = vec![0.0; c_from.len()];
         for k in 0..=n {
             let t = k as f64 * h;
             exchange(&mut inst, t)?;
             if k % case.record_every == 0 {
+                rec_batch.get(&mut inst, &mut row, t)?;
                 data.push(t);
-                for v in &rec {
-                    data.push(get(&mut inst, *v, t)?);
-                }
+                data.extend_from_slice(&row);
             }
             if k == n {
                 break;
@@ -241,10 +354,8 @@ impl Fmus {
                 }
                 Scheme::GaussSeidel => {
                     status(inst[1].do_step(t, h, true), "controller doStep", t)?;
-                    for (a, b) in &c_to_p {
-                        let x = get(&mut inst, *a, t)?;
-                        set(&mut inst[0], *b, x, t)?;
-                    }
+                    gs_get.get(&mut inst, &mut gs_values, t)?;
+                    gs_set.set(&mut inst, &gs_values, t)?;
                     status(inst[0].do_step(t, h, true), "plant doStep", t)?;
                 }
             }
@@ -275,36 +386,11 @@ fn param_value(var: Var, v: Num) -> f64 {
     }
 }
 
-fn get(inst: &mut [InstanceCS], v: Var, t: f64) -> Result<f64, String> {
-    let i = &mut inst[v.inst.idx()];
-    match v.ty {
-        Ty::Real => {
-            let mut x = [0.0];
-            status(i.get_real(&[v.vr], &mut x), "getReal", t)?;
-            Ok(x[0])
-        }
-        Ty::Integer => {
-            let mut x = [0];
-            status(i.get_integer(&[v.vr], &mut x), "getInteger", t)?;
-            Ok(f64::from(x[0]))
-        }
-        Ty::Boolean => {
-            let mut x = [0];
-            status(i.get_boolean(&[v.vr], &mut x), "getBoolean", t)?;
-            Ok(f64::from(u8::from(x[0] != 0)))
-        }
-    }
-}
-
-fn set(i: &mut InstanceCS, v: Var, x: f64, t: f64) -> Result<(), String> {
-    match v.ty {
-        Ty::Real => status(i.set_real(&[v.vr], &[x]), "setReal", t).map(|_| ()),
-        Ty::Integer => status(i.set_integer(&[v.vr], &[x as i32]), "setInteger", t).map(|_| ()),
-        Ty::Boolean => status(
-            i.set_boolean(&[v.vr], &[i32::from(x != 0.0)]),
-            "setBoolean",
-            t,
-        )
-        .map(|_| ()),
-    }
+fn set_one(i: &mut InstanceCS, v: Var, x: f64) -> Result<(), String> {
+    let r = match v.ty {
+        Ty::Real => i.set_real(&[v.vr], &[x]),
+        Ty::Integer => i.set_integer(&[v.vr], &[x as i32]),
+        Ty::Boolean => i.set_boolean(&[v.vr], &[i32::from(x != 0.0)]),
+    };
+    status(r, "set", 0.0).map(|_| ())
 }

@@ -25,6 +25,40 @@ def test_stick_slip_severity_of_a_sinusoid_about_its_mean():
     assert M.stick_slip_severity(w) == pytest.approx(1.0, rel=1e-3)
 
 
+def test_a_chattering_loop_with_tiny_sss_is_not_stick_slip_free():
+    """A bit turning smoothly (SSS 0.01) but 10 % too fast while the torque command chatters
+    between -15 and +45 kN.m: the broken loop a stick-slip metric alone reports as healthy."""
+    ref = 2 * math.pi  # 60 rpm
+    w2 = 1.10 * ref * (1.0 + 0.01 * np.sin(2 * math.pi * 0.5 * T))
+    m_1R = 15e3 + 30e3 * np.sign(np.sin(2 * math.pi * 20.0 * T))
+    v = M.settled_verdict(w2, m_1R, ref)
+    assert v["SSS"] == pytest.approx(0.01, rel=1e-3)
+    assert v["speed_error"] == pytest.approx(0.10, rel=1e-3)
+    assert v["m_1R_p2p"] == pytest.approx(60e3)
+    assert not v["healthy"] and not v["stick_slip_free"]
+    # each condition alone fails the verdict
+    smooth = np.full_like(T, 15e3)
+    assert not M.settled_verdict(w2, smooth, ref)["stick_slip_free"]  # 10 % too fast
+    assert not M.settled_verdict(w2 / 1.1, m_1R, ref)["stick_slip_free"]  # chatter
+    ok = M.settled_verdict(w2 / 1.1, smooth + 1e3 * np.sin(T), ref)
+    assert ok["healthy"] and ok["stick_slip_free"]
+    # stick-slip with a healthy command and mean speed is still not free
+    w_ss = ref * (1.0 + 0.5 * np.sin(2 * math.pi / 6.0 * T))
+    v = M.settled_verdict(w_ss, smooth, ref)
+    assert v["healthy"] and not v["stick_slip_free"]
+
+
+def test_verdict_bounds_and_arrays():
+    """The thresholds are the stated ones (5 % speed, 20 kN.m command p-p, SSS 0.1),
+    elementwise over arrays (the sweep report), and a missing window (NaN) is not free."""
+    sss = np.array([0.099, 0.101, 0.05, 0.05, 0.05, np.nan])
+    err = np.array([0.049, 0.0, 0.051, 0.0, 0.0, 0.0])
+    p2p = np.array([19.9e3, 0.0, 0.0, 20.1e3, 0.0, 0.0])
+    assert list(M.stick_slip_free(sss, err, p2p)) == [True, False, False, False, True, False]
+    assert list(M.healthy(err, p2p)) == [True, True, False, False, True, True]
+    assert not M.stick_slip_free(0.01, np.nan, 0.0)
+
+
 def test_iae_of_constant_and_sinusoidal_errors():
     t = np.linspace(0, 3, 301)
     assert M.iae(t, np.full_like(t, -2.0)) == pytest.approx(6.0)

@@ -50,18 +50,22 @@ def test_S1_first_mode_damping_per_mode():
 
 
 def test_S2_stick_slip_severity_at_60_rpm():
-    s1 = metrics("S2", "mode 1, 60 rpm")["SSS"]
-    s0 = metrics("S2", "mode 0, 60 rpm")["SSS"]
-    print(f"S2 60 rpm 15 t: SSS mode 1 {s1:.4f}, mode 0 {s0:.3f}")
+    m1, m0 = metrics("S2", "mode 1, 60 rpm"), metrics("S2", "mode 0, 60 rpm")
+    s1, s0 = m1["SSS"], m0["SSS"]
+    print(f"S2 60 rpm 15 t: SSS mode 1 {s1:.4f}, mode 0 {s0:.3f}; mode 1 bit speed error "
+          f"{m1['speed_error']:.2e}, command p-p {m1['m_1R_p2p']:.0f} N.m")
     assert s1 < 0.05
     assert s0 > 0.8
+    # the verdict: mode 1 stick-slip-free with a healthy loop, mode 0 not
+    assert m1["stick_slip_free"] == 1.0 and m0["stick_slip_free"] == 0.0
+    assert m1["speed_error"] < 0.01 and m1["m_1R_p2p"] < 5e3
 
 
-def envelope_probe(mode: int, wob: float) -> float:
+def envelope_probe(mode: int, wob: float) -> dict:
     sc = S.load("S2")
     from drillsim.demo import envelope_case
 
-    return S.run_case(sc, envelope_case(sc, mode, 60.0, wob)).metrics["SSS"]
+    return S.run_case(sc, envelope_case(sc, mode, 60.0, wob)).metrics
 
 
 def test_S2_envelope_ratios_at_60_rpm():
@@ -72,16 +76,18 @@ def test_S2_envelope_ratios_at_60_rpm():
     (docs/validation.md: mode 1 is limited by the stick the ramp provokes, mode 0 by the
     linear instability); with an 80 s ramp mode 1 is free of stick-slip at 25 t."""
     thr = 0.1
-    s0, s2 = envelope_probe(0, 10.5), envelope_probe(2, 10.0)
-    s1 = metrics("S2", "mode 1, 60 rpm")["SSS"]  # 15 t
+    p0, p2 = envelope_probe(0, 10.5), envelope_probe(2, 10.0)
+    p1 = metrics("S2", "mode 1, 60 rpm")  # 15 t
+    s0, s2, s1 = p0["SSS"], p2["SSS"], p1["SSS"]
     print(f"SSS mode 0 @ 10.5 t {s0:.3f}, mode 2 @ 10 t {s2:.3f}, mode 1 @ 15 t {s1:.4f}")
     assert s0 >= thr and s2 >= thr
     assert s1 < thr
+    assert (p0["stick_slip_free"], p2["stick_slip_free"], p1["stick_slip_free"]) == (0, 0, 1)
     from drillsim.demo import slow_ramp_point
 
     slow = slow_ramp_point((S.load("S2")["_path"], 1, 25.0))
     print("mode 1, 80 s ramp to 25 t:", slow)
-    assert slow["SSS"] < thr
+    assert slow["SSS"] < thr and slow["free"]
 
 
 # --- communication step ------------------------------------------------------------------
