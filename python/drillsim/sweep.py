@@ -14,16 +14,22 @@ Case keys (SI, names as in the FMUs where they exist):
   l_dp (m, the real string, plant), l_dp_ctrl (m, the length the controller assumes; null =
   l_dp), WoB (t, final weight on bit), rpm (drilling speed), mu_s, friction_ratio
   (mu_c / mu_s, plant), J_1 (plant, kg.m2), J_1_error (relative error of the controller's
-  J_1: J_1_ctrl = J_1 (1 + J_1_error)), T_sigma (plant torque lag, s), T_sigma_ctrl (the
-  controller's model of it; null = T_sigma), T (controller sample time, s), mode (0/1/2),
+  J_1: J_1_ctrl = J_1 (1 + J_1_error)), k_T (the drive's torque constant relative to the
+  controller's model, plant: the shaft torque is k_T times the command), T_sigma (plant
+  torque lag, s), T_sigma_ctrl (the controller's model of it; null = T_sigma), T (controller sample time, s), mode (0/1/2),
   autotune (bool), plant / controller (dicts of further FMU parameters, e.g. n_dp, h_max).
 Settings: duration (s of drilling), comm_step (s; the communication step used is
   min(comm_step, T)), scheme, wob_ramp ([t0, t1] s after the drilling start: WoB from 0
   to its final value), settled ([t0, t1] s after the drilling start: the SPEC 9 settled
   window), record_step (s), autotune_budget (s allowed for the auto-tuning procedure).
 
-Each case is one closed-loop co-simulation of the two FMUs (`drillsim.master.simulate`);
-both FMUs get the case's geometry (plant l_dp = the case's l_dp, controller l_dp = l_dp_ctrl).
+Each case is one closed-loop co-simulation of the two packaged FMUs, written as a one-case
+scenario (`case_scenario`, the scenarios/*.json format) and run by the native runner
+`drillsim-run` (runner/, `drillsim.runner`; one `--serve` process per worker keeps both FMUs
+imported); `--backend fmpy` runs the same scenario through the fmpy master
+(`drillsim.master.simulate` with `drillsim.scenarios.Operator`), the independent cross-check
+(tests/python/test_runner.py: same metrics within 1e-9). Both FMUs get the case's geometry
+(plant l_dp = the case's l_dp, controller l_dp = l_dp_ctrl).
 The operator drills at `rpm` with the bit on bottom from t = 0 (plant initial speed = rpm)
 and ramps the WoB. With `autotune`, he first follows the auto-tuning procedure of SPEC 7.2
 (as scenario S3: 60 rpm off bottom, autotune pressed at 2 s, rotation stopped and bit put on
@@ -35,7 +41,10 @@ Metrics (SPEC 9, `drillsim.metrics`) per case, over the drilling phase: SSS of o
 the settled window, IAE of omega_R_op - omega_1 over the drilling phase, peak string torque
 max |m| over the drilling phase and peak-to-peak over the settled window, estimator RMS error
 m_hat - m over the settled window, stuck fraction (share of settled-window samples with
-bit_stuck), mean bit speed, back-spin peak reverse speed.
+bit_stuck), mean bit speed and its relative error from the reference, peak-to-peak of the
+torque command m_1R over the settled window, the verdict `stick_slip_free` (1/0,
+`drillsim.metrics.stick_slip_free`: SSS < 0.1 and a healthy loop), back-spin peak reverse
+speed.
 
 Results: one row per case in a Parquet file. Every completed case goes at once to a journal
 beside it; the Parquet file is rewritten atomically (temporary file + os.replace) from file
@@ -46,9 +55,11 @@ in the file. The FMUs' SHA-256 are stored per row; resuming with different FMUs 
 
 Execution: an embedded dask.distributed LocalCluster (one single-threaded worker process per
 core, or --workers N), or an existing cluster (--scheduler). The FMUs travel to the workers
-as bytes in a worker plugin that writes them to a worker-local temporary directory (no
-shared file system), and is re-run by every worker that joins later (e.g. one restarted
-after a crash); with --scheduler the drillsim package itself is uploaded as a zip. A lost
+as bytes in a worker plugin that writes them, and the runner executable, to a worker-local
+temporary directory (no shared file system; the workers must be Linux x86-64 like the FMUs'
+binaries), and is re-run by every worker that joins later (e.g. one restarted after a
+crash); with --scheduler the drillsim package itself is uploaded as a zip. A runner process
+that dies (a crash in an FMU) gives its case status `error`; the next case starts a new one. A lost
 worker's cases are recomputed by the scheduler; a case that kills its worker repeatedly is
 recorded with status `killed_worker`. `--workers 0` runs serially in this process.
 """
@@ -81,7 +92,7 @@ SWEEP_DIR = ROOT / "sweeps"
 # case keys, their types and defaults (the defaults are the SPEC 8 rig and the S2 drilling)
 CASE_KEYS: Dict[str, Any] = {
     "l_dp": 3000.0, "l_dp_ctrl": None, "WoB": 15.0, "rpm": 60.0, "mu_s": 0.8,
-    "friction_ratio": 0.625, "J_1": 3000.0, "J_1_error": 0.0, "T_sigma": 0.01,
+    "friction_ratio": 0.625, "J_1": 3000.0, "J_1_error": 0.0, "k_T": 1.0, "T_sigma": 0.01,
     "T_sigma_ctrl": None, "T": 0.005, "mode": 1, "autotune": False,
 }
 SETTINGS: Dict[str, Any] = {
@@ -219,6 +230,7 @@ def fmu_params(case: Mapping[str, Any]) -> tuple[Dict[str, Any], Dict[str, Any]]
     plant = {
         "l_dp": case["l_dp"], "J_1": case["J_1"], "T_sigma": case["T_sigma"],
         "mu_s": case["mu_s"], "mu_c": case["friction_ratio"] * case["mu_s"],
+        "k_T": case["k_T"],
         "omega_init": (60.0 * RPM) if case["autotune"] else omega_op,
         **case["plant"],
     }
