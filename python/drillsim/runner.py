@@ -12,6 +12,7 @@ stderr and the next call starts a fresh process.
 """
 from __future__ import annotations
 
+import atexit
 import json
 import os
 import subprocess
@@ -81,10 +82,16 @@ class Runner:
         return RunnerError(f"drillsim-run {what} (exit status {rc}): "
                            f"{err.decode(errors='replace').strip()}")
 
-    def run(self, scenario: Mapping[str, Any]) -> List[Run]:
-        """The runs of every case of `scenario`, in its case order."""
+    def run(self, scenario: Mapping[str, Any], comm_step: Optional[float] = None,
+            scheme: Optional[str] = None, record_step: Optional[float] = None) -> List[Run]:
+        """The runs of every case of `scenario`, in its case order. comm_step, scheme,
+        record_step override the scenario's for every case (comm_step used as given, also
+        above the controller's T)."""
         p = self._start()
-        line = json.dumps(scenario, allow_nan=False, separators=(",", ":")) + "\n"
+        over = {k: v for k, v in (("comm_step", comm_step), ("scheme", scheme),
+                                  ("record_step", record_step)) if v is not None}
+        req = {"scenario": scenario, **over} if over else scenario
+        line = json.dumps(req, allow_nan=False, separators=(",", ":")) + "\n"
         try:
             p.stdin.write(line.encode())
             p.stdin.flush()
@@ -124,3 +131,23 @@ class Runner:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+_SHARED: Dict[tuple, Runner] = {}  # (binary, plant, controller) -> Runner, in this process
+
+
+def shared(plant_fmu: os.PathLike = PLANT_FMU, controller_fmu: os.PathLike = CONTROLLER_FMU,
+           binary: os.PathLike = RUNNER_BIN) -> Runner:
+    """The runner of this process for these FMUs (started on first use, kept for the others;
+    a Dask worker or a process-pool worker keeps one for all its cases)."""
+    key = (str(binary), str(plant_fmu), str(controller_fmu))
+    r = _SHARED.get(key)
+    if r is None:
+        r = _SHARED[key] = Runner(plant_fmu, controller_fmu, binary)
+    return r
+
+
+@atexit.register
+def close_shared() -> None:
+    while _SHARED:
+        _SHARED.popitem()[1].close()

@@ -177,8 +177,10 @@ def case_setup(sc: dict, case: dict):
 
 
 def run_case(sc: dict, case: dict, h: Optional[float] = None, scheme: Optional[str] = None,
-             record_step: Optional[float] = None) -> CaseRun:
-    """Simulate one case of a scenario and compute its metrics."""
+             record_step: Optional[float] = None, backend: str = "runner") -> CaseRun:
+    """Simulate one case of a scenario and compute its metrics. backend "runner": the native
+    runner drillsim-run (default); "fmpy": the fmpy master with `Operator`, its independent
+    cross-check (the same signals, tests/python/test_runner.py)."""
     plant, ctrl, phases = case_setup(sc, case)
     T = float(ctrl.get("T", 0.005))
     # communication step: the scenario's, but never above T (the controller must see a
@@ -187,12 +189,27 @@ def run_case(sc: dict, case: dict, h: Optional[float] = None, scheme: Optional[s
     op = Operator(phases, float(sc.get("input_step", T)))
     rec_dt = record_step if record_step is not None else max(h, sc.get("record_step", 0.01))
     every = max(1, int(round(rec_dt / h)))
-    res = simulate(op, float(case.get("duration", sc["duration"])), h, plant_params=plant, controller_params=ctrl,
-                   record=RECORD, record_every=every,
-                   scheme=scheme or sc.get("scheme", "gauss-seidel"), feedback=op.feedback,
-                   **fmu_paths())
-    run = CaseRun(sc["id"], case["label"], res, dict(op.starts), params={"plant": plant,
-                                                                           "controller": ctrl})
+    t_end = float(case.get("duration", sc["duration"]))
+    scheme = scheme or sc.get("scheme", "gauss-seidel")
+    if backend == "fmpy":
+        res = simulate(op, t_end, h, plant_params=plant, controller_params=ctrl,
+                       record=RECORD, record_every=every, scheme=scheme,
+                       feedback=op.feedback, **fmu_paths())
+        starts = dict(op.starts)
+    elif backend == "runner":
+        from . import runner
+
+        one = {k: v for k, v in sc.items() if not k.startswith("_")
+               and k not in ("cases", "variants", "modes")}
+        one["cases"], one["record"] = [case], RECORD
+        r = runner.shared(**{k: v for k, v in fmu_paths().items()}).run(
+            one, comm_step=h, scheme=scheme, record_step=rec_dt)[0]
+        res, starts = r.result, r.starts
+    else:
+        raise ValueError(f"unknown backend {backend!r}")
+    run = CaseRun(sc["id"], case["label"], res, starts, params={"plant": plant,
+                                                                "controller": ctrl})
+    # op's tables replay the reference omega_R_op from the phase starts (compute_metrics)
     run.metrics = compute_metrics(sc, run, op)
     return run
 

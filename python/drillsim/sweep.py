@@ -84,7 +84,8 @@ import numpy as np
 from . import metrics as M
 from .master import CONTROLLER_FMU, PLANT_FMU, ROOT, simulate
 from .metrics import SSS_FREE  # noqa: F401 (the report's threshold, re-exported)
-from .runner import RUNNER_BIN, Runner
+from . import runner
+from .runner import RUNNER_BIN
 from .scenarios import RPM, Operator, case_setup
 
 SWEEP_DIR = ROOT / "sweeps"
@@ -302,25 +303,17 @@ def simulate_fmpy(sc: Mapping[str, Any], plant_fmu: os.PathLike = PLANT_FMU,
     return res, dict(op.starts)
 
 
-_RUNNERS: Dict[tuple, Any] = {}  # (runner binary, plant, controller) -> Runner, per process
-
-
 def simulate_runner(sc: Mapping[str, Any], plant_fmu: os.PathLike = PLANT_FMU,
                     controller_fmu: os.PathLike = CONTROLLER_FMU,
                     runner_bin: os.PathLike = RUNNER_BIN):
     """The one case of scenario `sc` through the native runner (one `drillsim-run --serve`
     process per worker process, kept for all its cases)."""
-    key = (str(runner_bin), str(plant_fmu), str(controller_fmu))
-    r = _RUNNERS.get(key)
-    if r is None:
-        r = _RUNNERS[key] = Runner(plant_fmu, controller_fmu, runner_bin)
-    run = r.run(sc)[0]
+    run = runner.shared(plant_fmu, controller_fmu, runner_bin).run(sc)[0]
     return run.result, run.starts
 
 
 def close_runners() -> None:
-    while _RUNNERS:
-        _RUNNERS.popitem()[1].close()
+    runner.close_shared()
 
 
 def run_case(case: Mapping[str, Any], plant_fmu: os.PathLike = PLANT_FMU,

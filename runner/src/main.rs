@@ -29,6 +29,8 @@ options:
   --serve                read one scenario (a single-line JSON document) per stdin line and
                          answer each on stdout with one JSON line
                          {\"ok\": true, \"runs\": [{\"label\", \"columns\", \"rows\", \"starts\", \"h\"}]}
+                         (a line may also be {\"scenario\": {...}, \"comm_step\": h,
+                         \"scheme\": s, \"record_step\": r}: overrides for its cases)
                          followed by each run's rows x (1 + columns) f64 (little-endian,
                          row-major, time first), or {\"ok\": false, \"error\": \"...\"}";
 
@@ -178,6 +180,37 @@ fn run_files(a: &Args) -> Result<(), String> {
     Ok(())
 }
 
+/// A `--serve` request: a scenario, or `{"scenario": {...}, "comm_step": h, "scheme": s,
+/// "record_step": r}` (each override optional; `comm_step` is then used as given, also
+/// above T).
+fn request(line: &str, base: &Overrides) -> Result<(scenario::Scenario, Overrides), String> {
+    #[derive(serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Request {
+        scenario: serde_json::Value,
+        #[serde(default)]
+        comm_step: Option<f64>,
+        #[serde(default)]
+        scheme: Option<Scheme>,
+        #[serde(default)]
+        record_step: Option<f64>,
+    }
+    let is_request = serde_json::from_str::<serde_json::Value>(line)
+        .map(|v| v.get("scenario").is_some())
+        .unwrap_or(false);
+    if !is_request {
+        return Ok((scenario::parse(line, "<stdin>")?, base.clone()));
+    }
+    let r: Request = serde_json::from_str(line).map_err(|e| format!("<stdin>: {e}"))?;
+    let sc = scenario::parse(&r.scenario.to_string(), "<stdin>.scenario")?;
+    let over = Overrides {
+        comm_step: r.comm_step.or(base.comm_step),
+        scheme: r.scheme.or(base.scheme),
+        record_step: r.record_step.or(base.record_step),
+    };
+    Ok((sc, over))
+}
+
 fn serve(a: &Args) -> Result<(), String> {
     let fmus = Fmus::load(&a.plant, &a.controller)?;
     let stdin = std::io::stdin();
@@ -187,10 +220,10 @@ fn serve(a: &Args) -> Result<(), String> {
         if line.trim().is_empty() {
             continue;
         }
-        let reply = scenario::parse(&line, "<stdin>").and_then(|sc| {
+        let reply = request(&line, &a.over).and_then(|(sc, over)| {
             sc.case_specs()
                 .iter()
-                .map(|c| sc.resolve(c, &a.over).and_then(|rc| fmus.run(&rc)))
+                .map(|c| sc.resolve(c, &over).and_then(|rc| fmus.run(&rc)))
                 .collect::<Result<Vec<_>, _>>()
         });
         match reply {

@@ -1,8 +1,9 @@
 """The native runner (drillsim-run) against the fmpy master: a sample of the default study
 (sweeps/default.json, including an auto-tuning case, where the driller reacts to
 autotune_state) gives the same metrics within 1e-9 relative through both, and the same phase
-start times; the command line writes CSV with the runner's signals; a bad scenario file is
-refused with its file, line, column and the valid keys."""
+start times, as do scenario cases with communication-step overrides; the command line writes
+CSV with the runner's signals; a bad scenario file is refused with its file, line, column and
+the valid keys."""
 from __future__ import annotations
 
 import json
@@ -70,6 +71,27 @@ def test_run_case_rows_agree_between_backends(fmus):
     b = S.run_case(case, *fmus, backend="fmpy")
     assert a["status"] == b["status"] == "ok"
     assert all(same(a[k], b[k]) for k in FLOAT_METRICS), (a, b)
+
+
+@pytest.mark.parametrize("sid,label,kw", [
+    ("S1", "mode 1 (PI + torque feedback)", {}),
+    ("S2", "mode 0, 60 rpm", {"h": 0.02, "record_step": 0.02}),  # h = 4 T, as given
+    ("S2", "mode 1, 60 rpm", {"h": 0.00125, "record_step": 0.005, "scheme": "jacobi"}),
+])
+def test_scenario_runs_agree_between_backends(sid, label, kw):
+    """drillsim.scenarios.run_case (make demo, the scenario tests) through the runner and
+    through the fmpy master, with the communication-step and scheme overrides."""
+    from drillsim import scenarios as Sc
+
+    sc = Sc.load(sid)
+    case = next(c for c in Sc.cases(sc) if c["label"] == label)
+    a = Sc.run_case(sc, case, backend="runner", **kw)
+    b = Sc.run_case(sc, case, backend="fmpy", **kw)
+    assert a.starts == b.starts and np.array_equal(a.result.t, b.result.t)
+    assert a.metrics.keys() == b.metrics.keys()
+    bad = {k: (a.metrics[k], b.metrics[k]) for k in a.metrics if not same(a.metrics[k],
+                                                                        b.metrics[k])}
+    assert not bad, bad
 
 
 def test_cli_writes_csv_of_the_runner_signals(tmp_path, fmus):

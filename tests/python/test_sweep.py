@@ -108,9 +108,9 @@ def test_dask_equals_serial_and_resumes(tmp_path, fmus, cases, serial):
 
 def _runner_pids():
     """On a worker: the pids of its drillsim-run processes."""
-    from drillsim import sweep
+    from drillsim import runner
 
-    return [r.proc.pid for r in sweep._RUNNERS.values() if r.proc is not None]
+    return [r.proc.pid for r in runner._SHARED.values() if r.proc is not None]
 
 
 def _installed():
