@@ -86,6 +86,15 @@ def test_serial_results_are_physical(serial, cases):
     assert np.isfinite(serial.IAE_omega_1).all() and (serial.m_peak > 0).all()
     assert (serial.stuck_fraction.between(0, 1)).all()
     assert serial.SSS.min() < 0.1 < serial.SSS.max()
+    # the verdict per case is drillsim.metrics.stick_slip_free of its settled figures, and
+    # the study has both verdicts
+    from drillsim import metrics as M
+
+    free = serial.stick_slip_free.to_numpy()
+    assert set(np.unique(free)) == {0.0, 1.0}
+    assert np.array_equal(free == 1.0, M.stick_slip_free(serial.SSS, serial.speed_error,
+                                                         serial.m_1R_p2p))
+    assert (serial.SSS[free == 1.0] < 0.1).all() and (serial.m_1R_p2p[free == 1.0] < 20e3).all()
     # the J_1 error really reaches the controller: same plant, different controller J_1
     j = serial[(serial.group == "J_1 error") & (serial.l_dp == 1500.0) & (serial["mode"] == 1)]
     assert j.J_1_error.nunique() == 3 and j.IAE_omega_1.nunique() == 3
