@@ -552,6 +552,28 @@ impl Controller {
         &self.out
     }
 
+    /// The outputs at the start time, before the first sample, for the inputs `u` then: the
+    /// start torque `m_0` of the bumpless start as command and estimate, the speed reference,
+    /// torque limit and back-spin state the supervisor gives the first sample for `u`, and
+    /// the design values and gains; once a sample has run, the outputs of the last sample.
+    /// Works on a copy: the controller itself is unchanged.
+    pub fn start_outputs(&self, u: &ControllerInputs) -> ControllerOutputs {
+        if self.initialized {
+            return self.out;
+        }
+        let mut c = self.clone();
+        c.first_sample(u);
+        let m_0 = c.est.m_hat();
+        let (omega_R, M_max) = c.supervisor(u);
+        ControllerOutputs {
+            m_1R: m_0,
+            m_hat: m_0,
+            omega_R,
+            M_max,
+            ..c.out
+        }
+    }
+
     /// The design model (`J_1`, `J_2`, `c` in use).
     pub fn design(&self) -> &TwoMass {
         &self.model

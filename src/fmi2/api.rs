@@ -424,6 +424,12 @@ unsafe fn status_getter<M: Fmi2Model, T>(
     }
 }
 
+/// The status of the last `fmi2DoStep`, from the life-cycle state alone (so that it is
+/// right after `fmi2SetFMUstate` and `fmi2DeSerializeFMUstate` too): a step that fails moves
+/// the instance to the error state, where the status getters are refused, so in
+/// stepComplete and terminated the last step, if any, returned `fmi2OK`; stepFailed is the
+/// state of a discarded step.
+///
 /// # Safety
 /// `value` must be NULL or writable.
 pub unsafe fn get_status<M: Fmi2Model>(
@@ -434,10 +440,10 @@ pub unsafe fn get_status<M: Fmi2Model>(
     let kind = fmi2StatusKind_fmi2DoStepStatus;
     unsafe {
         status_getter::<M, _>(c, "fmi2GetStatus", s, kind, value, |i| {
-            if i.last_step_ok {
-                OK
+            if i.state == State::StepFailed {
+                DISCARD
             } else {
-                ERROR
+                OK
             }
         })
     }

@@ -21,10 +21,9 @@ pub struct Instance<M: Fmi2Model> {
     pub stop_time: Option<f64>,
     pub logger: Logger,
     pub guid: String,
-    /// the model's initialize() has run since the last change of a parameter
+    /// the model's initialize() has run since the last change of a parameter (or, in
+    /// initialization mode, of an input)
     pub initialized: bool,
-    /// status of the last fmi2DoStep (for fmi2GetStatus)
-    pub last_step_ok: bool,
 }
 
 /// A snapshot from fmi2GetFMUstate.
@@ -60,7 +59,6 @@ impl<M: Fmi2Model> Instance<M> {
             logger,
             guid,
             initialized: false,
-            last_step_ok: true,
         };
         inst.apply_start_values();
         inst
@@ -175,7 +173,6 @@ impl<M: Fmi2Model> Instance<M> {
         self.start_time = 0.0;
         self.stop_time = None;
         self.initialized = false;
-        self.last_step_ok = true;
         self.log_event("reset to start values");
         Ok(())
     }
@@ -224,14 +221,18 @@ impl<M: Fmi2Model> Instance<M> {
         }
     }
 
-    /// After any successful set: a parameter change invalidates the initialization, and a
-    /// tunable parameter changed while stepping is passed on to the model.
+    /// After any successful set: a parameter change invalidates the initialization, and so
+    /// does an input change in initialization mode (the initial values of the outputs and
+    /// calculated parameters depend on the inputs too: they are recomputed on the next get
+    /// or on leaving initialization mode); a tunable parameter changed while stepping is
+    /// passed on to the model.
     fn after_set(&mut self, vrs: &[u32], call: &str) -> OpResult {
         let vars = M::variables();
-        let params = vrs
-            .iter()
-            .any(|&vr| vars[vr as usize].causality == Causality::Parameter);
-        if params {
+        let any = |c: Causality| vrs.iter().any(|&vr| vars[vr as usize].causality == c);
+        if self.state == State::InitializationMode && any(Causality::Input) {
+            self.initialized = false;
+        }
+        if any(Causality::Parameter) {
             match self.state {
                 State::InitializationMode | State::Instantiated => self.initialized = false,
                 State::StepComplete => self
@@ -428,7 +429,6 @@ impl<M: Fmi2Model> Instance<M> {
             Ok(()) => {
                 // adopt the master's time so that rounding never accumulates
                 self.time = t + h;
-                self.last_step_ok = true;
                 if self.logger.is_enabled(LOG_EVENTS) {
                     while let Some(msg) = self.model.take_log() {
                         self.log_event(&msg);
@@ -438,10 +438,7 @@ impl<M: Fmi2Model> Instance<M> {
                 }
                 Ok(())
             }
-            Err(e) => {
-                self.last_step_ok = false;
-                Err(format!("{CALL}: {e}"))
-            }
+            Err(e) => Err(format!("{CALL}: {e}")),
         }
     }
 

@@ -345,8 +345,6 @@ rig;
         m.p.use_measured_torque = v
     }),]);
 
-static ZERO_OUT: std::sync::OnceLock<ControllerOutputs> = std::sync::OnceLock::new();
-
 /// Capacity of the pending-event queue; further events before the host drains it are dropped.
 const LOG_CAPACITY: usize = 16;
 
@@ -369,10 +367,12 @@ fn autotune_message(t: f64, o: &ControllerOutputs, failure: Option<&'static str>
 }
 
 impl ControllerFmu {
-    fn out(&self) -> &ControllerOutputs {
+    /// The outputs: before the first sample the start values for the present inputs
+    /// ([`Controller::start_outputs`]), then those of the last sample.
+    fn out(&self) -> ControllerOutputs {
         match &self.ctrl {
-            Some(c) => c.outputs(),
-            None => ZERO_OUT.get_or_init(ControllerOutputs::default),
+            Some(c) => c.start_outputs(&self.u),
+            None => ControllerOutputs::default(),
         }
     }
 }

@@ -271,6 +271,8 @@ impl Fmi2Model for PlantFmu {
     fn initialize(&mut self) -> Result<(), String> {
         let mut plant = Plant::new(&self.p)?;
         plant.set_inputs(self.m_1R, self.WoB);
+        // the outputs at the start time: the bit friction of the initial state too
+        plant.settle_friction();
         self.out = plant.outputs();
         self.nf = plant.natural_frequencies();
         self.plant = Some(plant);

@@ -74,9 +74,53 @@ pub fn bit_step(
     }
 }
 
+/// Friction torque and stick flag of the bit at speed `omega_2` under the net string torque
+/// `m_net`, at an instant (no step): the limit of [`bit_step`] for a step of zero length. A
+/// bit at rest is held (`m_f2 = m_net`) while `|m_net| <= M_S` and breaks away against
+/// `M_S` beyond; a turning bit slips with the slip friction of its speed; no weight on bit,
+/// no friction.
+pub fn bit_friction_now(
+    omega_2: f64,
+    m_net: f64,
+    M_S: f64,
+    M_C: f64,
+    omega_str: f64,
+) -> (f64, bool) {
+    if M_S <= 0.0 {
+        (0.0, false)
+    } else if omega_2 == 0.0 && m_net.abs() <= M_S {
+        (m_net, true)
+    } else if omega_2 == 0.0 {
+        (m_net.signum() * M_S, false)
+    } else {
+        (
+            omega_2.signum() * slip_magnitude(omega_2, M_S, M_C, omega_str),
+            false,
+        )
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn friction_now_is_the_zero_step_limit_of_bit_step() {
+        let (J_b, M_S, M_C, w_s) = (300.0, 1000.0, 600.0, 1.1);
+        for (omega_2, m_net) in [
+            (0.0, 0.0),
+            (0.0, 400.0),
+            (0.0, -1500.0),
+            (2.0, 100.0),
+            (-0.5, 0.0),
+        ] {
+            let now = bit_friction_now(omega_2, m_net, M_S, M_C, w_s);
+            let b = bit_step(omega_2, m_net, J_b, 1e-12, M_S, M_C, w_s);
+            assert_eq!(now, (b.m_f2, b.stuck), "omega_2 {omega_2}, m_net {m_net}");
+        }
+        assert_eq!(bit_friction_now(0.0, 400.0, M_S, M_C, w_s), (400.0, true));
+        assert_eq!(bit_friction_now(3.0, 0.0, 0.0, 0.0, w_s), (0.0, false));
+    }
 
     #[test]
     fn levels_follow_wob() {

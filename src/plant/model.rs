@@ -32,7 +32,7 @@
 
 use super::chain::{stable_step, Boundary, Chain};
 use super::drive::{delivered_torque, lag_factor};
-use super::friction::{bit_step, friction_levels};
+use super::friction::{bit_friction_now, bit_step, friction_levels};
 use super::{NaturalFrequencies, PlantOutputs, PlantParams, MAX_WORK_PER_SECOND};
 use crate::state_io::{StateReader, StateWriter};
 
@@ -225,6 +225,24 @@ impl Plant {
         let (M_S, M_C) = friction_levels(WoB, self.p.mu_s, self.p.mu_c, self.p.r_bit);
         self.M_S = M_S;
         self.M_C = M_C;
+    }
+
+    /// Sets the bit friction and stick flag that [`Plant::outputs`] reports to their values
+    /// at the present state and inputs, as at an instant with no step taken
+    /// ([`bit_friction_now`]): for a plant that has not advanced yet, whose outputs are
+    /// otherwise those of the last internal step.
+    pub fn settle_friction(&mut self) {
+        let last = self.J.len() - 1;
+        let m_net = self.element_torque(last - 1);
+        let (m_f2, stuck) = bit_friction_now(
+            self.omega[last],
+            m_net,
+            self.M_S,
+            self.M_C,
+            self.p.omega_str,
+        );
+        self.m_f2 = m_f2;
+        self.bit_stuck = stuck;
     }
 
     /// Internal step bound actually used (s): `h_max` or smaller if stability needs it.
