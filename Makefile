@@ -1,5 +1,6 @@
 # One entry point for everything. On a fresh Debian machine `make test` and `make demo`
-# install what they need (libclang-dev for bindgen, a pinned Python venv).
+# install what they need (libclang-dev for bindgen, the Rust target x86_64-pc-windows-gnu and
+# MinGW-w64 for the Windows binaries, wine64 for testing them, a pinned Python venv).
 
 SHELL := /bin/bash
 VENV := .venv
@@ -8,6 +9,11 @@ CARGO ?= cargo
 FMU_DIR := target/fmu
 FMUS := $(FMU_DIR)/DrillStringPlant.fmu $(FMU_DIR)/DrillStringController.fmu
 export PYTHONPATH := $(CURDIR)/python
+WIN64_TARGET := x86_64-pc-windows-gnu
+# bindgen (fmi-sys) parses the FMI headers for the Windows target against the MinGW headers;
+# those need clang's own include directory (stddef.h, ...), which libclang does not add for a
+# foreign target by itself (expanded when a recipe runs, after `deps` installed it)
+export BINDGEN_EXTRA_CLANG_ARGS_x86_64_pc_windows_gnu = -I$(lastword $(sort $(wildcard /usr/lib/llvm-*/lib/clang/*/include)))
 
 .PHONY: all deps venv fmus xml readme test test-rust test-python lint demo bench sweep clean fuzz
 
@@ -23,6 +29,17 @@ deps:
 	@if ! dpkg -s libtbb12 >/dev/null 2>&1; then \
 	  echo "installing libtbb12 (Ecos)"; \
 	  apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q libtbb12; \
+	fi
+	@# the Windows binaries: linker and C compiler (MinGW-w64), and wine64 to run them in tests
+	@if ! dpkg -s gcc-mingw-w64-x86-64 wine64 >/dev/null 2>&1; then \
+	  echo "installing gcc-mingw-w64-x86-64 and wine64 (win64 binaries)"; \
+	  apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q \
+	    gcc-mingw-w64-x86-64 wine64; \
+	fi
+	@# the Rust standard library for Windows (no fallback: without it there is no win64 binary)
+	@if ! rustup target list --installed | grep -qx '$(WIN64_TARGET)'; then \
+	  echo "installing the Rust target $(WIN64_TARGET)"; \
+	  rustup target add $(WIN64_TARGET); \
 	fi
 
 $(VENV)/.stamp: requirements.txt

@@ -1,6 +1,8 @@
-//! Packaging tool: builds the FMU cdylibs in release mode and writes `target/fmu/<id>.fmu`
-//! (modelDescription.xml, binaries/linux64/<id>.so, documentation/index.html). Also writes
-//! or checks the golden modelDescription files under `modelDescription/`.
+//! Packaging tool: builds the FMU cdylibs in release mode for Linux (the host) and for
+//! Windows (`x86_64-pc-windows-gnu`, cross-compiled with MinGW-w64) and writes
+//! `target/fmu/<id>.fmu` (modelDescription.xml, binaries/linux64/<id>.so,
+//! binaries/win64/<id>.dll, documentation/index.html). Also writes or checks the golden
+//! modelDescription files under `modelDescription/`.
 //!
 //! Usage:
 //!   fmu_build                 build both FMUs
@@ -82,17 +84,22 @@ fn target_dir() -> PathBuf {
         .unwrap_or_else(|| root().join("target"))
 }
 
-fn package(f: &Fmu, so: &Path, out: &Path) -> Result<(), String> {
-    let binary = std::fs::read(so).map_err(|e| format!("{}: {e}", so.display()))?;
+/// The Rust target of the Windows binaries.
+const WIN64_TARGET: &str = "x86_64-pc-windows-gnu";
+
+fn package(f: &Fmu, so: &Path, dll: &Path, out: &Path) -> Result<(), String> {
+    let read = |p: &Path| std::fs::read(p).map_err(|e| format!("{}: {e}", p.display()));
+    let (linux, windows) = (read(so)?, read(dll)?);
     let file = std::fs::File::create(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let mut z = zip::ZipWriter::new(file);
     let opts = zip::write::SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Deflated)
         .last_modified_time(zip::DateTime::default())
         .unix_permissions(0o644);
-    let entries: [(String, &[u8]); 3] = [
+    let entries: [(String, &[u8]); 4] = [
         ("modelDescription.xml".into(), f.xml.as_bytes()),
-        (format!("binaries/linux64/{}.so", f.id), &binary),
+        (format!("binaries/linux64/{}.so", f.id), &linux),
+        (format!("binaries/win64/{}.dll", f.id), &windows),
         ("documentation/index.html".into(), f.doc.as_bytes()),
     ];
     for (name, data) in entries {
@@ -134,22 +141,36 @@ fn run() -> Result<(), String> {
     if args.iter().any(|a| a == "--xml-only") {
         return Ok(());
     }
-    let mut cmd = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
-    cmd.current_dir(root())
-        .args(["build", "--release", "--locked"]);
-    for f in &fmus {
-        cmd.args(["-p", f.package]);
-    }
-    let status = cmd.status().map_err(|e| format!("cargo: {e}"))?;
-    if !status.success() {
-        return Err("cargo build of the FMU libraries failed".into());
+    // the host's build, then the Windows one (linker and bindgen set-up: Makefile and
+    // .cargo/config.toml)
+    for target in [None, Some(WIN64_TARGET)] {
+        let mut cmd = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
+        cmd.current_dir(root())
+            .args(["build", "--release", "--locked"]);
+        if let Some(t) = target {
+            cmd.args(["--target", t]);
+        }
+        for f in &fmus {
+            cmd.args(["-p", f.package]);
+        }
+        let status = cmd.status().map_err(|e| format!("cargo: {e}"))?;
+        if !status.success() {
+            return Err(format!(
+                "cargo build of the FMU libraries for {} failed",
+                target.unwrap_or("the host")
+            ));
+        }
     }
     let out_dir = target_dir().join("fmu");
     std::fs::create_dir_all(&out_dir).map_err(|e| e.to_string())?;
     for f in &fmus {
         let so = target_dir().join("release").join(format!("lib{}.so", f.id));
+        let dll = target_dir()
+            .join(WIN64_TARGET)
+            .join("release")
+            .join(format!("{}.dll", f.id));
         let out = out_dir.join(format!("{}.fmu", f.id));
-        package(f, &so, &out)?;
+        package(f, &so, &dll, &out)?;
         println!("wrote {}", out.display());
     }
     Ok(())
@@ -208,13 +229,14 @@ mod tests {
     fn packaging_is_byte_identical_and_complete() {
         let dir = std::env::temp_dir().join(format!("fmu_build_test_{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        let so = dir.join("fake.so");
+        let (so, dll) = (dir.join("fake.so"), dir.join("fake.dll"));
         std::fs::write(&so, b"\x7fELF not really a library").unwrap();
+        std::fs::write(&dll, b"MZ not really a library either").unwrap();
         let f = fmu::<PlantFmu>("fmu-plant");
         let (a, b) = (dir.join("a.fmu"), dir.join("b.fmu"));
-        package(&f, &so, &a).unwrap();
+        package(&f, &so, &dll, &a).unwrap();
         std::thread::sleep(std::time::Duration::from_millis(1100)); // a later mtime changes nothing
-        package(&f, &so, &b).unwrap();
+        package(&f, &so, &dll, &b).unwrap();
         let (ba, bb) = (std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
         assert_eq!(ba, bb);
         let mut z = zip::ZipArchive::new(std::io::Cursor::new(ba)).unwrap();
@@ -226,9 +248,18 @@ mod tests {
             [
                 "modelDescription.xml",
                 "binaries/linux64/DrillStringPlant.so",
+                "binaries/win64/DrillStringPlant.dll",
                 "documentation/index.html"
             ]
         );
+        for (name, content) in [
+            ("binaries/linux64/DrillStringPlant.so", &b"\x7fELF"[..]),
+            ("binaries/win64/DrillStringPlant.dll", &b"MZ"[..]),
+        ] {
+            let mut data = Vec::new();
+            std::io::Read::read_to_end(&mut z.by_name(name).unwrap(), &mut data).unwrap();
+            assert!(data.starts_with(content), "{name}");
+        }
         let mut doc = String::new();
         std::io::Read::read_to_string(
             &mut z.by_name("documentation/index.html").unwrap(),
