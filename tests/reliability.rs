@@ -1412,3 +1412,242 @@ fn messages_with_percent_signs_reach_the_logger_intact() {
         assert!(i.log.bad_format.lock().unwrap().is_empty());
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// values from the first call: outputs and calculated parameters after initialization
+
+impl<'a> Inst<'a> {
+    /// Any variable's value as f64 (Integers and Booleans converted).
+    fn value(&self, v: &Var) -> f64 {
+        let a = &self.lib.api;
+        let (s, x) = unsafe {
+            match v.ty {
+                Ty::Real => self.get_real(v.vr),
+                Ty::Integer => {
+                    let mut i = -99;
+                    (a.fmi2GetInteger(self.c, &v.vr, 1, &mut i), f64::from(i))
+                }
+                Ty::Boolean => {
+                    let mut i = -99;
+                    (a.fmi2GetBoolean(self.c, &v.vr, 1, &mut i), f64::from(i))
+                }
+            }
+        };
+        assert_eq!(
+            s,
+            OK,
+            "{}: get {}: {}",
+            self.lib.id,
+            v.name,
+            self.log.text()
+        );
+        x
+    }
+    /// Every output and calculated parameter, by name.
+    fn results(&self) -> Vec<(&'static str, f64)> {
+        self.lib
+            .vars
+            .iter()
+            .filter(|v| {
+                matches!(
+                    v.causality,
+                    Causality::Output | Causality::CalculatedParameter
+                )
+            })
+            .map(|v| (v.name, self.value(v)))
+            .collect()
+    }
+    /// Through initialization with `values` set in initialization mode, after a first read
+    /// there (so that what is set after it must still count).
+    fn initialized_with(lib: &'a Lib, values: &[(&str, f64)]) -> Self {
+        let i = Inst::new(lib, "init");
+        assert_eq!(i.setup(None), OK);
+        assert_eq!(i.enter(), OK);
+        i.results();
+        for (n, v) in values {
+            i.set(n, *v);
+        }
+        assert_eq!(i.exit(), OK, "{}", i.log.text());
+        i
+    }
+}
+
+fn named(results: &[(&'static str, f64)], name: &str) -> f64 {
+    results
+        .iter()
+        .find(|(n, _)| *n == name)
+        .unwrap_or_else(|| panic!("no output {name}"))
+        .1
+}
+
+#[test]
+fn every_output_at_rest_holds_after_initialization_what_the_first_step_gives() {
+    // at rest (no speed, no torque, no reference) nothing moves in the first step: every
+    // output and calculated parameter must read after initialization what it reads after it
+    for lib in both() {
+        let i = Inst::stepping(&lib);
+        let initial = i.results();
+        assert_eq!(i.step(0.0, 0.005), OK);
+        let stepped = i.results();
+        assert!(initial.len() >= 10, "{}: {} outputs", lib.id, initial.len());
+        for ((name, a), (_, b)) in initial.iter().zip(&stepped) {
+            assert_eq!(
+                a.to_bits(),
+                b.to_bits(),
+                "{}: {name} = {a} after initialization, {b} after the first step",
+                lib.id
+            );
+        }
+    }
+}
+
+#[test]
+fn controller_outputs_after_initialization_are_its_start_values() {
+    let [_, lib] = both();
+    // drilling reference and limits set in initialization mode (after a first read)
+    let i = Inst::initialized_with(&lib, &[("omega_R_op", 6.283), ("M_max_op", 30e3)]);
+    let initial = i.results();
+    // the limit in use keeps the reserve M_res = 5 kN.m (the default), the reference is the
+    // operator's, the command and the estimate are the start torque 0
+    assert_eq!(named(&initial, "M_max"), 25e3);
+    assert_eq!(named(&initial, "omega_R"), 6.283);
+    assert_eq!(named(&initial, "m_1R"), 0.0);
+    assert_eq!(named(&initial, "m_hat"), 0.0);
+    for n in [
+        "J_2",
+        "c",
+        "J_2_hat",
+        "c_hat",
+        "K_R",
+        "T_I",
+        "Omega_01_hat",
+        "K_1e",
+    ] {
+        assert!(named(&initial, n) > 0.0, "{n} = {}", named(&initial, n));
+    }
+    assert_eq!(named(&initial, "J_2"), named(&initial, "J_2_hat"));
+    // the same reference, limit, tuning and states after the first sample; only the command
+    // and the estimate move (the speed error drives them)
+    assert_eq!(i.step(0.0, 0.005), OK);
+    let stepped = i.results();
+    for ((name, a), (_, b)) in initial.iter().zip(&stepped) {
+        if !["m_1R", "m_hat"].contains(name) {
+            assert_eq!(
+                a, b,
+                "{name}: {a} after initialization, {b} after the first step"
+            );
+        }
+    }
+    assert!(named(&stepped, "m_1R") > 0.0);
+
+    // without back-spin prevention the limit is the operator's
+    let i = Inst::initialized_with(&lib, &[("backspin_prevention", 0.0), ("M_max_op", 30e3)]);
+    assert_eq!(named(&i.results(), "M_max"), 30e3);
+    // with the measured torque in use, the start torque is the measured one
+    let i = Inst::initialized_with(&lib, &[("use_measured_torque", 1.0), ("m_1", 1234.5)]);
+    let r = i.results();
+    assert_eq!((named(&r, "m_1R"), named(&r, "m_hat")), (1234.5, 1234.5));
+    // (bumpless: at zero speed error the first sample commands the same torque)
+    i.set("m_1", 1234.5);
+    assert_eq!(i.step(0.0, 0.005), OK);
+    let m_1R = named(&i.results(), "m_1R");
+    assert!((m_1R - 1234.5).abs() < 1e-9, "{m_1R}");
+}
+
+#[test]
+fn plant_outputs_after_initialization_are_those_of_its_initial_state() {
+    use drillstring::plant::friction::{friction_levels, slip_magnitude};
+    let [lib, _] = both();
+    let d = drillstring::plant::PlantParams::default();
+    // at rest with weight on bit (set after a first read in initialization mode): the bit
+    // is held by static friction, as after the first step
+    let i = Inst::initialized_with(&lib, &[("WoB", 15.0)]);
+    let initial = i.results();
+    assert_eq!(named(&initial, "bit_stuck"), 1.0);
+    assert_eq!(named(&initial, "m_f2"), 0.0);
+    assert_eq!(i.step(0.0, 0.005), OK);
+    assert_eq!(named(&i.results(), "bit_stuck"), 1.0);
+    // turning at omega_init: slipping, with the slip friction of that speed
+    let i = Inst::initialized_with(&lib, &[("omega_init", 2.0), ("WoB", 10.0)]);
+    let r = i.results();
+    let (M_S, M_C) = friction_levels(10.0, d.mu_s, d.mu_c, d.r_bit);
+    assert_eq!(named(&r, "omega_1"), 2.0);
+    assert_eq!(named(&r, "omega_2"), 2.0);
+    assert_eq!(named(&r, "bit_stuck"), 0.0);
+    assert_eq!(
+        named(&r, "m_f2"),
+        slip_magnitude(2.0, M_S, M_C, d.omega_str)
+    );
+    for n in ["m", "m_1", "P_1", "delta_alpha", "theta_1", "theta_2"] {
+        assert_eq!(named(&r, n), 0.0, "{n}");
+    }
+    // the natural frequencies are those of the chain
+    let nf = drillstring::plant::Plant::new(&d)
+        .unwrap()
+        .natural_frequencies();
+    let i = Inst::stepping(&lib);
+    let r = i.results();
+    assert_eq!(named(&r, "Omega_01"), nf.Omega_01);
+    assert_eq!(named(&r, "Omega_02"), nf.Omega_02);
+    assert_eq!(named(&r, "Omega_0"), nf.Omega_0);
+}
+
+#[test]
+fn step_status_is_right_after_restoring_a_state_taken_before_a_failed_step() {
+    let [_, lib] = both();
+    let a = &lib.api;
+    let status = |i: &Inst| unsafe {
+        let (mut st, mut t) = (u32::MAX, f64::NAN);
+        let s = a.fmi2GetStatus(i.c, b::fmi2StatusKind_fmi2DoStepStatus, &mut st);
+        let r = a.fmi2GetRealStatus(i.c, b::fmi2StatusKind_fmi2LastSuccessfulTime, &mut t);
+        (s, st, r, t)
+    };
+    // a sample time of 0.1 ms at t = 1e12 s is beyond the controller's sample clock: the
+    // model refuses the step (the layer accepts it)
+    let t0 = 1e12;
+    let i = Inst::new(&lib, "fail");
+    assert_eq!(i.setup_at(t0, None), OK);
+    i.set("T", 1e-4);
+    assert_eq!(i.enter(), OK);
+    assert_eq!(i.exit(), OK);
+    let mut snap: b::fmi2FMUstate = null_mut();
+    assert_eq!(unsafe { a.fmi2GetFMUstate(i.c, &mut snap) }, OK);
+    let mut size = 0usize;
+    assert_eq!(
+        unsafe { a.fmi2SerializedFMUstateSize(i.c, snap, &mut size) },
+        OK
+    );
+    let mut bytes = vec![0i8; size];
+    assert_eq!(
+        unsafe { a.fmi2SerializeFMUstate(i.c, snap, bytes.as_mut_ptr(), size) },
+        OK
+    );
+    assert_eq!(status(&i), (OK, OK, OK, t0));
+    for restore in ["fmi2SetFMUstate", "fmi2DeSerializeFMUstate"] {
+        assert_eq!(i.step(t0, 1.0), ERROR, "{restore}");
+        assert!(
+            i.last_error().contains("sample clock"),
+            "{}",
+            i.last_error()
+        );
+        assert_eq!(status(&i).0, ERROR); // refused in the error state
+        let s = unsafe {
+            if restore == "fmi2SetFMUstate" {
+                a.fmi2SetFMUstate(i.c, snap)
+            } else {
+                let mut fresh: b::fmi2FMUstate = null_mut();
+                assert_eq!(
+                    a.fmi2DeSerializeFMUstate(i.c, bytes.as_ptr(), size, &mut fresh),
+                    OK
+                );
+                let s = a.fmi2SetFMUstate(i.c, fresh);
+                assert_eq!(a.fmi2FreeFMUstate(i.c, &mut fresh), OK);
+                s
+            }
+        };
+        assert_eq!(s, OK, "{restore}: {}", i.log.text());
+        // the restored state is that of a successful initialization: stepComplete at t0
+        assert_eq!(status(&i), (OK, OK, OK, t0), "after {restore}");
+    }
+    assert_eq!(unsafe { a.fmi2FreeFMUstate(i.c, &mut snap) }, OK);
+}
