@@ -20,7 +20,7 @@ fn main() {
             .map(|x| x.parse().unwrap())
             .collect()
     };
-    let startup = kv.get("startup").is_some();
+    let startup = kv.contains_key("startup");
     let ident = kv.get("ident").map(|s| s != "0").unwrap_or(true);
     let wdog = kv.get("wd").map(|s| s != "0").unwrap_or(true);
     let scheme = if kv.get("scheme").map(|s| s.as_str()) == Some("j") {
@@ -42,6 +42,8 @@ fn main() {
                                         geometry,
                                         J_1: J1,
                                         k_T: kT,
+                                        T_sigma: g("Ts", "0.01")[0],
+                                        mu_c: 0.8 * g("fr", "0.625")[0],
                                         omega_init: if startup { 0.0 } else { w },
                                         ..PlantParams::default()
                                     };

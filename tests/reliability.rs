@@ -1505,12 +1505,12 @@ fn every_output_at_rest_holds_after_initialization_what_the_first_step_gives() {
 fn controller_outputs_after_initialization_are_its_start_values() {
     let [_, lib] = both();
     // drilling reference and limits set in initialization mode (after a first read)
-    let i = Inst::initialized_with(&lib, &[("omega_R_op", 6.283), ("M_max_op", 30e3)]);
+    let i = Inst::initialized_with(&lib, &[("omega_R_op", 6.0), ("M_max_op", 30e3)]);
     let initial = i.results();
     // the limit in use keeps the reserve M_res = 5 kN.m (the default), the reference is the
     // operator's, the command and the estimate are the start torque 0
     assert_eq!(named(&initial, "M_max"), 25e3);
-    assert_eq!(named(&initial, "omega_R"), 6.283);
+    assert_eq!(named(&initial, "omega_R"), 6.0);
     assert_eq!(named(&initial, "m_1R"), 0.0);
     assert_eq!(named(&initial, "m_hat"), 0.0);
     for n in [

@@ -21,6 +21,9 @@ use std::time::{Duration, Instant};
 mod common;
 
 const IDS: [&str; 2] = ["DrillStringPlant", "DrillStringController"];
+/// The speed reference of the README example (and of `closed_loop.c`), 60 rpm as written there.
+#[allow(clippy::approx_constant)]
+const README_OMEGA_R_OP: f64 = 6.283;
 
 fn target_dir() -> PathBuf {
     std::env::var_os("CARGO_TARGET_DIR")
@@ -349,7 +352,10 @@ fn c_importer_under_wine_matches_linux_to_the_last_bit() {
     // the loop drills: the motor at the operator's 6.283 rad/s, the bit turning forward
     let omega_1 = real("final", "plant", vr::<PlantFmu>("omega_1"));
     let omega_2 = real("final", "plant", vr::<PlantFmu>("omega_2"));
-    assert!((omega_1 - 6.283).abs() < 0.5, "omega_1 {omega_1}");
+    assert!(
+        (omega_1 - README_OMEGA_R_OP).abs() < 0.5,
+        "omega_1 {omega_1}"
+    );
     assert!(omega_2 > 1.0, "omega_2 {omega_2}");
     // both restores continue exactly as the run that was not interrupted
     let t_half = 5999.0 * 0.005 + 0.005;
