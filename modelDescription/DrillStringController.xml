@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DrillStringController" guid="{16e6940e-7340-da12-22ec-d6d1cfb25436}" description="Drill-string active damping: PI speed controller with estimator-based drill-string torque feedback, damping-optimum tuning, back-spin prevention and auto-tuning" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DrillStringController" guid="{835b2dc8-70af-3e75-e287-4568b1981dee}" description="Drill-string active damping: PI speed controller with estimator-based drill-string torque feedback, damping-optimum tuning, back-spin prevention and auto-tuning" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DrillStringController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad/s">
@@ -160,8 +160,8 @@
       <Integer min="-8" max="2"/>
     </ScalarVariable>
     <!-- index 26 -->
-    <ScalarVariable name="watchdog_state" valueReference="25" description="0 full design, 1 fallback tuning (chattering command detected)" causality="output" variability="discrete" initial="calculated">
-      <Integer min="0" max="1"/>
+    <ScalarVariable name="watchdog_state" valueReference="25" description="0 full design, 1 fallback tuning for fallback_ratio J_1 (chattering command detected), 2 soft-speed PI (the fallback chattered too)" causality="output" variability="discrete" initial="calculated">
+      <Integer min="0" max="2"/>
     </ScalarVariable>
     <!-- index 27 -->
     <ScalarVariable name="J_2" valueReference="26" description="Design tool-side inertia" causality="calculatedParameter" variability="fixed" initial="calculated">
