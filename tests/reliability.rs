@@ -1482,8 +1482,10 @@ fn named(results: &[(&'static str, f64)], name: &str) -> f64 {
 
 #[test]
 fn every_output_at_rest_holds_after_initialization_what_the_first_step_gives() {
-    // at rest (no speed, no torque, no reference) nothing moves in the first step: every
-    // output and calculated parameter must read after initialization what it reads after it
+    // at rest (no speed, no torque, no reference) every output and calculated parameter
+    // must read after initialization what it reads after the first step; the controller's
+    // command and estimate excepted, which are the start torque 0 until the first sample
+    // has run (that sample may start the J_1 identification's ramp)
     for lib in both() {
         let i = Inst::stepping(&lib);
         let initial = i.results();
@@ -1491,6 +1493,10 @@ fn every_output_at_rest_holds_after_initialization_what_the_first_step_gives() {
         let stepped = i.results();
         assert!(initial.len() >= 10, "{}: {} outputs", lib.id, initial.len());
         for ((name, a), (_, b)) in initial.iter().zip(&stepped) {
+            if lib.id == "DrillStringController" && ["m_1R", "m_hat"].contains(name) {
+                assert_eq!(*a, 0.0, "{name} after initialization");
+                continue;
+            }
             assert_eq!(
                 a.to_bits(),
                 b.to_bits(),
@@ -1505,7 +1511,15 @@ fn every_output_at_rest_holds_after_initialization_what_the_first_step_gives() {
 fn controller_outputs_after_initialization_are_its_start_values() {
     let [_, lib] = both();
     // drilling reference and limits set in initialization mode (after a first read)
-    let i = Inst::initialized_with(&lib, &[("omega_R_op", 6.0), ("M_max_op", 30e3)]);
+    // (identification off: the reference is the operator's, not the identification's)
+    let i = Inst::initialized_with(
+        &lib,
+        &[
+            ("omega_R_op", 6.0),
+            ("M_max_op", 30e3),
+            ("identify_J_1", 0.0),
+        ],
+    );
     let initial = i.results();
     // the limit in use keeps the reserve M_res = 5 kN.m (the default), the reference is the
     // operator's, the command and the estimate are the start torque 0
@@ -1544,7 +1558,14 @@ fn controller_outputs_after_initialization_are_its_start_values() {
     let i = Inst::initialized_with(&lib, &[("backspin_prevention", 0.0), ("M_max_op", 30e3)]);
     assert_eq!(named(&i.results(), "M_max"), 30e3);
     // with the measured torque in use, the start torque is the measured one
-    let i = Inst::initialized_with(&lib, &[("use_measured_torque", 1.0), ("m_1", 1234.5)]);
+    let i = Inst::initialized_with(
+        &lib,
+        &[
+            ("use_measured_torque", 1.0),
+            ("m_1", 1234.5),
+            ("identify_J_1", 0.0),
+        ],
+    );
     let r = i.results();
     assert_eq!((named(&r, "m_1R"), named(&r, "m_hat")), (1234.5, 1234.5));
     // (bumpless: at zero speed error the first sample commands the same torque)

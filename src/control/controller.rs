@@ -777,11 +777,12 @@ impl Controller {
         &self.out
     }
 
-    /// The outputs at the start time, before the first sample, for the inputs `u` then: the
-    /// start torque `m_0` of the bumpless start as command and estimate, the speed reference,
-    /// torque limit and back-spin state the supervisor gives the first sample for `u`, and
-    /// the design values and gains; once a sample has run, the outputs of the last sample.
-    /// Works on a copy: the controller itself is unchanged.
+    /// The outputs at the start time, before the first sample, for the inputs `u` then:
+    /// the start torque `m_0` of the bumpless start as command and estimate (no command has
+    /// been given yet), and everything else as the first sample sets it for `u` (speed
+    /// reference, torque limit, tuning in use, supervisor and identification states); once a
+    /// sample has run, the outputs of the last sample. Works on a copy: the controller itself
+    /// is unchanged.
     pub fn start_outputs(&self, u: &ControllerInputs) -> ControllerOutputs {
         if self.initialized {
             return self.out;
@@ -789,12 +790,10 @@ impl Controller {
         let mut c = self.clone();
         c.first_sample(u);
         let m_0 = c.est.m_hat();
-        let (omega_R, M_max) = c.supervisor(u);
+        c.sample(u);
         ControllerOutputs {
             m_1R: m_0,
             m_hat: m_0,
-            omega_R,
-            M_max,
             ..c.out
         }
     }
