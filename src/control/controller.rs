@@ -792,6 +792,27 @@ impl Controller {
         &self.out
     }
 
+    /// The outputs at the start time, before the first sample, for the inputs `u` then:
+    /// the start torque `m_0` of the bumpless start as command and estimate (no command has
+    /// been given yet), and everything else as the first sample sets it for `u` (speed
+    /// reference, torque limit, tuning in use, supervisor and identification states); once a
+    /// sample has run, the outputs of the last sample. Works on a copy: the controller itself
+    /// is unchanged.
+    pub fn start_outputs(&self, u: &ControllerInputs) -> ControllerOutputs {
+        if self.initialized {
+            return self.out;
+        }
+        let mut c = self.clone();
+        c.first_sample(u);
+        let m_0 = c.est.m_hat();
+        c.sample(u);
+        ControllerOutputs {
+            m_1R: m_0,
+            m_hat: m_0,
+            ..c.out
+        }
+    }
+
     /// The design model (`J_1`, `J_2`, `c` in use).
     pub fn design(&self) -> &TwoMass {
         &self.model

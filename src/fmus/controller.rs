@@ -453,9 +453,13 @@ impl ControllerFmu {
         }
     }
 
-    /// The outputs of the last sample (zero before initialization).
+    /// The outputs of the last sample (zero before initialization). Before the first
+    /// sample the FMU's output variables show the start values instead (`out`).
     pub fn outputs(&self) -> &ControllerOutputs {
-        self.out()
+        match &self.ctrl {
+            Some(c) => c.outputs(),
+            None => ZERO_OUT.get_or_init(ControllerOutputs::default),
+        }
     }
 
     /// The controller (after initialization).
@@ -463,10 +467,12 @@ impl ControllerFmu {
         self.ctrl.as_ref()
     }
 
-    fn out(&self) -> &ControllerOutputs {
+    /// The values of the output variables: before the first sample the start values for
+    /// the present inputs ([`Controller::start_outputs`]), then those of the last sample.
+    fn out(&self) -> ControllerOutputs {
         match &self.ctrl {
-            Some(c) => c.outputs(),
-            None => ZERO_OUT.get_or_init(ControllerOutputs::default),
+            Some(c) => c.start_outputs(&self.u),
+            None => ControllerOutputs::default(),
         }
     }
 }
