@@ -1,13 +1,13 @@
-//! Drill-string geometry (SPEC 1.1) and the two-mass design values derived from it (SPEC 2).
+//! Drill-string geometry (design §1.1) and the two-mass design values derived from it (design §2).
 //!
 //! Shared by the plant (which discretizes each section) and the controller (which needs the
 //! initial design values `c` and `J_2`). All SI, referred to the drill-string side.
 
 use std::f64::consts::PI;
 
-/// Shear modulus of steel (N/m^2), SPEC 1.1.
+/// Shear modulus of steel (N/m^2), design §1.1.
 pub const G_STEEL: f64 = 79.3e9;
-/// Density of steel (kg/m^3), SPEC 1.1.
+/// Density of steel (kg/m^3), design §1.1.
 pub const RHO_STEEL: f64 = 7850.0;
 
 /// One uniform tubular section of the string.
@@ -22,15 +22,15 @@ pub struct Section {
 }
 
 impl Section {
-    /// Polar moment `I_p = pi (d_o^4 - d_i^4) / 32` (m^4), SPEC 1.1.
+    /// Polar moment `I_p = pi (d_o^4 - d_i^4) / 32` (m^4), design §1.1.
     pub fn polar_moment(&self) -> f64 {
         PI * (self.d_o.powi(4) - self.d_i.powi(4)) / 32.0
     }
-    /// Section torsional stiffness `G I_p / l` (N.m/rad), SPEC 1.1.
+    /// Section torsional stiffness `G I_p / l` (N.m/rad), design §1.1.
     pub fn stiffness(&self, G: f64) -> f64 {
         G * self.polar_moment() / self.length
     }
-    /// Section inertia `rho I_p l` (kg.m^2), SPEC 1.1.
+    /// Section inertia `rho I_p l` (kg.m^2), design §1.1.
     pub fn inertia(&self, rho: f64) -> f64 {
         rho * self.polar_moment() * self.length
     }
@@ -38,7 +38,7 @@ impl Section {
     pub fn compliance(&self, G: f64) -> f64 {
         self.length / (G * self.polar_moment())
     }
-    /// Characteristic torsional impedance `Z = I_p sqrt(G rho)` (N.m.s/rad), SPEC 9.
+    /// Characteristic torsional impedance `Z = I_p sqrt(G rho)` (N.m.s/rad), design §9.
     pub fn impedance(&self, G: f64, rho: f64) -> f64 {
         self.polar_moment() * (G * rho).sqrt()
     }
@@ -55,7 +55,7 @@ impl Section {
     }
 }
 
-/// The string from the top drive down: drill pipes, HWDP, collars, tool (SPEC 1.1).
+/// The string from the top drive down: drill pipes, HWDP, collars, tool (design §1.1).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Geometry {
     pub drill_pipe: Section,
@@ -70,7 +70,7 @@ pub struct Geometry {
 }
 
 impl Default for Geometry {
-    /// The default rig of SPEC 8: 3000 m of 5" pipe, 150 m HWDP, 150 m collars, J_tool 50.
+    /// The default rig of design §8: 3000 m of 5" pipe, 150 m HWDP, 150 m collars, J_tool 50.
     fn default() -> Self {
         Geometry {
             drill_pipe: Section {
@@ -128,7 +128,7 @@ impl Geometry {
         Ok(())
     }
 
-    /// Series stiffness `c = (sum l_k / (G I_p,k))^-1` (N.m/rad), SPEC 2.
+    /// Series stiffness `c = (sum l_k / (G I_p,k))^-1` (N.m/rad), design §2.
     pub fn stiffness_c(&self) -> f64 {
         1.0 / self
             .sections()
@@ -142,8 +142,8 @@ impl Geometry {
         self.sections().iter().map(|s| s.inertia(self.rho)).sum()
     }
 
-    /// Design tool-side inertia `J_2 = J_tool + J_c + J_hw + J_dp/3` (kg.m^2), SPEC 2
-    /// (the 1/3 share of the drill pipe is the proposal of SPEC 2).
+    /// Design tool-side inertia `J_2 = J_tool + J_c + J_hw + J_dp/3` (kg.m^2), design §2
+    /// (the 1/3 share of the drill pipe: design §2, (2.8)).
     pub fn J_2_design(&self) -> f64 {
         self.J_tool
             + self.collars.inertia(self.rho)

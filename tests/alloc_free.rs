@@ -165,7 +165,7 @@ impl<M: Fmi2Model> Drop for Fmu<M> {
 }
 
 /// Closed loop of S2 (60 rpm, WoB ramped to 15 t over 20 s) and, from `t_stop`, an
-/// operator stop (`omega_R_op = 0`: the back-spin path of SPEC 6), through the api functions;
+/// operator stop (`omega_R_op = 0`: the back-spin path of design §6), through the api functions;
 /// the master's work between steps is included in the counted region. Returns the number of
 /// allocations during the `n` steps (after a short warm-up outside the counted region) and
 /// the bit speed at the end.

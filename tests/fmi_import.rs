@@ -160,7 +160,7 @@ fn matrix_pencil(y: &[f64], dt: f64, order: usize) -> Vec<(f64, f64, f64)> {
     out
 }
 
-/// Off-bottom speed-reference step (SPEC 9, S1) through the importer: the dominant
+/// Off-bottom speed-reference step (design §9, S1) through the importer: the dominant
 /// torsional mode of the closed loop, identified from the bit-speed ring-down.
 fn off_bottom_step(mode: i32) -> Vec<(f64, f64, f64)> {
     let plant_imp = import("DrillStringPlant");

@@ -14,7 +14,7 @@ use std::f64::consts::PI;
 use std::path::PathBuf;
 use std::time::Duration;
 
-/// S2 (SPEC 9): 60 rpm, WoB ramped from 0 to 15 t over 20 s, mode 1, h = 5 ms, 60 s; the
+/// S2 (design §9): 60 rpm, WoB ramped from 0 to 15 t over 20 s, mode 1, h = 5 ms, 60 s; the
 /// string starts turning at 60 rpm (plant `omega_init`).
 pub const OMEGA_OP: f64 = 2.0 * PI;
 pub const H: f64 = 0.005;
@@ -94,7 +94,7 @@ pub fn s2_trace() -> Trace {
     tr
 }
 
-/// SSS = (max omega_2 - min omega_2) / (2 mean omega_2) over `w` (SPEC 9).
+/// SSS = (max omega_2 - min omega_2) / (2 mean omega_2) over `w` (design §9).
 pub fn sss(w: &[f64]) -> f64 {
     let max = w.iter().cloned().fold(f64::MIN, f64::max);
     let min = w.iter().cloned().fold(f64::MAX, f64::min);

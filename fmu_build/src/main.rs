@@ -1,5 +1,6 @@
 //! Packaging tool: builds the FMU cdylibs in release mode and writes `target/fmu/<id>.fmu`
-//! (modelDescription.xml, binaries/linux64/<id>.so, documentation/index.html). Also writes
+//! (modelDescription.xml, binaries/linux64/<id>.so, documentation/index.html and
+//! documentation/design.md, the design document the page cites). Also writes
 //! or checks the golden modelDescription files under `modelDescription/`.
 //!
 //! Usage:
@@ -15,6 +16,9 @@ use drillstring::fmus::{controller::ControllerFmu, plant::PlantFmu};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
+
+/// The design document the documentation pages and variable descriptions cite.
+const DESIGN: &str = include_str!("../../docs/design.md");
 
 struct Fmu {
     id: &'static str,
@@ -58,7 +62,10 @@ fn documentation<M: Fmi2Model>() -> String {
         "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{id}</title>\
          <style>body{{font-family:sans-serif;max-width:70em}}td,th{{padding:2px 8px;\
          border-bottom:1px solid #ddd;text-align:left}}</style></head><body>\n\
-         <h1>{id}</h1>\n<p>{desc}</p>\n{body}\n<h2>Variables</h2>\n<table>\n<tr><th>vr</th>\
+         <h1>{id}</h1>\n<p>{desc}</p>\n<p>References \"design §n.m\" and equation numbers \
+         \"(n.k)\" are to the sections of <a href=\"design.md\">design.md</a> in this folder \
+         (<code>docs/design.md</code> of the source repository).</p>\n{body}\n\
+         <h2>Variables</h2>\n<table>\n<tr><th>vr</th>\
          <th>name</th><th>causality</th><th>type</th><th>start</th>\
          <th>unit (display)</th><th>range</th><th>description</th></tr>\n{rows}</table>\n\
          <p>FMI 2.0 co-simulation; GUID <code>{guid}</code>.</p>\n</body></html>\n",
@@ -90,10 +97,11 @@ fn package(f: &Fmu, so: &Path, out: &Path) -> Result<(), String> {
         .compression_method(zip::CompressionMethod::Deflated)
         .last_modified_time(zip::DateTime::default())
         .unix_permissions(0o644);
-    let entries: [(String, &[u8]); 3] = [
+    let entries: [(String, &[u8]); 4] = [
         ("modelDescription.xml".into(), f.xml.as_bytes()),
         (format!("binaries/linux64/{}.so", f.id), &binary),
         ("documentation/index.html".into(), f.doc.as_bytes()),
+        ("documentation/design.md".into(), DESIGN.as_bytes()),
     ];
     for (name, data) in entries {
         z.start_file(name, opts).map_err(|e| e.to_string())?;
@@ -226,7 +234,8 @@ mod tests {
             [
                 "modelDescription.xml",
                 "binaries/linux64/DrillStringPlant.so",
-                "documentation/index.html"
+                "documentation/index.html",
+                "documentation/design.md"
             ]
         );
         let mut doc = String::new();
@@ -242,6 +251,15 @@ mod tests {
                 v.name
             );
         }
+        // the page's section references resolve inside the FMU
+        assert!(doc.contains("<a href=\"design.md\">design.md</a>"));
+        let mut design = String::new();
+        std::io::Read::read_to_string(
+            &mut z.by_name("documentation/design.md").unwrap(),
+            &mut design,
+        )
+        .unwrap();
+        assert_eq!(design, DESIGN);
         std::fs::remove_dir_all(&dir).ok();
     }
 }

@@ -327,7 +327,7 @@ def numpy_plant(inputs: np.ndarray, p: dict = PLANT_DEFAULT, omega_init: float =
             m_net = net[-1]
             w_b = omega[-1]
             omega[:-1] += dt * inv_J[:-1] * net[:-1]
-            # bit node (SPEC 1.4), the step-wise Karnopp test of friction.rs
+            # bit node (design §1.4), the step-wise Karnopp test of friction.rs
             if M_S <= 0.0:
                 omega[-1] = w_b + dt * m_net / J_b
             else:

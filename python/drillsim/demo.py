@@ -1,5 +1,5 @@
 """`make demo`: run every scenario of scenarios/*.json through the two FMUs, compute the
-SPEC 9 metrics, find the S2 stick-slip-free envelope by bisection, check the communication-
+design §9 metrics, find the S2 stick-slip-free envelope by bisection, check the communication-
 step invariance, and write out/report.md with tables and PNG plots. Every number in the
 report is computed from the simulations this run made."""
 from __future__ import annotations
@@ -288,7 +288,7 @@ def main(argv=None) -> int:
           "(scenarios/*.json, python/drillsim/demo.py). Closed loop: fmpy FMU2Slave, "
           "controller first then plant (Gauss-Seidel), communication step 5 ms "
           "(never above the controller's T). First-mode damping is the dominant pair of a "
-          "matrix-pencil modal fit of omega_2 (docs/validation.md explains why); the SPEC 9 "
+          "matrix-pencil modal fit of omega_2 (docs/validation.md explains why); the design §9 "
           "log decrement of m_hat is shown beside it.", ""]
     summary = []
     with ProcessPoolExecutor(a.jobs) as pool:

@@ -1,10 +1,10 @@
-"""Metrics of SPEC 9, each a pure function of sampled signals (numpy only).
+"""Metrics of design §9, each a pure function of sampled signals (numpy only).
 
 First-mode damping is computed two ways:
-- `log_decrement_damping`: the SPEC 9 definition, logarithmic decrement of successive peaks.
+- `log_decrement_damping`: the design §9 definition, logarithmic decrement of successive peaks.
   On the distributed plant the raw signal carries wave-propagation components (higher
   string modes, reflections of the torsional wave) whose wiggles create extra local peaks
-  and bias the decrement; it is kept as the SPEC's figure.
+  and bias the decrement; it is kept as the design's figure.
 - `modal_damping` (matrix-pencil modal fit): fits a sum of damped exponentials to the
   response and returns the dominant oscillatory pair. This separates the first mode from the
   wave components, so the validation report uses it as "first-mode damping".
@@ -25,7 +25,7 @@ def window(t: np.ndarray, x: np.ndarray, t0: float, t1: float | None = None) -> 
 
 
 def stick_slip_severity(omega_2: np.ndarray) -> float:
-    """SSS = (max omega_2 - min omega_2) / (2 mean omega_2) over a settled window (SPEC 9)."""
+    """SSS = (max omega_2 - min omega_2) / (2 mean omega_2) over a settled window (design §9)."""
     mean = float(np.mean(omega_2))
     if mean == 0.0:
         return float("inf")
@@ -33,14 +33,14 @@ def stick_slip_severity(omega_2: np.ndarray) -> float:
 
 
 def iae(t: np.ndarray, err: np.ndarray) -> float:
-    """Integral of the absolute error (trapezoidal), e.g. of omega_R_op - omega_1 (SPEC 9)."""
+    """Integral of the absolute error (trapezoidal), e.g. of omega_R_op - omega_1 (design §9)."""
     a = np.abs(err)
     return float(np.sum(0.5 * (a[1:] + a[:-1]) * np.diff(t)))
 
 
 def log_decrement_damping(t: np.ndarray, x: np.ndarray, n_peaks: int = 4) -> float:
     """Damping ratio of the dominant oscillation of x from the logarithmic decrement over
-    n_peaks periods (SPEC 9). Amplitudes are taken peak to next trough, so the result does
+    n_peaks periods (design §9). Amplitudes are taken peak to next trough, so the result does
     not depend on the (possibly not yet reached) final value; 1.0 when x does not
     oscillate. Every local extremum counts, which is why wiggles of higher modes fool it."""
     x = np.asarray(x, dtype=float)
@@ -180,7 +180,7 @@ def backspin_peak_speed(omega_1: np.ndarray) -> float:
 
 
 def backspin_angle(t: np.ndarray, omega_1: np.ndarray) -> float:
-    """Back-spin angle int min(omega_1, 0) dt (rad, <= 0), trapezoidal (SPEC 9)."""
+    """Back-spin angle int min(omega_1, 0) dt (rad, <= 0), trapezoidal (design §9)."""
     r = np.minimum(omega_1, 0.0)
     return float(np.sum(0.5 * (r[1:] + r[:-1]) * np.diff(t)))
 

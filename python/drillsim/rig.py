@@ -1,4 +1,4 @@
-"""The default rig of SPEC 8 as plain numbers (for checks made outside the FMUs)."""
+"""The default rig of design §8 as plain numbers (for checks made outside the FMUs)."""
 from __future__ import annotations
 
 import math

@@ -1,4 +1,4 @@
-"""Scenarios of SPEC 9 as data (scenarios/*.json) and their runner.
+"""Scenarios of design §9 as data (scenarios/*.json) and their runner.
 
 A scenario file holds:
 - `rig`: `plant` and `controller` parameter dicts common to every case (FMU variable names;
@@ -139,7 +139,7 @@ class Operator:
             self._offsets.update({k: t for k in tables})
 
     def __call__(self, t: float, fb: Optional[Mapping[str, float]] = None) -> Dict[str, Any]:
-        # SPEC 9 inputs held on the controller's sample grid (see module comment)
+        # design §9 inputs held on the controller's sample grid (see module comment)
         tq = math.floor(t / self.input_step + 1e-9) * self.input_step
         self._maybe_advance(tq, fb or {})
         return {k: tab(tq - self._offsets[k]) for k, tab in self.current.items()}
@@ -208,7 +208,7 @@ def _window(sc: dict, run: CaseRun, key: str):
 
 
 def compute_metrics(sc: dict, run: CaseRun, op: Operator) -> Dict[str, float]:
-    """SPEC 9 metrics over the windows the scenario defines (absent windows: metric absent)."""
+    """design §9 metrics over the windows the scenario defines (absent windows: metric absent)."""
     r, t = run.result, run.result.t
     w1, w2 = r["plant.omega_1"], r["plant.omega_2"]
     m, m_hat = r["plant.m"], r["controller.m_hat"]

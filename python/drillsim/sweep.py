@@ -19,19 +19,19 @@ Case keys (SI, names as in the FMUs where they exist):
   autotune (bool), plant / controller (dicts of further FMU parameters, e.g. n_dp, h_max).
 Settings: duration (s of drilling), comm_step (s; the communication step used is
   min(comm_step, T)), scheme, wob_ramp ([t0, t1] s after the drilling start: WoB from 0
-  to its final value), settled ([t0, t1] s after the drilling start: the SPEC 9 settled
+  to its final value), settled ([t0, t1] s after the drilling start: the design §9 settled
   window), record_step (s), autotune_budget (s allowed for the auto-tuning procedure).
 
 Each case is one closed-loop co-simulation of the two FMUs (`drillsim.master.simulate`);
 both FMUs get the case's geometry (plant l_dp = the case's l_dp, controller l_dp = l_dp_ctrl).
 The operator drills at `rpm` with the bit on bottom from t = 0 (plant initial speed = rpm)
-and ramps the WoB. With `autotune`, he first follows the auto-tuning procedure of SPEC 7.2
+and ramps the WoB. With `autotune`, he first follows the auto-tuning procedure of design §7.2
 (as scenario S3: 60 rpm off bottom, autotune pressed at 2 s, rotation stopped and bit put on
 bottom with 5 t on autotune_state 2, bit lifted on 5) and starts drilling when the tuning
 has ended (4 done, -1 failed; or 0: it never started). The case records the outcome in
 `autotune_result`; a case whose tuning did not complete is marked, never counted as tuned.
 
-Metrics (SPEC 9, `drillsim.metrics`) per case, over the drilling phase: SSS of omega_2 over
+Metrics (design §9, `drillsim.metrics`) per case, over the drilling phase: SSS of omega_2 over
 the settled window, IAE of omega_R_op - omega_1 over the drilling phase, peak string torque
 max |m| over the drilling phase and peak-to-peak over the settled window, estimator RMS error
 m_hat - m over the settled window, stuck fraction (share of settled-window samples with
@@ -75,9 +75,9 @@ from .master import CONTROLLER_FMU, PLANT_FMU, ROOT, simulate
 from .scenarios import RPM, Operator
 
 SWEEP_DIR = ROOT / "sweeps"
-SSS_FREE = 0.1  # SPEC 9 / S2: stick-slip-free means SSS < 0.1
+SSS_FREE = 0.1  # design §9 / S2: stick-slip-free means SSS < 0.1
 
-# case keys, their types and defaults (the defaults are the SPEC 8 rig and the S2 drilling)
+# case keys, their types and defaults (the defaults are the design §8 rig and the S2 drilling)
 CASE_KEYS: Dict[str, Any] = {
     "l_dp": 3000.0, "l_dp_ctrl": None, "WoB": 15.0, "rpm": 60.0, "mu_s": 0.8,
     "friction_ratio": 0.625, "J_1": 3000.0, "J_1_error": 0.0, "T_sigma": 0.01,
@@ -232,7 +232,7 @@ def fmu_params(case: Mapping[str, Any]) -> tuple[Dict[str, Any], Dict[str, Any]]
 
 def operator_phases(case: Mapping[str, Any]) -> List[Dict[str, Any]]:
     """The driller (scenarios.Operator phases): drill at rpm with a WoB ramp; with
-    autotune, first the SPEC 7.2 procedure as in scenario S3."""
+    autotune, first the design §7.2 procedure as in scenario S3."""
     t0, t1 = case["wob_ramp"]
     drill = {"name": "drill",
              "omega_R_op": {"unit": "rpm", "points": [[0, case["rpm"]]]},
@@ -298,7 +298,7 @@ def run_case(case: Mapping[str, Any], plant_fmu: os.PathLike = PLANT_FMU,
 
 
 def case_metrics(case: Mapping[str, Any], res, starts: Mapping[str, float]) -> Dict[str, float]:
-    """SPEC 9 metrics of one run over the drilling phase and its settled window."""
+    """design §9 metrics of one run over the drilling phase and its settled window."""
     out: Dict[str, float] = {}
     t = res.t
     if "drill" not in starts:

@@ -3,7 +3,7 @@
     python -m drillsim.sweep_report out/sweep/default.parquet --out out/sweep
 
 Writes
-- `sss_<group>.png`: heat maps of the stick-slip severity SSS (SPEC 9) over string length x
+- `sss_<group>.png`: heat maps of the stick-slip severity SSS (design §9) over string length x
   WoB, one panel per controller mode, for every group that is a grid over l_dp and WoB
   (median over any other parameter the group varies; cells without a case stay blank);
 - `robustness.md` and `robustness.csv`: per group and mode (and auto-tune on/off where the
@@ -137,7 +137,7 @@ def report(parquet: Path, out: Path) -> dict:
           f"{len(df)} cases; status: " + ", ".join(f"{k} {v}" for k, v in status.items()) + ".",
           f"Simulation time per case: median {df.wall_s.median():.2f} s, total {wall:.0f} "
           "CPU-s.", "",
-          f"Stick-slip-free: SSS < {SSS_FREE:g} over the settled window (SPEC 9). "
+          f"Stick-slip-free: SSS < {SSS_FREE:g} over the settled window (design §9). "
           "Statistics over the cases with status ok; `not ok` counts the others.", "",
           _markdown(t), ""]
     md += [f"![{p.stem}]({p.name})" for p in maps]

@@ -1,6 +1,6 @@
-//! Auto-tuning procedure (SPEC 7.2): two identification experiments driven by the operator
+//! Auto-tuning procedure (design §7.2): two identification experiments driven by the operator
 //! inputs `autotune` (rising edge) and `bit_on_bottom`, then the two-mass model
-//! `c = J_1 Omega_01^2`, `J_2 = c / Omega_02^2` for the re-tuning of SPEC 4-5.
+//! `c = J_1 Omega_01^2`, `J_2 = c / Omega_02^2` for the re-tuning of design §4-5.
 //!
 //! The [`Autotuner`] is a state machine sampled with the controller (period `T`). It does
 //! not drive anything itself: each sample it returns an [`AutotuneCommand`] telling the
@@ -9,11 +9,11 @@
 //!
 //! # Experiments
 //! (a) `Omega_02` (state 1), bit off bottom: the controller switches to the stiff speed PI
-//!     (SPEC 9 mode 0, the top is then practically fixed: motor impedance ~1e6 N.m.s/rad
+//!     (design §9 mode 0, the top is then practically fixed: motor impedance ~1e6 N.m.s/rad
 //!     against the pipe's ~300) and adds a speed step `delta_omega_a` (in the direction of
 //!     rotation), ramped over a quarter of the expected period so that the higher string
 //!     modes are hardly excited. The tool-side mode rings at `Omega_02`; the estimated string
-//!     torque `m_hat` is fed to the adaptive AR(2) Kalman estimator (SPEC 7.1). When it has
+//!     torque `m_hat` is fed to the adaptive AR(2) Kalman estimator (design §7.1). When it has
 //!     converged, the step is ramped out over exactly one identified period (which leaves
 //!     that mode unexcited), then the normal gains return bumplessly.
 //! (b) `Omega_01` (state 3), bit on bottom held by static friction, rotation stopped: the
@@ -123,7 +123,7 @@ impl AutotuneConfig {
     }
 }
 
-/// `autotune_state` (SPEC 7.2).
+/// `autotune_state` (design §7.2).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[repr(i32)]
 pub enum AutotuneState {
@@ -177,7 +177,7 @@ pub enum AutotuneFailure {
     InterruptedOmega01 = 9,
     /// the driller did not establish the next experiment's condition in time
     WaitTimeout = 10,
-    /// the identified model was refused by the tuning (SPEC 4-5)
+    /// the identified model was refused by the tuning (design §4-5)
     RetuneRefused = 11,
 }
 
@@ -269,7 +269,7 @@ const PH_RAMP_OUT: u8 = 2;
 
 const STATE_TAG: u64 = 0x4154_554e_4500_0001; // "ATUNE" v1
 
-/// The auto-tuning state machine (SPEC 7.2). See the module documentation.
+/// The auto-tuning state machine (design §7.2). See the module documentation.
 #[derive(Clone, Debug)]
 pub struct Autotuner {
     cfg: AutotuneConfig,
@@ -423,7 +423,7 @@ impl Autotuner {
         FreqEstimator::new(&cfg).map_err(|_| AutotuneFailure::ImplausibleFrequency)
     }
 
-    /// One sample (SPEC 7.2). `model` is the design model in use (expected frequencies).
+    /// One sample (design §7.2). `model` is the design model in use (expected frequencies).
     pub fn step(&mut self, u: &AutotuneInputs, model: &TwoMass) -> AutotuneCommand {
         use AutotuneState::*;
         let edge = u.autotune && !self.last_autotune;
@@ -516,7 +516,7 @@ impl Autotuner {
         self.try_start(u, model, false)
     }
 
-    /// Checks an estimate at the end of an experiment (SPEC 7.2 plausibility).
+    /// Checks an estimate at the end of an experiment (design §7.2 plausibility).
     fn accept(&self, Omega_n: f64, zeta: f64) -> Result<f64, AutotuneFailure> {
         let r = self.cfg.freq_range;
         if !(Omega_n.is_finite()
@@ -572,7 +572,7 @@ impl Autotuner {
                 if w01 >= w02 {
                     return Err(AutotuneFailure::Inconsistent);
                 }
-                // SPEC 7.2: c = J_1 Omega_01^2, J_2 = c / Omega_02^2
+                // design §7.2: c = J_1 Omega_01^2, J_2 = c / Omega_02^2
                 let m = TwoMass::from_frequencies(model.J_1, w01, w02);
                 if m.validate().is_err() {
                     return Err(AutotuneFailure::Inconsistent);
@@ -824,7 +824,7 @@ mod tests {
     use crate::geometry::Geometry;
     use crate::plant::{modal_two_mass, Plant, PlantParams};
 
-    /// Closed loop of the controller and the distributed plant (SPEC 1), sampled at `T`
+    /// Closed loop of the controller and the distributed plant (design §1), sampled at `T`
     /// with the command held over the sample (the exact ZOH loop).
     pub(crate) struct Rig {
         pub ctrl: Controller,
@@ -910,7 +910,7 @@ mod tests {
         (rig.ctrl.autotuner().state(), rig.t)
     }
 
-    /// SPEC 9 S2/S3 drilling: off bottom at 60 rpm for 30 s, WoB ramped 0 -> 15 t over 20 s,
+    /// design §9 S2/S3 drilling: off bottom at 60 rpm for 30 s, WoB ramped 0 -> 15 t over 20 s,
     /// held 40 s; stick-slip severity `(max - min) / (2 mean)` of `omega_2` over the last 20 s.
     pub(crate) fn drilling_sss_at(rig: &mut Rig, omega_R: f64, WoB_max: f64) -> f64 {
         rig.u.omega_R_op = omega_R;
@@ -934,7 +934,7 @@ mod tests {
         (hi - lo) / (2.0 * sum / n as f64)
     }
 
-    /// Off-bottom speed step +1 rad/s from 60 rpm (SPEC 9 S1): first-mode damping ratio from
+    /// Off-bottom speed step +1 rad/s from 60 rpm (design §9 S1): first-mode damping ratio from
     /// the log decrement of the bit-speed error over up to 4 half periods after its largest
     /// extremum; 1.0 when there is no second extremum to measure (no overshoot).
     pub(crate) fn step_damping(rig: &mut Rig) -> f64 {
@@ -967,7 +967,7 @@ mod tests {
         d / (PI * PI + d * d).sqrt()
     }
 
-    /// SPEC 7.3 on the distributed plant: strings of 1000, 3000 and 5000 m, controller
+    /// design §7.3 on the distributed plant: strings of 1000, 3000 and 5000 m, controller
     /// geometry right or wrong; identified frequencies within 1 % of the plant's lumped-chain
     /// eigenfrequencies, `c_hat` within 5 % and `J_2_hat` within 10 % of the modal two-mass
     /// equivalent; each experiment under 10 periods of the mode it identifies.
@@ -1031,7 +1031,7 @@ mod tests {
         }
     }
 
-    /// SPEC 9 S3: 1000 m assumed, 3000 m real. The geometry tuning damps the first mode
+    /// design §9 S3: 1000 m assumed, 3000 m real. The geometry tuning damps the first mode
     /// poorly and leaves stick-slip at 40 rpm / 10 t; after auto-tuning the drilling scenario
     /// (60 rpm, WoB ramp to 15 t) has SSS < 0.05, the first mode is well damped and the
     /// 40 rpm / 10 t stick-slip is gone.
@@ -1148,7 +1148,7 @@ mod tests {
     }
 
     /// State written during each experiment restores into a fresh controller and the run
-    /// continues bit-identically (SPEC 8 state serialization).
+    /// continues bit-identically (design §8 state serialization).
     #[test]
     fn state_round_trip_during_the_experiments() {
         for at_state in [

@@ -1,8 +1,8 @@
-//! Back-spinning prevention for drives with limited braking power (SPEC 6): the supervisory
+//! Back-spinning prevention for drives with limited braking power (design §6): the supervisory
 //! logic that modifies the speed reference `omega_R` and the torque limit `M_max` the PI_m
 //! controller works with. Pure control code: one [`Backspin::step`] per controller sample.
 //!
-//! The hazard (SPEC 6): with the bit stuck the string is wound up to the torque limit
+//! The hazard (design §6): with the bit stuck the string is wound up to the torque limit
 //! (`m / c` rad, ~150 rad = 24 turns on the default rig). When the drive lets go of that
 //! torque, the string unwinds through the motor; the converter can absorb only `P_brake`, so
 //! the braking torque `P_brake / |omega_1|` falls as the reverse speed grows and the drive
@@ -12,7 +12,7 @@
 //! output far below the string torque; or the torque limit is hit while the motor still turns,
 //! and the motor-side mode then swings the motor backwards at constant (limited) torque.
 //!
-//! The algorithm (SPEC 6 proposal, made precise):
+//! The algorithm (design §6):
 //! - **Torque reserve.** While drilling, `M_max = M_max_op - M_res`; the reserve is given to
 //!   the controller only for holding and releasing the string (states 1, 2), and taken back
 //!   with a rate limit (no clipping bump).
@@ -22,8 +22,8 @@
 //! - **Braking-power bound** (always, when enabled): the reference never asks for a speed whose
 //!   braking power exceeds `P_brake_ctrl`, counting the string torque *and* the deceleration
 //!   torque: `|omega_R| <= P_brake_ctrl / (|m_hat| + M_acc)` whenever `omega_R` opposes the
-//!   string torque (`omega_R m_hat < 0`), and for reverse speeds always. This is SPEC 6's
-//!   `omega_R >= -P_brake_ctrl / max(|m_hat|, eps)` with `eps = M_acc`, tightened.
+//!   string torque (`omega_R m_hat < 0`), and for reverse speeds always (design §6, (6.1)).
+//!   It implies `omega_R >= -P_brake_ctrl / max(|m_hat|, eps)` with `eps = M_acc`.
 //! - **Saturation latch** (0 -> 1): when `m_1R` was at `M_max` and `m_hat` is at the drilling
 //!   limit (`m_hat >= M_max - M_acc / 2`: the string, not the motor's acceleration, takes
 //!   the torque), or when `m_hat >= M_max` with the output below it (a slow loop's turning
@@ -42,7 +42,7 @@
 //!   motor to rest as the twist reaches zero, so the string is not overwound backwards. The
 //!   bit being stuck, releasing the torque *requires* turning the motor back by the wind-up
 //!   angle `m / c`.
-//! - **Return** (-> 3) when the bit frees (`m_hat < M_max - M_acc`, i.e. SPEC 6's
+//! - **Return** (-> 3) when the bit frees (`m_hat < M_max - M_acc`, i.e.
 //!   `M_max - M_res` for the default reserve), when the operator asks for speed again, or
 //!   when the release is done (`m_hat <= 0.02 M_max_op`): `omega_R` ramps at `a` to
 //!   `omega_R_op`; state 0 when reached.
@@ -57,7 +57,7 @@
 
 use crate::state_io::{StateReader, StateWriter};
 
-/// Supervisor state (SPEC 8 output `backspin_state`).
+/// Supervisor state (design §8 output `backspin_state`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[repr(i32)]
 pub enum BackspinState {
@@ -92,7 +92,7 @@ pub struct BackspinInputs {
     pub omega_1: f64,
     /// estimated string torque (N.m)
     pub m_hat: f64,
-    /// its estimated rate of change (N.m/s), SPEC 5's `mdot_hat`
+    /// its estimated rate of change (N.m/s), design §5's `mdot_hat`
     pub mdot_hat: f64,
     /// operator's torque limit (N.m)
     pub M_max_op: f64,
@@ -100,7 +100,7 @@ pub struct BackspinInputs {
     pub saturated: bool,
     /// design string stiffness in use (N.m/rad)
     pub c: f64,
-    /// equivalent time constant of the closed speed loop (s); SPEC 4: `T_e = T_I`
+    /// equivalent time constant of the closed speed loop (s); design §4: `T_e = T_I`
     pub T_e: f64,
 }
 
@@ -117,14 +117,14 @@ pub struct BackspinOutput {
     pub reinit: bool,
 }
 
-/// Braking-power bound on the commanded speed (SPEC 6): `P_brake_ctrl / (|m_hat| + M_acc)`.
+/// Braking-power bound on the commanded speed (design §6): `P_brake_ctrl / (|m_hat| + M_acc)`.
 /// A speed opposing the string torque, held against `|m_hat|` plus the deceleration torque
 /// `M_acc`, needs at most `P_brake_ctrl` of braking power.
 pub fn braking_speed_bound(P_brake_ctrl: f64, m_hat: f64, M_acc: f64) -> f64 {
     P_brake_ctrl / (m_hat.abs() + M_acc)
 }
 
-/// Output range of the torque command (SPEC 6, "braking-torque limit"): `[-M_max, M_max]`
+/// Output range of the torque command (design §6, "braking-torque limit"): `[-M_max, M_max]`
 /// narrowed on the braking side to `P_brake_ctrl / |omega_1|`, so that the controller never
 /// asks for more braking power than the budget. A command the drive could not deliver would
 /// also mislead the torque estimator, which is fed the commanded torque.
@@ -238,7 +238,7 @@ impl Backspin {
         let M_acc = deceleration_torque(self.M_res, M_max_op);
         // reference rate limit a = M_acc / J_1, per sample
         let dw = M_acc / self.J_1 * self.T;
-        // SPEC 6: torque limit while drilling keeps the reserve
+        // design §6: torque limit while drilling keeps the reserve
         let M_drill = (M_max_op - self.M_res).max(0.0);
         // hysteresis of width M_acc/2 between latching and freeing (works for M_res = 0 too)
         let wound = m >= M_drill - 0.5 * M_acc;
@@ -455,7 +455,7 @@ mod tests {
     }
 
     /// The contract every output must meet (module comment): braking power of the commanded
-    /// speed within `P_brake_ctrl`, counting the deceleration torque; SPEC 6's literal form
+    /// speed within `P_brake_ctrl`, counting the deceleration torque (design §6, (6.1));
     /// `omega_R >= -P_brake_ctrl / max(|m_hat|, eps)` with `eps = M_acc` follows.
     fn assert_bound(o: &BackspinOutput, u: &BackspinInputs, P: f64, M_res: f64) {
         let M_acc = deceleration_torque(M_res, u.M_max_op);
@@ -648,7 +648,7 @@ mod tests {
         }
     }
 
-    // --- closed loop with the distributed plant (SPEC 9 S4) ---------------------------
+    // --- closed loop with the distributed plant (design §9 S4) ---------------------------
 
     struct S4 {
         peak_reverse: f64,
@@ -1034,7 +1034,7 @@ mod tests {
     /// torque limit, braking power), the operator's torque limit (at most the drive's), the
     /// drilling controller's mode; the
     /// controller knows the plant's `J_1` and geometry, its braking budget is 80 % of the
-    /// drive's (the default ratio) and its torque reserve 10 % of the limit (SPEC 6).
+    /// drive's (the default ratio) and its torque reserve 10 % of the limit (design §6).
     #[derive(Clone, Copy, Debug)]
     struct Drill {
         pp: PlantParams,

@@ -1,9 +1,9 @@
-//! The composite drill-string controller (SPEC 3-6, 8) that the FMI wrapper drives: design
+//! The composite drill-string controller (design §3-6, 8) that the FMI wrapper drives: design
 //! model, tuning for the selected mode, torque estimator, supervisor hook, sampled PI_m.
 //!
 //! One call of [`Controller::sample`] is one controller sample at period `T` (the wrapper
 //! does the timing). Order within a sample `k`:
-//! 1. supervisor (SPEC 6 hook): `omega_R`, `M_max` from the operator's values;
+//! 1. supervisor (design §6 hook): `omega_R`, `M_max` from the operator's values;
 //! 2. `m_hat(k)` from the estimator state (data up to `k-1`);
 //! 3. PI_m: `m_1R(k)` from `omega_R - omega_1(k)` and `m_hat(k)`, clipped to `+-M_max`;
 //! 4. estimator advanced to `k+1` with `omega_1(k)` and the motor torque over the coming
@@ -24,7 +24,7 @@ use super::tuning::{tune_pi_m, tune_soft_speed, tune_stiff_pi, DampingRatios, Pi
 use crate::geometry::Geometry;
 use crate::state_io::{StateReader, StateWriter};
 
-/// Control mode (SPEC 8 parameter `mode`).
+/// Control mode (design §8 parameter `mode`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[repr(i32)]
 pub enum ControlMode {
@@ -32,7 +32,7 @@ pub enum ControlMode {
     StiffPi = 0,
     /// 1: PI + estimator-based torque feedback, damping-optimum tuning (the paper)
     PiTorqueFeedback = 1,
-    /// 2: industrial "soft speed" PI (baseline, SPEC 9)
+    /// 2: industrial "soft speed" PI (baseline, design §9)
     SoftSpeed = 2,
 }
 
@@ -47,7 +47,7 @@ impl ControlMode {
     }
 }
 
-/// Controller parameters (SPEC 8).
+/// Controller parameters (design §8).
 #[derive(Clone, Debug, PartialEq)]
 pub struct ControllerParams {
     /// sample time (s)
@@ -69,14 +69,14 @@ pub struct ControllerParams {
     /// estimator-to-drive frequency ratio
     pub r_EM: f64,
     pub mode: ControlMode,
-    /// safe torque reserve (N.m), SPEC 6
+    /// safe torque reserve (N.m), design §6
     pub M_res: f64,
-    /// braking power for a controlled release (W), SPEC 6
+    /// braking power for a controlled release (W), design §6
     pub P_brake_ctrl: f64,
     pub backspin_prevention: bool,
     /// estimator uses the measured `m_1` instead of the modelled command
     pub use_measured_torque: bool,
-    /// auto-tuning procedure (SPEC 7.2)
+    /// auto-tuning procedure (design §7.2)
     pub autotune: AutotuneConfig,
 }
 
@@ -161,7 +161,7 @@ impl ControllerParams {
         Ok(())
     }
 
-    /// The design model: geometry values (SPEC 2) with the overrides applied.
+    /// The design model: geometry values (design §2) with the overrides applied.
     pub fn design_model(&self) -> TwoMass {
         let mut m = TwoMass::from_geometry(&self.geometry, self.J_1);
         if let Some(J_2) = self.J_2 {
@@ -179,7 +179,7 @@ impl ControllerParams {
     }
 }
 
-/// Controller inputs (SPEC 8).
+/// Controller inputs (design §8).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ControllerInputs {
     pub omega_R_op: f64,
@@ -203,7 +203,7 @@ impl Default for ControllerInputs {
     }
 }
 
-/// Controller outputs (SPEC 8).
+/// Controller outputs (design §8).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ControllerOutputs {
     pub m_1R: f64,
@@ -268,9 +268,9 @@ pub struct Controller {
     last_e: f64,
     last_m_hat: f64,
     last_M_max: f64,
-    /// back-spin prevention supervisor (SPEC 6)
+    /// back-spin prevention supervisor (design §6)
     bs: Backspin,
-    /// auto-tuner (SPEC 7.2) and the drive it asked for in the last sample
+    /// auto-tuner (design §7.2) and the drive it asked for in the last sample
     at: Autotuner,
     drive: u8,
     /// the tuning the PI runs now: `p.mode`, or the stiff PI while the auto-tuner's
@@ -280,7 +280,7 @@ pub struct Controller {
     out: ControllerOutputs,
 }
 
-/// `Controller::drive`: which drive the auto-tuner asked for (SPEC 7.2).
+/// `Controller::drive`: which drive the auto-tuner asked for (design §7.2).
 const DRIVE_NORMAL: u8 = 0;
 const DRIVE_STIFF: u8 = 1;
 const DRIVE_TORQUE: u8 = 2;
@@ -356,7 +356,7 @@ impl Controller {
         self.initialized = true;
     }
 
-    /// Supervisor (SPEC 6): the speed reference and torque limit the PI works with, from
+    /// Supervisor (design §6): the speed reference and torque limit the PI works with, from
     /// the back-spin prevention logic ([`Backspin`]; with `backspin_prevention` off the
     /// operator's values pass through and `backspin_state` stays 0). When the logic restarts
     /// its reference at the measured speed, the PI integrator is re-initialized so that
@@ -376,7 +376,7 @@ impl Controller {
         let e = bs.omega_R - u.omega_1;
         let want = self.wanted_mode();
         if want != self.active {
-            // SPEC 6: the string is held by the stiff speed loop (bumpless gain switch)
+            // design §6: the string is held by the stiff speed loop (bumpless gain switch)
             self.switch_mode(want, self.out.m_1R, e, m_hat);
         } else if bs.reinit {
             self.pi.reinit(self.out.m_1R, e, m_hat);
@@ -398,13 +398,13 @@ impl Controller {
             self.first_sample(u);
         }
         let (omega_R, M_max) = self.supervisor(u);
-        // m_hat(k): estimate of the string torque now (SPEC 5)
+        // m_hat(k): estimate of the string torque now (design §5)
         let m_hat = self.est.m_hat();
-        // SPEC 7.2: during its experiments the auto-tuner overrides the drive
+        // design §7.2: during its experiments the auto-tuner overrides the drive
         let (omega_R, m_1R_torque_mode) = self.autotune_drive(u, omega_R, m_hat);
-        // SPEC 3: m_1R = K_R (1 + 1/(T_I s)) (omega_R - omega_1) - K_m m_hat, clipped
+        // design §3: m_1R = K_R (1 + 1/(T_I s)) (omega_R - omega_1) - K_m m_hat, clipped
         let e = omega_R - u.omega_1;
-        // SPEC 6: with back-spin prevention the braking side is limited to P_brake_ctrl
+        // design §6: with back-spin prevention the braking side is limited to P_brake_ctrl
         let (lo, hi) = if self.p.backspin_prevention {
             torque_range(M_max, self.p.P_brake_ctrl, u.omega_1)
         } else {
@@ -435,7 +435,7 @@ impl Controller {
         &self.out
     }
 
-    /// SPEC 7.2 hook: one auto-tuner sample; applies the drive it asks for with bumpless
+    /// design §7.2 hook: one auto-tuner sample; applies the drive it asks for with bumpless
     /// switches (mode gains <-> stiff PI of experiment (a): gain switch keeping `m_1R`;
     /// torque mode of experiment (b) -> speed loop: integrator re-initialized at the held
     /// torque) and re-tunes to an identified model. Returns the speed reference and, in
@@ -459,7 +459,7 @@ impl Controller {
         );
         let mut drive = cmd.drive;
         if let Some(model) = cmd.identified {
-            // SPEC 7.2 c: retune (sections 4-5) and switch bumplessly; old tuning on refusal
+            // design §7.2 c: retune (sections 4-5) and switch bumplessly; old tuning on refusal
             if self.retune(model).is_err() {
                 self.at.fail(AutotuneFailure::RetuneRefused);
                 drive = Drive::Normal;
@@ -490,8 +490,8 @@ impl Controller {
     }
 
     /// The tuning the PI should run: the stiff speed PI while the auto-tuner's experiment
-    /// (a) asks for it (SPEC 7.2) or while the back-spin supervisor holds, releases or
-    /// returns the string ([`Backspin::holds_stiff`], SPEC 6), the mode's tuning otherwise.
+    /// (a) asks for it (design §7.2) or while the back-spin supervisor holds, releases or
+    /// returns the string ([`Backspin::holds_stiff`], design §6), the mode's tuning otherwise.
     fn wanted_mode(&self) -> ControlMode {
         if self.drive == DRIVE_STIFF || self.bs.holds_stiff() {
             ControlMode::StiffPi
@@ -513,7 +513,7 @@ impl Controller {
     }
 
     /// Auto-tuner outputs: state, and the identified frequencies of this run as soon as
-    /// each is known (`c_hat`, `J_2_hat` from them by SPEC 7.2); the design values otherwise.
+    /// each is known (`c_hat`, `J_2_hat` from them by design §7.2); the design values otherwise.
     fn report_autotune(&mut self) {
         self.out.autotune_state = self.at.state() as i32;
         let (w01, w02) = self.at.identified();
@@ -570,7 +570,7 @@ impl Controller {
     }
 
     /// Recomputes all gains (PI for the current mode, estimator) for a new design model
-    /// (auto-tuner, SPEC 7.2 c) and switches bumplessly: the next `m_1R` equals what the old
+    /// (auto-tuner, design §7.2 c) and switches bumplessly: the next `m_1R` equals what the old
     /// gains would have produced for unchanged inputs, `m_hat` is continuous (estimator
     /// state kept). On error nothing changes.
     pub fn retune(&mut self, model: TwoMass) -> Result<(), String> {
@@ -632,10 +632,10 @@ impl Controller {
         ]);
         w.f64s(&self.est.state());
         Self::write_outputs(&self.out, w);
-        // SPEC 7.2: auto-tuner state and the drive it holds
+        // design §7.2: auto-tuner state and the drive it holds
         w.u64(self.drive as u64);
         self.at.write_state(w);
-        // SPEC 6: back-spin supervisor state
+        // design §6: back-spin supervisor state
         self.bs.write_state(w);
     }
 
@@ -802,7 +802,7 @@ mod tests {
         m_1R: Vec<f64>,
     }
 
-    /// Off-bottom speed step 5 -> 6 rad/s at t = 1 s (SPEC 9 S1) on the linear sim.
+    /// Off-bottom speed step 5 -> 6 rad/s at t = 1 s (design §9 S1) on the linear sim.
     fn speed_step(p: &ControllerParams, t_end: f64) -> Run {
         let mut ctrl = Controller::new(p).unwrap();
         let mut sim = TwoMassSim::new(*ctrl.design(), p.T_sigma, 5.0);

@@ -1,4 +1,4 @@
-//! Two-mass design model of the drill-string drive (SPEC 2).
+//! Two-mass design model of the drill-string drive (design §2).
 //!
 //! `J_1 domega_1/dt = m_1 - m`, `J_2 domega_2/dt = m - m_f2`, `m = c dalpha + d domega`.
 //! This is the controller's *design* model; the plant (src/plant) is distributed.
@@ -16,7 +16,7 @@ pub struct TwoMass {
 }
 
 impl TwoMass {
-    /// Design values from geometry (SPEC 2): `c = (sum l_k/(G I_p,k))^-1`,
+    /// Design values from geometry (design §2): `c = (sum l_k/(G I_p,k))^-1`,
     /// `J_2 = J_tool + J_c + J_hw + J_dp/3`, `d = 0`.
     pub fn from_geometry(geometry: &Geometry, J_1: f64) -> Self {
         TwoMass {
@@ -27,27 +27,27 @@ impl TwoMass {
         }
     }
 
-    /// Motor-side (fixed-bit) natural frequency, SPEC 2: `Omega_01^2 = c/J_1` (rad/s).
+    /// Motor-side (fixed-bit) natural frequency, design §2: `Omega_01^2 = c/J_1` (rad/s).
     pub fn Omega_01(&self) -> f64 {
         (self.c / self.J_1).sqrt()
     }
 
-    /// Tool-side (fixed-top) natural frequency, SPEC 2: `Omega_02^2 = c/J_2` (rad/s).
+    /// Tool-side (fixed-top) natural frequency, design §2: `Omega_02^2 = c/J_2` (rad/s).
     pub fn Omega_02(&self) -> f64 {
         (self.c / self.J_2).sqrt()
     }
 
-    /// Free-free natural frequency, SPEC 2: `Omega_0^2 = Omega_01^2 + Omega_02^2` (rad/s).
+    /// Free-free natural frequency, design §2: `Omega_0^2 = Omega_01^2 + Omega_02^2` (rad/s).
     pub fn Omega_0(&self) -> f64 {
         (self.c * (self.J_1 + self.J_2) / (self.J_1 * self.J_2)).sqrt()
     }
 
-    /// Inertia ratio, SPEC 2: `r_M = J_2/J_1 = Omega_01^2/Omega_02^2`.
+    /// Inertia ratio, design §2: `r_M = J_2/J_1 = Omega_01^2/Omega_02^2`.
     pub fn r_M(&self) -> f64 {
         self.J_2 / self.J_1
     }
 
-    /// The model from identified frequencies (SPEC 7.2): `c = J_1 Omega_01^2`,
+    /// The model from identified frequencies (design §7.2): `c = J_1 Omega_01^2`,
     /// `J_2 = c/Omega_02^2`.
     pub fn from_frequencies(J_1: f64, Omega_01: f64, Omega_02: f64) -> Self {
         let c = J_1 * Omega_01 * Omega_01;
@@ -85,7 +85,7 @@ mod tests {
     #[test]
     fn frequencies_of_default_rig() {
         let m = TwoMass::from_geometry(&Geometry::default(), 3000.0);
-        // SPEC 2 identities
+        // design §2 identities
         let (w01, w02, w0) = (m.Omega_01(), m.Omega_02(), m.Omega_0());
         assert!((w0 * w0 - (w01 * w01 + w02 * w02)).abs() < 1e-12 * w0 * w0);
         assert!((m.r_M() - (w01 / w02).powi(2)).abs() < 1e-12);
@@ -93,7 +93,7 @@ mod tests {
         assert!((m.c - 304.7).abs() < 2.0, "c = {}", m.c);
         assert!((m.J_2 - 363.0).abs() < 3.0, "J_2 = {}", m.J_2);
         assert!((w02 - 0.916).abs() < 0.01, "Omega_02 = {w02}");
-        // the identification inverse (SPEC 7.2) reproduces the model
+        // the identification inverse (design §7.2) reproduces the model
         let back = TwoMass::from_frequencies(m.J_1, w01, w02);
         assert!((back.c / m.c - 1.0).abs() < 1e-12 && (back.J_2 / m.J_2 - 1.0).abs() < 1e-12);
     }

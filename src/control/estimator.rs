@@ -1,7 +1,7 @@
 //! Drill-string torque estimator: 3rd-order Luenberger observer with a ramp disturbance
-//! model (SPEC 5), damping-optimum gains, exact zero-order-hold discretization.
+//! model (design §5), damping-optimum gains, exact zero-order-hold discretization.
 //!
-//! Continuous design (SPEC 5), with `e = omega_1 - omega_1_hat`:
+//! Continuous design (design §5), with `e = omega_1 - omega_1_hat`:
 //! ```text
 //! domega_1_hat/dt = (m_1 - m_hat)/J_1 + K_1e e
 //! dm_hat/dt       = mdot_hat - K_2e e
@@ -15,7 +15,7 @@
 
 use nalgebra::{Matrix3, Matrix3x2, SMatrix, Vector2, Vector3};
 
-/// Observer gains (SPEC 5) and the equivalent time constant they were designed for.
+/// Observer gains (design §5) and the equivalent time constant they were designed for.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EstimatorGains {
     /// speed gain (1/s)
@@ -28,7 +28,7 @@ pub struct EstimatorGains {
     pub T_eo: f64,
 }
 
-/// Damping-optimum estimator gains (SPEC 5): error polynomial
+/// Damping-optimum estimator gains (design §5): error polynomial
 /// `s^3 + K_1e s^2 + (K_2e/J_1) s + K_3e/J_1` with `T_eo = 1/(r_EM Omega_0)`, never below
 /// `4 T`, and `K_1e = 1/(D_3o D_2o T_eo)`, `K_2e = J_1/(D_3o D_2o^2 T_eo^2)`,
 /// `K_3e = J_1/(D_3o D_2o^2 T_eo^3)`.
@@ -52,7 +52,7 @@ pub fn tune_estimator(
             return Err(format!("estimator: {name} must be in (0, 1) (got {v})"));
         }
     }
-    // SPEC 5: T_eo = 1/(r_EM Omega_0), never below 4 T
+    // design §5: T_eo = 1/(r_EM Omega_0), never below 4 T
     let T_eo = (1.0 / (r_EM * Omega_0)).max(4.0 * T);
     Ok(EstimatorGains {
         K_1e: 1.0 / (D_3o * D_2o * T_eo),
@@ -63,7 +63,7 @@ pub fn tune_estimator(
 }
 
 /// Continuous observer matrices: state `[omega_1_hat, m_hat, mdot_hat]`, input
-/// `[m_1, omega_1]` (SPEC 5).
+/// `[m_1, omega_1]` (design §5).
 pub fn continuous_matrices(J_1: f64, g: &EstimatorGains) -> (Matrix3<f64>, Matrix3x2<f64>) {
     #[rustfmt::skip]
     let A = Matrix3::new(
@@ -115,7 +115,7 @@ pub fn zoh(
     (Phi, Gamma)
 }
 
-/// How the continuous observer of SPEC 5 is turned into a sampled one. Both use the exact
+/// How the continuous observer of design §5 is turned into a sampled one. Both use the exact
 /// ZOH model (matrix exponential, augmented matrix for the input matrix).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Discretization {
@@ -126,7 +126,7 @@ pub enum Discretization {
     /// The error dynamics at the samples have exactly the design poles, and the drive
     /// torque (known to the model over the whole sample) never enters the error.
     PoleMapped,
-    /// SPEC 5 literally: ZOH of the continuous observer with `omega_1` as a held input.
+    /// ZOH of the continuous observer (5.1)-(5.3) of design §5 with `omega_1` as a held input.
     /// Holding `omega_1` delays it by `T/2` against the model, so a fast change of the drive
     /// torque leaks into `m_hat` (~ `T/2 dm_1/dt`); kept for comparison in the tests.
     ZohObserver,
@@ -171,7 +171,7 @@ pub fn pole_mapped(
     Ok((Phi, Gamma))
 }
 
-/// The sampled torque estimator (SPEC 5).
+/// The sampled torque estimator (design §5).
 #[derive(Clone, Debug, PartialEq)]
 pub struct TorqueEstimator {
     J_1: f64,
@@ -546,7 +546,7 @@ mod tests {
             assert!(pm_a < 1.0, "T = {T}: unstable loop ({pm_a})");
             assert!(zo_a < 1.0, "T = {T}: unstable loop ({zo_a})");
             if T <= 0.01 {
-                // the SPEC 5 setting (sampled torque, ZOH of the continuous observer): ZOH
+                // the design §5 setting (sampled torque, ZOH of the continuous observer): ZOH
                 // stable ... (the pole-mapped variant relies on the interval-average torque
                 // and is not meant for the sampled one: it goes unstable from 5 ms)
                 assert!(zo_s < 1.0, "T = {T}: {zo_s}");

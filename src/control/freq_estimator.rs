@@ -1,7 +1,7 @@
 //! Adaptive Kalman-filter estimator of the frequency and damping of an oscillating signal
-//! (SPEC 7.1). Pure Rust, no FMI, no allocation per sample.
+//! (design §7.1). Pure Rust, no FMI, no allocation per sample.
 //!
-//! # Signal path (SPEC 7.1)
+//! # Signal path (design §7.1)
 //! 1. **Low-pass + decimation**: the input (sample time `T_s`) is block-averaged over `M`
 //!    samples (integrate-and-dump, a boxcar low-pass with zeros at every multiple of the
 //!    decimated sample rate). `M = round(2 pi / (Omega_expected * samples_per_period * T_s))`,
@@ -32,7 +32,7 @@
 //!    `Omega T_s << 1`, contributes `~(Omega T_s)^6`). Assumes broadband (white) noise at the
 //!    input; used only when `M >= 8`, the signal power exceeds 10 `sigma_v^2` and the
 //!    corrected information matrix stays positive definite.
-//! 5. **Adaptation** (SPEC 7.1, change detection): the normalized innovation
+//! 5. **Adaptation** (design §7.1, change detection): the normalized innovation
 //!    `nu^2 / S` (`S = R_hat + phi^T P phi`) is smoothed over `innovation_window` decimated
 //!    samples; when the smoothed value exceeds `inflate_threshold` (an abrupt change: its
 //!    expectation is 1 while the model fits), `P` is inflated back to its initial size so the
@@ -42,10 +42,10 @@
 //! Discrete poles `z = r e^(+-j theta)`, `r = sqrt(-a_2)`, `theta = arccos(a_1 / (2 r))`;
 //! continuous `s = ln(z) / T_f` gives `Omega_n = |s| = sqrt(ln(r)^2 + theta^2) / T_f`,
 //! `zeta = -Re(s)/|s| = -ln(r) / (Omega_n T_f)`, damped frequency `Omega_d = theta / T_f`
-//! (SPEC 7.1 `Omega = arccos(a_1 / (2 sqrt(-a_2))) / T_f`; equivalently
+//! (design §7.1 `Omega = arccos(a_1 / (2 sqrt(-a_2))) / T_f`; equivalently
 //! `-a_2 = exp(-2 zeta Omega_n T_f)`).
 //!
-//! # Quality indicators (for the auto-tuner, SPEC 7.2)
+//! # Quality indicators (for the auto-tuner, design §7.2)
 //! - `oscillating`: complex poles and signal energy clearly above the model's residual
 //!   (`prediction_gain = var(y_f) / R_hat >= min_prediction_gain`) and RMS above `min_rms`.
 //!   Pure noise gives a gain ~1, a constant signal has no energy: both report `false`.
@@ -80,7 +80,7 @@ pub struct FreqEstimatorConfig {
     pub T_s: f64,
     /// Expected frequency (rad/s), known within a factor ~3; sets the decimation.
     pub Omega_expected: f64,
-    /// Initial decimated samples per expected period (SPEC 7.1: 10-30). Default 10.
+    /// Initial decimated samples per expected period (design §7.1: 10-30). Default 10.
     pub samples_per_period: f64,
     /// Samples per *estimated* period after re-decimation (0 = never re-decimate). Default 6.
     pub refined_samples_per_period: f64,
@@ -137,7 +137,7 @@ impl FreqEstimatorConfig {
     }
 }
 
-/// One estimate (SPEC 7.1).
+/// One estimate (design §7.1).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FreqEstimate {
     /// Damped frequency `theta / T_f` (rad/s); 0 when the poles are not complex.
@@ -211,7 +211,7 @@ fn symmetrize(m: &mut M3) {
     }
 }
 
-/// Poles of the AR(2) model → (Omega_d, Omega_n, zeta, dOmega_d/d[a_1, a_2]) (SPEC 7.1).
+/// Poles of the AR(2) model → (Omega_d, Omega_n, zeta, dOmega_d/d[a_1, a_2]) (design §7.1).
 fn ar2_to_modal(a_1: f64, a_2: f64, T_f: f64) -> Option<(f64, f64, f64, [f64; 2])> {
     // complex poles z = r e^(+-j theta) iff a_1^2 + 4 a_2 < 0
     let disc = a_1 * a_1 + 4.0 * a_2;
@@ -234,7 +234,7 @@ fn ar2_to_modal(a_1: f64, a_2: f64, T_f: f64) -> Option<(f64, f64, f64, [f64; 2]
     Some((Omega_d, Omega_n, zeta, g))
 }
 
-/// Adaptive AR(2) Kalman frequency estimator (SPEC 7.1). See the module documentation.
+/// Adaptive AR(2) Kalman frequency estimator (design §7.1). See the module documentation.
 #[derive(Clone, Debug)]
 pub struct FreqEstimator {
     cfg: FreqEstimatorConfig,
@@ -320,7 +320,7 @@ impl FreqEstimator {
                 "FreqEstimator: conv_window must be in 2..={CONV_WINDOW_MAX}"
             ));
         }
-        // SPEC 7.1 decimation: T_f = M T_s ~ expected period / samples_per_period
+        // design §7.1 decimation: T_f = M T_s ~ expected period / samples_per_period
         let T_period = 2.0 * PI / c.Omega_expected;
         let M_real = (T_period / (c.samples_per_period * c.T_s)).round();
         if !(M_real.is_finite() && M_real < 1e12) {
@@ -468,7 +468,7 @@ impl FreqEstimator {
             return None; // a non-finite sample is ignored (never poisons the state)
         }
         self.update_noise(y);
-        // SPEC 7.1 low-pass + decimation: block average over M input samples
+        // design §7.1 low-pass + decimation: block average over M input samples
         self.acc += y;
         self.acc_n += 1;
         if self.acc_n < self.M {
@@ -636,12 +636,12 @@ impl FreqEstimator {
         Pm[0][0] += cfg.q;
         Pm[1][1] += cfg.q;
         Pm[2][2] += cfg.q_b * self.R_hat;
-        // innovation (SPEC 7.1 measurement row [y_(k-1), y_(k-2)], plus 1 for the offset b)
+        // innovation (design §7.1 measurement row [y_(k-1), y_(k-2)], plus 1 for the offset b)
         let nu = u - dot(phi, &self.theta);
         let Pphi = mat_vec(&Pm, phi);
         let S = self.R_hat + dot(phi, &Pphi);
         let nis = if S > 0.0 { nu * nu / S } else { 0.0 };
-        // SPEC 7.1 adaptation: inflate the covariance on an abrupt change
+        // design §7.1 adaptation: inflate the covariance on an abrupt change
         self.eta += (nis - self.eta) / cfg.innovation_window.max(1.0);
         if self.n_since >= cfg.detect_holdoff && self.eta > cfg.inflate_threshold {
             let pb = cfg.p0 * (self.u_var + self.u_mean * self.u_mean + self.R_hat);
@@ -1101,7 +1101,7 @@ mod tests {
             assert!((e.Omega_n / W - 1.0).abs() < 1e-3, "Omega_n {}", e.Omega_n);
             let Wd = W * (1.0 - zeta * zeta).sqrt();
             assert!((e.Omega_d / Wd - 1.0).abs() < 1e-3, "Omega_d {}", e.Omega_d);
-            // the model identity -a_2 = exp(-2 zeta Omega_n T_f) (SPEC 7.1)
+            // the model identity -a_2 = exp(-2 zeta Omega_n T_f) (design §7.1)
             let a_2 = est.ar_parameters()[1];
             let lhs = -a_2;
             let rhs = (-2.0 * e.zeta * e.Omega_n * est.T_f()).exp();

@@ -1,4 +1,4 @@
-//! Controller side (SPEC 2-7): design model, tuning, estimator, PI + torque feedback. No FMI here.
+//! Controller side (design §2-7): design model, tuning, estimator, PI + torque feedback; no FMI.
 pub mod autotune;
 pub mod backspin;
 pub mod controller;

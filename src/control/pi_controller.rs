@@ -1,4 +1,4 @@
-//! Sampled PI speed controller with drill-string torque feedback (SPEC 3).
+//! Sampled PI speed controller with drill-string torque feedback (design §3).
 //!
 //! `m_1R = K_R (1 + 1/(T_I s)) (omega_R - omega_1) - K_m m_hat`, clipped to `+-M_max`.
 //!
@@ -12,7 +12,7 @@
 //! (1) While the output is clipped, the integrator does not integrate in the direction that
 //! drives further into the limit. (2) The integral part net of the torque feedback,
 //! `x_I - K_m m_hat`, is kept within `+-M_max`: with `K_m ~ 10..25` the integrator carries
-//! `(1 + K_m) m` in steady state (SPEC 3 note), so the bound has to act on the sum, not on
+//! `(1 + K_m) m` in steady state (design §3 note), so the bound has to act on the sum, not on
 //! `x_I` alone. Together: once the speed error reverses sign the output is below the limit at
 //! the very next sample (`K_R e + x_I - K_m m_hat < M_max` when `e < 0`), so the drive leaves
 //! saturation promptly without windup overshoot. Clamping was chosen over back-calculation
@@ -48,14 +48,14 @@ impl PiController {
 
     /// [`step`](Self::step) with an asymmetric output range `lo <= m_1R <= hi`
     /// (`lo <= 0 <= hi`) inside the drive's limit `M_I >= max(-lo, hi)`, which bounds the
-    /// integral part net of the torque feedback. The back-spin supervisor (SPEC 6) narrows
+    /// integral part net of the torque feedback. The back-spin supervisor (design §6) narrows
     /// the output range (torque reserve, braking side); bounding the net integral part by
     /// that narrower range would change the linear loop whenever the net part passes it with
     /// the output inside (a speed error of the other sign): with the drive's limit, the
     /// supervisor changes nothing while the output is not clipped.
     pub fn step_within(&mut self, e: f64, m_hat: f64, lo: f64, hi: f64, M_I: f64) -> f64 {
         let PiGains { K_R, T_I, K_m } = self.gains;
-        // SPEC 3: m_1R = K_R e + x_I - K_m m_hat, clipped to [lo, hi]
+        // design §3: m_1R = K_R e + x_I - K_m m_hat, clipped to [lo, hi]
         let v = K_R * e + self.x_I - K_m * m_hat;
         // max/min rather than clamp: never panics, even on a non-finite limit
         let m_1R = v.max(lo).min(hi);

@@ -1,12 +1,12 @@
-//! Damping-optimum tuning of the PI speed controller with torque feedback (SPEC 4) and the
-//! two baseline tunings (SPEC 9). Pure functions: plant parameters and D's in, gains out.
+//! Damping-optimum tuning of the PI speed controller with torque feedback (design §4) and the
+//! two baseline tunings (design §9). Pure functions: plant parameters and D's in, gains out.
 //!
 //! Continuous-time design only; the sampled execution lives in `pi_controller.rs`.
 
 use super::design::TwoMass;
 use nalgebra::Matrix5;
 
-/// Requested damping-optimum characteristic ratios `D_2, D_3, D_4` (SPEC 4; optimum 0.5).
+/// Requested damping-optimum characteristic ratios `D_2, D_3, D_4` (design §4; optimum 0.5).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DampingRatios {
     pub D_2: f64,
@@ -24,7 +24,7 @@ impl Default for DampingRatios {
     }
 }
 
-/// Gains of `m_1R = K_R (1 + 1/(T_I s)) (omega_R - omega_1) - K_m m_hat` (SPEC 3).
+/// Gains of `m_1R = K_R (1 + 1/(T_I s)) (omega_R - omega_1) - K_m m_hat` (design §3).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PiGains {
     /// proportional gain (N.m.s/rad)
@@ -71,16 +71,16 @@ fn check_ratios(D: &DampingRatios) -> Result<(), String> {
     Ok(())
 }
 
-/// Characteristic polynomial `A(s) = sum a_i s^i` of the loop of SPEC 2-3 (two-mass plant,
+/// Characteristic polynomial `A(s) = sum a_i s^i` of the loop of design §2-3 (two-mass plant,
 /// torque lag `T_sigma`, PI + ideal torque feedback `K_m m`), coefficients `[a_0, .., a_5]`.
-/// SPEC 4 gives it for `d = 0`; the `d` terms here follow from the same derivation
+/// design §4.2 gives it for `d = 0`; the `d` terms here follow from the same derivation
 /// (`c -> c + d s` in the string impedance).
 pub fn closed_loop_polynomial(model: &TwoMass, T_sigma: f64, gains: &PiGains) -> [f64; 6] {
     let TwoMass { J_1, J_2, c, d } = *model;
     let PiGains { K_R, T_I, K_m } = *gains;
     let J = J_1 + J_2;
     [
-        // SPEC 4: a0 = K_R c
+        // design §4: a0 = K_R c
         K_R * c,
         // a1 = K_R T_I c (+ K_R d)
         K_R * (T_I * c + d),
@@ -95,7 +95,7 @@ pub fn closed_loop_polynomial(model: &TwoMass, T_sigma: f64, gains: &PiGains) ->
     ]
 }
 
-/// Equivalent time constant and characteristic ratios of a polynomial (SPEC 4):
+/// Equivalent time constant and characteristic ratios of a polynomial (design §4):
 /// returns `(T_e, [D_2, D_3, D_4, D_5])` with `T_e = a_1/a_0`, `D_i = a_i a_(i-2)/a_(i-1)^2`.
 pub fn characteristic_ratios(a: &[f64; 6]) -> (f64, [f64; 4]) {
     let D = |i: usize| a[i] * a[i - 2] / (a[i - 1] * a[i - 1]);
@@ -130,13 +130,13 @@ pub fn closed_loop_matrix(model: &TwoMass, T_sigma: f64, gains: &PiGains) -> Mat
     A
 }
 
-/// Closed form of SPEC 4 for `T_sigma -> 0`:
+/// Closed form of design §4 for `T_sigma -> 0`:
 /// `T_I = 1/(Omega_02 D_2 sqrt(D_3))`, `K_R = J_1 Omega_02/(D_4 sqrt(D_3))`,
 /// `1 + K_m = (J_1/J_2) ((1 - D_2 D_3 - D_3 D_4)/(D_3 D_4))`.
 ///
-/// Note: SPEC 4 prints `(1 - D_2 D_3)/(D_4 D_3)` for `1 + K_m`, which contradicts its own
-/// all-0.5 value `K_m = 2 J_1/J_2 - 1`; solving `D_2` from SPEC 4's `a_0..a_2` gives the
-/// `- D_3 D_4` term (it comes from the `J_1` in `a_2`), and the tests check the D's.
+/// The `- D_3 D_4` term comes from the `J_1` in `a_2` (design §4.3, (4.9); the form without
+/// it, `(1 - D_2 D_3)/(D_4 D_3)`, contradicts the all-0.5 value `K_m = 2 J_1/J_2 - 1`, design
+/// §11); the tests check the D's.
 pub fn tune_pi_m_closed_form(model: &TwoMass, D: &DampingRatios) -> Result<PiGains, String> {
     model.validate()?;
     check_ratios(D)?;
@@ -156,7 +156,7 @@ pub fn tune_pi_m_closed_form(model: &TwoMass, D: &DampingRatios) -> Result<PiGai
     })
 }
 
-/// Exact damping-optimum tuning of the PI_m loop for `T_sigma >= 0` (SPEC 4, `d = 0`).
+/// Exact damping-optimum tuning of the PI_m loop for `T_sigma >= 0` (design §4, `d = 0`).
 ///
 /// Method. Scale time by `Omega_02` and write `y = Omega_02 T_I`, `k = K_R/(J_1 Omega_02)`,
 /// `s' = Omega_02 T_sigma (1 + r_M)`, `P = J_1/J_2`, `q = 1 + K_m`. The normalized
@@ -171,7 +171,7 @@ pub fn tune_pi_m_closed_form(model: &TwoMass, D: &DampingRatios) -> Result<PiGai
 /// `T_sigma -> 0`) lies in `[1/(D_2 sqrt(D_3)), y*]` and exists iff `g(y*) <= 0`, i.e.
 /// `s' <= 2/(3 D_4 sqrt(3 D_3))` (1.089 at all 0.5). It is found by bisection (g monotone
 /// there), then `k`, `q` follow and the D's are verified on the polynomial.
-/// The string damping `d` of the model is ignored by the design (SPEC 4 sets `d = 0`).
+/// The string damping `d` of the model is ignored by the design (design §4 sets `d = 0`).
 pub fn tune_pi_m(model: &TwoMass, T_sigma: f64, D: &DampingRatios) -> Result<PiGains, String> {
     model.validate()?;
     check_ratios(D)?;
@@ -274,7 +274,7 @@ pub fn tune_stiff_pi(J_1: f64, T_sigma: f64, D_2: f64, D_3: f64) -> Result<PiGai
     })
 }
 
-/// Mode 2 baseline: industrial "soft speed" PI (SPEC 9). Proportional gain equal to the
+/// Mode 2 baseline: industrial "soft speed" PI (design §9). Proportional gain equal to the
 /// drill pipe's characteristic impedance `K_R = Z = I_p sqrt(G rho)` (the top absorbs the
 /// torsional wave), integral gain such that the integrator "spring" cancels the top-drive
 /// inertia at the string's first fixed-top mode: `K_R/T_I = J_1 Omega^2`; `K_m = 0`.
@@ -422,7 +422,7 @@ mod tests {
                 prev = err;
             }
         }
-        // all 0.5: the SPEC 4 values
+        // all 0.5: the design §4 values
         let cf = tune_pi_m_closed_form(&m, &DampingRatios::default()).unwrap();
         let w = m.Omega_02();
         assert!((cf.T_I - 2.0 * 2f64.sqrt() / w).abs() < 1e-12);

@@ -1,4 +1,4 @@
-//! DrillStringController FMU: the variable table of SPEC 8 over
+//! DrillStringController FMU: the variable table of design §8 over
 //! [`crate::control::controller::Controller`], and the sample-time scheduling: the controller
 //! runs at its own period `T` inside any communication step (inputs held, outputs held).
 
@@ -59,7 +59,7 @@ macro_rules! output {
 
 static VARIABLES: &[V<ControllerFmu>] = variable_table!(ControllerFmu;
 [
-    // inputs (SPEC 8)
+    // inputs (design §8)
     input!(
         "omega_R_op",
         "Operator's speed reference",
@@ -112,7 +112,7 @@ static VARIABLES: &[V<ControllerFmu>] = variable_table!(ControllerFmu;
         |m: &ControllerFmu| m.u.bit_on_bottom,
     )
     .start_boolean(false, |m: &mut ControllerFmu, v| m.u.bit_on_bottom = v),
-    // outputs (SPEC 8)
+    // outputs (design §8)
     output!("m_1R", "Motor torque command", m_1R, NM),
     output!("m_hat", "Estimated drill-string torque", m_hat, NM),
     output!(
@@ -189,7 +189,7 @@ static VARIABLES: &[V<ControllerFmu>] = variable_table!(ControllerFmu;
         |m: &ControllerFmu| m.out().autotune_state,
     )
     .integer_range(-1, 5),
-    // calculated parameters: the design values in use at start (SPEC 2)
+    // calculated parameters: the design values in use at start (design §2)
     V::real(
         "J_2",
         "Design tool-side inertia",
@@ -350,7 +350,7 @@ static ZERO_OUT: std::sync::OnceLock<ControllerOutputs> = std::sync::OnceLock::n
 /// Capacity of the pending-event queue; further events before the host drains it are dropped.
 const LOG_CAPACITY: usize = 16;
 
-/// Log line of an auto-tuner state change (SPEC 7.2: "reason logged").
+/// Log line of an auto-tuner state change (design §7.2: "reason logged").
 fn autotune_message(t: f64, o: &ControllerOutputs, failure: Option<&'static str>) -> String {
     let what = match o.autotune_state {
         0 => "idle (cancelled)".to_string(),

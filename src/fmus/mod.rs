@@ -2,7 +2,7 @@
 //! name, value reference, causality, unit, range and start value) binding the physics or the
 //! controller to the generic FMI layer. Nothing here implements physics or FMI mechanics.
 //!
-//! The rig parameters both FMUs take (the string geometry of SPEC 1.1, `J_1`, `T_sigma`) are
+//! The rig parameters both FMUs take (the string geometry of design §1.1, `J_1`, `T_sigma`) are
 //! declared once, in `variable_table!`, and spliced into each table.
 
 /// A fixed Real parameter of model `$M`, stored at `m.p.<field path>`.
@@ -28,7 +28,7 @@ macro_rules! variable_table {
     ($M:ty; [$($head:expr),* $(,)?]; rig; [$($tail:expr),* $(,)?]) => {
         &[
             $($head,)*
-            // rig geometry (SPEC 1.1) and top drive (SPEC 1.3)
+            // rig geometry (design §1.1) and top drive (design §1.3)
             param!($M, "l_dp", "Drill-pipe length", geometry.drill_pipe.length, 3000.0, 0.0, 20000.0, "m"),
             param!($M, "d_o_dp", "Drill-pipe outer diameter", geometry.drill_pipe.d_o, 0.127, 1e-3, 2.0, "m"),
             param!($M, "d_i_dp", "Drill-pipe inner diameter", geometry.drill_pipe.d_i, 0.1086, 0.0, 2.0, "m"),

@@ -1,4 +1,4 @@
-//! DrillStringPlant FMU: the variable table of SPEC 8 over [`crate::plant::Plant`].
+//! DrillStringPlant FMU: the variable table of design §8 over [`crate::plant::Plant`].
 
 use super::units::UNITS;
 use crate::fmi2::{
@@ -95,7 +95,7 @@ static VARIABLES: &[V<PlantFmu>] = variable_table!(PlantFmu;
         Discrete,
         |m: &PlantFmu| m.out.bit_stuck,
     ),
-    // calculated parameters: lumped-chain eigenfrequencies (SPEC 1.6)
+    // calculated parameters: lumped-chain eigenfrequencies (design §1.6)
     V::real(
         "Omega_01",
         "Motor-side natural frequency (bit fixed)",
@@ -144,7 +144,7 @@ rig;
         INF,
         "W"
     ),
-    // discretization and damping (SPEC 1.2, 1.5)
+    // discretization and damping (design §1.2, 1.5)
     count!("n_dp", "Number of drill-pipe elements", n_dp, 40),
     count!("n_hw", "Number of HWDP elements", n_hw, 4),
     count!("n_c", "Number of drill-collar elements", n_c, 4),
@@ -168,7 +168,7 @@ rig;
         0.1,
         "s"
     ),
-    // bit friction (SPEC 1.4)
+    // bit friction (design §1.4)
     param!(
         PlantFmu,
         "mu_s",

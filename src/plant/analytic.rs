@@ -1,4 +1,4 @@
-//! Distributed-parameter natural frequencies (SPEC 1.6): each section obeys the torsional
+//! Distributed-parameter natural frequencies (design §1.6): each section obeys the torsional
 //! wave equation `G I_p theta'' = rho I_p theta_tt`; for `theta = Theta(x) e^(i omega t)` the
 //! state `(Theta, T)` with `T = G I_p Theta'` is carried through a section of length `l` by
 //!
@@ -78,7 +78,7 @@ fn first_root(f: impl Fn(f64) -> f64, omega_lb: f64) -> f64 {
     f64::NAN
 }
 
-/// `Omega_01`, `Omega_02`, `Omega_0` of the distributed-parameter string (SPEC 1.6).
+/// `Omega_01`, `Omega_02`, `Omega_0` of the distributed-parameter string (design §1.6).
 pub fn analytic_frequencies(geometry: &Geometry, J_1: f64) -> NaturalFrequencies {
     let g = geometry;
     // Rayleigh lower bound for all three: every inertia lumped at the far end of the series

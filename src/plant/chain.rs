@@ -1,4 +1,4 @@
-//! The lumped element chain (SPEC 1.2) and its eigenfrequencies (SPEC 1.6).
+//! The lumped element chain (design §1.2) and its eigenfrequencies (design §1.6).
 //!
 //! Element scheme: each section of length `l` with `n` elements has elements of length
 //! `l_e = l / n`, stiffness `k_e = G I_p / l_e` and inertia `rho I_p l_e`; half of each
@@ -33,7 +33,7 @@ pub enum Boundary {
 }
 
 impl Chain {
-    /// Builds the chain of SPEC 1.2 for the geometry and element counts `[n_dp, n_hw, n_c]`.
+    /// Builds the chain of design §1.2 for the geometry and element counts `[n_dp, n_hw, n_c]`.
     pub fn new(g: &Geometry, J_1: f64, counts: [usize; 3]) -> Chain {
         let mut J = vec![J_1];
         let mut k = Vec::new();
@@ -102,7 +102,7 @@ impl Chain {
         ev
     }
 
-    /// `Omega_01`, `Omega_02`, `Omega_0` of the lumped chain (SPEC 1.6).
+    /// `Omega_01`, `Omega_02`, `Omega_0` of the lumped chain (design §1.6).
     pub fn natural_frequencies(&self) -> NaturalFrequencies {
         let first = |ev: Vec<f64>, i: usize| ev.get(i).map_or(f64::NAN, |l| l.max(0.0).sqrt());
         NaturalFrequencies {
@@ -119,7 +119,7 @@ impl Chain {
 /// the mean of the old and new speeds; drift h/2) applied to the modal oscillator
 /// `x'' + 2 zeta omega x' + omega^2 x = 0`.
 ///
-/// The chain's damping is stiffness-proportional (`D = beta K`, SPEC 1.2), so the chain's
+/// The chain's damping is stiffness-proportional (`D = beta K`, design §1.2), so the chain's
 /// modes decouple under the scheme and each one is such an oscillator with
 /// `zeta = beta omega / 2`.
 pub fn step_spectral_radius(omega: f64, zeta: f64, h: f64) -> f64 {

@@ -1,4 +1,4 @@
-//! Top drive (SPEC 1.3): first-order torque loop and drive limits.
+//! Top drive (design §1.3): first-order torque loop and drive limits.
 
 /// Torque-loop lag over a step `h`, discretized exactly:
 /// `T_sigma dm_1/dt = -m_1 + m_1R` gives `m_1(h) = m_1R + (m_1 - m_1R) exp(-h / T_sigma)`.
@@ -12,7 +12,7 @@ pub fn lag_factor(h: f64, T_sigma: f64) -> f64 {
 }
 
 /// Torque the drive actually delivers for the torque-loop output `m_1` at speed `omega_1`
-/// (SPEC 1.3): `|m_1| <= M_max_drive`, and when braking (`m_1 omega_1 < 0`)
+/// (design §1.3): `|m_1| <= M_max_drive`, and when braking (`m_1 omega_1 < 0`)
 /// `|m_1| <= min(M_max_drive, P_brake / |omega_1|)`. The excess is not delivered.
 pub fn delivered_torque(m_1: f64, omega_1: f64, M_max_drive: f64, P_brake: f64) -> f64 {
     let mut lim = M_max_drive;

@@ -1,4 +1,4 @@
-//! Bit-rock friction (SPEC 1.4): Stribeck slip curve with Karnopp-type sticking.
+//! Bit-rock friction (design §1.4): Stribeck slip curve with Karnopp-type sticking.
 //!
 //! The stick test is done per internal step in the velocity domain, which removes the
 //! chattering of a fixed velocity band: with `omega_free = omega_2 + h m_net / J_b` the bit
@@ -11,14 +11,14 @@
 //! slip friction evaluated at the old speed (`M_S` when starting from rest), which cannot
 //! reverse the speed within the step.
 
-/// Static and Coulomb friction torques `(M_S, M_C)` for `WoB` in tonnes (SPEC 1.4);
+/// Static and Coulomb friction torques `(M_S, M_C)` for `WoB` in tonnes (design §1.4);
 /// a negative `WoB` (bit lifted) gives no friction.
 pub fn friction_levels(WoB: f64, mu_s: f64, mu_c: f64, r_bit: f64) -> (f64, f64) {
     let F_n = WoB.max(0.0) * 1000.0 * 9.81;
     (mu_s * F_n * r_bit, mu_c * F_n * r_bit)
 }
 
-/// Slip friction magnitude `M_C + (M_S - M_C) exp(-|omega_2| / omega_str)` (SPEC 1.4).
+/// Slip friction magnitude `M_C + (M_S - M_C) exp(-|omega_2| / omega_str)` (design §1.4).
 pub fn slip_magnitude(omega_2: f64, M_S: f64, M_C: f64, omega_str: f64) -> f64 {
     M_C + (M_S - M_C) * (-omega_2.abs() / omega_str).exp()
 }

@@ -1,10 +1,10 @@
-//! Drill-string plant (SPEC 1): distributed lumped chain, top drive, bit friction. No FMI here.
+//! Drill-string plant (design §1): distributed lumped chain, top drive, bit friction. No FMI here.
 //!
-//! - [`chain`]: the lumped element chain (SPEC 1.2) and its eigenfrequencies (SPEC 1.6).
+//! - [`chain`]: the lumped element chain (design §1.2) and its eigenfrequencies (design §1.6).
 //! - [`analytic`]: distributed-parameter (wave-equation) frequencies by transfer matrices.
-//! - [`drive`]: top-drive torque loop and drive limits (SPEC 1.3).
-//! - [`friction`]: bit-rock Stribeck friction with Karnopp-type sticking (SPEC 1.4).
-//! - [`model`]: [`Plant`], the time integrator (SPEC 1.5) and state serialization.
+//! - [`drive`]: top-drive torque loop and drive limits (design §1.3).
+//! - [`friction`]: bit-rock Stribeck friction with Karnopp-type sticking (design §1.4).
+//! - [`model`]: [`Plant`], the time integrator (design §1.5) and state serialization.
 //!
 //! Sign conventions: angles and speeds positive in the drilling direction; the string torque
 //! of an element is `k_e (theta_upper - theta_lower) + d_e (omega_upper - omega_lower)`, so a
@@ -37,43 +37,43 @@ pub const MAX_ELEMENTS: usize = 1000;
 /// is in range and needs steps of ~1e-77 s, so a 10 ms communication step would never end.
 pub const MAX_WORK_PER_SECOND: f64 = (MAX_ELEMENTS + 1) as f64 / 1e-6;
 
-/// Parameters of the plant FMU (SPEC 8, DrillStringPlant parameters). All SI.
+/// Parameters of the plant FMU (design §8, DrillStringPlant parameters). All SI.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlantParams {
-    /// string geometry (SPEC 1.1)
+    /// string geometry (design §1.1)
     pub geometry: Geometry,
-    /// top-drive inertia `J_1` (kg.m^2), SPEC 1.3
+    /// top-drive inertia `J_1` (kg.m^2), design §1.3
     pub J_1: f64,
-    /// torque-loop lag `T_sigma` (s), SPEC 1.3; 0 means an ideal torque loop
+    /// torque-loop lag `T_sigma` (s), design §1.3; 0 means an ideal torque loop
     pub T_sigma: f64,
-    /// drive torque limit `M_max_drive` (N.m), SPEC 1.3
+    /// drive torque limit `M_max_drive` (N.m), design §1.3
     pub M_max_drive: f64,
-    /// braking power limit `P_brake` (W), SPEC 1.3
+    /// braking power limit `P_brake` (W), design §1.3
     pub P_brake: f64,
-    /// drill-pipe element count (SPEC 1.2)
+    /// drill-pipe element count (design §1.2)
     pub n_dp: usize,
-    /// HWDP element count (SPEC 1.2)
+    /// HWDP element count (design §1.2)
     pub n_hw: usize,
-    /// collar element count (SPEC 1.2)
+    /// collar element count (design §1.2)
     pub n_c: usize,
-    /// structural damping ratio of the first fixed-top mode `zeta_s` (SPEC 1.2)
+    /// structural damping ratio of the first fixed-top mode `zeta_s` (design §1.2)
     pub zeta_s: f64,
-    /// static friction coefficient `mu_s` (SPEC 1.4)
+    /// static friction coefficient `mu_s` (design §1.4)
     pub mu_s: f64,
-    /// Coulomb friction coefficient `mu_c` (SPEC 1.4)
+    /// Coulomb friction coefficient `mu_c` (design §1.4)
     pub mu_c: f64,
-    /// effective bit radius `r_bit` (m), SPEC 1.4
+    /// effective bit radius `r_bit` (m), design §1.4
     pub r_bit: f64,
-    /// Stribeck velocity `omega_str` (rad/s), SPEC 1.4
+    /// Stribeck velocity `omega_str` (rad/s), design §1.4
     pub omega_str: f64,
     /// initial speed of the whole string (rad/s)
     pub omega_init: f64,
-    /// upper bound of the fixed internal step (s), SPEC 1.5
+    /// upper bound of the fixed internal step (s), design §1.5
     pub h_max: f64,
 }
 
 impl Default for PlantParams {
-    /// The default rig of SPEC 8 with the default plant parameters of SPEC 1.
+    /// The default rig of design §8 with the default plant parameters of design §1.
     fn default() -> Self {
         PlantParams {
             geometry: Geometry::default(),
@@ -155,7 +155,7 @@ impl PlantParams {
     }
 }
 
-/// Outputs of the plant (SPEC 8, DrillStringPlant outputs).
+/// Outputs of the plant (design §8, DrillStringPlant outputs).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlantOutputs {
     /// top-drive (motor) speed `omega_1` (rad/s)
@@ -164,7 +164,7 @@ pub struct PlantOutputs {
     pub omega_2: f64,
     /// string torque at the top `m` (torque in the first element, elastic + damping), N.m
     pub m: f64,
-    /// delivered motor torque `m_1` (N.m), after the drive limits of SPEC 1.3
+    /// delivered motor torque `m_1` (N.m), after the drive limits of design §1.3
     pub m_1: f64,
     /// bit friction torque `m_f2` (N.m) of the last internal step
     pub m_f2: f64,
@@ -180,7 +180,7 @@ pub struct PlantOutputs {
     pub bit_stuck: bool,
 }
 
-/// The three natural frequencies of SPEC 1.6 (rad/s).
+/// The three natural frequencies of design §1.6 (rad/s).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct NaturalFrequencies {
     /// first mode with the bit fixed (motor-side mode, J_1 at the top)
@@ -191,7 +191,7 @@ pub struct NaturalFrequencies {
     pub Omega_0: f64,
 }
 
-/// Modal two-mass equivalent of SPEC 7.2: `c = J_1 Omega_01^2`, `J_2 = c / Omega_02^2`.
+/// Modal two-mass equivalent of design §7.2: `c = J_1 Omega_01^2`, `J_2 = c / Omega_02^2`.
 /// Returns `(c, J_2)` in (N.m/rad, kg.m^2).
 pub fn modal_two_mass(nf: &NaturalFrequencies, J_1: f64) -> (f64, f64) {
     let c = J_1 * nf.Omega_01 * nf.Omega_01;

@@ -1,8 +1,8 @@
 //! The plant: lumped chain + top drive + bit friction, integrated with fixed internal steps
-//! (SPEC 1.5).
+//! (design §1.5).
 //!
 //! Integrator: Stormer-Verlet / leapfrog in drift-kick-drift form, one force evaluation per
-//! step, with the structural damping (stiffness-proportional, SPEC 1.2) trapezoidal:
+//! step, with the structural damping (stiffness-proportional, design §1.2) trapezoidal:
 //! `theta_h = theta + h/2 omega;
 //!  (J + h/2 D) (omega' - omega) = h (-K theta_h - D omega + m_ext);
 //!  theta' = theta_h + h/2 omega'`,
@@ -18,13 +18,13 @@
 //! internal step size (Thomas algorithm without pivoting, `Factor`), and each step costs
 //! a forward pass over the nodes (first half drift, element torques, forward elimination)
 //! and a backward pass (back substitution, second half drift): O(N), no allocation.
-//! The friction of the bit (SPEC 1.4) enters the last row, which the forward elimination
+//! The friction of the bit (design §1.4) enters the last row, which the forward elimination
 //! reaches last: the eliminated bit row is the scalar equation
 //! `J_eff (omega_2' - omega_2) = h (m_net - m_f2)` of the bit coupled implicitly to the
 //! damped chain above, so the Karnopp stick decision of [`super::friction::bit_step`] is
 //! taken per step on it, exactly as for a single node. A stuck bit (`omega_2' = 0`, `m_f2`
 //! the constraint torque) is the solve with the bit row replaced by `omega_2' = 0`.
-//! The top-drive torque uses the old speed (braking limit, SPEC 1.3) and the slip friction
+//! The top-drive torque uses the old speed (braking limit, design §1.3) and the slip friction
 //! the old bit speed, explicitly.
 //! The internal step is the largest `<= h_max` with a 20 % margin on the stability limit
 //! of the highest mode ([`super::chain::stable_step`]), set in [`Plant::new`]: for the
@@ -107,7 +107,7 @@ impl Factor {
     }
 }
 
-/// The drill-string plant (SPEC 1).
+/// The drill-string plant (design §1).
 #[derive(Clone, Debug)]
 pub struct Plant {
     p: PlantParams,
@@ -156,12 +156,12 @@ impl Plant {
         if !(nf.Omega_01 > 0.0 && nf.Omega_02 > 0.0 && nf.Omega_0 > 0.0) {
             return Err(format!("chain eigenfrequencies not positive: {nf:?}"));
         }
-        // SPEC 1.2: C = beta K gives modal damping ratios zeta_i = beta omega_i / 2 for the
+        // design §1.2: C = beta K gives modal damping ratios zeta_i = beta omega_i / 2 for the
         // fixed-top modes, so beta = 2 zeta_s / Omega_02 makes the first one zeta_s.
         let beta = 2.0 * p.zeta_s / nf.Omega_02;
         let free = chain.eigenvalues(Boundary::FreeFree);
         let omega_max = free.last().copied().unwrap_or(0.0).max(0.0).sqrt();
-        // SPEC 1.5: stable for the highest mode of the free chain (any damping, module
+        // design §1.5: stable for the highest mode of the free chain (any damping, module
         // comment), hence for every mode, also of the chain with the bit stuck (interlacing:
         // lower modes).
         if !omega_max.is_finite() {
@@ -257,7 +257,7 @@ impl Plant {
         &self.theta
     }
 
-    /// Integrates over `h` (s) in `n = ceil(h / h_int)` equal internal steps (SPEC 1.5).
+    /// Integrates over `h` (s) in `n = ceil(h / h_int)` equal internal steps (design §1.5).
     /// A non-positive or non-finite `h` does nothing. Does not allocate.
     pub fn advance(&mut self, h: f64) {
         if !(h > 0.0 && h.is_finite()) {
@@ -284,7 +284,7 @@ impl Plant {
     /// with the factors of `J + dt/2 D` for this `dt` in `self.fac`.
     #[inline]
     fn step(&mut self, dt: f64, m_1R: f64, e_half: f64, e_full: f64) {
-        // SPEC 1.3: exact lag; the kick uses the mid-step torque
+        // design §1.3: exact lag; the kick uses the mid-step torque
         let m_mid = m_1R + (self.m_1 - m_1R) * e_half;
         self.m_1 = m_1R + (self.m_1 - m_1R) * e_full;
         let last = self.J.len() - 1;
@@ -299,7 +299,7 @@ impl Plant {
         let k = &self.k[..last];
         let d = &self.d[..last];
         let hh = 0.5 * dt;
-        // SPEC 1.3: delivered torque at the old speed
+        // design §1.3: delivered torque at the old speed
         let mut ext = delivered_torque(m_mid, omega[0], self.p.M_max_drive, self.p.P_brake);
         // forward pass: first half drift, element torques r_i, forward elimination
         // y_i = g_i r_i + a_i y_(i-1). The recurrence is latency-bound, so it is taken two
@@ -313,7 +313,7 @@ impl Plant {
         while i + 1 < last {
             theta[i + 1] += hh * omega[i + 1];
             theta[i + 2] += hh * omega[i + 2];
-            // element torque: elastic at mid-step angles, damping at old speeds (SPEC 1.2);
+            // element torque: elastic at mid-step angles, damping at old speeds (design §1.2);
             // the implicit half of the damping is in the factors
             let tau0 = k[i] * (theta[i] - theta[i + 1]) + d[i] * (omega[i] - omega[i + 1]);
             let tau1 =
@@ -334,7 +334,7 @@ impl Plant {
             y[i] = y_above;
             tau_above = tau;
         }
-        // bit node, SPEC 1.4: the eliminated bit row is
+        // bit node, design §1.4: the eliminated bit row is
         // J_eff (omega_2' - omega_2) = dt (tau_above + d/2 y_above - m_f2)
         let m_net = tau_above + 0.5 * d[last - 1] * y_above;
         let b = bit_step(
@@ -395,7 +395,7 @@ impl Plant {
         }
     }
 
-    /// Lumped-chain eigenfrequencies (SPEC 1.6), computed once in [`Plant::new`].
+    /// Lumped-chain eigenfrequencies (design §1.6), computed once in [`Plant::new`].
     pub fn natural_frequencies(&self) -> NaturalFrequencies {
         self.nf
     }

@@ -1,4 +1,4 @@
-//! Physical tests of the plant (SPEC 1, 9). Each asserts a physical fact.
+//! Physical tests of the plant (design §1, 9). Each asserts a physical fact.
 
 use super::chain::{Boundary, Chain};
 use super::*;
@@ -807,7 +807,7 @@ fn throughput_of_default_rig() {
 
 #[test]
 fn communication_step_size_does_not_change_the_trajectory() {
-    // SPEC 1.5: variable communication steps; 1 ms and 5 ms steps give the same internal
+    // design §1.5: variable communication steps; 1 ms and 5 ms steps give the same internal
     // 1 ms grid, so the trajectories agree to round-off
     let p = PlantParams {
         omega_init: 2.0 * PI,
@@ -830,7 +830,7 @@ fn communication_step_size_does_not_change_the_trajectory() {
 
 #[test]
 fn modal_two_mass_equivalent_is_close_to_the_geometric_design_values() {
-    // SPEC 7.2 / SPEC 2: the modal c and J_2 of the lumped chain against the geometry-based
+    // design §7.2 / design §2: the modal c and J_2 of the lumped chain against the geometry-based
     // c = (sum l/(G I_p))^-1 and J_2 = J_tool + J_c + J_hw + J_dp/3
     let p = PlantParams::default();
     let nf = Plant::new(&p).unwrap().natural_frequencies();

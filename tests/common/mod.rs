@@ -87,7 +87,7 @@ impl Slave {
     }
 }
 
-/// SSS = (max omega_2 - min omega_2) / (2 mean omega_2), SPEC 9.
+/// SSS = (max omega_2 - min omega_2) / (2 mean omega_2), design §9.
 pub fn stick_slip_severity(omega_2: &[f64]) -> f64 {
     let max = omega_2.iter().cloned().fold(f64::MIN, f64::max);
     let min = omega_2.iter().cloned().fold(f64::MAX, f64::min);

@@ -1,4 +1,4 @@
-"""SPEC 7.2/7.3 and scenario S3: auto-tuning in closed loop with both FMUs (fmpy master).
+"""design §7.2/7.3 and scenario S3: auto-tuning in closed loop with both FMUs (fmpy master).
 
 The driller is a time script (docs/autotune.md): off bottom at 60 rpm, press `autotune`;
 later stop rotation, then put the bit on bottom with rotation stopped. The auto-tuner waits
@@ -70,11 +70,11 @@ def test_identifies_the_plant_eigenfrequencies(l_plant, l_ctrl):
                  controller_params={"l_dp": l_ctrl}, record=RECORD, record_every=20)
     s = r["controller.autotune_state"]
     assert s[-1] == 4, f"final state {s[-1]}"
-    # SPEC 7.2 order: (a) first (bit off bottom), then 2 (waiting), then (b), then done
+    # design §7.2 order: (a) first (bit off bottom), then 2 (waiting), then (b), then done
     seen = [int(v) for i, v in enumerate(s) if i == 0 or v != s[i - 1]]
     assert seen == [0, 1, 2, 3, 4], seen
     W01, W02 = r["plant.Omega_01"][-1], r["plant.Omega_02"][-1]
-    # modal two-mass equivalent from the plant's lumped-chain eigenfrequencies (SPEC 7.2)
+    # modal two-mass equivalent from the plant's lumped-chain eigenfrequencies (design §7.2)
     c = J_1 * W01**2
     J_2 = c / W02**2
     w01, w02 = r["controller.Omega_01_hat"][-1], r["controller.Omega_02_hat"][-1]
@@ -97,7 +97,7 @@ def test_identifies_the_plant_eigenfrequencies(l_plant, l_ctrl):
 
 
 def test_s3_autotuning_from_a_wrong_geometry():
-    """SPEC 9 S3: 1000 m assumed, 3000 m real."""
+    """design §9 S3: 1000 m assumed, 3000 m real."""
     geo = dict(plant_params={"l_dp": 3000.0}, controller_params={"l_dp": 1000.0})
     rec = ["plant.omega_2", "controller.autotune_state", "controller.K_m",
            "controller.Omega_02_hat"]

@@ -1,4 +1,4 @@
-"""SPEC 6 / SPEC 9 S4: back-spin prevention, closed loop with both FMUs (fmpy master).
+"""design §6 / design §9 S4: back-spin prevention, closed loop with both FMUs (fmpy master).
 
 S4: 60 rpm, WoB ramped to 70 t within 10 s, so the breakaway torque M_S = mu_s WoB g r_bit =
 59 kN.m exceeds the drive's torque limit (50 kN.m): the bit sticks and the string winds up
@@ -62,7 +62,7 @@ def run(operator, t_end, prevention, rig=None, mode=1, plant_extra=None):
 
 
 def design_c(rig: dict) -> float:
-    """Series stiffness of the string (SPEC 2), for the wind-up angle m / c."""
+    """Series stiffness of the string (design §2), for the wind-up angle m / c."""
     G = 79.3e9
     l_dp = rig.get("l_dp", 3000.0)
     parts = [(l_dp, 0.127, 0.1086), (150.0, 0.127, 0.0762), (150.0, 0.2032, 0.0714)]

@@ -1,4 +1,4 @@
-"""SPEC 9 metrics on signals with known answers."""
+"""design §9 metrics on signals with known answers."""
 from __future__ import annotations
 
 import math

@@ -1,4 +1,4 @@
-"""Scenario outcomes of SPEC 9 (issue 6) through the two FMUs in closed loop (fmpy).
+"""Scenario outcomes of design §9 (issue 6) through the two FMUs in closed loop (fmpy).
 
 The full suite with the bisection envelope is `make demo`; these tests run the cases the
 acceptance criteria name, plus a three-run check of the envelope ratios at 60 rpm."""
