@@ -1,5 +1,6 @@
 # One entry point for everything. On a fresh Debian machine `make test` and `make demo`
-# install what they need (libclang-dev for bindgen, a pinned Python venv).
+# install what they need (libclang-dev for bindgen, a pinned Python venv, chromium for the
+# report test).
 
 SHELL := /bin/bash
 VENV := .venv
@@ -9,7 +10,7 @@ FMU_DIR := target/fmu
 FMUS := $(FMU_DIR)/DrillStringPlant.fmu $(FMU_DIR)/DrillStringController.fmu
 export PYTHONPATH := $(CURDIR)/python
 
-.PHONY: all deps venv fmus xml readme test test-rust test-python lint demo bench sweep clean fuzz
+.PHONY: all deps browser venv fmus xml readme test test-rust test-python lint demo bench sweep clean fuzz
 
 all: fmus
 
@@ -23,6 +24,13 @@ deps:
 	@if ! dpkg -s libtbb12 >/dev/null 2>&1; then \
 	  echo "installing libtbb12 (Ecos)"; \
 	  apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q libtbb12; \
+	fi
+
+# Debian's chromium: tests/python/test_report_html.py opens out/report.html in it (headless)
+browser:
+	@if ! command -v chromium >/dev/null 2>&1; then \
+	  echo "installing chromium (headless browser for the report test)"; \
+	  apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium; \
 	fi
 
 $(VENV)/.stamp: requirements.txt
@@ -52,7 +60,7 @@ lint: deps
 test-rust: fmus
 	$(CARGO) test --workspace --release --locked
 
-test-python: fmus venv
+test-python: fmus venv browser
 	$(PY) -m pytest -q tests/python
 
 test: lint test-rust test-python

@@ -1,7 +1,8 @@
 """`make demo`: run every scenario of scenarios/*.json through the two FMUs, compute the
 design §9 metrics, find the S2 stick-slip-free envelope by bisection, check the communication-
-step invariance, and write out/report.md with tables and PNG plots. Every number in the
-report is computed from the simulations this run made."""
+step invariance, and write out/report.html (one self-contained page: tables, scenario
+descriptions, figures embedded) and out/report.md with the PNG figures beside it. Every number
+in the report is computed from the simulations this run made."""
 from __future__ import annotations
 
 import argparse
@@ -14,9 +15,10 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Dict, List, Optional
 
-import numpy as np
 
+from . import report_html
 from . import scenarios as S
+from .figures import plot_envelope, plot_scenario
 from .master import CONTROLLER_FMU, PLANT_FMU
 
 RPM = S.RPM
@@ -168,86 +170,7 @@ def _run_comm(args):
     return {k: run.metrics[k] for k in ("SSS", "IAE_omega_1", "m_peak", "estimator_rms")}
 
 
-# --- plots -------------------------------------------------------------------------------
-
-
-def plot_scenario(sc: dict, runs: List[S.CaseRun], out: Path) -> List[str]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    files = []
-    groups = sc.get("plots", [["plant.omega_1", "plant.omega_2"]])
-    # S5 has many cases: plot one panel per variant instead
-    if "variants" in sc:
-        variants = [v["label"] for v in sc["variants"]]
-        ncol = 3
-        nrow = math.ceil(len(variants) / ncol)
-        fig, axes = plt.subplots(nrow, ncol, figsize=(14, 2.6 * nrow), sharex=True)
-        for ax, v in zip(axes.flat, variants):
-            for r in runs:
-                if r.label.startswith(v + ","):
-                    ax.plot(r.result.t, r.result["plant.omega_2"] / RPM, lw=0.8,
-                            label=r.label.split(", ")[-1])
-            ax.set_title(v, fontsize=9)
-            ax.set_ylabel("omega_2 (rpm)", fontsize=8)
-            ax.grid(alpha=0.3)
-        for ax in list(axes.flat)[len(variants):]:
-            ax.axis("off")
-        axes.flat[0].legend(fontsize=7)
-        fig.tight_layout()
-        f = out / f"{sc['id']}_omega_2.png"
-        fig.savefig(f, dpi=90)
-        plt.close(fig)
-        return [f.name]
-    n = len(runs)
-    fig, axes = plt.subplots(len(groups), n, figsize=(4.8 * n, 2.6 * len(groups)),
-                             sharex="col", squeeze=False)
-    for j, r in enumerate(runs):
-        for i, g in enumerate(groups):
-            ax = axes[i][j]
-            for sig in g:
-                short = sig.split(".", 1)[1]
-                unit, scale = SIGNAL_UNITS.get(short.split("_")[0], ("", 1.0))
-                if short.endswith("_state") or short == "bit_stuck":
-                    unit, scale = "", 1.0
-                ax.plot(r.result.t, r.result[sig] * scale, lw=0.8, label=f"{short} {unit}")
-            ax.grid(alpha=0.3)
-            ax.legend(fontsize=7, loc="best")
-            if i == 0:
-                ax.set_title(r.label, fontsize=9)
-        axes[-1][j].set_xlabel("t (s)")
-    fig.tight_layout()
-    f = out / f"{sc['id']}.png"
-    fig.savefig(f, dpi=90)
-    plt.close(fig)
-    return [f.name]
-
-
-def plot_envelope(env: List[dict], out: Path) -> str:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6, 3.5))
-    modes = sorted({e["mode"] for e in env})
-    rpms = sorted({e["rpm"] for e in env})
-    w = 0.8 / len(modes)
-    for k, m in enumerate(modes):
-        vals = [next(e["WoB"] for e in env if e["mode"] == m and e["rpm"] == r) for r in rpms]
-        ax.bar(np.arange(len(rpms)) + (k - (len(modes) - 1) / 2) * w, vals, w,
-               label=f"mode {m}")
-    ax.set_xticks(np.arange(len(rpms)), [f"{r:g} rpm" for r in rpms])
-    ax.set_ylabel("largest WoB with SSS < 0.1 (t)")
-    ax.legend()
-    ax.grid(alpha=0.3, axis="y")
-    fig.tight_layout()
-    f = out / "S2_envelope.png"
-    fig.savefig(f, dpi=90)
-    plt.close(fig)
-    return f.name
+# --- plots: drillsim.figures (plot_scenario, plot_envelope) ------------------------------
 
 
 # --- report ------------------------------------------------------------------------------
@@ -269,6 +192,8 @@ def main(argv=None) -> int:
     ap.add_argument("--jobs", type=int, default=max(1, min(2, os.cpu_count() or 1)))
     ap.add_argument("--only", nargs="*", help="scenario ids to run (default: all)")
     ap.add_argument("--no-envelope", action="store_true")
+    ap.add_argument("--no-comm-check", action="store_true",
+                    help="skip the communication-step check (quick partial reports)")
     a = ap.parse_args(argv)
     for f in (PLANT_FMU, CONTROLLER_FMU):
         if not Path(f).exists():
@@ -327,15 +252,19 @@ def main(argv=None) -> int:
                 md += [""]
                 print(f" done in {time.time() - t0:.0f} s")
                 summary.append(("envelope", env))
-        t0 = time.time()
-        print("[h] communication-step check ...", end="", flush=True)
-        cs = comm_step_check(pool)
-        md += comm_md(cs)
-        print(f" done in {time.time() - t0:.0f} s")
+        cs = []
+        if not a.no_comm_check:
+            t0 = time.time()
+            print("[h] communication-step check ...", end="", flush=True)
+            cs = comm_step_check(pool)
+            md += comm_md(cs)
+            print(f" done in {time.time() - t0:.0f} s")
     (out / "report.md").write_text("\n".join(md) + "\n")
+    (out / "report.html").write_text(report_html.render(md, out), encoding="utf-8")
     print()
     print_summary(summary, cs)
-    print(f"\nreport: {out / 'report.md'}  ({time.time() - t_all:.0f} s)")
+    print(f"\nreport: {out / 'report.html'} and {out / 'report.md'}  "
+          f"({time.time() - t_all:.0f} s)")
     return 0
 
 

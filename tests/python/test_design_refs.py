@@ -70,9 +70,10 @@ def test_detectors_find_what_they_look_for():
     assert external_refs("x", f"see {OLD} 7.2 for it\nok line")
     assert external_refs("x", "see ../" + "shared/" + OLD + ".md")
     assert not external_refs("x", "spec = json.load(f)  # SPECIAL, SPECS, inspect")
-    assert dangling_citations("x", "design §7.9 and design §3-42", heads) == [
-        "x:1: §7.9 (design §7.9 and design §3-42)", "x:1: §42 (design §7.9 and design §3-42)"]
-    assert not dangling_citations("x", "design §7.2/7.3, docs/design.md (5.3)", heads)
+    d = "design " + "§"  # split so that the real check does not see these examples
+    line = f"{d}7.9 and {d}3-42"
+    assert dangling_citations("x", line, heads) == [f"x:1: §7.9 ({line})", f"x:1: §42 ({line})"]
+    assert not dangling_citations("x", f"{d}7.2/7.3, docs/design.md (5.3)", heads)
 
 
 def test_no_tracked_file_refers_outside_the_repository():
