@@ -106,3 +106,27 @@ def test_fmu_contents_are_self_contained(name):
                 assert not external_refs(n, text), external_refs(n, text)
                 assert not dangling_citations(n, text, heads)
         assert "design §" in z.read("documentation/index.html").decode("utf-8")
+
+
+def test_mapping_script_rewrites_every_citation_form_once():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("cite_design",
+                                                  ROOT / "python/tools/cite_design.py")
+    cd = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(cd)
+    d = "design " + "§"
+    cases = {
+        f"({OLD} 7.2)": f"({d}7.2)",
+        f"{OLD} 9.": f"{d}9.",
+        f"{OLD} 6's bound": f"{d}6's bound",
+        f"{OLD} sections 2-7.": f"{d}2-7.",
+        f"{OLD} section 1.": f"{d}1.",
+        f"{OLD} 7.2/7.3 and {OLD} 4-5": f"{d}7.2/7.3 and {d}4-5",
+        f"{OLD} 1.1, 2": f"{d}1.1, 2",
+    }
+    for old, new in cases.items():
+        assert cd.rewrite(old, "x") == new
+        assert cd.rewrite(new, "x") == new  # idempotent
+    with pytest.raises(SystemExit, match="section 12"):
+        cd.rewrite(f"{OLD} 12", "x")
