@@ -5,8 +5,9 @@ Layout: a scenario with at most four cases gets one column per case and one row 
 group of the scenario's `plots` (speed, torque, ...). A scenario whose case labels are a full
 cross product "A, B" (S2: "mode 1, 60 rpm") gets one block of rows per A (controller mode),
 one row per signal group inside the block, and one column per B. Panels showing the same
-signal group share the y axis across the figure, so the modes compare at a glance. A scenario
-with `variants` (S5) gets one panel per variant with one curve per case of it.
+signal group share the y axis across the figure when their ranges are comparable, so the
+modes compare at a glance. A scenario with `variants` (S5) gets one panel per variant with one
+curve per case of it.
 """
 from __future__ import annotations
 
@@ -97,8 +98,17 @@ def _legend_right(ax) -> None:
               frameon=False)
 
 
+SHARE_RATIO = 5.0
+
+
 def _share_y(axes_by_group: Dict[int, list]) -> None:
+    """One y range per group of panels, when their own ranges are comparable (within
+    SHARE_RATIO): a shared axis would flatten the small curves next to, e.g., the start-up
+    torque spike of the stiff PI."""
     for axes in axes_by_group.values():
+        spans = [a.get_ylim()[1] - a.get_ylim()[0] for a in axes]
+        if min(spans) <= 0 or max(spans) > SHARE_RATIO * min(spans):
+            continue
         lo = min(a.get_ylim()[0] for a in axes)
         hi = max(a.get_ylim()[1] for a in axes)
         for a in axes:
