@@ -23,9 +23,9 @@ fn main() {
     let a: Vec<String> = std::env::args().skip(1).collect();
     let n: usize = a.first().map_or(100, |s| s.parse().unwrap());
     let seed: u64 = a.get(1).map_or(1, |s| s.parse().unwrap());
-    let startup = a.get(2).map_or(true, |s| s == "1");
-    let ident = a.get(3).map_or(true, |s| s == "1");
-    let kT_group = a.get(4).map_or(false, |s| s == "1");
+    let startup = a.get(2).is_none_or(|s| s == "1");
+    let ident = a.get(3).is_none_or(|s| s == "1");
+    let kT_group = a.get(4).is_some_and(|s| s == "1");
     let mut rng = Lcg(seed);
     let mut ok = [0usize; 3];
     for i in 0..n {

@@ -20,7 +20,7 @@ fn main() {
             .map(|x| x.parse().unwrap())
             .collect()
     };
-    let startup = kv.get("startup").is_some();
+    let startup = kv.contains_key("startup");
     let ident = kv.get("ident").map(|s| s != "0").unwrap_or(true);
     let wdog = kv.get("wd").map(|s| s != "0").unwrap_or(true);
     let scheme = if kv.get("scheme").map(|s| s.as_str()) == Some("j") {

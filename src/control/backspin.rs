@@ -205,7 +205,6 @@ impl Backspin {
 
     /// The controller runs the stiff speed PI (no torque feedback) instead of its mode's
     /// tuning: in every state but `Normal` (module comment, "Stiff drive").
-
     pub fn holds_stiff(&self) -> bool {
         self.enabled && self.state != BackspinState::Normal
     }

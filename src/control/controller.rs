@@ -937,8 +937,9 @@ impl Controller {
         // the inertia in use: identified (within 2x of the parameter, less the bias) or the
         // fallback's fraction of it
         let ratio = model.J_1 / self.p.J_1;
-        if !(0.1..=2.5).contains(&ratio)
-            || !(extra[0] / self.p.J_1 > 0.1 && extra[0] / self.p.J_1 <= 2.5)
+        if !((0.1..=2.5).contains(&ratio)
+            && extra[0] / self.p.J_1 > 0.1
+            && extra[0] / self.p.J_1 <= 2.5)
         {
             return Err(format!(
                 "controller state: J_1 in use {} kg.m2 is implausible for the parameter {} kg.m2",

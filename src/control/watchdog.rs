@@ -105,10 +105,13 @@ impl Watchdog {
     }
 
     pub fn restore(&mut self, s: &[f64; 6 + SWINGS]) -> Result<(), String> {
-        if !(s[0].is_finite() && s[0] > 0.0)
-            || ![-1.0, 0.0, 1.0].contains(&s[2])
-            || !(s[4] >= 0.0 && s[4] <= SWINGS as f64 && s[4].fract() == 0.0)
-        {
+        let plausible = s[0].is_finite()
+            && s[0] > 0.0
+            && [-1.0, 0.0, 1.0].contains(&s[2])
+            && s[4] >= 0.0
+            && s[4] <= SWINGS as f64
+            && s[4].fract() == 0.0;
+        if !plausible {
             return Err("watchdog state: implausible".into());
         }
         self.T = s[0];
