@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DrillStringController" guid="{835b2dc8-70af-3e75-e287-4568b1981dee}" description="Drill-string active damping: PI speed controller with estimator-based drill-string torque feedback, damping-optimum tuning, back-spin prevention and auto-tuning" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DrillStringController" guid="{3e743ec9-7c91-f74a-3d78-44e359cfdf89}" description="Drill-string active damping: PI speed controller with estimator-based drill-string torque feedback, damping-optimum tuning, back-spin prevention and auto-tuning" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DrillStringController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad/s">
@@ -309,7 +309,7 @@
     </ScalarVariable>
     <!-- index 63 -->
     <ScalarVariable name="fallback_ratio" valueReference="62" description="The fallback tuning assumes fallback_ratio times the inertia in use" causality="parameter" variability="fixed">
-      <Real unit="1" start="0.7407407407407407" min="0.3" max="1.0"/>
+      <Real unit="1" start="0.76" min="0.3" max="1.0"/>
     </ScalarVariable>
     <!-- index 64 -->
     <ScalarVariable name="autotune_delta_omega_a" valueReference="63" description="Auto-tune: speed step of experiment (a)" causality="parameter" variability="fixed">
