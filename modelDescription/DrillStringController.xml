@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DrillStringController" guid="{3e743ec9-7c91-f74a-3d78-44e359cfdf89}" description="Drill-string active damping: PI speed controller with estimator-based drill-string torque feedback, damping-optimum tuning, back-spin prevention and auto-tuning" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DrillStringController" guid="{1eb5e73d-7967-e54e-d4e0-466f7df54ea7}" description="Drill-string active damping: PI speed controller with estimator-based drill-string torque feedback, damping-optimum tuning, back-spin prevention and auto-tuning" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DrillStringController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad/s">
@@ -289,7 +289,7 @@
     </ScalarVariable>
     <!-- index 58 -->
     <ScalarVariable name="identify_accel_fraction" valueReference="57" description="Inertia torque of the identification ramp over the torque limit" causality="parameter" variability="fixed">
-      <Real unit="1" start="0.25" min="0.01" max="1.0"/>
+      <Real unit="1" start="0.4" min="0.01" max="1.0"/>
     </ScalarVariable>
     <!-- index 59 -->
     <ScalarVariable name="identify_bias" valueReference="58" description="The inertia put in use is (1 - identify_bias) times the identified one" causality="parameter" variability="fixed">
