@@ -1,6 +1,7 @@
 # One entry point for everything. On a fresh Debian machine `make test` and `make demo`
 # install what they need (libclang-dev for bindgen, the Rust target x86_64-pc-windows-gnu and
-# MinGW-w64 for the Windows binaries, wine64 for testing them, a pinned Python venv).
+# MinGW-w64 for the Windows binaries, wine64 for testing them, a pinned Python venv, chromium
+# for the report test).
 
 SHELL := /bin/bash
 VENV := .venv
@@ -15,7 +16,7 @@ WIN64_TARGET := x86_64-pc-windows-gnu
 # foreign target by itself (expanded when a recipe runs, after `deps` installed it)
 export BINDGEN_EXTRA_CLANG_ARGS_x86_64_pc_windows_gnu = -I$(lastword $(sort $(wildcard /usr/lib/llvm-*/lib/clang/*/include)))
 
-.PHONY: all deps venv fmus runner xml readme test test-rust test-python lint demo bench sweep clean fuzz
+.PHONY: all deps browser venv fmus runner xml readme test test-rust test-python lint demo bench sweep clean fuzz
 
 all: fmus
 
@@ -40,6 +41,13 @@ deps:
 	@if ! rustup target list --installed | grep -qx '$(WIN64_TARGET)'; then \
 	  echo "installing the Rust target $(WIN64_TARGET)"; \
 	  rustup target add $(WIN64_TARGET); \
+	fi
+
+# Debian's chromium: tests/python/test_report_html.py opens out/report.html in it (headless)
+browser:
+	@if ! command -v chromium >/dev/null 2>&1; then \
+	  echo "installing chromium (headless browser for the report test)"; \
+	  apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium; \
 	fi
 
 $(VENV)/.stamp: requirements.txt
@@ -73,7 +81,7 @@ lint: deps
 test-rust: fmus
 	$(CARGO) test --workspace --release --locked
 
-test-python: fmus runner venv
+test-python: fmus runner venv browser
 	$(PY) -m pytest -q tests/python
 
 test: lint test-rust test-python

@@ -3,7 +3,7 @@
     python -m drillsim.sweep_report out/sweep/default.parquet --out out/sweep
 
 Writes
-- `sss_<group>.png`: heat maps of the stick-slip severity SSS (SPEC 9) over string length x
+- `sss_<group>.png`: heat maps of the stick-slip severity SSS (design §9) over string length x
   WoB, one panel per controller mode, for every group that is a grid over l_dp and WoB
   (median over any other parameter the group varies; cells without a case stay blank);
 - `robustness.md` and `robustness.csv`: per group and mode (and auto-tune on/off where the
@@ -152,7 +152,7 @@ def report(parquet: Path, out: Path) -> dict:
           f"{len(df)} cases; status: " + ", ".join(f"{k} {v}" for k, v in status.items()) + ".",
           f"Simulation time per case: median {df.wall_s.median():.2f} s, total {wall:.0f} "
           "CPU-s.", "",
-          f"Stick-slip-free: over the settled window SSS < {SSS_FREE:g} (SPEC 9) and a healthy "
+          f"Stick-slip-free: over the settled window SSS < {SSS_FREE:g} (design §9) and a healthy "
           f"loop: mean bit speed within {100 * SPEED_TOL:g} % of the reference and torque "
           f"command m_1R peak-to-peak below {M_CMD_P2P_MAX / 1e3:g} kN.m "
           "(`drillsim.metrics.stick_slip_free`); `SSS < 0.1 only` is the share by SSS "
