@@ -104,10 +104,10 @@ fn main() {
                                     let iae: f64 =
                                         rec.iter().map(|p| (p.plant.omega_1 - w).abs() * h).sum();
                                     println!(
-                                        "l={l} J1={J1} err={err:+.2} kT={kT} rpm={rpm} wob={wob} h={h} mode={mode}: SSS={:.3} dw={:+.3} p2p={:.0} iae={iae:.1} ok={} | J_id={:.1} ({:+.2}%) res={} J_hat={:.0} wd={}",
+                                        "l={l} J1={J1} err={err:+.2} kT={kT} rpm={rpm} wob={wob} h={h} mode={mode}: SSS={:.3} dw={:+.3} p2p={:.0} iae={iae:.1} ok={} | J_id={:.1} ({:+.2}%) res={} J_hat={:.0} wd={} Ts_hat={:.4}",
                                         hl.SSS, hl.speed_error, hl.m_1R_p2p, hl.stick_slip_free(),
                                         cl.ctrl_outputs().J_1_id, (cl.ctrl_outputs().J_1_id / (J1 / kT) - 1.0) * 100.0,
-                                        cl.ctrl_outputs().J_1_ident, cl.ctrl_outputs().J_1_hat, cl.ctrl_outputs().watchdog_state
+                                        cl.ctrl_outputs().J_1_ident, cl.ctrl_outputs().J_1_hat, cl.ctrl_outputs().watchdog_state, cl.ctrl_outputs().T_sigma_hat
                                     );
                                 }
                             }

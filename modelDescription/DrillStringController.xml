@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DrillStringController" guid="{1eb5e73d-7967-e54e-d4e0-466f7df54ea7}" description="Drill-string active damping: PI speed controller with estimator-based drill-string torque feedback, damping-optimum tuning, back-spin prevention and auto-tuning" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DrillStringController" guid="{2a89a221-e13e-fa3d-d908-3d3e91b8918e}" description="Drill-string active damping: PI speed controller with estimator-based drill-string torque feedback, damping-optimum tuning, back-spin prevention and auto-tuning" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DrillStringController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad/s">
@@ -156,203 +156,207 @@
       <Real unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 25 -->
-    <ScalarVariable name="J_1_ident" valueReference="24" description="Last J_1 identification: 0 none, 1 accepted, 2 running, -1 bit on bottom, -2 string ringing, -3 window too short, -4 impedance off, -5 residual, -6 interrupted, -7 saturated, -8 implausible" causality="output" variability="discrete" initial="calculated">
-      <Integer min="-8" max="2"/>
+    <ScalarVariable name="T_sigma_hat" valueReference="24" description="Torque-lag time constant in use (identified from the reported torque m_1 on a start, or the parameter T_sigma)" causality="output" variability="discrete" initial="calculated">
+      <Real unit="s"/>
     </ScalarVariable>
     <!-- index 26 -->
-    <ScalarVariable name="watchdog_state" valueReference="25" description="0 full design, 1 fallback tuning for fallback_ratio J_1 (chattering command detected), 2 soft-speed PI (the fallback chattered too)" causality="output" variability="discrete" initial="calculated">
-      <Integer min="0" max="2"/>
+    <ScalarVariable name="J_1_ident" valueReference="25" description="Last J_1 identification: 0 none, 1 accepted, 2 running, -1 bit on bottom, -2 string ringing, -3 window too short, -4 impedance off, -5 residual, -6 interrupted, -7 saturated, -8 implausible" causality="output" variability="discrete" initial="calculated">
+      <Integer min="-8" max="2"/>
     </ScalarVariable>
     <!-- index 27 -->
-    <ScalarVariable name="J_2" valueReference="26" description="Design tool-side inertia" causality="calculatedParameter" variability="fixed" initial="calculated">
-      <Real unit="kg.m2"/>
+    <ScalarVariable name="watchdog_state" valueReference="26" description="0 full design, 1 fallback tuning for fallback_ratio J_1 (chattering command detected), 2 soft-speed PI (the fallback chattered too)" causality="output" variability="discrete" initial="calculated">
+      <Integer min="0" max="2"/>
     </ScalarVariable>
     <!-- index 28 -->
-    <ScalarVariable name="c" valueReference="27" description="Design string stiffness" causality="calculatedParameter" variability="fixed" initial="calculated">
-      <Real unit="N.m/rad"/>
+    <ScalarVariable name="J_2" valueReference="27" description="Design tool-side inertia" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 29 -->
-    <ScalarVariable name="T" valueReference="28" description="Controller sample time" causality="parameter" variability="fixed">
-      <Real unit="s" start="0.005" min="0.0001" max="0.1"/>
+    <ScalarVariable name="c" valueReference="28" description="Design string stiffness" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="N.m/rad"/>
     </ScalarVariable>
     <!-- index 30 -->
-    <ScalarVariable name="l_dp" valueReference="29" description="Drill-pipe length" causality="parameter" variability="fixed">
-      <Real unit="m" start="3000.0" min="0.0" max="20000.0"/>
+    <ScalarVariable name="T" valueReference="29" description="Controller sample time" causality="parameter" variability="fixed">
+      <Real unit="s" start="0.005" min="0.0001" max="0.1"/>
     </ScalarVariable>
     <!-- index 31 -->
-    <ScalarVariable name="d_o_dp" valueReference="30" description="Drill-pipe outer diameter" causality="parameter" variability="fixed">
-      <Real unit="m" start="0.127" min="0.001" max="2.0"/>
+    <ScalarVariable name="l_dp" valueReference="30" description="Drill-pipe length" causality="parameter" variability="fixed">
+      <Real unit="m" start="3000.0" min="0.0" max="20000.0"/>
     </ScalarVariable>
     <!-- index 32 -->
-    <ScalarVariable name="d_i_dp" valueReference="31" description="Drill-pipe inner diameter" causality="parameter" variability="fixed">
-      <Real unit="m" start="0.1086" min="0.0" max="2.0"/>
-    </ScalarVariable>
-    <!-- index 33 -->
-    <ScalarVariable name="l_hw" valueReference="32" description="HWDP length" causality="parameter" variability="fixed">
-      <Real unit="m" start="150.0" min="0.0" max="20000.0"/>
-    </ScalarVariable>
-    <!-- index 34 -->
-    <ScalarVariable name="d_o_hw" valueReference="33" description="HWDP outer diameter" causality="parameter" variability="fixed">
+    <ScalarVariable name="d_o_dp" valueReference="31" description="Drill-pipe outer diameter" causality="parameter" variability="fixed">
       <Real unit="m" start="0.127" min="0.001" max="2.0"/>
     </ScalarVariable>
-    <!-- index 35 -->
-    <ScalarVariable name="d_i_hw" valueReference="34" description="HWDP inner diameter" causality="parameter" variability="fixed">
-      <Real unit="m" start="0.0762" min="0.0" max="2.0"/>
+    <!-- index 33 -->
+    <ScalarVariable name="d_i_dp" valueReference="32" description="Drill-pipe inner diameter" causality="parameter" variability="fixed">
+      <Real unit="m" start="0.1086" min="0.0" max="2.0"/>
     </ScalarVariable>
-    <!-- index 36 -->
-    <ScalarVariable name="l_c" valueReference="35" description="Drill-collar length" causality="parameter" variability="fixed">
+    <!-- index 34 -->
+    <ScalarVariable name="l_hw" valueReference="33" description="HWDP length" causality="parameter" variability="fixed">
       <Real unit="m" start="150.0" min="0.0" max="20000.0"/>
     </ScalarVariable>
+    <!-- index 35 -->
+    <ScalarVariable name="d_o_hw" valueReference="34" description="HWDP outer diameter" causality="parameter" variability="fixed">
+      <Real unit="m" start="0.127" min="0.001" max="2.0"/>
+    </ScalarVariable>
+    <!-- index 36 -->
+    <ScalarVariable name="d_i_hw" valueReference="35" description="HWDP inner diameter" causality="parameter" variability="fixed">
+      <Real unit="m" start="0.0762" min="0.0" max="2.0"/>
+    </ScalarVariable>
     <!-- index 37 -->
-    <ScalarVariable name="d_o_c" valueReference="36" description="Drill-collar outer diameter" causality="parameter" variability="fixed">
-      <Real unit="m" start="0.2032" min="0.001" max="2.0"/>
+    <ScalarVariable name="l_c" valueReference="36" description="Drill-collar length" causality="parameter" variability="fixed">
+      <Real unit="m" start="150.0" min="0.0" max="20000.0"/>
     </ScalarVariable>
     <!-- index 38 -->
-    <ScalarVariable name="d_i_c" valueReference="37" description="Drill-collar inner diameter" causality="parameter" variability="fixed">
-      <Real unit="m" start="0.0714" min="0.0" max="2.0"/>
+    <ScalarVariable name="d_o_c" valueReference="37" description="Drill-collar outer diameter" causality="parameter" variability="fixed">
+      <Real unit="m" start="0.2032" min="0.001" max="2.0"/>
     </ScalarVariable>
     <!-- index 39 -->
-    <ScalarVariable name="J_tool" valueReference="38" description="Tool (bit + BHA lumped) inertia" causality="parameter" variability="fixed">
-      <Real unit="kg.m2" start="50.0" min="1e-6"/>
+    <ScalarVariable name="d_i_c" valueReference="38" description="Drill-collar inner diameter" causality="parameter" variability="fixed">
+      <Real unit="m" start="0.0714" min="0.0" max="2.0"/>
     </ScalarVariable>
     <!-- index 40 -->
-    <ScalarVariable name="G" valueReference="39" description="Shear modulus of the string" causality="parameter" variability="fixed">
-      <Real unit="Pa" start="79300000000.0" min="1000000.0"/>
+    <ScalarVariable name="J_tool" valueReference="39" description="Tool (bit + BHA lumped) inertia" causality="parameter" variability="fixed">
+      <Real unit="kg.m2" start="50.0" min="1e-6"/>
     </ScalarVariable>
     <!-- index 41 -->
-    <ScalarVariable name="rho" valueReference="40" description="Density of the string" causality="parameter" variability="fixed">
-      <Real unit="kg/m3" start="7850.0" min="1.0"/>
+    <ScalarVariable name="G" valueReference="40" description="Shear modulus of the string" causality="parameter" variability="fixed">
+      <Real unit="Pa" start="79300000000.0" min="1000000.0"/>
     </ScalarVariable>
     <!-- index 42 -->
-    <ScalarVariable name="J_1" valueReference="41" description="Top-drive inertia (drill-string side)" causality="parameter" variability="fixed">
-      <Real unit="kg.m2" start="3000.0" min="1e-6"/>
+    <ScalarVariable name="rho" valueReference="41" description="Density of the string" causality="parameter" variability="fixed">
+      <Real unit="kg/m3" start="7850.0" min="1.0"/>
     </ScalarVariable>
     <!-- index 43 -->
-    <ScalarVariable name="T_sigma" valueReference="42" description="Torque-loop lag time constant" causality="parameter" variability="fixed">
-      <Real unit="s" start="0.01" min="0.0" max="10.0"/>
+    <ScalarVariable name="J_1" valueReference="42" description="Top-drive inertia (drill-string side)" causality="parameter" variability="fixed">
+      <Real unit="kg.m2" start="3000.0" min="1e-6"/>
     </ScalarVariable>
     <!-- index 44 -->
-    <ScalarVariable name="J_2_override" valueReference="43" description="Design J_2 if &gt; 0 (0: computed from the geometry)" causality="parameter" variability="fixed">
-      <Real unit="kg.m2" start="0.0" min="0.0"/>
+    <ScalarVariable name="T_sigma" valueReference="43" description="Torque-loop lag time constant" causality="parameter" variability="fixed">
+      <Real unit="s" start="0.01" min="0.0" max="10.0"/>
     </ScalarVariable>
     <!-- index 45 -->
-    <ScalarVariable name="c_override" valueReference="44" description="Design c if &gt; 0 (0: computed from the geometry)" causality="parameter" variability="fixed">
-      <Real unit="N.m/rad" start="0.0" min="0.0"/>
+    <ScalarVariable name="J_2_override" valueReference="44" description="Design J_2 if &gt; 0 (0: computed from the geometry)" causality="parameter" variability="fixed">
+      <Real unit="kg.m2" start="0.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 46 -->
-    <ScalarVariable name="D_2" valueReference="45" description="Damping-optimum ratio D_2 of the speed loop" causality="parameter" variability="fixed">
-      <Real unit="1" start="0.5" min="0.05" max="2.0"/>
+    <ScalarVariable name="c_override" valueReference="45" description="Design c if &gt; 0 (0: computed from the geometry)" causality="parameter" variability="fixed">
+      <Real unit="N.m/rad" start="0.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 47 -->
-    <ScalarVariable name="D_3" valueReference="46" description="Damping-optimum ratio D_3 of the speed loop" causality="parameter" variability="fixed">
+    <ScalarVariable name="D_2" valueReference="46" description="Damping-optimum ratio D_2 of the speed loop" causality="parameter" variability="fixed">
       <Real unit="1" start="0.5" min="0.05" max="2.0"/>
     </ScalarVariable>
     <!-- index 48 -->
-    <ScalarVariable name="D_4" valueReference="47" description="Damping-optimum ratio D_4 of the speed loop" causality="parameter" variability="fixed">
+    <ScalarVariable name="D_3" valueReference="47" description="Damping-optimum ratio D_3 of the speed loop" causality="parameter" variability="fixed">
       <Real unit="1" start="0.5" min="0.05" max="2.0"/>
     </ScalarVariable>
     <!-- index 49 -->
-    <ScalarVariable name="D_2o" valueReference="48" description="Damping-optimum ratio D_2 of the estimator" causality="parameter" variability="fixed">
+    <ScalarVariable name="D_4" valueReference="48" description="Damping-optimum ratio D_4 of the speed loop" causality="parameter" variability="fixed">
       <Real unit="1" start="0.5" min="0.05" max="2.0"/>
     </ScalarVariable>
     <!-- index 50 -->
-    <ScalarVariable name="D_3o" valueReference="49" description="Damping-optimum ratio D_3 of the estimator" causality="parameter" variability="fixed">
+    <ScalarVariable name="D_2o" valueReference="49" description="Damping-optimum ratio D_2 of the estimator" causality="parameter" variability="fixed">
       <Real unit="1" start="0.5" min="0.05" max="2.0"/>
     </ScalarVariable>
     <!-- index 51 -->
-    <ScalarVariable name="r_EM" valueReference="50" description="Estimator-to-drive frequency ratio" causality="parameter" variability="fixed">
-      <Real unit="1" start="8.0" min="0.5" max="100.0"/>
+    <ScalarVariable name="D_3o" valueReference="50" description="Damping-optimum ratio D_3 of the estimator" causality="parameter" variability="fixed">
+      <Real unit="1" start="0.5" min="0.05" max="2.0"/>
     </ScalarVariable>
     <!-- index 52 -->
-    <ScalarVariable name="mode" valueReference="51" description="0 pure PI (stiff), 1 PI + torque feedback, 2 soft-speed baseline" causality="parameter" variability="fixed">
-      <Integer start="1" min="0" max="2"/>
+    <ScalarVariable name="r_EM" valueReference="51" description="Estimator-to-drive frequency ratio" causality="parameter" variability="fixed">
+      <Real unit="1" start="8.0" min="0.5" max="100.0"/>
     </ScalarVariable>
     <!-- index 53 -->
-    <ScalarVariable name="M_res" valueReference="52" description="Safe torque reserve kept for holding the string" causality="parameter" variability="fixed">
-      <Real unit="N.m" start="5000.0" min="0.0" max="10000000.0"/>
+    <ScalarVariable name="mode" valueReference="52" description="0 pure PI (stiff), 1 PI + torque feedback, 2 soft-speed baseline" causality="parameter" variability="fixed">
+      <Integer start="1" min="0" max="2"/>
     </ScalarVariable>
     <!-- index 54 -->
-    <ScalarVariable name="P_brake_ctrl" valueReference="53" description="Braking power the controller may use: reverse-speed bound and braking-torque limit" causality="parameter" variability="fixed">
-      <Real unit="W" start="120000.0" min="0.001"/>
+    <ScalarVariable name="M_res" valueReference="53" description="Safe torque reserve kept for holding the string" causality="parameter" variability="fixed">
+      <Real unit="N.m" start="5000.0" min="0.0" max="10000000.0"/>
     </ScalarVariable>
     <!-- index 55 -->
-    <ScalarVariable name="backspin_prevention" valueReference="54" description="Back-spin prevention on" causality="parameter" variability="fixed">
-      <Boolean start="true"/>
+    <ScalarVariable name="P_brake_ctrl" valueReference="54" description="Braking power the controller may use: reverse-speed bound and braking-torque limit" causality="parameter" variability="fixed">
+      <Real unit="W" start="120000.0" min="0.001"/>
     </ScalarVariable>
     <!-- index 56 -->
-    <ScalarVariable name="use_measured_torque" valueReference="55" description="Estimator uses the measured m_1 instead of the modelled command" causality="parameter" variability="fixed">
-      <Boolean start="false"/>
+    <ScalarVariable name="backspin_prevention" valueReference="55" description="Back-spin prevention on" causality="parameter" variability="fixed">
+      <Boolean start="true"/>
     </ScalarVariable>
     <!-- index 57 -->
-    <ScalarVariable name="identify_J_1" valueReference="56" description="Identify J_1 / k_T at each start of rotation from rest with the bit off bottom" causality="parameter" variability="fixed">
-      <Boolean start="true"/>
+    <ScalarVariable name="use_measured_torque" valueReference="56" description="Estimator uses the measured m_1 instead of the modelled command" causality="parameter" variability="fixed">
+      <Boolean start="false"/>
     </ScalarVariable>
     <!-- index 58 -->
-    <ScalarVariable name="identify_accel_fraction" valueReference="57" description="Inertia torque of the identification ramp over the torque limit" causality="parameter" variability="fixed">
-      <Real unit="1" start="0.4" min="0.01" max="1.0"/>
-    </ScalarVariable>
-    <!-- index 59 -->
-    <ScalarVariable name="identify_bias" valueReference="58" description="The inertia put in use is (1 - identify_bias) times the identified one" causality="parameter" variability="fixed">
-      <Real unit="1" start="0.03" min="0.0" max="0.5"/>
-    </ScalarVariable>
-    <!-- index 60 -->
-    <ScalarVariable name="identify_Z_tolerance" valueReference="59" description="Accepted relative deviation of the identified string impedance from the geometry&apos;s" causality="parameter" variability="fixed">
-      <Real unit="1" start="0.25" min="0.01" max="1.0"/>
-    </ScalarVariable>
-    <!-- index 61 -->
-    <ScalarVariable name="identify_max_residual" valueReference="60" description="Accepted identification fit residual over the peak torque" causality="parameter" variability="fixed">
-      <Real unit="1" start="0.03" min="0.001" max="1.0"/>
-    </ScalarVariable>
-    <!-- index 62 -->
-    <ScalarVariable name="watchdog" valueReference="61" description="Loop-health watchdog: a chattering command switches to the fallback tuning" causality="parameter" variability="fixed">
+    <ScalarVariable name="identify_J_1" valueReference="57" description="Identify J_1 / k_T at each start of rotation from rest with the bit off bottom" causality="parameter" variability="fixed">
       <Boolean start="true"/>
     </ScalarVariable>
+    <!-- index 59 -->
+    <ScalarVariable name="identify_accel_fraction" valueReference="58" description="Inertia torque of the identification ramp over the torque limit" causality="parameter" variability="fixed">
+      <Real unit="1" start="0.4" min="0.01" max="1.0"/>
+    </ScalarVariable>
+    <!-- index 60 -->
+    <ScalarVariable name="identify_bias" valueReference="59" description="The inertia put in use is (1 - identify_bias) times the identified one" causality="parameter" variability="fixed">
+      <Real unit="1" start="0.03" min="0.0" max="0.5"/>
+    </ScalarVariable>
+    <!-- index 61 -->
+    <ScalarVariable name="identify_Z_tolerance" valueReference="60" description="Accepted relative deviation of the identified string impedance from the geometry&apos;s" causality="parameter" variability="fixed">
+      <Real unit="1" start="0.25" min="0.01" max="1.0"/>
+    </ScalarVariable>
+    <!-- index 62 -->
+    <ScalarVariable name="identify_max_residual" valueReference="61" description="Accepted identification fit residual over the peak torque" causality="parameter" variability="fixed">
+      <Real unit="1" start="0.03" min="0.001" max="1.0"/>
+    </ScalarVariable>
     <!-- index 63 -->
-    <ScalarVariable name="fallback_ratio" valueReference="62" description="The fallback tuning assumes fallback_ratio times the inertia in use" causality="parameter" variability="fixed">
-      <Real unit="1" start="0.76" min="0.3" max="1.0"/>
+    <ScalarVariable name="watchdog" valueReference="62" description="Loop-health watchdog: a chattering command switches to the fallback tuning" causality="parameter" variability="fixed">
+      <Boolean start="true"/>
     </ScalarVariable>
     <!-- index 64 -->
-    <ScalarVariable name="autotune_delta_omega_a" valueReference="63" description="Auto-tune: speed step of experiment (a)" causality="parameter" variability="fixed">
-      <Real unit="rad/s" start="0.5" min="0.001" max="10.0"/>
+    <ScalarVariable name="fallback_ratio" valueReference="63" description="The fallback tuning assumes fallback_ratio times the inertia in use" causality="parameter" variability="fixed">
+      <Real unit="1" start="0.76" min="0.3" max="1.0"/>
     </ScalarVariable>
     <!-- index 65 -->
-    <ScalarVariable name="autotune_delta_omega_b" valueReference="64" description="Auto-tune: motor speed swing of the torque pulse of experiment (b)" causality="parameter" variability="fixed">
-      <Real unit="rad/s" start="0.1" min="0.001" max="10.0"/>
+    <ScalarVariable name="autotune_delta_omega_a" valueReference="64" description="Auto-tune: speed step of experiment (a)" causality="parameter" variability="fixed">
+      <Real unit="rad/s" start="0.5" min="0.001" max="10.0"/>
     </ScalarVariable>
     <!-- index 66 -->
-    <ScalarVariable name="autotune_omega_stop" valueReference="65" description="Auto-tune: speeds below this count as rotation stopped" causality="parameter" variability="fixed">
-      <Real unit="rad/s" start="0.05" min="0.0001" max="10.0"/>
+    <ScalarVariable name="autotune_delta_omega_b" valueReference="65" description="Auto-tune: motor speed swing of the torque pulse of experiment (b)" causality="parameter" variability="fixed">
+      <Real unit="rad/s" start="0.1" min="0.001" max="10.0"/>
     </ScalarVariable>
     <!-- index 67 -->
-    <ScalarVariable name="autotune_min_periods" valueReference="66" description="Auto-tune: periods of the identified mode the estimator must have seen" causality="parameter" variability="fixed">
-      <Real unit="1" start="3.0" min="0.5" max="100.0"/>
+    <ScalarVariable name="autotune_omega_stop" valueReference="66" description="Auto-tune: speeds below this count as rotation stopped" causality="parameter" variability="fixed">
+      <Real unit="rad/s" start="0.05" min="0.0001" max="10.0"/>
     </ScalarVariable>
     <!-- index 68 -->
-    <ScalarVariable name="autotune_timeout_periods" valueReference="67" description="Auto-tune: experiment timeout in expected periods" causality="parameter" variability="fixed">
-      <Real unit="1" start="30.0" min="1.0" max="1000.0"/>
+    <ScalarVariable name="autotune_min_periods" valueReference="67" description="Auto-tune: periods of the identified mode the estimator must have seen" causality="parameter" variability="fixed">
+      <Real unit="1" start="3.0" min="0.5" max="100.0"/>
     </ScalarVariable>
     <!-- index 69 -->
-    <ScalarVariable name="autotune_settle_periods" valueReference="68" description="Auto-tune: expected periods a waiting condition must hold" causality="parameter" variability="fixed">
-      <Real unit="1" start="0.5" min="0.0" max="100.0"/>
+    <ScalarVariable name="autotune_timeout_periods" valueReference="68" description="Auto-tune: experiment timeout in expected periods" causality="parameter" variability="fixed">
+      <Real unit="1" start="30.0" min="1.0" max="1000.0"/>
     </ScalarVariable>
     <!-- index 70 -->
-    <ScalarVariable name="autotune_wait_timeout" valueReference="69" description="Auto-tune: longest wait for the driller" causality="parameter" variability="fixed">
-      <Real unit="s" start="900.0" min="1.0" max="1000000.0"/>
+    <ScalarVariable name="autotune_settle_periods" valueReference="69" description="Auto-tune: expected periods a waiting condition must hold" causality="parameter" variability="fixed">
+      <Real unit="1" start="0.5" min="0.0" max="100.0"/>
     </ScalarVariable>
     <!-- index 71 -->
-    <ScalarVariable name="autotune_freq_range" valueReference="70" description="Auto-tune: accepted ratio of identified to expected frequency" causality="parameter" variability="fixed">
-      <Real unit="1" start="3.5" min="1.01" max="100.0"/>
+    <ScalarVariable name="autotune_wait_timeout" valueReference="70" description="Auto-tune: longest wait for the driller" causality="parameter" variability="fixed">
+      <Real unit="s" start="900.0" min="1.0" max="1000000.0"/>
     </ScalarVariable>
     <!-- index 72 -->
-    <ScalarVariable name="autotune_max_zeta" valueReference="71" description="Auto-tune: largest accepted damping ratio of an identified mode" causality="parameter" variability="fixed">
-      <Real unit="1" start="0.2" min="0.001" max="1.0"/>
+    <ScalarVariable name="autotune_freq_range" valueReference="71" description="Auto-tune: accepted ratio of identified to expected frequency" causality="parameter" variability="fixed">
+      <Real unit="1" start="3.5" min="1.01" max="100.0"/>
     </ScalarVariable>
     <!-- index 73 -->
-    <ScalarVariable name="autotune_max_hold_ratio" valueReference="72" description="Auto-tune: held-bit test of (b), |mean omega_1| over rms" causality="parameter" variability="fixed">
-      <Real unit="1" start="0.5" min="0.001" max="10.0"/>
+    <ScalarVariable name="autotune_max_zeta" valueReference="72" description="Auto-tune: largest accepted damping ratio of an identified mode" causality="parameter" variability="fixed">
+      <Real unit="1" start="0.2" min="0.001" max="1.0"/>
     </ScalarVariable>
     <!-- index 74 -->
-    <ScalarVariable name="autotune_abort_speed_factor" valueReference="73" description="Auto-tune: motor speed aborting (b), in units of autotune_delta_omega_b" causality="parameter" variability="fixed">
+    <ScalarVariable name="autotune_max_hold_ratio" valueReference="73" description="Auto-tune: held-bit test of (b), |mean omega_1| over rms" causality="parameter" variability="fixed">
+      <Real unit="1" start="0.5" min="0.001" max="10.0"/>
+    </ScalarVariable>
+    <!-- index 75 -->
+    <ScalarVariable name="autotune_abort_speed_factor" valueReference="74" description="Auto-tune: motor speed aborting (b), in units of autotune_delta_omega_b" causality="parameter" variability="fixed">
       <Real unit="1" start="10.0" min="1.0" max="1000.0"/>
     </ScalarVariable>
   </ModelVariables>
@@ -378,6 +382,7 @@
       <Unknown index="24" dependencies=""/>
       <Unknown index="25" dependencies=""/>
       <Unknown index="26" dependencies=""/>
+      <Unknown index="27" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="7"/>
@@ -402,6 +407,7 @@
       <Unknown index="26"/>
       <Unknown index="27"/>
       <Unknown index="28"/>
+      <Unknown index="29"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -58,6 +58,8 @@ pub struct ClosedLoop {
     pub scheme: Scheme,
     /// RMS of white noise added to the controller's speed measurement (rad/s)
     pub omega_noise: f64,
+    /// the controller's `m_1` input is left at 0 (the drive's torque not connected)
+    pub disconnect_m_1: bool,
     rng: u64,
 }
 
@@ -97,6 +99,7 @@ impl ClosedLoop {
             h,
             scheme,
             omega_noise: 0.0,
+            disconnect_m_1: false,
             rng: 0x2011,
         })
     }
@@ -120,7 +123,7 @@ impl ClosedLoop {
         self.ctrl.u = ControllerInputs {
             omega_R_op: op.omega_R_op,
             omega_1: y.omega_1 + noise,
-            m_1: y.m_1,
+            m_1: if self.disconnect_m_1 { 0.0 } else { y.m_1 },
             M_max_op: op.M_max_op,
             autotune: op.autotune,
             bit_on_bottom: op.bit_on_bottom,

@@ -1,4 +1,4 @@
-//! Robustness to drive-parameter errors (docs/robustness.md): in-place `J_1` identification,
+//! Robustness to drive-parameter errors (design §10): in-place `J_1` identification,
 //! its refusals, the watchdog's fallback, communication steps longer than `T`. Closed loops of
 //! the two FMU models in-process (`drillstring::sim`), Gauss-Seidel master as the scenarios.
 #![allow(non_snake_case)]
@@ -324,4 +324,40 @@ fn communication_steps_up_to_4T_keep_the_damping() {
         println!("h = {h} s: S2 {hl:?}");
         assert!(hl.SSS < 0.1 && hl.stick_slip_free(), "h = {h}: {hl:?}");
     }
+}
+
+#[test]
+fn identifies_the_torque_lag_and_keeps_the_loop_healthy() {
+    // the controller assumes T_sigma = 10 ms; drives of 5 and 40 ms chatter without this
+    for (T_sigma, l) in [
+        (0.005, 1000.0),
+        (0.005, 3000.0),
+        (0.04, 3000.0),
+        (0.04, 5000.0),
+    ] {
+        let c = Case {
+            T_sigma,
+            l,
+            err: 0.2,
+            ..Case::default()
+        };
+        let mut cl = closed_loop(&c);
+        let rec = cl.run(80.0, 1, startup_operator(OMEGA, 10.0)).unwrap();
+        let o = cl.ctrl_outputs();
+        let h = Health::of(&rec, 60.0, 80.0, OMEGA);
+        println!(
+            "drive lag {T_sigma} s, {l} m: T_sigma_hat {:.5} s, J_1_id {:.1}, settled {h:?}",
+            o.T_sigma_hat, o.J_1_id
+        );
+        assert!((o.T_sigma_hat / T_sigma - 1.0).abs() < 0.02);
+        assert_eq!(o.watchdog_state, 0);
+        assert!(h.stick_slip_free(), "{h:?}");
+    }
+    // a reported torque that is not connected (held at 0) leaves the parameter in use
+    let (pp, cp) = rig(&Case::default());
+    let mut cl = ClosedLoop::new(&pp, &cp, cp.T, Scheme::GaussSeidel).unwrap();
+    cl.disconnect_m_1 = true;
+    cl.run(6.0, 100, startup_operator(OMEGA, 0.0)).unwrap();
+    assert_eq!(cl.ctrl_outputs().J_1_ident, IdentResult::Accepted as i32);
+    assert_eq!(cl.ctrl_outputs().T_sigma_hat, 0.01);
 }

@@ -94,14 +94,17 @@ SWEEP_DIR = ROOT / "sweeps"
 CASE_KEYS: Dict[str, Any] = {
     "l_dp": 3000.0, "l_dp_ctrl": None, "WoB": 15.0, "rpm": 60.0, "mu_s": 0.8,
     "friction_ratio": 0.625, "J_1": 3000.0, "J_1_error": 0.0, "k_T": 1.0, "T_sigma": 0.01,
-    "T_sigma_ctrl": None, "T": 0.005, "mode": 1, "autotune": False,
+    "T_sigma_ctrl": None, "T": 0.005, "mode": 1, "autotune": False, "startup": False,
 }
 SETTINGS: Dict[str, Any] = {
     "duration": 40.0, "comm_step": 0.005, "scheme": "gauss-seidel", "wob_ramp": [2.0, 12.0],
     "settled": [25.0, 40.0], "record_step": 0.01, "autotune_budget": 300.0,
 }
 INT_KEYS = ("mode",)
-BOOL_KEYS = ("autotune",)
+BOOL_KEYS = ("autotune", "startup")
+# with `startup`, the string starts at rest with the bit off bottom; the driller sets the
+# speed at t = 1 s and starts drilling (bit on bottom, WoB ramp) STARTUP_S after t = 0
+STARTUP_S = 10.0
 RECORD = ["plant.omega_1", "plant.omega_2", "plant.m", "controller.m_hat", "plant.bit_stuck",
           "controller.autotune_state", "controller.Omega_01_hat", "controller.Omega_02_hat",
           "controller.m_1R"]
@@ -232,7 +235,8 @@ def fmu_params(case: Mapping[str, Any]) -> tuple[Dict[str, Any], Dict[str, Any]]
         "l_dp": case["l_dp"], "J_1": case["J_1"], "T_sigma": case["T_sigma"],
         "mu_s": case["mu_s"], "mu_c": case["friction_ratio"] * case["mu_s"],
         "k_T": case["k_T"],
-        "omega_init": (60.0 * RPM) if case["autotune"] else omega_op,
+        "omega_init": (60.0 * RPM) if case["autotune"] else (
+            0.0 if case["startup"] else omega_op),
         **case["plant"],
     }
     l_ctrl = case["l_dp"] if case["l_dp_ctrl"] is None else case["l_dp_ctrl"]
@@ -254,6 +258,14 @@ def operator_phases(case: Mapping[str, Any]) -> List[Dict[str, Any]]:
              "WoB": [[0, 0.0], [t0, 0.0], [t1, case["WoB"]]],
              "M_max_op": [[0, 50000.0]], "bit_on_bottom": [[0, True]],
              "autotune": [[0, False]]}
+    if not case["autotune"] and case["startup"]:
+        # a start from rest off bottom (the controller identifies J_1 on it), then drilling
+        start = {"name": "startup", "start": {"t": 0},
+                 "omega_R_op": {"unit": "rpm", "points": [[0, 0.0], [1.0, 0.0],
+                                                          [1.0, case["rpm"]]]},
+                 "WoB": [[0, 0.0]], "M_max_op": [[0, 50000.0]],
+                 "bit_on_bottom": [[0, False]], "autotune": [[0, False]]}
+        return [start, {**drill, "start": {"t": STARTUP_S}}]
     if not case["autotune"]:
         return [{**drill, "start": {"t": 0}}]
     return [
@@ -281,7 +293,8 @@ def case_scenario(case: Mapping[str, Any]) -> Dict[str, Any]:
         "id": "sweep", "rig": {"plant": plant, "controller": ctrl},
         "operator": {"phases": operator_phases(case)},
         "cases": [{"label": case.get("case_id", "case")}],
-        "duration": case["duration"] + (case["autotune_budget"] if case["autotune"] else 0.0),
+        "duration": case["duration"] + (case["autotune_budget"] if case["autotune"] else 0.0)
+        + (STARTUP_S if case["startup"] and not case["autotune"] else 0.0),
         "comm_step": min(case["comm_step"], T), "input_step": T, "scheme": case["scheme"],
         "record_step": case["record_step"], "record": RECORD,
     }

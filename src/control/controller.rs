@@ -80,9 +80,9 @@ pub struct ControllerParams {
     pub use_measured_torque: bool,
     /// auto-tuning procedure (design §7.2)
     pub autotune: AutotuneConfig,
-    /// in-place identification of `J_1` at each start from rest (docs/robustness.md)
+    /// in-place identification of `J_1` at each start from rest (design §10)
     pub identify: IdentifyConfig,
-    /// loop-health watchdog with the fallback tuning (docs/robustness.md)
+    /// loop-health watchdog with the fallback tuning (design §10)
     pub watchdog: bool,
     /// the fallback tuning assumes `fallback_ratio` times the inertia in use
     pub fallback_ratio: f64,
@@ -120,7 +120,7 @@ impl Default for ControllerParams {
 
 /// Default fallback inertia ratio: the fallback tuning is the full design for `0.76 J_1`,
 /// stable for a drive whose `J_1 / k_T` lies between `1 / 1.3` and more than `1.3` times the
-/// inertia in use (docs/robustness.md).
+/// inertia in use (design §10).
 pub const FALLBACK_RATIO: f64 = 0.76;
 
 fn in_range(name: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), String> {
@@ -246,8 +246,10 @@ pub struct ControllerOutputs {
     pub J_1_id: f64,
     /// outcome of the last identification ([`IdentResult`])
     pub J_1_ident: i32,
-    /// 0 full design, 1 fallback tuning (watchdog)
+    /// 0 full design, 1 fallback tuning, 2 soft-speed PI (watchdog)
     pub watchdog_state: i32,
+    /// torque-lag time constant in use (s): the parameter or the identified one
+    pub T_sigma_hat: f64,
 }
 
 /// PI gains of `mode` for design model `model` (pure).
@@ -401,6 +403,7 @@ impl Controller {
         o.K_2e = e.K_2e;
         o.K_3e = e.K_3e;
         o.J_1_hat = m.J_1;
+        o.T_sigma_hat = self.p.T_sigma;
     }
 
     /// Bumpless start (step 6 of the brief): estimator at the measured speed, torque
@@ -567,7 +570,7 @@ impl Controller {
         (omega_R, torque)
     }
 
-    /// `J_1` identification hook (docs/robustness.md): one identifier sample while the
+    /// `J_1` identification hook (design §10): one identifier sample while the
     /// supervisor and the auto-tuner are idle; applies the ramp it asks for (stiff loop in
     /// its window, bumpless switches) and, on an accepted identification, puts
     /// `(1 - bias)` times the identified inertia in use (leaving a fallback). Returns the
@@ -583,6 +586,7 @@ impl Controller {
             && self.at.state() == super::autotune::AutotuneState::Idle
             && self.bs.state() == super::backspin::BackspinState::Normal;
         let saturated = self.last_M_max > 0.0 && self.out.m_1R.abs() >= self.last_M_max;
+        self.id.observe_drive(u.m_1, self.out.m_1R);
         let (drive, id) = self.id.step(
             u.omega_R_op,
             u.omega_1,
@@ -603,6 +607,10 @@ impl Controller {
             IdentDrive::Torque { omega_R, m_1R } => (omega_R, false, Some(m_1R)),
         };
         if let Some(id) = id {
+            if let Some(T_sigma) = id.T_sigma {
+                // the lag model and the tuning take the drive's identified torque lag
+                let _ = self.set_timing(self.p.T, T_sigma);
+            }
             let J_1 = (1.0 - self.p.identify.bias) * id.J_1;
             let model = TwoMass { J_1, ..self.model };
             if self.retune(model).is_ok() {
@@ -635,7 +643,7 @@ impl Controller {
         (omega_R, torque)
     }
 
-    /// Watchdog hook (docs/robustness.md): while the full PI + torque-feedback design runs,
+    /// Watchdog hook (design §10): while the full PI + torque-feedback design runs,
     /// a chattering command switches to the fallback tuning (the design for
     /// `fallback_ratio` times the inertia in use); if that chatters too, to the soft-speed
     /// PI (no torque feedback). Bumpless; an accepted identification restores the full
@@ -740,14 +748,29 @@ impl Controller {
     /// what the old gains would give, the estimator state is kept). Refused, changing
     /// nothing, while an auto-tuning experiment runs or when the tuning fails for `T`.
     pub fn set_sample_time(&mut self, T: f64) -> Result<(), String> {
-        if T == self.p.T {
+        self.set_timing(T, self.p.T_sigma)
+    }
+
+    /// The torque lag `T_sigma` in use (s): the parameter, or the identified one.
+    pub fn T_sigma(&self) -> f64 {
+        self.p.T_sigma
+    }
+
+    /// [`set_sample_time`](Self::set_sample_time) with the torque-lag time constant of the
+    /// lag model and the tuning as well.
+    pub fn set_timing(&mut self, T: f64, T_sigma: f64) -> Result<(), String> {
+        if T == self.p.T && T_sigma == self.p.T_sigma {
             return Ok(());
         }
         if !(T.is_finite() && (1e-4..=0.1).contains(&T)) {
             return Err(format!("sample time {T} s is outside [1e-4, 0.1] s"));
         }
+        if !(T_sigma.is_finite() && (0.0..=1.0).contains(&T_sigma)) {
+            return Err(format!("torque lag {T_sigma} s is outside [0, 1] s"));
+        }
         let mut p = self.p.clone();
         p.T = T;
+        p.T_sigma = T_sigma;
         let gains = mode_gains(&p, &self.model, self.active)?;
         let mut est =
             TorqueEstimator::new(self.model.J_1, Self::estimator_gains(&p, &self.model)?, T)?;
@@ -916,6 +939,7 @@ impl Controller {
         w.i64(self.out.J_1_ident as i64);
         w.i64(self.out.watchdog_state as i64);
         w.f64(self.p.T);
+        w.f64(self.p.T_sigma);
     }
 
     /// Restores a state written by [`write_state`](Self::write_state) of a controller with
@@ -972,6 +996,7 @@ impl Controller {
             return Err("controller state: identification/watchdog output".into());
         }
         let T_run = r.f64()?;
+        let T_sigma_run = r.f64()?;
         let model = TwoMass {
             J_1: m[0],
             J_2: m[1],
@@ -1018,7 +1043,7 @@ impl Controller {
         }
         // rebuild gains and discrete matrices for the stored model (deterministic)
         let mut c = self.clone();
-        c.set_sample_time(T_run)?;
+        c.set_timing(T_run, T_sigma_run)?;
         c.drive = drive;
         c.at = at;
         c.bs = bs;
@@ -1070,6 +1095,7 @@ impl Controller {
             J_1_id: extra[3],
             J_1_ident,
             watchdog_state,
+            T_sigma_hat: c.p.T_sigma,
         };
         *self = c;
         Ok(())

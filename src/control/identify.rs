@@ -1,6 +1,6 @@
 //! In-place identification of the top-drive inertia `J_1`, in the units of the torque
 //! command (so that it identifies `J_1 / k_T` and absorbs a torque-constant error), from a
-//! start of rotation with the bit off bottom (docs/robustness.md).
+//! start of rotation with the bit off bottom (design §10).
 //!
 //! Until the torsional wave that the start sends down the string comes back from the first
 //! impedance change (`t_r = 2 l_top / sqrt(G/rho)`, `l_top` the length of the top section),
@@ -157,6 +157,8 @@ impl IdentResult {
 
 /// Number of grid points (tenths of the window plus its start) for the residual check.
 const GRID: usize = 11;
+/// Longest torque lag the lag fit accepts (s).
+const MAX_T_SIGMA: f64 = 0.5;
 /// Smallest share of the string (`Z int Delta omega`) in the impulse for `Z` to be fitted.
 const MIN_Z_SHARE: f64 = 0.05;
 /// Largest string torque at rest, as a fraction of the torque limit, for the string to count
@@ -254,7 +256,7 @@ impl RestBlocks {
 }
 
 /// Length of the identifier's serialized state.
-pub const STATE_LEN: usize = 45;
+pub const STATE_LEN: usize = 52;
 
 /// What the identifier asks of the drive in this sample.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -282,6 +284,10 @@ pub struct Identified {
     pub Z: f64,
     /// torque that held the string at rest before the start (N.m)
     pub m_0: f64,
+    /// the drive's torque-lag time constant, identified from its reported torque (s); None
+    /// when the reported torque does not follow the command as a first-order lag (not
+    /// connected, or a master that delays the command)
+    pub T_sigma: Option<f64>,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -321,6 +327,13 @@ pub struct Identifier {
     n_grid: usize,
     result: IdentResult,
     last: Option<Identified>,
+    /// lag fit of the reported torque: sums of x^2, x y, y^2 with x = m_1(k) - m_1R(k),
+    /// y = m_1(k+1) - m_1R(k); the reported torque of the last and of this sample, the
+    /// last command
+    lag: [f64; 3],
+    meas_prev: f64,
+    meas: f64,
+    cmd_last: f64,
 }
 
 /// The top section (first with a length) of the geometry: its impedance and the round trip
@@ -364,6 +377,10 @@ impl Identifier {
             n_grid: 0,
             result: IdentResult::None,
             last: None,
+            lag: [0.0; 3],
+            meas_prev: 0.0,
+            meas: 0.0,
+            cmd_last: 0.0,
         }
     }
 
@@ -382,6 +399,14 @@ impl Identifier {
     /// Shortest usable window: 40 samples, and long enough for the torque lag to settle.
     fn min_window(&self, T_sigma: f64) -> f64 {
         (40.0 * self.T).max(20.0 * T_sigma).max(0.2)
+    }
+
+    /// The drive's reported torque now (command units; what the `m_1` input carries) and
+    /// the command of the last sample: data of the torque-lag fit, given before each
+    /// [`step`](Self::step).
+    pub fn observe_drive(&mut self, m_1_reported: f64, m_1R_last: f64) {
+        self.meas = m_1_reported;
+        self.cmd_last = m_1R_last;
     }
 
     pub fn result(&self) -> IdentResult {
@@ -542,6 +567,8 @@ impl Identifier {
         self.b = Vector3::zeros();
         self.grid = [[0.0; 4]; GRID];
         self.n_grid = 0;
+        self.lag = [0.0; 3];
+        self.meas_prev = self.meas;
     }
 
     /// Torque command of the window for ramp reference `omega_R` and speed `omega_1`:
@@ -593,6 +620,14 @@ impl Identifier {
         self.I_w += 0.5 * (self.dw_last + dw) * self.T;
         self.dw_last = dw;
         self.peak = self.peak.max((m_1 - self.m_0).abs());
+        // first-order lag of the reported torque over the sample that ended now
+        let (x, y) = (self.meas_prev - self.cmd_last, self.meas - self.cmd_last);
+        if x.is_finite() && y.is_finite() {
+            self.lag[0] += x * x;
+            self.lag[1] += x * y;
+            self.lag[2] += y * y;
+        }
+        self.meas_prev = self.meas;
         let w = self.window();
         if t >= self.t_skip - 0.5 * self.T {
             let phi = Vector3::new(dw, self.I_w, 1.0);
@@ -683,7 +718,32 @@ impl Identifier {
         if worst > self.cfg.max_residual * self.peak {
             return (IdentResult::Residual, None);
         }
-        (IdentResult::Accepted, Some(Identified { J_1: J, Z, m_0 }))
+        (
+            IdentResult::Accepted,
+            Some(Identified {
+                J_1: J,
+                Z,
+                m_0,
+                T_sigma: self.lag_fit(),
+            }),
+        )
+    }
+
+    /// The torque-lag time constant from the reported torque: `y = exp(-T/T_sigma) x` by
+    /// least squares, accepted when it explains at least 98 % of `y` and gives a lag of at
+    /// most `MAX_T_SIGMA` (a reported torque that does not move gives `y = x`, an infinite
+    /// lag).
+    fn lag_fit(&self) -> Option<f64> {
+        let [xx, xy, yy] = self.lag;
+        if !(xx > 0.0 && yy > 0.0) {
+            return None;
+        }
+        let a = xy / xx;
+        let r2 = 1.0 - (yy - 2.0 * a * xy + a * a * xx) / yy;
+        if !(r2 >= 0.98 && a >= 0.0 && a <= (-self.T / MAX_T_SIGMA).exp()) {
+            return None;
+        }
+        Some(if a < 1e-12 { 0.0 } else { -self.T / a.ln() })
     }
 
     /// Dynamic state, for the controller's serialization.
@@ -692,6 +752,11 @@ impl Identifier {
         s[0] = self.rest;
         s[34..44].copy_from_slice(&self.blocks.to_array());
         s[44] = self.holding as u8 as f64;
+        s[45..48].copy_from_slice(&self.lag);
+        s[48] = self.meas_prev;
+        s[49] = self.meas;
+        s[50] = self.cmd_last;
+        s[51] = self.last.and_then(|l| l.T_sigma).unwrap_or(-1.0);
         s[3] = self.running as u8 as f64;
         s[4] = self.k as f64;
         s[5] = self.omega_0;
@@ -715,6 +780,7 @@ impl Identifier {
             J_1: 0.0,
             Z: 0.0,
             m_0: 0.0,
+            T_sigma: None,
         });
         s[26] = l.J_1;
         s[27] = l.Z;
@@ -753,6 +819,9 @@ impl Identifier {
         if !(s[30].is_finite() && s[30] > 0.0) {
             return Err(format!("identifier state: sample time {}", s[30]));
         }
+        if !(s[51] == -1.0 || (s[51] >= 0.0 && s[51] <= MAX_T_SIGMA)) {
+            return Err(format!("identifier state: identified T_sigma {}", s[51]));
+        }
         if has_last && !(s[26].is_finite() && s[26] > 0.0) {
             return Err(format!("identifier state: identified J_1 {}", s[26]));
         }
@@ -787,7 +856,12 @@ impl Identifier {
             J_1: s[26],
             Z: s[27],
             m_0: s[28],
+            T_sigma: (s[51] >= 0.0).then_some(s[51]),
         });
+        self.lag.copy_from_slice(&s[45..48]);
+        self.meas_prev = s[48];
+        self.meas = s[49];
+        self.cmd_last = s[50];
         self.T = s[30];
         self.grid = *grid;
         Ok(())

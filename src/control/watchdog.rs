@@ -1,4 +1,4 @@
-//! Loop-health watchdog (docs/robustness.md): flags a torque command that chatters, the
+//! Loop-health watchdog (design §10): flags a torque command that chatters, the
 //! signature of a PI + torque-feedback loop whose model inertia is above the drive's (the
 //! torque feedback then acts as a negative inertia and the loop oscillates at a frequency
 //! well above the string's first mode, between the torque limits).

@@ -201,6 +201,12 @@ static VARIABLES: &[V<ControllerFmu>] = variable_table!(ControllerFmu;
         J_1_id,
         ("kg.m2", NO_DISPLAY)
     ),
+    output!(
+        "T_sigma_hat",
+        "Torque-lag time constant in use (identified from the reported torque m_1 on a start, or the parameter T_sigma)",
+        T_sigma_hat,
+        ("s", NO_DISPLAY)
+    ),
     V::integer(
         "J_1_ident",
         "Last J_1 identification: 0 none, 1 accepted, 2 running, -1 bit on bottom, -2 string ringing, \
@@ -373,7 +379,7 @@ rig;
     .start_boolean(false, |m: &mut ControllerFmu, v| {
         m.p.use_measured_torque = v
     }),
-    // J_1 identification, watchdog (docs/robustness.md)
+    // J_1 identification, watchdog (design §10)
     V::boolean(
         "identify_J_1",
         "Identify J_1 / k_T at each start of rotation from rest with the bit off bottom",
