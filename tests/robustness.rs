@@ -361,3 +361,32 @@ fn identifies_the_torque_lag_and_keeps_the_loop_healthy() {
     assert_eq!(cl.ctrl_outputs().J_1_ident, IdentResult::Accepted as i32);
     assert_eq!(cl.ctrl_outputs().T_sigma_hat, 0.01);
 }
+
+#[test]
+fn identification_and_watchdog_leave_the_nominal_loop_untouched() {
+    // S2 from speed (no start from rest, no chatter): the loop with identification and
+    // watchdog on runs bit-identical to the loop without them
+    let run = |ident: bool, watchdog: bool| {
+        let (mut pp, cp) = rig(&Case {
+            ident,
+            watchdog,
+            ..Case::default()
+        });
+        pp.omega_init = OMEGA;
+        let mut cl = ClosedLoop::new(&pp, &cp, cp.T, Scheme::GaussSeidel).unwrap();
+        cl.run(70.0, 1, |t, _| drillstring::sim::Operator {
+            omega_R_op: OMEGA,
+            WoB: 15.0 * ((t - 5.0) / 20.0).clamp(0.0, 1.0),
+            bit_on_bottom: true,
+            ..Default::default()
+        })
+        .unwrap()
+    };
+    let (on, off) = (run(true, true), run(false, false));
+    assert!(on
+        .iter()
+        .zip(&off)
+        .all(|(a, b)| a.ctrl.m_1R.to_bits() == b.ctrl.m_1R.to_bits()
+            && a.plant.omega_2.to_bits() == b.plant.omega_2.to_bits()));
+    assert!(Health::of(&on, 50.0, 70.0, OMEGA).SSS < 0.05);
+}

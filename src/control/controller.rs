@@ -554,14 +554,7 @@ impl Controller {
         let prev = self.drive;
         self.drive = kind;
         if kind != prev && kind != DRIVE_TORQUE {
-            let want = self.wanted_mode();
-            if want != self.active {
-                let m_next = self
-                    .pi
-                    .output(self.last_e, self.last_m_hat)
-                    .clamp(-self.last_M_max, self.last_M_max);
-                self.switch_mode(want, m_next, self.last_e, self.last_m_hat);
-            }
+            self.follow_wanted_mode();
             if prev == DRIVE_TORQUE {
                 // the speed loop takes over at the torque the drive holds now
                 self.pi.reinit(self.out.m_1R, omega_R - u.omega_1, m_hat);
@@ -626,14 +619,7 @@ impl Controller {
         self.out.J_1_id = self.id.last().map_or(0.0, |l| l.J_1);
         if stiff != self.id_stiff {
             self.id_stiff = stiff;
-            let want = self.wanted_mode();
-            if want != self.active {
-                let m_next = self
-                    .pi
-                    .output(self.last_e, self.last_m_hat)
-                    .clamp(-self.last_M_max, self.last_M_max);
-                self.switch_mode(want, m_next, self.last_e, self.last_m_hat);
-            }
+            self.follow_wanted_mode();
         }
         if self.id_torque && torque.is_none() {
             // the speed loop takes over at the torque the window ended with
@@ -695,6 +681,19 @@ impl Controller {
             ControlMode::SoftSpeed
         } else {
             self.p.mode
+        }
+    }
+
+    /// Switches to [`wanted_mode`](Self::wanted_mode) if another tuning runs, continuing
+    /// from the command the present gains would give next for the last sample's inputs.
+    fn follow_wanted_mode(&mut self) {
+        let want = self.wanted_mode();
+        if want != self.active {
+            let m_next = self
+                .pi
+                .output(self.last_e, self.last_m_hat)
+                .clamp(-self.last_M_max, self.last_M_max);
+            self.switch_mode(want, m_next, self.last_e, self.last_m_hat);
         }
     }
 
