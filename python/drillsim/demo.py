@@ -18,6 +18,7 @@ from typing import Dict, List, Optional
 
 from . import report_html
 from . import scenarios as S
+from .inputs import InputError, report_and_exit
 from .figures import plot_envelope, plot_scenario
 from .master import CONTROLLER_FMU, PLANT_FMU
 from .metrics import M_CMD_P2P_MAX, SPEED_TOL, SSS_FREE
@@ -212,6 +213,11 @@ def main(argv=None) -> int:
         if not Path(f).exists():
             print(f"{f} missing: run `make fmus`", file=sys.stderr)
             return 2
+    try:
+        for sc in S.all_scenarios():
+            S.check_scenario(sc, PLANT_FMU, CONTROLLER_FMU)
+    except InputError as e:
+        return report_and_exit(e)
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     # snapshot of the FMUs: every run of this report uses the same two files

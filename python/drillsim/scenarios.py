@@ -30,6 +30,7 @@ from typing import Any, Dict, List, Mapping, Optional
 import numpy as np
 
 from . import metrics as M
+from .inputs import InputError, check_keys, check_parameters, load_json
 from .master import ROOT, DEFAULT_RECORD, Result, simulate
 
 SCENARIO_DIR = ROOT / "scenarios"
@@ -50,9 +51,30 @@ def load(name_or_path: str | Path) -> dict:
         if len(hits) != 1:
             raise FileNotFoundError(f"scenario {name_or_path!r}: {hits}")
         p = hits[0]
-    sc = json.loads(p.read_text())
+    sc = load_json(p)
+    check_keys(p, "scenario", sc, SCENARIO_KEYS)
+    check_keys(p, "rig", sc.get("rig", {}), ("plant", "controller"))
+    for c in sc.get("cases", []) + sc.get("variants", []):
+        check_keys(p, f"case {c.get('label', '?')!r}", c,
+                   ("label", "plant", "controller", "operator", "duration", "comm_step"))
     sc["_path"] = str(p)
     return sc
+
+
+# the top-level keys of a scenario file (the runner's `Scenario`, runner/src/scenario.rs)
+SCENARIO_KEYS = ("id", "title", "description", "rig", "operator", "cases", "variants", "modes",
+                 "duration", "comm_step", "scheme", "input_step", "record_step", "record",
+                 "windows", "plots", "envelope", "slow_ramp", "modal_f_max")
+
+
+def check_scenario(sc: dict, plant_fmu, controller_fmu) -> None:
+    """Every case's FMU parameters exist and lie within the modelDescription's ranges."""
+    for case in cases(sc):
+        plant, ctrl, _ = case_setup(sc, case)
+        where = f"case {case.get('label', '?')!r}"
+        check_parameters(sc.get("_path"), f"{where}: DrillStringPlant", plant, plant_fmu)
+        check_parameters(sc.get("_path"), f"{where}: DrillStringController", ctrl,
+                         controller_fmu)
 
 
 def all_scenarios() -> List[dict]:

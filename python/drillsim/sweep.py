@@ -85,6 +85,7 @@ from . import metrics as M
 from .master import CONTROLLER_FMU, PLANT_FMU, ROOT, simulate
 from .metrics import SSS_FREE  # noqa: F401 (the report's threshold, re-exported)
 from . import runner
+from .inputs import InputError, check_keys, check_parameters, load_json, report_and_exit
 from .runner import RUNNER_BIN
 from .scenarios import RPM, Operator, case_setup
 
@@ -164,7 +165,8 @@ def case_id(case: Mapping[str, Any]) -> str:
 def _resolve(group: str, base: Mapping[str, Any], over: Mapping[str, Any]) -> Dict[str, Any]:
     unknown = set(over) - set(CASE_KEYS) - set(SETTINGS) - {"plant", "controller"}
     if unknown:
-        raise ValueError(f"group {group!r}: unknown case keys {sorted(unknown)}")
+        raise InputError(f"group {group!r}: unknown case keys {sorted(unknown)}; valid keys: "
+                         f"{', '.join(list(CASE_KEYS) + list(SETTINGS) + ['plant', 'controller'])}")
     c: Dict[str, Any] = {**CASE_KEYS, **SETTINGS, "plant": {}, "controller": {}}
     for src in (base, over):
         for k, v in src.items():
@@ -182,7 +184,8 @@ def expand(sweep: Mapping[str, Any]) -> List[Dict[str, Any]]:
     base = dict(sweep.get("base", {}))
     unknown = set(base) - set(CASE_KEYS) - set(SETTINGS) - {"plant", "controller"}
     if unknown:
-        raise ValueError(f"base: unknown keys {sorted(unknown)}")
+        raise InputError(f"base: unknown keys {sorted(unknown)}; valid keys: "
+                         f"{', '.join(list(CASE_KEYS) + list(SETTINGS) + ['plant', 'controller'])}")
     out: List[Dict[str, Any]] = []
     seen = set()
     for g in sweep["groups"]:
@@ -213,8 +216,40 @@ def expand(sweep: Mapping[str, Any]) -> List[Dict[str, Any]]:
     return out
 
 
+SWEEP_KEYS = ("name", "description", "base", "groups")
+GROUP_KEYS = ("name", "grid", "random", "base")
+
+
 def load(path: os.PathLike) -> Dict[str, Any]:
-    return json.loads(Path(path).read_text())
+    """A sweep definition; a malformed file or an unknown key is an `InputError` that says
+    where (file, line, column) and what is valid."""
+    d = load_json(path)
+    check_keys(path, "sweep", d, SWEEP_KEYS)
+    if not isinstance(d.get("groups"), list):
+        raise InputError(f"{path}: sweep: `groups` must be a list of groups")
+    for g in d["groups"]:
+        check_keys(path, f"group {g.get('name', '?')!r}" if isinstance(g, dict) else "group",
+                   g, GROUP_KEYS)
+    try:
+        expand(d)
+    except InputError as e:
+        raise InputError(f"{path}: {e}") from None
+    except (ValueError, TypeError, KeyError) as e:
+        raise InputError(f"{path}: {e}") from None
+    d["_path"] = str(path)
+    return d
+
+
+def check_cases(sweep: Mapping[str, Any], plant_fmu: os.PathLike = PLANT_FMU,
+                controller_fmu: os.PathLike = CONTROLLER_FMU) -> None:
+    """Every case's FMU parameters within the ranges the modelDescriptions declare (the FMU
+    would refuse the case at run time, in the middle of the study)."""
+    path = sweep.get("_path")
+    for c in expand(sweep):
+        plant, ctrl = fmu_params(c)
+        check_parameters(path, f"group {c['group']!r}: DrillStringPlant", plant, plant_fmu)
+        check_parameters(path, f"group {c['group']!r}: DrillStringController", ctrl,
+                         controller_fmu)
 
 
 def subsample(cases: List[Dict[str, Any]], n: int) -> List[Dict[str, Any]]:
@@ -758,7 +793,12 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument("--allow-fmu-change", action="store_true",
                     help="resume a file whose rows came from other FMU builds")
     a = ap.parse_args(argv)
-    s = run_sweep(load(a.sweep), a.out, workers=a.workers, scheduler=a.scheduler,
+    try:
+        sw = load(a.sweep)
+        check_cases(sw, a.plant_fmu, a.controller_fmu)
+    except InputError as e:
+        return report_and_exit(e)
+    s = run_sweep(sw, a.out, workers=a.workers, scheduler=a.scheduler,
                   plant_fmu=a.plant_fmu, controller_fmu=a.controller_fmu, sample=a.sample,
                   progress=not a.no_progress, allow_fmu_change=a.allow_fmu_change,
                   backend=a.backend, runner_bin=a.runner)
