@@ -8,6 +8,7 @@ import functools
 
 import pytest
 
+from drillsim import metrics as M
 from drillsim import scenarios as S
 
 pytestmark = pytest.mark.usefixtures("plant_path", "controller_path")
@@ -30,18 +31,25 @@ def start_and_step(J_1_error: float) -> dict:
 
 
 @functools.lru_cache(maxsize=None)
-def zeta_after_start(J_1_error: float) -> float:
+def modes_after_start(J_1_error: float):
+    """The two most energetic closed-loop modes of the bit speed after the step (matrix
+    pencil of order 12 over 20-40 s), first mode first."""
     sc = start_and_step(J_1_error)
-    return S.run_case(sc, {"label": "mode 1", "controller": {"mode": 1}}).metrics["zeta_modal"]
+    r = S.run_case(sc, {"label": "mode 1", "controller": {"mode": 1}})
+    modes = M.modal_fit(r.result.t, r.result["plant.omega_2"], 20.0, 40.0, dt_fit=0.02,
+                        order=12, f_max=20.0)
+    return sorted(modes[:2], key=lambda m: m.omega_n)
 
 
 @pytest.mark.parametrize("J_1_error", [-0.3, 0.3])
-def test_first_mode_damping_after_identification_from_a_30_percent_error(J_1_error):
-    exact = zeta_after_start(0.0)
-    z = zeta_after_start(J_1_error)
-    print(f"J_1 error {J_1_error:+}: first-mode damping {z:.3f} (exact J_1: {exact:.3f})")
-    assert z >= 0.5
-    assert abs(z / exact - 1.0) < 0.1
+def test_damping_after_identification_from_a_30_percent_error(J_1_error):
+    (first0, second0), (first, second) = modes_after_start(0.0), modes_after_start(J_1_error)
+    print(f"J_1 error {J_1_error:+}: first mode {first.omega_n:.3f} rad/s zeta {first.zeta:.3f}, "
+          f"second {second.omega_n:.3f} rad/s zeta {second.zeta:.3f} (exact J_1: "
+          f"{first0.zeta:.3f}, {second0.zeta:.3f})")
+    assert first.zeta >= 0.5 and second.zeta >= 0.3
+    assert abs(first.zeta / first0.zeta - 1.0) < 0.1
+    assert abs(second.zeta / second0.zeta - 1.0) < 0.1
 
 
 @functools.lru_cache(maxsize=None)
