@@ -223,38 +223,3 @@ pub fn startup_operator(omega: f64, WoB: f64) -> impl FnMut(f64, &ControllerOutp
         ..Operator::default()
     }
 }
-
-/// First-mode damping ratio of an off-bottom speed step of `+1 rad/s` from `omega` after the
-/// loop has run `settle` seconds at `omega` off bottom (S1): log decrement of the bit-speed
-/// error over up to 4 half periods after its largest extreme; 1.0 without a second extreme.
-pub fn step_damping(cl: &mut ClosedLoop, omega: f64, settle: f64) -> Result<f64, String> {
-    let op = |w: f64| Operator {
-        omega_R_op: w,
-        ..Operator::default()
-    };
-    let t0 = cl.t;
-    while cl.t < t0 + settle {
-        cl.step(&op(omega))?;
-    }
-    let mut y = Vec::new();
-    while cl.t < t0 + settle + 40.0 {
-        cl.step(&op(omega + 1.0))?;
-        y.push(cl.plant_outputs().omega_2 - omega - 1.0);
-    }
-    let mut ext = Vec::new();
-    for i in 1..y.len() - 1 {
-        if (y[i] - y[i - 1]) * (y[i + 1] - y[i]) < 0.0 {
-            ext.push(y[i].abs());
-        }
-    }
-    let peak = ext.iter().cloned().fold(0.0, f64::max);
-    let Some(i0) = ext.iter().position(|&v| v == peak) else {
-        return Ok(1.0);
-    };
-    let n = (ext.len() - i0 - 1).min(4);
-    if n == 0 || ext[i0 + n] < 1e-4 * peak {
-        return Ok(1.0);
-    }
-    let d = (ext[i0] / ext[i0 + n]).ln() / n as f64;
-    Ok(d / (std::f64::consts::PI.powi(2) + d * d).sqrt())
-}

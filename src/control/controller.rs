@@ -448,7 +448,6 @@ impl Controller {
             };
             if self.retune(model).is_ok() {
                 self.fallback = Fallback::Full;
-                self.out.watchdog_state = Fallback::Full as i32;
             }
         }
         let e = bs.omega_R - u.omega_1;
@@ -508,6 +507,7 @@ impl Controller {
         self.last_M_max = M_max;
         self.check_health(m_1R, M_max);
         let o = &mut self.out;
+        o.watchdog_state = self.fallback as i32;
         o.m_1R = m_1R;
         o.m_hat = m_hat;
         o.omega_R = omega_R;
@@ -564,10 +564,11 @@ impl Controller {
     }
 
     /// `J_1` identification hook (design §10): one identifier sample while the
-    /// supervisor and the auto-tuner are idle; applies the ramp it asks for (stiff loop in
-    /// its window, bumpless switches) and, on an accepted identification, puts
-    /// `(1 - bias)` times the identified inertia in use (leaving a fallback). Returns the
-    /// speed reference and, in the window, the torque command.
+    /// supervisor and the auto-tuner are idle; applies the drive it asks for (the stiff
+    /// loop holding the motor at rest, the torque command of its window, the ramp after it;
+    /// bumpless switches) and, on an accepted identification, puts the identified torque
+    /// lag and `(1 - bias)` times the identified inertia in use (leaving a fallback).
+    /// Returns the speed reference and, in the window, the torque command.
     fn identify(
         &mut self,
         u: &ControllerInputs,
@@ -660,15 +661,11 @@ impl Controller {
                     self.J_1_full = J_1_full;
                 }
             } else {
+                // wanted_mode is the soft-speed PI from now on
                 self.fallback = Fallback::SoftSpeed;
-                let m_next = self
-                    .pi
-                    .output(self.last_e, self.last_m_hat)
-                    .clamp(-M_max, M_max);
-                self.switch_mode(ControlMode::SoftSpeed, m_next, self.last_e, self.last_m_hat);
+                self.follow_wanted_mode();
             }
         }
-        self.out.watchdog_state = self.fallback as i32;
     }
 
     /// The tuning the PI should run: the stiff speed PI while the auto-tuner's experiment
@@ -748,11 +745,6 @@ impl Controller {
     /// nothing, while an auto-tuning experiment runs or when the tuning fails for `T`.
     pub fn set_sample_time(&mut self, T: f64) -> Result<(), String> {
         self.set_timing(T, self.p.T_sigma)
-    }
-
-    /// The torque lag `T_sigma` in use (s): the parameter, or the identified one.
-    pub fn T_sigma(&self) -> f64 {
-        self.p.T_sigma
     }
 
     /// [`set_sample_time`](Self::set_sample_time) with the torque-lag time constant of the

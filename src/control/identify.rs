@@ -59,30 +59,15 @@ impl Default for IdentifyConfig {
 
 impl IdentifyConfig {
     pub fn validate(&self) -> Result<(), String> {
-        let ok = |v: f64, lo: f64, hi: f64| v.is_finite() && v >= lo && v <= hi;
-        if !ok(self.accel_fraction, 0.01, 1.0) {
-            return Err(format!(
-                "identify: accel_fraction = {} must be in [0.01, 1]",
-                self.accel_fraction
-            ));
-        }
-        if !ok(self.bias, 0.0, 0.5) {
-            return Err(format!(
-                "identify: bias = {} must be in [0, 0.5]",
-                self.bias
-            ));
-        }
-        if !ok(self.Z_tolerance, 0.01, 1.0) {
-            return Err(format!(
-                "identify: Z_tolerance = {} must be in [0.01, 1]",
-                self.Z_tolerance
-            ));
-        }
-        if !ok(self.max_residual, 0.001, 1.0) {
-            return Err(format!(
-                "identify: max_residual = {} must be in [0.001, 1]",
-                self.max_residual
-            ));
+        for (name, v, lo, hi) in [
+            ("accel_fraction", self.accel_fraction, 0.01, 1.0),
+            ("bias", self.bias, 0.0, 0.5),
+            ("Z_tolerance", self.Z_tolerance, 0.01, 1.0),
+            ("max_residual", self.max_residual, 0.001, 1.0),
+        ] {
+            if !(v.is_finite() && v >= lo && v <= hi) {
+                return Err(format!("identify: {name} = {v} must be in [{lo}, {hi}]"));
+            }
         }
         Ok(())
     }
@@ -297,9 +282,7 @@ pub struct Identifier {
     /// impedance and reflection time of the top section (geometry)
     Z_geo: f64,
     t_r: f64,
-    /// time at rest so far (s) and the rest statistics
-    rest: f64,
-    /// the stiff loop holds the motor at rest
+    /// the stiff loop holds the motor at rest; the statistics of the rest before a start
     holding: bool,
     blocks: RestBlocks,
     running: bool,
@@ -356,7 +339,6 @@ impl Identifier {
             T,
             Z_geo,
             t_r,
-            rest: 0.0,
             blocks: RestBlocks::default(),
             holding: false,
             running: false,
@@ -417,10 +399,6 @@ impl Identifier {
         self.last
     }
 
-    pub fn running(&self) -> bool {
-        self.running
-    }
-
     /// Forgets a running identification (supervisor took over).
     pub fn interrupt(&mut self) {
         self.tail = false;
@@ -428,7 +406,6 @@ impl Identifier {
             self.running = false;
             self.result = IdentResult::Interrupted;
         }
-        self.rest = 0.0;
     }
 
     /// Re-targets the sample time (the controller runs at another period).
@@ -440,7 +417,8 @@ impl Identifier {
     }
 
     /// One sample. `m_1` is the torque over the sample that ended now (command units),
-    /// `J_1` the inertia in use, `M_max` the limit in use, `saturated` whether the last
+    /// `J_1` the nameplate inertia (ramp rate, feedforward, plausibility), `T_sigma` the
+    /// torque lag in use, `M_max` the limit in use, `saturated` whether the last
     /// command was clipped. `allowed`: the supervisor and auto-tuner are idle. Returns the
     /// drive it wants and, at the end of an accepted window, the identification.
     #[allow(clippy::too_many_arguments)]
@@ -489,12 +467,11 @@ impl Identifier {
         let starting = omega_R_op.abs() > 0.1 && omega_1.abs() <= 0.05;
         if starting && self.blocks.complete == 2.0 && allowed {
             // a start from rest: the operator's reference left zero
-            self.rest = 0.0;
             let a = self.cfg.accel_fraction * M_max / J_1;
             let torque = J_1 * a;
             // the string torque drifted between the last two blocks at rest by more than the
-            // threshold, or would at that rate (or at the estimated rate, when the two
-            // agree in sign: noise makes mdot_hat alone unreliable) drift over the window
+            // threshold, or would drift by as much over the window at the smaller of that
+            // rate and the estimated rate mdot_hat (noise makes mdot_hat alone unreliable)
             let rate = self.blocks.drift() / (0.5 * REST_TIME);
             let ringing = self.blocks.drift() > RING_FRACTION * torque
                 || rate.min(mdot_hat.abs()) * self.window() > RING_FRACTION * torque;
@@ -522,7 +499,6 @@ impl Identifier {
             return (IdentDrive::Idle, None);
         }
         if at_rest && omega_R_op.abs() <= 0.1 {
-            self.rest += self.T;
             self.blocks
                 .add(m_1, m_hat, (0.5 * REST_TIME / self.T).ceil());
             if !bit_on_bottom {
@@ -530,7 +506,6 @@ impl Identifier {
                 return (IdentDrive::Hold, None);
             }
         } else {
-            self.rest = 0.0;
             self.blocks = RestBlocks::default();
         }
         // a hold lasts, with hysteresis, until the operator starts, the bit is put on bottom,
@@ -749,7 +724,7 @@ impl Identifier {
     /// Dynamic state, for the controller's serialization.
     pub fn state(&self) -> [f64; STATE_LEN] {
         let mut s = [0.0; STATE_LEN];
-        s[0] = self.rest;
+        // s[0] is unused (0)
         s[34..44].copy_from_slice(&self.blocks.to_array());
         s[44] = self.holding as u8 as f64;
         s[45..48].copy_from_slice(&self.lag);
@@ -830,7 +805,6 @@ impl Identifier {
             return Err("identifier state: rest blocks".into());
         }
         self.holding = flag(s[44])?;
-        self.rest = s[0];
         self.blocks = blocks;
         self.running = running;
         self.tail = tail;
