@@ -748,9 +748,11 @@ impl Controller {
     }
 
     /// [`set_sample_time`](Self::set_sample_time) with the torque-lag time constant of the
-    /// lag model and the tuning as well.
+    /// lag model and the tuning as well. A sample time within `1e-9` (relative) of the one in
+    /// use counts as the same: an importer that computes the step as `t_(k+1) - t_k` varies it
+    /// by rounding, and each change re-discretizes and re-tunes.
     pub fn set_timing(&mut self, T: f64, T_sigma: f64) -> Result<(), String> {
-        if T == self.p.T && T_sigma == self.p.T_sigma {
+        if (T - self.p.T).abs() <= 1e-9 * self.p.T && T_sigma == self.p.T_sigma {
             return Ok(());
         }
         if !(T.is_finite() && (1e-4..=0.1).contains(&T)) {
@@ -1096,6 +1098,23 @@ impl Controller {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_sample_time_changed_only_by_rounding_keeps_the_design() {
+        let mut c = Controller::new(&ControllerParams::default()).unwrap();
+        c.set_sample_time(0.01).unwrap();
+        let (g, e) = (*c.gains(), *c.estimator().gains());
+        // t_(k+1) - t_k of a communication grid far from t = 0
+        let h = (1000.0 + 0.01) - 1000.0;
+        assert_ne!(h, 0.01);
+        c.set_sample_time(h).unwrap();
+        assert_eq!(c.sample_time(), 0.01);
+        assert_eq!((*c.gains(), *c.estimator().gains()), (g, e));
+        // a real change re-tunes
+        c.set_sample_time(0.02).unwrap();
+        assert_eq!(c.sample_time(), 0.02);
+        assert_ne!(*c.gains(), g);
+    }
 
     /// Linear two-mass plant with the T_sigma torque lag (test stand-in for src/plant):
     /// states `[omega_1, omega_2, dalpha, m_1]`, RK4, off-bottom (`m_f2 = 0`).
