@@ -553,10 +553,7 @@ impl Fmi2Model for ControllerFmu {
         if ctrl.sample_time() != T {
             ctrl.set_sample_time(T)?;
         }
-        let k = self
-            .next_sample
-            .get_or_insert(((t - eps) / T).ceil() as i64);
-        let mut k = *k;
+        let mut k = self.next_sample.unwrap_or(((t - eps) / T).ceil() as i64);
         while (k as f64) * T < t + h - eps {
             let s = self
                 .ctrl
