@@ -20,7 +20,8 @@ fn main() {
             .map(|x| x.parse().unwrap())
             .collect()
     };
-    let startup = kv.contains_key("startup");
+    let startup = kv.contains_key("startup") || kv.contains_key("onbottom");
+    let onbottom = kv.contains_key("onbottom");
     let ident = kv.get("ident").map(|s| s != "0").unwrap_or(true);
     let wdog = kv.get("wd").map(|s| s != "0").unwrap_or(true);
     let scheme = if kv.get("scheme").map(|s| s.as_str()) == Some("j") {
@@ -60,6 +61,8 @@ fn main() {
                                     };
                                     let mut cp = cp;
                                     cp.identify.enabled = ident;
+                                    cp.backspin_prevention =
+                                        kv.get("bs").map(|s| s != "0").unwrap_or(true);
                                     cp.identify.accel_fraction = g("af", "0.4")[0];
                                     cp.T = g("T", "0.005")[0];
                                     cp.use_measured_torque = kv.contains_key("meas");
@@ -75,8 +78,12 @@ fn main() {
                                                 } else {
                                                     w
                                                 },
-                                                WoB: wob * ((t - t0) / 20.0).clamp(0.0, 1.0),
-                                                bit_on_bottom: !startup || t >= 10.0,
+                                                WoB: if onbottom {
+                                                    wob
+                                                } else {
+                                                    wob * ((t - t0) / 20.0).clamp(0.0, 1.0)
+                                                },
+                                                bit_on_bottom: onbottom || !startup || t >= 10.0,
                                                 ..Operator::default()
                                             }
                                         })

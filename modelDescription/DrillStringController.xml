@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DrillStringController" guid="{2a89a221-e13e-fa3d-d908-3d3e91b8918e}" description="Drill-string active damping: PI speed controller with estimator-based drill-string torque feedback, damping-optimum tuning, back-spin prevention and auto-tuning" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DrillStringController" guid="{b0c4a8fc-678d-281b-c306-a99b0c5fc818}" description="Drill-string active damping: PI speed controller with estimator-based drill-string torque feedback, damping-optimum tuning, back-spin prevention and auto-tuning" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DrillStringController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad/s">
@@ -359,6 +359,14 @@
     <ScalarVariable name="autotune_abort_speed_factor" valueReference="74" description="Auto-tune: motor speed aborting (b), in units of autotune_delta_omega_b" causality="parameter" variability="fixed">
       <Real unit="1" start="10.0" min="1.0" max="1000.0"/>
     </ScalarVariable>
+    <!-- index 76 -->
+    <ScalarVariable name="stuck_bit_hold" valueReference="75" description="Stuck-bit hold: with the bit stuck on bottom the stiff speed PI winds the string at the reference (mode 1)" causality="parameter" variability="fixed">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <!-- index 77 -->
+    <ScalarVariable name="bit_stuck" valueReference="76" description="The stuck-bit hold is on (bit speed estimate below 0.2 of the reference until it exceeds the reference)" causality="output" variability="discrete" initial="calculated">
+      <Boolean/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -383,6 +391,7 @@
       <Unknown index="25" dependencies=""/>
       <Unknown index="26" dependencies=""/>
       <Unknown index="27" dependencies=""/>
+      <Unknown index="77" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="7"/>
@@ -408,6 +417,7 @@
       <Unknown index="27"/>
       <Unknown index="28"/>
       <Unknown index="29"/>
+      <Unknown index="77"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

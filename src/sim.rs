@@ -223,3 +223,59 @@ pub fn startup_operator(omega: f64, WoB: f64) -> impl FnMut(f64, &ControllerOutp
         ..Operator::default()
     }
 }
+
+/// The S2 drilling protocol on a rig: the string turning at `omega` with the bit on bottom
+/// from `t = 0`, the weight ramped from 0 to `WoB` (t) over `t = 5..25 s`, the settled window
+/// `50..70 s`. Returns the health of the settled window and the IAE of the motor speed
+/// against `omega` (rad) over the whole run.
+pub fn s2_drilling(
+    plant: &PlantParams,
+    ctrl: &ControllerParams,
+    omega: f64,
+    WoB: f64,
+) -> Result<(Health, f64), String> {
+    let p = PlantParams {
+        omega_init: omega,
+        ..*plant
+    };
+    let h = ctrl.T;
+    let mut cl = ClosedLoop::new(&p, ctrl, h, Scheme::GaussSeidel)?;
+    let rec = cl.run(70.0, 1, |t, _| Operator {
+        omega_R_op: omega,
+        WoB: WoB * ((t - 5.0) / 20.0).clamp(0.0, 1.0),
+        bit_on_bottom: true,
+        ..Operator::default()
+    })?;
+    let iae = rec
+        .iter()
+        .map(|p| (p.plant.omega_1 - omega).abs() * h)
+        .sum();
+    Ok((Health::of(&rec, 50.0, 70.0, omega), iae))
+}
+
+/// The largest final WoB (t) of [`s2_drilling`] that is stick-slip-free (health criterion),
+/// by bisection on `[0, WoB_max]` to `tol` (t); `WoB_max` when even that is stick-slip-free.
+pub fn s2_envelope(
+    plant: &PlantParams,
+    ctrl: &ControllerParams,
+    omega: f64,
+    WoB_max: f64,
+    tol: f64,
+) -> Result<f64, String> {
+    let ok = |wob_t: f64| -> Result<bool, String> {
+        Ok(s2_drilling(plant, ctrl, omega, wob_t)?.0.stick_slip_free())
+    };
+    if ok(WoB_max)? {
+        return Ok(WoB_max);
+    }
+    let (mut lo, mut hi) = (0.0, WoB_max);
+    while hi - lo > tol {
+        let mid = 0.5 * (lo + hi);
+        if ok(mid)? {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Ok(lo)
+}

@@ -21,6 +21,7 @@ use super::design::TwoMass;
 use super::estimator::{tune_estimator, EstimatorGains, TorqueEstimator};
 use super::identify::{IdentDrive, IdentResult, Identifier, IdentifyConfig};
 use super::pi_controller::PiController;
+use super::stuck_bit::{StuckBit, StuckBitInputs, HOLD_ACCEL_FRACTION};
 use super::tuning::{tune_pi_m, tune_soft_speed, tune_stiff_pi, DampingRatios, PiGains};
 use super::watchdog::Watchdog;
 use crate::geometry::Geometry;
@@ -86,6 +87,8 @@ pub struct ControllerParams {
     pub watchdog: bool,
     /// the fallback tuning assumes `fallback_ratio` times the inertia in use
     pub fallback_ratio: f64,
+    /// stuck-bit hold: the stiff PI winds a stuck string at the reference (design §11)
+    pub stuck_bit_hold: bool,
 }
 
 impl Default for ControllerParams {
@@ -114,6 +117,7 @@ impl Default for ControllerParams {
             identify: IdentifyConfig::default(),
             watchdog: true,
             fallback_ratio: FALLBACK_RATIO,
+            stuck_bit_hold: true,
         }
     }
 }
@@ -248,6 +252,8 @@ pub struct ControllerOutputs {
     pub J_1_ident: i32,
     /// 0 full design, 1 fallback tuning, 2 soft-speed PI (watchdog)
     pub watchdog_state: i32,
+    /// the stuck-bit hold is on (design §11)
+    pub bit_stuck: bool,
     /// torque-lag time constant in use (s): the parameter or the identified one
     pub T_sigma_hat: f64,
 }
@@ -277,7 +283,9 @@ pub fn mode_gains(
     }
 }
 
-const STATE_TAG: u64 = 0x4453_4354_524c_0004; // "DSCTRL" v4: with identifier and watchdog
+const STATE_TAG: u64 = 0x4453_4354_524c_0005; // "DSCTRL" v5: with the stuck-bit hold
+/// The previous format (no stuck-bit hold): still read, the hold restored idle.
+const STATE_TAG_V4: u64 = 0x4453_4354_524c_0004;
 
 #[derive(Clone, Debug)]
 pub struct Controller {
@@ -306,6 +314,8 @@ pub struct Controller {
     m_1_last: f64,
     /// the identifier holds the stiff loop at rest / commands the torque of its window
     id_stiff: bool,
+    /// stuck-bit detector (design §11)
+    stuck: StuckBit,
     id_torque: bool,
     /// loop-health watchdog; `fallback` while the fallback tuning runs, `J_1_full` the
     /// inertia of the full design then
@@ -373,6 +383,7 @@ impl Controller {
             id: Identifier::new(&p.identify, &p.geometry, p.T),
             m_1_last: 0.0,
             id_stiff: false,
+            stuck: StuckBit::default(),
             id_torque: false,
             wd: Watchdog::new(p.T),
             fallback: Fallback::Full,
@@ -450,7 +461,25 @@ impl Controller {
                 self.fallback = Fallback::Full;
             }
         }
-        let e = bs.omega_R - u.omega_1;
+        // design §11: the stiff PI winds a stuck string (PI_m's tuning only)
+        let hold = self.p.stuck_bit_hold
+            && self.p.mode == ControlMode::PiTorqueFeedback
+            && bs.state == super::backspin::BackspinState::Normal;
+        let omega_R = self
+            .stuck
+            .step(&StuckBitInputs {
+                omega_R: if hold { bs.omega_R } else { 0.0 },
+                omega_1: u.omega_1,
+                m_hat,
+                mdot_hat: self.est.mdot_hat(),
+                c: self.model.c,
+                bit_on_bottom: u.bit_on_bottom,
+                d_omega: HOLD_ACCEL_FRACTION * bs.M_max / self.J_1_full * self.p.T,
+                M_max: bs.M_max,
+            })
+            .unwrap_or(bs.omega_R);
+        self.out.bit_stuck = self.stuck.stuck();
+        let e = omega_R - u.omega_1;
         let want = self.wanted_mode();
         if want != self.active {
             // design §6: the string is held by the stiff speed loop (bumpless gain switch)
@@ -459,7 +488,7 @@ impl Controller {
             self.pi.reinit(self.out.m_1R, e, m_hat);
         }
         self.out.backspin_state = bs.state as i32;
-        (bs.omega_R, bs.M_max)
+        (omega_R, bs.M_max)
     }
 
     /// One controller sample at period `T`. Allocation-free. Non-finite speed/torque
@@ -672,7 +701,8 @@ impl Controller {
     /// (a) asks for it (design §7.2) or while the back-spin supervisor holds, releases or
     /// returns the string ([`Backspin::holds_stiff`], design §6), the mode's tuning otherwise.
     fn wanted_mode(&self) -> ControlMode {
-        if self.drive == DRIVE_STIFF || self.bs.holds_stiff() || self.id_stiff {
+        if self.drive == DRIVE_STIFF || self.bs.holds_stiff() || self.id_stiff || self.stuck.stuck()
+        {
             ControlMode::StiffPi
         } else if self.fallback == Fallback::SoftSpeed {
             ControlMode::SoftSpeed
@@ -933,14 +963,18 @@ impl Controller {
         w.i64(self.out.watchdog_state as i64);
         w.f64(self.p.T);
         w.f64(self.p.T_sigma);
+        w.bool(self.stuck.stuck());
+        w.f64(self.stuck.omega_hold());
     }
 
     /// Restores a state written by [`write_state`](Self::write_state) of a controller with
     /// the same parameters; all-or-nothing (on error the controller is unchanged).
     pub fn read_state(&mut self, r: &mut StateReader) -> Result<(), String> {
-        if r.u64()? != STATE_TAG {
-            return Err("controller state: wrong tag/version".into());
-        }
+        let version = match r.u64()? {
+            STATE_TAG => 5,
+            STATE_TAG_V4 => 4,
+            _ => return Err("controller state: wrong tag/version".into()),
+        };
         let initialized = r.bool()?;
         let mut m = [0.0; 4];
         r.f64s_into(&mut m)?;
@@ -990,6 +1024,11 @@ impl Controller {
         }
         let T_run = r.f64()?;
         let T_sigma_run = r.f64()?;
+        let (stuck, omega_hold) = if version >= 5 {
+            (r.bool()?, r.finite()?)
+        } else {
+            (false, 0.0)
+        };
         let model = TwoMass {
             J_1: m[0],
             J_2: m[1],
@@ -1046,6 +1085,7 @@ impl Controller {
         c.id_stiff = id_stiff;
         c.id_torque = id_torque;
         c.fallback = fallback;
+        c.stuck.restore(stuck, omega_hold);
         c.J_1_full = extra[0];
         c.m_1_last = extra[1];
         let mode = c.wanted_mode();
@@ -1089,6 +1129,7 @@ impl Controller {
             J_1_ident,
             watchdog_state,
             T_sigma_hat: c.p.T_sigma,
+            bit_stuck: stuck,
         };
         *self = c;
         Ok(())

@@ -7,5 +7,6 @@ pub mod estimator;
 pub mod freq_estimator;
 pub mod identify;
 pub mod pi_controller;
+pub mod stuck_bit;
 pub mod tuning;
 pub mod watchdog;

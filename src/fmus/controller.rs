@@ -413,6 +413,23 @@ rig;
     param!(ControllerFmu, "autotune_max_zeta", "Auto-tune: largest accepted damping ratio of an identified mode", autotune.max_zeta, 0.2, 1e-3, 1.0, "1"),
     param!(ControllerFmu, "autotune_max_hold_ratio", "Auto-tune: held-bit test of (b), |mean omega_1| over rms", autotune.max_hold_ratio, 0.5, 1e-3, 10.0, "1"),
     param!(ControllerFmu, "autotune_abort_speed_factor", "Auto-tune: motor speed aborting (b), in units of autotune_delta_omega_b", autotune.abort_speed_factor, 10.0, 1.0, 1000.0, "1"),
+    // stuck-bit hold (design §11); last in the table, so that the value references above
+    // keep the numbers they had before it existed
+    V::boolean(
+        "stuck_bit_hold",
+        "Stuck-bit hold: with the bit stuck on bottom the stiff speed PI winds the string at the reference (mode 1)",
+        Parameter,
+        Fixed,
+        |m: &ControllerFmu| m.p.stuck_bit_hold,
+    )
+    .start_boolean(true, |m: &mut ControllerFmu, v| m.p.stuck_bit_hold = v),
+    V::boolean(
+        "bit_stuck",
+        "The stuck-bit hold is on (bit speed estimate below 0.2 of the reference until it exceeds the reference)",
+        Output,
+        Discrete,
+        |m: &ControllerFmu| m.out().bit_stuck,
+    ),
 ]);
 
 static ZERO_OUT: std::sync::OnceLock<ControllerOutputs> = std::sync::OnceLock::new();

@@ -1,0 +1,194 @@
+//! Stuck-bit hold (design §11): while the bit is stuck on bottom, the string is wound by the
+//! stiff speed PI at the reference speed instead of by PI_m.
+//!
+//! PI_m carries `(1 + K_m)` times the string torque in its integral part. With the bit stuck
+//! the string is a spring `c` at the top and PI_m settles at
+//! `omega_1 = omega_R K_I / (K_I + (1 + K_m) c)` (a third of the reference on the default
+//! rig): the string winds slowly, the weight keeps rising, and the bit breaks free later, at a
+//! larger breakaway torque, with more twist energy to release. The stiff PI holds the
+//! reference, so the string winds at `c omega_R` and the bit frees as early as the breakaway
+//! torque allows. PI_m (the damper the design places at the top) takes over again once the
+//! bit turns faster than the reference, i.e. while it overshoots after the breakaway: that is
+//! when its damping is needed.
+//!
+//! The bit speed is estimated from the motor side only: `m = c (phi_1 - phi_2)` gives the
+//! quasi-static bit speed `omega_2_hat = omega_1 - mdot_hat / c` (design §11.1), with
+//! `mdot_hat` from the torque estimator and `c` from the design model. The hold engages when,
+//! with the bit on bottom, the string loaded in the turning direction, `omega_2_hat` falls
+//! below [`ENGAGE`] of the reference, and it releases when `omega_2_hat` exceeds [`RELEASE`]
+//! of it, when the reference reverses or stops, or when the bit leaves the bottom.
+
+/// Engage below this fraction of `|omega_R|` (bit speed estimate).
+pub const ENGAGE: f64 = 0.2;
+/// Release above this fraction of `|omega_R|` (bit speed estimate).
+pub const RELEASE: f64 = 1.0;
+
+/// The hold's reference approaches the speed reference at this fraction of the drive's
+/// torque limit over the inertia (rad/s^2 per N.m/kg.m^2): the stiff PI takes the motor from
+/// the speed it had when the hold engaged to the reference without a torque kick.
+pub const HOLD_ACCEL_FRACTION: f64 = 0.1;
+
+/// The hold lets go when the string torque reaches this fraction of the drive's torque limit:
+/// a string that the drive cannot wind further belongs to the back-spin supervisor
+/// (design §6), and a stiff loop pressing against the limit would chatter on it.
+pub const HOLD_TORQUE_FRACTION: f64 = 0.8;
+/// ... and engages only below this fraction (hysteresis against toggling at the limit).
+pub const ENGAGE_TORQUE_FRACTION: f64 = 0.6;
+
+/// Inputs of one sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StuckBitInputs {
+    /// speed reference in use (rad/s)
+    pub omega_R: f64,
+    /// measured motor speed (rad/s)
+    pub omega_1: f64,
+    /// estimated string torque (N.m) and its rate (N.m/s)
+    pub m_hat: f64,
+    pub mdot_hat: f64,
+    /// string stiffness of the design model (N.m/rad)
+    pub c: f64,
+    pub bit_on_bottom: bool,
+    /// the hold reference's rate of approach (rad/s per sample)
+    pub d_omega: f64,
+    /// the drive's torque limit in use (N.m)
+    pub M_max: f64,
+}
+
+/// The detector: one flag with hysteresis.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct StuckBit {
+    stuck: bool,
+    /// speed reference of the hold (rad/s)
+    omega_hold: f64,
+}
+
+impl StuckBit {
+    /// Quasi-static bit speed estimate (design §11.1), rad/s.
+    pub fn omega_2_hat(u: &StuckBitInputs) -> f64 {
+        u.omega_1 - u.mdot_hat / u.c
+    }
+
+    /// One sample; returns the speed reference while the hold is on. It engages at the
+    /// measured motor speed and approaches `omega_R` by `d_omega` per sample.
+    pub fn step(&mut self, u: &StuckBitInputs) -> Option<f64> {
+        let s = u.omega_R.signum();
+        let w_R = u.omega_R.abs();
+        // the bit speed estimate in the turning direction
+        let w_2 = s * Self::omega_2_hat(u);
+        let turning = w_R > 0.0
+            && u.bit_on_bottom
+            && u.c > 0.0
+            && s * u.m_hat < HOLD_TORQUE_FRACTION * u.M_max;
+        let engage = !self.stuck
+            && w_2 < ENGAGE * w_R
+            && s * u.m_hat > 0.0
+            && s * u.m_hat < ENGAGE_TORQUE_FRACTION * u.M_max;
+        if engage {
+            // from the motor speed, within [0, omega_R] in the turning direction
+            self.omega_hold = s * (s * u.omega_1).clamp(0.0, w_R);
+        }
+        self.stuck = turning && (engage || (self.stuck && w_2 <= RELEASE * w_R));
+        if !self.stuck {
+            return None;
+        }
+        let d = u.omega_R - self.omega_hold;
+        self.omega_hold += d.clamp(-u.d_omega, u.d_omega);
+        Some(self.omega_hold)
+    }
+
+    pub fn stuck(&self) -> bool {
+        self.stuck
+    }
+
+    pub fn omega_hold(&self) -> f64 {
+        self.omega_hold
+    }
+
+    pub fn restore(&mut self, stuck: bool, omega_hold: f64) {
+        self.stuck = stuck;
+        self.omega_hold = omega_hold;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn inputs(omega_1: f64, mdot_hat: f64) -> StuckBitInputs {
+        StuckBitInputs {
+            omega_R: 6.0,
+            omega_1,
+            m_hat: 10e3,
+            mdot_hat,
+            c: 300.0,
+            bit_on_bottom: true,
+            d_omega: 0.5,
+            M_max: 50e3,
+        }
+    }
+
+    #[test]
+    fn engages_on_a_winding_string_and_releases_on_the_overshoot() {
+        let mut d = StuckBit::default();
+        // bit turning at the motor speed: the string's torque is steady
+        assert_eq!(d.step(&inputs(6.0, 0.0)), None);
+        // the string winds at c omega_1 (motor sagged to 2 rad/s): the bit stands still; the
+        // hold starts at the motor speed and approaches the reference by d_omega per sample
+        assert_eq!(d.step(&inputs(2.0, 300.0 * 2.0)), Some(2.5));
+        assert_eq!(d.step(&inputs(2.5, 300.0 * 2.5)), Some(3.0));
+        // hysteresis: the bit at half the reference keeps the hold
+        assert_eq!(d.step(&inputs(6.0, 300.0 * 3.0)), Some(3.5));
+        for _ in 0..10 {
+            d.step(&inputs(6.0, 300.0 * 6.0));
+        }
+        assert_eq!(d.omega_hold(), 6.0);
+        // the string unwinds after the breakaway: the bit turns faster than the reference
+        assert_eq!(d.step(&inputs(6.0, -300.0 * 1.0)), None);
+        assert!(!d.stuck());
+    }
+
+    #[test]
+    fn never_engages_off_bottom_at_rest_or_against_the_load() {
+        let mut d = StuckBit::default();
+        let stuck = inputs(6.0, 300.0 * 6.0);
+        for u in [
+            StuckBitInputs {
+                bit_on_bottom: false,
+                ..stuck
+            },
+            StuckBitInputs {
+                omega_R: 0.0,
+                ..stuck
+            },
+            // a string loaded against the turning direction is not held by the bit
+            StuckBitInputs {
+                m_hat: -1e3,
+                ..stuck
+            },
+            // a string wound close to the drive's limit is the supervisor's
+            StuckBitInputs {
+                m_hat: 41e3,
+                ..stuck
+            },
+        ] {
+            assert_eq!(d.step(&u), None, "{u:?}");
+        }
+        // reverse rotation: the same physics with the signs turned
+        let reverse = StuckBitInputs {
+            omega_R: -6.0,
+            omega_1: -6.0,
+            m_hat: -10e3,
+            mdot_hat: -300.0 * 6.0,
+            ..stuck
+        };
+        assert_eq!(d.step(&reverse), Some(-6.0));
+        // lifting the bit releases the hold at once
+        assert_eq!(
+            d.step(&StuckBitInputs {
+                bit_on_bottom: false,
+                ..reverse
+            }),
+            None
+        );
+    }
+}
