@@ -61,6 +61,8 @@ fn main() {
                                     };
                                     let mut cp = cp;
                                     cp.identify.enabled = ident;
+                                    cp.stuck_bit_hold =
+                                        kv.get("hold").map(|s| s != "0").unwrap_or(true);
                                     cp.backspin_prevention =
                                         kv.get("bs").map(|s| s != "0").unwrap_or(true);
                                     cp.identify.accel_fraction = g("af", "0.4")[0];

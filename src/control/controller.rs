@@ -283,6 +283,10 @@ pub fn mode_gains(
     }
 }
 
+/// After the stuck-bit hold releases, PI_m's integral bound follows `m_hat` through a lag of
+/// `BOUND_LAG_PERIODS / Omega_02` (design §11.2).
+const BOUND_LAG_PERIODS: f64 = 3.0;
+
 const STATE_TAG: u64 = 0x4453_4354_524c_0005; // "DSCTRL" v5: with the stuck-bit hold
 /// The previous format (no stuck-bit hold): still read, the hold restored idle.
 const STATE_TAG_V4: u64 = 0x4453_4354_524c_0004;
@@ -316,6 +320,8 @@ pub struct Controller {
     id_stiff: bool,
     /// stuck-bit detector (design §11)
     stuck: StuckBit,
+    /// slow component of m_hat, the reference of PI_m's integral bound (N.m)
+    m_bound: f64,
     id_torque: bool,
     /// loop-health watchdog; `fallback` while the fallback tuning runs, `J_1_full` the
     /// inertia of the full design then
@@ -384,6 +390,7 @@ impl Controller {
             m_1_last: 0.0,
             id_stiff: false,
             stuck: StuckBit::default(),
+            m_bound: 0.0,
             id_torque: false,
             wd: Watchdog::new(p.T),
             fallback: Fallback::Full,
@@ -476,6 +483,8 @@ impl Controller {
                 bit_on_bottom: u.bit_on_bottom,
                 d_omega: HOLD_ACCEL_FRACTION * bs.M_max / self.J_1_full * self.p.T,
                 M_max: bs.M_max,
+                T: self.p.T,
+                dwell: 2.0 * std::f64::consts::PI / self.model.Omega_02(),
             })
             .unwrap_or(bs.omega_R);
         self.out.bit_stuck = self.stuck.stuck();
@@ -519,7 +528,18 @@ impl Controller {
         };
         let m_1R = match m_1R_torque_mode.or(m_1R_identify) {
             Some(m) => m.max(lo).min(hi),
-            None => self.pi.step_within(e, m_hat, lo, hi, M_max.max(u.M_max_op)),
+            None => {
+                // design §3.2, §11.2: the integral bound follows m_hat, except after a
+                // breakaway (the hold's release), when it follows it slowly
+                let a = if self.stuck.wait() > 0.0 {
+                    (-self.p.T * self.model.Omega_02() / BOUND_LAG_PERIODS).exp()
+                } else {
+                    0.0
+                };
+                self.m_bound = a * self.m_bound + (1.0 - a) * m_hat;
+                self.pi
+                    .step_bounded(e, m_hat, lo, hi, M_max.max(u.M_max_op), self.m_bound)
+            }
         };
         // torque over [kT, (k+1)T): T_sigma lag from its present value towards m_1R
         let m_1_now = if self.p.use_measured_torque {
@@ -667,7 +687,7 @@ impl Controller {
     fn check_health(&mut self, m_1R: f64, M_max: f64) {
         let watched = self.p.watchdog
             && self.fallback != Fallback::SoftSpeed
-            && self.active == ControlMode::PiTorqueFeedback
+            && (self.active == ControlMode::PiTorqueFeedback || self.stuck.stuck())
             && self.at.state() == super::autotune::AutotuneState::Idle;
         if !watched {
             self.wd.reset(m_1R);
@@ -965,6 +985,8 @@ impl Controller {
         w.f64(self.p.T_sigma);
         w.bool(self.stuck.stuck());
         w.f64(self.stuck.omega_hold());
+        w.f64(self.stuck.wait());
+        w.f64(self.m_bound);
     }
 
     /// Restores a state written by [`write_state`](Self::write_state) of a controller with
@@ -1024,10 +1046,10 @@ impl Controller {
         }
         let T_run = r.f64()?;
         let T_sigma_run = r.f64()?;
-        let (stuck, omega_hold) = if version >= 5 {
-            (r.bool()?, r.finite()?)
+        let (stuck, hold) = if version >= 5 {
+            (r.bool()?, [r.finite()?, r.finite()?, r.finite()?])
         } else {
-            (false, 0.0)
+            (false, [0.0; 3])
         };
         let model = TwoMass {
             J_1: m[0],
@@ -1085,7 +1107,8 @@ impl Controller {
         c.id_stiff = id_stiff;
         c.id_torque = id_torque;
         c.fallback = fallback;
-        c.stuck.restore(stuck, omega_hold);
+        c.stuck.restore(stuck, hold[0], hold[1]);
+        c.m_bound = if version >= 5 { hold[2] } else { s[3] };
         c.J_1_full = extra[0];
         c.m_1_last = extra[1];
         let mode = c.wanted_mode();

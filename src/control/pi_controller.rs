@@ -8,23 +8,23 @@
 //! output actually sent. Its phase lag (T/2 in the integral path) is negligible because
 //! `T_I >= 4 T_sigma >> T` in every mode.
 //!
-//! Anti-windup: clamping (conditional integration). While the output is clipped, the
-//! integrator does not integrate in the direction that drives further into the limit, so it
-//! holds the value it had when the output reached the limit; once the speed error reverses
-//! sign the proportional part takes the output out of the limit at the next sample. Clamping
-//! was chosen over back-calculation because it has no extra tuning constant and keeps the
-//! integrator at a meaningful value (back-calculation with the large `K_R` of the stiff mode
-//! would drag `x_I` far negative during a long acceleration and make the approach sluggish).
-//!
-//! Without torque feedback (`K_m = 0`) the integral part is also kept within the drive's
-//! range `+-M_I`. With torque feedback it is not bounded otherwise. With `K_m ~ 10..25` it
-//! carries `(1 + K_m) m` in steady state (design §3 note), and a bound on it net of the
-//! torque feedback, `|x_I - K_m m_hat| <= M_max`, looks natural, but it acts at the breakaway
-//! of a stuck bit:
-//! `m_hat` drops by the difference of static and Coulomb friction within a second, the bound
-//! cuts `x_I` by `K_m` times that drop, and a moment later, when the string torque comes
-//! back, the loop lacks exactly that integral part and the motor stalls the bit again
-//! (design §11.3 measures the envelope with and without the bound).
+//! Anti-windup: clamping (conditional integration) plus a bound on the integral part.
+//! (1) While the output is clipped, the integrator does not integrate in the direction that
+//! drives further into the limit. (2) The integral part net of the torque feedback,
+//! `x_I - K_m m_bound`, is kept within `+-M_max`: with `K_m ~ 10..25` the integrator carries
+//! `(1 + K_m) m` in steady state (design §3 note), so the bound has to act on the sum, not on
+//! `x_I` alone. `m_bound` is `m_hat` itself ([`step_within`](PiController::step_within)) or,
+//! after the breakaway of a stuck bit, a slow version of it
+//! ([`step_bounded`](PiController::step_bounded)): at breakaway `m_hat` drops by the
+//! difference of static and Coulomb friction within a second, a bound on `m_hat` itself cuts
+//! `x_I` by `K_m` times that drop, and a moment later, when the string torque comes back, the
+//! loop lacks exactly that integral part and the bit sticks again (design §11.3). Without the
+//! bound, on the other hand, PI_m with a model inertia above the drive's winds its integral
+//! part up and runs the motor away instead of chattering between the limits, which the
+//! watchdog (design §10.4) recognizes. Clamping was chosen over back-calculation because it
+//! has no extra tuning constant and keeps the integrator at a meaningful value
+//! (back-calculation with the large `K_R` of the stiff mode would drag `x_I` far negative
+//! during a long acceleration and make the approach sluggish).
 
 use super::tuning::PiGains;
 
@@ -53,10 +53,28 @@ impl PiController {
     }
 
     /// [`step`](Self::step) with an asymmetric output range `lo <= m_1R <= hi`
-    /// (`lo <= 0 <= hi`) inside the drive's limit `M_I >= max(-lo, hi)`: the back-spin
-    /// supervisor (design §6) narrows the output range (torque reserve, braking side); the
-    /// integral part of a loop without torque feedback stays within the drive's limit.
+    /// (`lo <= 0 <= hi`) inside the drive's limit `M_I >= max(-lo, hi)`, which bounds the
+    /// integral part net of the torque feedback. The back-spin supervisor (design §6) narrows
+    /// the output range (torque reserve, braking side); bounding the net integral part by
+    /// that narrower range would change the linear loop whenever the net part passes it with
+    /// the output inside (a speed error of the other sign): with the drive's limit, the
+    /// supervisor changes nothing while the output is not clipped.
     pub fn step_within(&mut self, e: f64, m_hat: f64, lo: f64, hi: f64, M_I: f64) -> f64 {
+        self.step_bounded(e, m_hat, lo, hi, M_I, m_hat)
+    }
+
+    /// [`step_within`](Self::step_within) with the integral part net of the torque feedback
+    /// bounded against `m_bound` (a slow version of `m_hat`) instead of `m_hat` itself:
+    /// `|x_I - K_m m_bound| <= M_I`.
+    pub fn step_bounded(
+        &mut self,
+        e: f64,
+        m_hat: f64,
+        lo: f64,
+        hi: f64,
+        M_I: f64,
+        m_bound: f64,
+    ) -> f64 {
         let PiGains { K_R, T_I, K_m } = self.gains;
         // design §3: m_1R = K_R e + x_I - K_m m_hat, clipped to [lo, hi]
         let v = K_R * e + self.x_I - K_m * m_hat;
@@ -68,9 +86,8 @@ impl PiController {
         if !into_limit {
             self.x_I += dx;
         }
-        if K_m == 0.0 {
-            self.x_I = self.x_I.max(lo.min(-M_I)).min(hi.max(M_I));
-        }
+        let (lo_I, hi_I) = (lo.min(-M_I), hi.max(M_I));
+        self.x_I = self.x_I.max(lo_I + K_m * m_bound).min(hi_I + K_m * m_bound);
         m_1R
     }
 

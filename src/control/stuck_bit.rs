@@ -52,6 +52,10 @@ pub struct StuckBitInputs {
     pub d_omega: f64,
     /// the drive's torque limit in use (N.m)
     pub M_max: f64,
+    /// sample time (s) and the time after a release during which the hold does not engage
+    /// again (s)
+    pub T: f64,
+    pub dwell: f64,
 }
 
 /// The detector: one flag with hysteresis.
@@ -60,6 +64,8 @@ pub struct StuckBit {
     stuck: bool,
     /// speed reference of the hold (rad/s)
     omega_hold: f64,
+    /// time left before the hold may engage again (s)
+    wait: f64,
 }
 
 impl StuckBit {
@@ -79,7 +85,9 @@ impl StuckBit {
             && u.bit_on_bottom
             && u.c > 0.0
             && s * u.m_hat < HOLD_TORQUE_FRACTION * u.M_max;
+        self.wait = (self.wait - u.T).max(0.0);
         let engage = !self.stuck
+            && self.wait <= 0.0
             && w_2 < ENGAGE * w_R
             && s * u.m_hat > 0.0
             && s * u.m_hat < ENGAGE_TORQUE_FRACTION * u.M_max;
@@ -87,8 +95,14 @@ impl StuckBit {
             // from the motor speed, within [0, omega_R] in the turning direction
             self.omega_hold = s * (s * u.omega_1).clamp(0.0, w_R);
         }
+        let was = self.stuck;
         self.stuck = turning && (engage || (self.stuck && w_2 <= RELEASE * w_R));
         if !self.stuck {
+            if was {
+                // a bit that sticks again within a tool-side period is PI_m's to damp:
+                // toggling between the two tunings at that rate would pump the string
+                self.wait = u.dwell;
+            }
             return None;
         }
         let d = u.omega_R - self.omega_hold;
@@ -104,9 +118,14 @@ impl StuckBit {
         self.omega_hold
     }
 
-    pub fn restore(&mut self, stuck: bool, omega_hold: f64) {
+    pub fn wait(&self) -> f64 {
+        self.wait
+    }
+
+    pub fn restore(&mut self, stuck: bool, omega_hold: f64, wait: f64) {
         self.stuck = stuck;
         self.omega_hold = omega_hold;
+        self.wait = wait;
     }
 }
 
@@ -124,6 +143,8 @@ mod tests {
             bit_on_bottom: true,
             d_omega: 0.5,
             M_max: 50e3,
+            T: 0.01,
+            dwell: 0.05,
         }
     }
 
@@ -145,6 +166,11 @@ mod tests {
         // the string unwinds after the breakaway: the bit turns faster than the reference
         assert_eq!(d.step(&inputs(6.0, -300.0 * 1.0)), None);
         assert!(!d.stuck());
+        // a bit that sticks again at once is left to PI_m for the dwell (5 samples)
+        for _ in 0..4 {
+            assert_eq!(d.step(&inputs(6.0, 300.0 * 6.0)), None);
+        }
+        assert_eq!(d.step(&inputs(6.0, 300.0 * 6.0)), Some(6.0));
     }
 
     #[test]

@@ -136,7 +136,7 @@ pub fn closed_loop_matrix(model: &TwoMass, T_sigma: f64, gains: &PiGains) -> Mat
 ///
 /// The `- D_3 D_4` term comes from the `J_1` in `a_2` (design §4.3, (4.9); the form without
 /// it, `(1 - D_2 D_3)/(D_4 D_3)`, contradicts the all-0.5 value `K_m = 2 J_1/J_2 - 1`, design
-/// §11); the tests check the D's.
+/// §12); the tests check the D's.
 pub fn tune_pi_m_closed_form(model: &TwoMass, D: &DampingRatios) -> Result<PiGains, String> {
     model.validate()?;
     check_ratios(D)?;

@@ -423,13 +423,14 @@ rig;
         |m: &ControllerFmu| m.p.stuck_bit_hold,
     )
     .start_boolean(true, |m: &mut ControllerFmu, v| m.p.stuck_bit_hold = v),
-    V::boolean(
+    V::integer(
         "bit_stuck",
-        "The stuck-bit hold is on (bit speed estimate below 0.2 of the reference until it exceeds the reference)",
+        "1 while the stuck-bit hold is on (bit speed estimate below 0.2 of the reference until it exceeds the reference), else 0",
         Output,
         Discrete,
-        |m: &ControllerFmu| m.out().bit_stuck,
-    ),
+        |m: &ControllerFmu| m.out().bit_stuck as i32,
+    )
+    .integer_range(0, 1),
 ]);
 
 static ZERO_OUT: std::sync::OnceLock<ControllerOutputs> = std::sync::OnceLock::new();

@@ -1,0 +1,87 @@
+//! Large-signal drilling (design §11): the S2 stick-slip-free envelope with the 20 s WoB ramp
+//! (health criterion: SSS < 0.1, mean bit speed within 5 %, command peak-to-peak < 20 kN.m),
+//! PI + torque feedback against the stiff PI, on the default rig and on rigs of other string
+//! lengths and top drives.
+#![allow(non_snake_case)]
+
+use drillstring::control::controller::{ControlMode, ControllerParams};
+use drillstring::geometry::Geometry;
+use drillstring::plant::PlantParams;
+use drillstring::sim::{s2_drilling, s2_envelope};
+
+const RPM: [f64; 3] = [40.0, 60.0, 80.0];
+
+fn rpm(v: f64) -> f64 {
+    v * std::f64::consts::PI / 30.0
+}
+
+/// Plant and controller of a rig (the controller knows the plant's `J_1` and geometry).
+fn rig(length: f64, J_1: f64, mode: ControlMode) -> (PlantParams, ControllerParams) {
+    let geometry = Geometry::with_drill_pipe_length(length);
+    let pp = PlantParams {
+        geometry,
+        J_1,
+        ..PlantParams::default()
+    };
+    let cp = ControllerParams {
+        geometry,
+        J_1,
+        mode,
+        ..ControllerParams::default()
+    };
+    (pp, cp)
+}
+
+/// Envelope (t) at 40, 60, 80 rpm, bisection on [0, 40] t to 0.5 t.
+fn envelopes(pp: &PlantParams, cp: &ControllerParams) -> Vec<f64> {
+    RPM.iter()
+        .map(|&r| s2_envelope(pp, cp, rpm(r), 40.0, 0.5).unwrap())
+        .collect()
+}
+
+/// Mode 1 carries at least 1.5 times the weight of the stiff PI at 40, 60 and 80 rpm on four
+/// rigs; on the default rig at least 25 t at 60 rpm.
+#[test]
+fn envelope_is_at_least_one_and_a_half_times_the_stiff_pi() {
+    for (length, J_1) in [
+        (3000.0, 3000.0),
+        (1500.0, 2000.0),
+        (2000.0, 5000.0),
+        (5000.0, 3000.0),
+    ] {
+        let (pp, stiff) = rig(length, J_1, ControlMode::StiffPi);
+        let (_, pim) = rig(length, J_1, ControlMode::PiTorqueFeedback);
+        let e0 = envelopes(&pp, &stiff);
+        let e1 = envelopes(&pp, &pim);
+        eprintln!("{length} m, J_1 {J_1}: stiff PI {e0:?} t, PI_m {e1:?} t at {RPM:?} rpm");
+        for i in 0..RPM.len() {
+            assert!(
+                e1[i] >= 1.5 * e0[i],
+                "{length} m, J_1 {J_1}, {} rpm: {} t against the stiff PI's {} t",
+                RPM[i],
+                e1[i],
+                e0[i]
+            );
+        }
+        if (length, J_1) == (3000.0, 3000.0) {
+            assert!(e1[1] >= 25.0, "default rig at 60 rpm: {} t", e1[1]);
+        }
+    }
+}
+
+/// The stuck-bit hold is what carries the weight: without it, the bit that sticks during the
+/// ramp (PI_m's speed sag) is wound by PI_m's stall at a third of the reference and the loop
+/// ends in stick-slip at 25 t on the default rig; with it, the same run is healthy.
+#[test]
+fn the_stuck_bit_hold_frees_the_bit_that_pi_m_stalls() {
+    let (pp, cp) = rig(3000.0, 3000.0, ControlMode::PiTorqueFeedback);
+    let off = ControllerParams {
+        stuck_bit_hold: false,
+        ..cp.clone()
+    };
+    let (h_on, _) = s2_drilling(&pp, &cp, rpm(60.0), 25.0).unwrap();
+    let (h_off, _) = s2_drilling(&pp, &off, rpm(60.0), 25.0).unwrap();
+    eprintln!("25 t at 60 rpm: with the hold {h_on:?}, without {h_off:?}");
+    assert!(h_on.stick_slip_free(), "{h_on:?}");
+    assert!(!h_off.stick_slip_free(), "{h_off:?}");
+}
