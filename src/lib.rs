@@ -2,7 +2,10 @@
 //!
 //! Direction of dependencies (checked by `tests/architecture.rs`):
 //! - [`geometry`], [`plant`], [`control`] are physics and control: they know nothing of FMI.
-//! - [`fmi2`] is a generic FMI 2.0 co-simulation layer: it knows nothing of drill strings.
+//! - [`fmi2`] is the generic FMI 2.0 co-simulation layer, the workspace crate `fmi2-cs`
+//!   (re-exported here): it depends on no drill-string crate, so it cannot know one.
+//! - [`state_io`] is the state byte format (the crate `state-io`), shared by the models'
+//!   state save/restore and by the FMI layer's state serialization.
 //! - [`fmus`] binds the two: one variable table per FMU (the single source of truth for each
 //!   variable's name, value reference, unit, start value).
 //! - `fuzzing` (hidden) interprets the inputs of the cargo-fuzz targets of `fuzz/` for them and
@@ -10,11 +13,12 @@
 #![allow(non_snake_case)] // names follow the paper's symbols: J_1, K_R, Omega_02, ...
 
 pub mod control;
-pub mod fmi2;
+pub use fmi2_cs as fmi2;
+pub use fmi2_cs::export_fmi2;
 pub mod fmus;
 #[doc(hidden)]
 pub mod fuzzing;
 pub mod geometry;
 pub mod plant;
 pub mod sim;
-pub mod state_io;
+pub use state_io;

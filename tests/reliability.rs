@@ -7,7 +7,7 @@
 //! - NaN / inf / out-of-range inputs, and the extremes of the declared ranges;
 //! - zero, negative, non-finite and mistimed steps, steps after an error, recovery by reset;
 //! - random call sequences checked call by call against the state table of
-//!   `src/fmi2/state_machine.rs` (the table is the oracle);
+//!   `fmi2-cs/src/state_machine.rs` (the table is the oracle);
 //! - corrupted serialized states;
 //! - 100 instances stepped in parallel threads equal sequential runs bit for bit;
 //! - the libraries link only libc/libm/libgcc_s/ld-linux; the GLIBC versions they need.
@@ -1237,7 +1237,7 @@ fn serialized_parameters_outside_their_range_are_refused() {
             a.fmi2FreeFMUstate(i.c, &mut st);
             buf.into_iter().map(|x| x as u8).collect::<Vec<u8>>()
         };
-        // layout of src/fmi2/serialization.rs: header, then the settable variables in order
+        // layout of fmi2-cs/src/serialization.rs: header, then the settable variables in order
         let guid_len = lib.guid.as_bytes().len();
         let mut off = 8 + 8 + 8 + 8 + guid_len + 8 + 8 + 8 + 1 + 8 + 1 + 8;
         let mut tested = 0;

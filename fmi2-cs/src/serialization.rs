@@ -14,10 +14,10 @@
 //! ```
 //! Anything else (foreign, truncated, corrupt, other model version) is refused with a message.
 
-use super::instance::{Snapshot, SNAPSHOT_MAGIC};
-use super::model::{Fmi2Model, Kind};
-use super::state_machine::State;
-use crate::state_io::{StateReader, StateWriter};
+use crate::instance::{Snapshot, SNAPSHOT_MAGIC};
+use crate::model::{Fmi2Model, Kind};
+use crate::state_machine::State;
+use state_io::{StateReader, StateWriter};
 
 pub const MAGIC: &[u8; 8] = b"DSFMU2ST";
 pub const FORMAT_VERSION: u64 = 1;

@@ -7,8 +7,8 @@
 //!
 //! The GUID is derived from the content: SHA-256 of the document written with an empty GUID.
 
-use super::logging::CATEGORIES;
-use super::model::{Causality, Fmi2Model, Initial, Kind, Variability};
+use crate::logging::CATEGORIES;
+use crate::model::{Causality, Fmi2Model, Initial, Kind, Variability};
 use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
 use quick_xml::Writer;
 use sha2::{Digest, Sha256};

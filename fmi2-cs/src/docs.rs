@@ -1,7 +1,7 @@
 //! Human-readable variable tables generated from the same declaration as the XML (for the
 //! README and the FMU's documentation page).
 
-use super::model::{Fmi2Model, Kind};
+use crate::model::{Fmi2Model, Kind};
 
 /// One row per variable: name, causality, type, start, unit (display unit), range, description.
 pub fn variable_rows<M: Fmi2Model>() -> Vec<[String; 7]> {

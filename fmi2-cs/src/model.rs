@@ -1,7 +1,7 @@
 //! What a model provides to the generic FMI 2.0 layer: one declaration of its variables and a
 //! small set of life-cycle hooks. Nothing here knows what the model simulates.
 
-use crate::state_io::{StateReader, StateWriter};
+use state_io::{StateReader, StateWriter};
 
 /// FMI 2.0 causality (subset used by co-simulation slaves).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -1,9 +1,10 @@
-//! Generic FMI 2.0 co-simulation layer. Knows nothing of the models it serves: a model implements
-//! [`Fmi2Model`] (one variable table plus life-cycle hooks) and a cdylib calls
+//! A generic FMI 2.0 co-simulation layer. It knows nothing of the models it serves: a model
+//! implements [`Fmi2Model`] (one variable table plus life-cycle hooks) and a cdylib calls
 //! [`export_fmi2!`](crate::export_fmi2) to get every FMI 2.0 C function.
 
 pub mod api;
 pub mod docs;
+mod export;
 pub mod instance;
 pub mod logging;
 pub mod model;
@@ -16,3 +17,4 @@ pub use model::{
     Causality, DefaultExperiment, Fmi2Model, Initial, Kind, UnitDef, ValueType, Variability,
     Variable,
 };
+pub use state_io;

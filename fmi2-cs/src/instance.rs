@@ -2,10 +2,10 @@
 //! Rust; `api.rs` converts the C arguments. Every refusal returns an error message that names
 //! the call (and the state or variable), which the API layer logs.
 
-use super::logging::{Logger, LOG_CALLS, LOG_EVENTS};
-use super::model::{Causality, Fmi2Model, Initial, Kind, ValueType, Variability, Variable};
-use super::serialization;
-use super::state_machine::{is_allowed, Func, State};
+use crate::logging::{Logger, LOG_CALLS, LOG_EVENTS};
+use crate::model::{Causality, Fmi2Model, Initial, Kind, ValueType, Variability, Variable};
+use crate::serialization;
+use crate::state_machine::{is_allowed, Func, State};
 
 /// Marks a live instance; checked on every call before the instance is used.
 pub const INSTANCE_MAGIC: u64 = 0x4653_4d55_3249_4e53; // "FSMU2INS"
