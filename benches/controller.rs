@@ -22,6 +22,7 @@ use drillstring::control::controller::{Controller, ControllerInputs, ControllerP
 use drillstring::fmi2::api;
 use drillstring::fmi2::fmi_sys::fmi2 as sys;
 use drillstring::fmi2::instance::Instance;
+use drillstring::fmi2::state_machine::Func;
 use drillstring::fmi2::Fmi2Model;
 use drillstring::fmus::controller::ControllerFmu;
 use fmi::fmi2::instance::{CoSimulation, Common};
@@ -159,9 +160,17 @@ fn bench_api(c: &mut Criterion) {
             api::OK
         );
         type I = Instance<ControllerFmu>;
-        let init = api::simple::<ControllerFmu>(comp, "init", I::enter_initialization_mode);
+        let init = api::simple::<ControllerFmu>(
+            comp,
+            Func::EnterInitializationMode,
+            I::enter_initialization_mode,
+        );
         assert_eq!(init, api::OK);
-        let exit = api::simple::<ControllerFmu>(comp, "exit", I::exit_initialization_mode);
+        let exit = api::simple::<ControllerFmu>(
+            comp,
+            Func::ExitInitializationMode,
+            I::exit_initialization_mode,
+        );
         assert_eq!(exit, api::OK);
         let u = ControllerInputs {
             omega_R_op: OMEGA_OP,

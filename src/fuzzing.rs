@@ -157,7 +157,7 @@ pub fn deserialize_state<M: Fmi2Model>(
         );
         call(
             Func::EnterInitializationMode,
-            a::simple::<M>(c, "fmi2EnterInitializationMode", |i| {
+            a::simple::<M>(c, Func::EnterInitializationMode, |i| {
                 i.enter_initialization_mode()
             }),
         );
@@ -167,7 +167,7 @@ pub fn deserialize_state<M: Fmi2Model>(
             && call(Func::SetFMUstate, a::set_fmu_state::<M>(c, snap)) == a::OK
         {
             let s = a::get_real::<M>(c, reals.as_ptr(), reals.len(), out.as_mut_ptr());
-            if call(Func::GetValues, s) == a::OK {
+            if call(Func::GetReal, s) == a::OK {
                 check(&out, "after deserialization");
             }
             let mut t = inst::<M>(c).time;
@@ -177,7 +177,7 @@ pub fn deserialize_state<M: Fmi2Model>(
                 }
                 t += 0.01;
                 let s = a::get_real::<M>(c, reals.as_ptr(), reals.len(), out.as_mut_ptr());
-                if call(Func::GetValues, s) == a::OK {
+                if call(Func::GetReal, s) == a::OK {
                     check(&out, "after a step from a deserialized state");
                 }
             }
@@ -287,27 +287,27 @@ pub fn api_sequence<M: Fmi2Model>(
                 ),
                 1 => (
                     Func::EnterInitializationMode,
-                    a::simple::<M>(c, "fmi2EnterInitializationMode", |i| {
+                    a::simple::<M>(c, Func::EnterInitializationMode, |i| {
                         i.enter_initialization_mode()
                     }),
                 ),
                 2 => (
                     Func::ExitInitializationMode,
-                    a::simple::<M>(c, "fmi2ExitInitializationMode", |i| {
+                    a::simple::<M>(c, Func::ExitInitializationMode, |i| {
                         i.exit_initialization_mode()
                     }),
                 ),
                 3 => (
                     Func::Terminate,
-                    a::simple::<M>(c, "fmi2Terminate", |i| i.terminate()),
+                    a::simple::<M>(c, Func::Terminate, |i| i.terminate()),
                 ),
-                4 => (Func::Reset, a::simple::<M>(c, "fmi2Reset", |i| i.reset())),
-                5 => (Func::GetValues, a::get_real::<M>(c, pv, n, pr)),
-                6 => (Func::GetValues, a::get_integer::<M>(c, pv, n, pi)),
-                7 => (Func::GetValues, a::get_boolean::<M>(c, pv, n, pi)),
-                8 => (Func::SetValues, a::set_real::<M>(c, pv, n, pr)),
-                9 => (Func::SetValues, a::set_integer::<M>(c, pv, n, pi)),
-                10 => (Func::SetValues, a::set_boolean::<M>(c, pv, n, pi)),
+                4 => (Func::Reset, a::simple::<M>(c, Func::Reset, |i| i.reset())),
+                5 => (Func::GetReal, a::get_real::<M>(c, pv, n, pr)),
+                6 => (Func::GetInteger, a::get_integer::<M>(c, pv, n, pi)),
+                7 => (Func::GetBoolean, a::get_boolean::<M>(c, pv, n, pi)),
+                8 => (Func::SetReal, a::set_real::<M>(c, pv, n, pr)),
+                9 => (Func::SetInteger, a::set_integer::<M>(c, pv, n, pi)),
+                10 => (Func::SetBoolean, a::set_boolean::<M>(c, pv, n, pi)),
                 11 => {
                     // the communication point: mostly the FMU's own time, else fuzzed
                     let tc = if op & 0x20 == 0 { t } else { x };
@@ -355,8 +355,8 @@ pub fn api_sequence<M: Fmi2Model>(
                     Func::SetDebugLogging,
                     a::set_debug_logging::<M>(c, (op & 0x20 != 0) as i32, 0, null()),
                 ),
-                18 => (Func::CancelStep, a::unsupported::<M>(c, "fmi2CancelStep")),
-                _ => (Func::ModelExchange, a::unsupported::<M>(c, "fmi2SetTime")),
+                18 => (Func::CancelStep, a::unsupported::<M>(c, Func::CancelStep)),
+                _ => (Func::SetTime, a::unsupported::<M>(c, Func::SetTime)),
             }
         };
         calls.push((func, status));

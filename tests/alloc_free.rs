@@ -12,6 +12,7 @@
 use drillstring::fmi2::api;
 use drillstring::fmi2::fmi_sys::fmi2 as sys;
 use drillstring::fmi2::instance::Instance;
+use drillstring::fmi2::state_machine::Func;
 use drillstring::fmi2::Fmi2Model;
 use drillstring::fmus::controller::ControllerFmu;
 use drillstring::fmus::plant::PlantFmu;
@@ -121,9 +122,17 @@ impl<M: Fmi2Model> Fmu<M> {
                 let r = vr::<M>(n);
                 assert_eq!(api::set_integer::<M>(comp, &r, 1, v), api::OK, "set {n}");
             }
-            let s = api::simple::<M>(comp, "init", Instance::<M>::enter_initialization_mode);
+            let s = api::simple::<M>(
+                comp,
+                Func::EnterInitializationMode,
+                Instance::<M>::enter_initialization_mode,
+            );
             assert_eq!(s, api::OK);
-            let s = api::simple::<M>(comp, "exit", Instance::<M>::exit_initialization_mode);
+            let s = api::simple::<M>(
+                comp,
+                Func::ExitInitializationMode,
+                Instance::<M>::exit_initialization_mode,
+            );
             assert_eq!(s, api::OK, "exit initialization of {}", M::MODEL_IDENTIFIER);
         }
         f

@@ -218,7 +218,7 @@ mod fixes {
         i.setup_experiment(0.0, None).unwrap();
         i.enter_initialization_mode().unwrap();
         i.set_real(&[vr::<PlantFmu>("G")], &[1e160]).unwrap();
-        let e = i.exit_initialization_mode().unwrap_err();
+        let e = i.exit_initialization_mode().unwrap_err().to_string();
         assert!(e.contains("internal step") && e.contains("G, rho"), "{e}");
     }
 
@@ -272,7 +272,7 @@ mod fixes {
             i.enter_initialization_mode().unwrap();
             i.exit_initialization_mode().unwrap();
             let t0 = Instant::now();
-            let e = i.do_step(start, h).unwrap_err();
+            let e = i.do_step(start, h).unwrap_err().to_string();
             assert!(e.contains(why), "{start}: {e}");
             assert!(t0.elapsed() < Duration::from_secs(1));
         }

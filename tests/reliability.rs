@@ -982,16 +982,17 @@ impl Op {
             Op::ExitInit => Func::ExitInitializationMode,
             Op::Terminate => Func::Terminate,
             Op::Reset => Func::Reset,
-            Op::GetReal => Func::GetValues,
-            Op::SetInput => Func::SetValues,
+            Op::GetReal => Func::GetReal,
+            Op::SetInput => Func::SetReal,
             Op::GetFMUstate => Func::GetFMUstate,
             Op::SetFMUstate => Func::SetFMUstate,
             Op::FreeFMUstate => Func::FreeFMUstate,
             Op::SerializeRoundTrip => Func::SerializeFMUstate,
             Op::DoStep => Func::DoStep,
-            Op::GetStatus | Op::GetRealStatus => Func::GetStatus,
-            Op::Unsupported => Func::GetDirectionalDerivative,
-            Op::ModelExchange => Func::ModelExchange,
+            Op::GetStatus => Func::GetStatus,
+            Op::GetRealStatus => Func::GetRealStatus,
+            Op::Unsupported => Func::CancelStep,
+            Op::ModelExchange => Func::SetTime,
         }
     }
 }

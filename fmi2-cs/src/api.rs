@@ -1,15 +1,20 @@
 //! The FMI 2.0 C API as generic functions over a model. [`export_fmi2!`](crate::export_fmi2)
 //! instantiates them as `#[no_mangle] extern "C"` symbols in a model's cdylib.
 //!
-//! Every entry point goes through [`guard`]: NULL or foreign instance → `fmi2Error`; the call
-//! table of `state_machine.rs` → "illegal call sequence" (logged, `fmi2Error`); a panic is
-//! caught and becomes `fmi2Fatal` with a logged message. An error moves the instance to the
-//! error state, as FMI 2.0 prescribes.
+//! Every function that takes an instance enters through [`guard`], the one door: NULL or
+//! foreign instance → `fmi2Error`; a call the table of `state_machine.rs` does not allow in the
+//! instance's state → "<function>: illegal call sequence in state <state>" (or "not supported"
+//! for a function allowed in no state), logged, `fmi2Error`; the call is named in every log
+//! line from its [`Func`]; a failure of the body is logged and returned with its status
+//! ([`Fmi2Error`]); a panic is caught and becomes `fmi2Fatal` with a logged message. An error
+//! moves the instance to the error state, a fatal error to the fatal state, as FMI 2.0
+//! prescribes.
 
 use crate::instance::{Instance, Snapshot, FREED_MAGIC, INSTANCE_MAGIC, SNAPSHOT_MAGIC};
-use crate::logging::{Logger, LOG_ERROR, LOG_FATAL};
+use crate::logging::{LogCategory, Logger};
 use crate::model::Fmi2Model;
-use crate::state_machine::{Func, State};
+use crate::state_machine::{is_allowed, is_supported, Func, State};
+use crate::status::{Fmi2Error, Fmi2Result};
 use crate::xml;
 use fmi_sys::fmi2::*;
 use std::ffi::{c_char, CStr};
@@ -20,6 +25,9 @@ pub const WARNING: fmi2Status = fmi2Status_fmi2Warning;
 pub const DISCARD: fmi2Status = fmi2Status_fmi2Discard;
 pub const ERROR: fmi2Status = fmi2Status_fmi2Error;
 pub const FATAL: fmi2Status = fmi2Status_fmi2Fatal;
+
+/// The refusal of a function the modelDescription declares unsupported.
+const NOT_SUPPORTED: &str = "not supported by this FMU (see its modelDescription)";
 
 /// The instance behind a component pointer, if it is one of ours and alive.
 ///
@@ -44,86 +52,96 @@ fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
     }
 }
 
-/// The one guard of every instance function: checks the instance, runs `body`, logs and
-/// records errors, turns a panic into `fmi2Fatal`.
+/// The one guard of every instance function: checks the instance and the call table, names
+/// the call `func` in the log, runs `body`, logs and records failures, turns a panic into
+/// `fmi2Fatal`.
 ///
 /// # Safety
 /// `c` as for `instance`.
 pub unsafe fn guard<M: Fmi2Model>(
     c: fmi2Component,
-    name: &str,
-    body: impl FnOnce(&mut Instance<M>) -> Result<fmi2Status, String>,
+    func: Func,
+    body: impl FnOnce(&mut Instance<M>) -> Fmi2Result<fmi2Status>,
 ) -> fmi2Status {
     let Some(inst) = (unsafe { instance::<M>(c) }) else {
         return ERROR;
     };
-    if inst.state == State::Fatal && name != "fmi2FreeInstance" {
+    let name = func.name();
+    if inst.state == State::Fatal && !is_allowed(func, State::Fatal) {
         // nothing is trusted after a fatal error
-        inst.logger.log(
-            FATAL,
-            LOG_FATAL,
-            &format!("{name}: instance is in state fatal"),
-        );
+        let msg = format!("{name}: instance is in state fatal");
+        inst.logger.log(FATAL, LogCategory::StatusFatal, &msg);
         return FATAL;
     }
     inst.log_call(name);
+    if !is_allowed(func, inst.state) {
+        let why = if is_supported(func) {
+            format!("illegal call sequence in state {}", inst.state.name())
+        } else {
+            NOT_SUPPORTED.into()
+        };
+        return fail(inst, func, Fmi2Error::Error(why));
+    }
     match catch_unwind(AssertUnwindSafe(|| body(inst))) {
         Ok(Ok(status)) => status,
-        Ok(Err(msg)) => {
-            inst.logger.log(ERROR, LOG_ERROR, &msg);
-            inst.state = State::Error;
-            ERROR
-        }
+        Ok(Err(e)) => fail(inst, func, e),
         Err(p) => {
             // the instance itself is intact memory: record the fault and refuse further use
-            let msg = format!("{name}: internal error (panic): {}", panic_message(&*p));
-            inst.logger.log(FATAL, LOG_FATAL, &msg);
-            inst.state = State::Fatal;
-            FATAL
+            let msg = format!("internal error (panic): {}", panic_message(&*p));
+            fail(inst, func, Fmi2Error::Fatal(msg))
         }
     }
+}
+
+/// A failed call: logged in the category of its status with the call's name, the instance
+/// moved to the error or fatal state (a discard leaves the state to the operation: a
+/// discarded step is in `stepFailed`).
+fn fail<M: Fmi2Model>(inst: &mut Instance<M>, func: Func, e: Fmi2Error) -> fmi2Status {
+    let (category, next) = match e {
+        Fmi2Error::Discard(_) => (LogCategory::StatusDiscard, None),
+        Fmi2Error::Error(_) => (LogCategory::StatusError, Some(State::Error)),
+        Fmi2Error::Fatal(_) => (LogCategory::StatusFatal, Some(State::Fatal)),
+    };
+    if inst.logger.is_enabled(category) {
+        let msg = format!("{}: {}", func.name(), e.message());
+        inst.logger.log(e.status(), category, &msg);
+    }
+    if let Some(s) = next {
+        inst.state = s;
+    }
+    e.status()
 }
 
 /// A checked view of a C array: NULL is allowed only for `n == 0`.
 ///
 /// # Safety
 /// When non-NULL, `p` must point to `n` readable elements (the caller's contract in FMI).
-pub unsafe fn slice<'a, T>(
-    p: *const T,
-    n: usize,
-    what: &str,
-    call: &str,
-) -> Result<&'a [T], String> {
+pub unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Fmi2Result<&'a [T]> {
     if n == 0 {
         return Ok(&[]);
     }
-    if p.is_null() {
-        return Err(format!("{call}: {what} is NULL with nvr = {n}"));
-    }
-    if n > isize::MAX as usize / std::mem::size_of::<T>().max(1) {
-        return Err(format!("{call}: nvr = {n} is too large"));
-    }
+    check_array(p.is_null(), n, std::mem::size_of::<T>(), what)?;
     Ok(unsafe { std::slice::from_raw_parts(p, n) })
 }
 
 /// # Safety
 /// As for [`slice()`], for writable elements.
-pub unsafe fn slice_mut<'a, T>(
-    p: *mut T,
-    n: usize,
-    what: &str,
-    call: &str,
-) -> Result<&'a mut [T], String> {
+pub unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, what: &str) -> Fmi2Result<&'a mut [T]> {
     if n == 0 {
         return Ok(&mut []);
     }
-    if p.is_null() {
-        return Err(format!("{call}: {what} is NULL with nvr = {n}"));
-    }
-    if n > isize::MAX as usize / std::mem::size_of::<T>().max(1) {
-        return Err(format!("{call}: nvr = {n} is too large"));
-    }
+    check_array(p.is_null(), n, std::mem::size_of::<T>(), what)?;
     Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
+}
+
+fn check_array(null: bool, n: usize, size: usize, what: &str) -> Fmi2Result {
+    if null {
+        return Err(format!("{what} is NULL with nvr = {n}").into());
+    }
+    if n > isize::MAX as usize / size.max(1) {
+        return Err(format!("nvr = {n} is too large").into());
+    }
+    Ok(())
 }
 
 /// # Safety
@@ -169,7 +187,11 @@ pub unsafe fn instantiate<M: Fmi2Model>(
         let name = unsafe { c_str(instance_name) }.unwrap_or("");
         let logger = Logger::new(f.logger, f.componentEnvironment, name, logging_on != 0);
         let fail = |msg: String| {
-            logger.log(ERROR, LOG_ERROR, &format!("fmi2Instantiate: {msg}"));
+            logger.log(
+                ERROR,
+                LogCategory::StatusError,
+                &format!("fmi2Instantiate: {msg}"),
+            );
             std::ptr::null_mut()
         };
         if instance_name.is_null() || name.is_empty() {
@@ -201,15 +223,19 @@ pub unsafe fn instantiate<M: Fmi2Model>(
 /// # Safety
 /// `c` as for [`guard`].
 pub unsafe fn free_instance<M: Fmi2Model>(c: fmi2Component) {
-    let Some(inst) = (unsafe { instance::<M>(c) }) else {
-        return;
+    let marked = unsafe {
+        guard::<M>(c, Func::FreeInstance, |i| {
+            i.magic = FREED_MAGIC;
+            Ok(OK)
+        })
     };
-    inst.log_call("fmi2FreeInstance");
-    inst.magic = FREED_MAGIC;
-    // SAFETY: created by Box::into_raw in instantiate; the magic proved it is still live
-    let _ = catch_unwind(AssertUnwindSafe(|| {
-        drop(unsafe { Box::from_raw(c as *mut Instance<M>) })
-    }));
+    if marked == OK {
+        // SAFETY: created by Box::into_raw in instantiate; the guard proved it was live, and
+        // no reference to it remains
+        let _ = catch_unwind(AssertUnwindSafe(|| {
+            drop(unsafe { Box::from_raw(c as *mut Instance<M>) })
+        }));
+    }
 }
 
 /// # Safety
@@ -220,24 +246,20 @@ pub unsafe fn set_debug_logging<M: Fmi2Model>(
     n: usize,
     categories: *const fmi2String,
 ) -> fmi2Status {
-    const CALL: &str = "fmi2SetDebugLogging";
+    let func = Func::SetDebugLogging;
     unsafe {
-        guard::<M>(c, CALL, |i| {
-            i.check_state(Func::SetDebugLogging, CALL)?;
-            let cats = slice(categories, n, "categories", CALL)?;
+        guard::<M>(c, func, |i| {
+            let cats = slice(categories, n, "categories")?;
             if cats.is_empty() {
                 i.logger.set_all(on != 0);
                 return Ok(OK);
             }
             let mut status = OK;
             for &cat in cats {
-                let name = c_str(cat).ok_or_else(|| format!("{CALL}: NULL category"))?;
+                let name = c_str(cat).ok_or("NULL category")?;
                 if !i.logger.set_category(name, on != 0) {
-                    i.logger.log(
-                        WARNING,
-                        crate::logging::LOG_WARNING,
-                        &format!("{CALL}: unknown log category '{name}' ignored"),
-                    );
+                    let msg = format!("{}: unknown log category '{name}' ignored", func.name());
+                    i.logger.log(WARNING, LogCategory::StatusWarning, &msg);
                     status = WARNING;
                 }
             }
@@ -257,22 +279,24 @@ pub unsafe fn setup_experiment<M: Fmi2Model>(
     stop: fmi2Real,
 ) -> fmi2Status {
     unsafe {
-        guard::<M>(c, "fmi2SetupExperiment", |i| {
+        guard::<M>(c, Func::SetupExperiment, |i| {
             i.setup_experiment(start, (stop_defined != 0).then_some(stop))?;
             Ok(OK)
         })
     }
 }
 
+/// A function without arguments besides the instance: `op` behind the guard of `func`.
+///
 /// # Safety
 /// `c` as for [`guard`].
 pub unsafe fn simple<M: Fmi2Model>(
     c: fmi2Component,
-    name: &str,
-    op: fn(&mut Instance<M>) -> Result<(), String>,
+    func: Func,
+    op: fn(&mut Instance<M>) -> Fmi2Result,
 ) -> fmi2Status {
     unsafe {
-        guard::<M>(c, name, |i| {
+        guard::<M>(c, func, |i| {
             op(i)?;
             Ok(OK)
         })
@@ -280,7 +304,7 @@ pub unsafe fn simple<M: Fmi2Model>(
 }
 
 macro_rules! get_set {
-    ($get:ident, $set:ident, $ty:ty, $gname:literal, $sname:literal) => {
+    ($get:ident, $set:ident, $ty:ty, $gfunc:ident, $sfunc:ident) => {
         /// # Safety
         /// `vr` and `value` must point to `nvr` elements (checked for NULL).
         pub unsafe fn $get<M: Fmi2Model>(
@@ -290,9 +314,9 @@ macro_rules! get_set {
             value: *mut $ty,
         ) -> fmi2Status {
             unsafe {
-                guard::<M>(c, $gname, |i| {
-                    let vrs = slice(vr, nvr, "vr", $gname)?;
-                    let out = slice_mut(value, nvr, "value", $gname)?;
+                guard::<M>(c, Func::$gfunc, |i| {
+                    let vrs = slice(vr, nvr, "vr")?;
+                    let out = slice_mut(value, nvr, "value")?;
                     i.$get(vrs, out)?;
                     Ok(OK)
                 })
@@ -308,9 +332,9 @@ macro_rules! get_set {
             value: *const $ty,
         ) -> fmi2Status {
             unsafe {
-                guard::<M>(c, $sname, |i| {
-                    let vrs = slice(vr, nvr, "vr", $sname)?;
-                    let vals = slice(value, nvr, "value", $sname)?;
+                guard::<M>(c, Func::$sfunc, |i| {
+                    let vrs = slice(vr, nvr, "vr")?;
+                    let vals = slice(value, nvr, "value")?;
                     i.$set(vrs, vals)?;
                     Ok(OK)
                 })
@@ -319,47 +343,37 @@ macro_rules! get_set {
     };
 }
 
-get_set!(get_real, set_real, fmi2Real, "fmi2GetReal", "fmi2SetReal");
+get_set!(get_real, set_real, fmi2Real, GetReal, SetReal);
 get_set!(
     get_integer,
     set_integer,
     fmi2Integer,
-    "fmi2GetInteger",
-    "fmi2SetInteger"
+    GetInteger,
+    SetInteger
 );
 get_set!(
     get_boolean,
     set_boolean,
     fmi2Boolean,
-    "fmi2GetBoolean",
-    "fmi2SetBoolean"
+    GetBoolean,
+    SetBoolean
 );
 
-/// The model has no String variables: any value reference is unknown.
+/// fmi2GetString and fmi2SetString (`func`): the model has no String variables, so any value
+/// reference is unknown.
 ///
 /// # Safety
 /// As for the other getters.
 pub unsafe fn get_set_string<M: Fmi2Model>(
     c: fmi2Component,
-    name: &'static str,
+    func: Func,
     vr: *const fmi2ValueReference,
     nvr: usize,
 ) -> fmi2Status {
     unsafe {
-        guard::<M>(c, name, |i| {
-            let f = if name == "fmi2GetString" {
-                Func::GetValues
-            } else {
-                Func::SetValues
-            };
-            i.check_state(f, name)?;
-            let vrs = slice(vr, nvr, "vr", name)?;
-            match vrs.first() {
-                None => Ok(OK),
-                Some(v) => Err(format!(
-                    "{name}: unknown value reference {v} (no String variables)"
-                )),
-            }
+        guard::<M>(c, func, |_| match slice(vr, nvr, "vr")?.first() {
+            None => Ok(OK),
+            Some(v) => Err(format!("unknown value reference {v} (no String variables)").into()),
         })
     }
 }
@@ -373,47 +387,40 @@ pub unsafe fn do_step<M: Fmi2Model>(
     _no_set_prior: fmi2Boolean,
 ) -> fmi2Status {
     unsafe {
-        guard::<M>(c, "fmi2DoStep", |i| {
+        guard::<M>(c, Func::DoStep, |i| {
             i.do_step(t, h)?;
             Ok(OK)
         })
     }
 }
 
-/// A functionality declared unsupported in the modelDescription.
+/// A function declared unsupported in the modelDescription: the call table allows it in no
+/// state, so the guard refuses it.
 ///
 /// # Safety
 /// `c` as for [`guard`].
-pub unsafe fn unsupported<M: Fmi2Model>(c: fmi2Component, name: &'static str) -> fmi2Status {
-    unsafe {
-        guard::<M>(c, name, |_| {
-            Err(format!(
-                "{name}: not supported by this FMU (see its modelDescription)"
-            ))
-        })
-    }
+pub unsafe fn unsupported<M: Fmi2Model>(c: fmi2Component, func: Func) -> fmi2Status {
+    debug_assert!(!is_supported(func), "{} is supported", func.name());
+    unsafe { guard::<M>(c, func, |_| Err(Fmi2Error::Error(NOT_SUPPORTED.into()))) }
 }
 
-/// The common part of the status getters: state check, `value` checked for NULL, and the one
-/// status kind `kind` this getter answers (`read` gives its value); any other kind is
-/// `fmi2Discard` (FMI 2.0 CS 4.2.3).
+/// The common part of the status getters: `value` checked for NULL, and the one status kind
+/// `kind` this getter answers (`read` gives its value); any other kind is `fmi2Discard`
+/// (FMI 2.0 CS 4.2.3), without a log line: the status is just not available.
 ///
 /// # Safety
 /// `value` must be NULL or writable.
 unsafe fn status_getter<M: Fmi2Model, T>(
     c: fmi2Component,
-    call: &'static str,
+    func: Func,
     s: fmi2StatusKind,
     kind: fmi2StatusKind,
     value: *mut T,
     read: impl FnOnce(&Instance<M>) -> T,
 ) -> fmi2Status {
     unsafe {
-        guard::<M>(c, call, |i| {
-            i.check_state(Func::GetStatus, call)?;
-            let v = value
-                .as_mut()
-                .ok_or_else(|| format!("{call}: value is NULL"))?;
+        guard::<M>(c, func, |i| {
+            let v = value.as_mut().ok_or("value is NULL")?;
             if s == kind {
                 *v = read(i);
                 Ok(OK)
@@ -424,11 +431,10 @@ unsafe fn status_getter<M: Fmi2Model, T>(
     }
 }
 
-/// The status of the last `fmi2DoStep`, from the life-cycle state alone (so that it is
-/// right after `fmi2SetFMUstate` and `fmi2DeSerializeFMUstate` too): a step that fails moves
-/// the instance to the error state, where the status getters are refused, so in
-/// stepComplete and terminated the last step, if any, returned `fmi2OK`; stepFailed is the
-/// state of a discarded step.
+/// The status of the last `fmi2DoStep`: `fmi2DoStep` never returns `fmi2Pending`, so this is
+/// `fmi2Discard` after a discarded step (in stepFailed, or terminated from there) and `fmi2OK`
+/// otherwise (a failed step leaves the instance in the error state, where the status getters
+/// are refused). It is part of an FMU state, so it is right after `fmi2SetFMUstate` too.
 ///
 /// # Safety
 /// `value` must be NULL or writable.
@@ -439,16 +445,18 @@ pub unsafe fn get_status<M: Fmi2Model>(
 ) -> fmi2Status {
     let kind = fmi2StatusKind_fmi2DoStepStatus;
     unsafe {
-        status_getter::<M, _>(c, "fmi2GetStatus", s, kind, value, |i| {
-            if i.state == State::StepFailed {
-                DISCARD
-            } else {
+        status_getter::<M, _>(c, Func::GetStatus, s, kind, value, |i| {
+            if i.last_step_ok {
                 OK
+            } else {
+                DISCARD
             }
         })
     }
 }
 
+/// The end of the last successful communication step (the time does not move on a discard).
+///
 /// # Safety
 /// `value` must be NULL or writable.
 pub unsafe fn get_real_status<M: Fmi2Model>(
@@ -457,7 +465,7 @@ pub unsafe fn get_real_status<M: Fmi2Model>(
     value: *mut fmi2Real,
 ) -> fmi2Status {
     let kind = fmi2StatusKind_fmi2LastSuccessfulTime;
-    unsafe { status_getter::<M, _>(c, "fmi2GetRealStatus", s, kind, value, |i| i.time) }
+    unsafe { status_getter::<M, _>(c, Func::GetRealStatus, s, kind, value, |i| i.time) }
 }
 
 /// # Safety
@@ -469,23 +477,19 @@ pub unsafe fn get_boolean_status<M: Fmi2Model>(
 ) -> fmi2Status {
     let kind = fmi2StatusKind_fmi2Terminated;
     unsafe {
-        status_getter::<M, _>(c, "fmi2GetBooleanStatus", s, kind, value, |_| {
+        status_getter::<M, _>(c, Func::GetBooleanStatus, s, kind, value, |_| {
             fmi2False as fmi2Boolean
         })
     }
 }
 
-/// Integer and String status kinds: nothing to report.
+/// fmi2GetIntegerStatus and fmi2GetStringStatus (`func`): nothing to report (no pending
+/// step, so no fmi2PendingStatus either).
 ///
 /// # Safety
 /// `c` as for [`guard`].
-pub unsafe fn get_other_status<M: Fmi2Model>(c: fmi2Component, name: &'static str) -> fmi2Status {
-    unsafe {
-        guard::<M>(c, name, |i| {
-            i.check_state(Func::GetStatus, name)?;
-            Ok(DISCARD)
-        })
-    }
+pub unsafe fn get_other_status<M: Fmi2Model>(c: fmi2Component, func: Func) -> fmi2Status {
+    unsafe { guard::<M>(c, func, |_| Ok(DISCARD)) }
 }
 
 /// # Safety
@@ -498,19 +502,17 @@ unsafe fn snapshot<'a, M: Fmi2Model>(p: fmi2FMUstate) -> Option<&'a mut Snapshot
     (s.magic == SNAPSHOT_MAGIC).then_some(s)
 }
 
+const FOREIGN_STATE: &str = "not an FMU state of this FMU";
+
 /// # Safety
 /// `state` must be NULL or point to an `fmi2FMUstate`.
 pub unsafe fn get_fmu_state<M: Fmi2Model>(
     c: fmi2Component,
     state: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    const CALL: &str = "fmi2GetFMUstate";
     unsafe {
-        guard::<M>(c, CALL, |i| {
-            i.check_state(Func::GetFMUstate, CALL)?;
-            let slot = state
-                .as_mut()
-                .ok_or_else(|| format!("{CALL}: FMUstate is NULL"))?;
+        guard::<M>(c, Func::GetFMUstate, |i| {
+            let slot = state.as_mut().ok_or("FMUstate is NULL")?;
             match snapshot::<M>(*slot) {
                 // reuse the caller's snapshot (FMI: overwrite a previously obtained state)
                 Some(s) => *s = i.snapshot(),
@@ -524,12 +526,9 @@ pub unsafe fn get_fmu_state<M: Fmi2Model>(
 /// # Safety
 /// `state` as made by this FMU.
 pub unsafe fn set_fmu_state<M: Fmi2Model>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
-    const CALL: &str = "fmi2SetFMUstate";
     unsafe {
-        guard::<M>(c, CALL, |i| {
-            i.check_state(Func::SetFMUstate, CALL)?;
-            let s = snapshot::<M>(state)
-                .ok_or_else(|| format!("{CALL}: not an FMU state of this FMU"))?;
+        guard::<M>(c, Func::SetFMUstate, |i| {
+            let s = snapshot::<M>(state).ok_or(FOREIGN_STATE)?;
             i.restore(s);
             Ok(OK)
         })
@@ -542,18 +541,15 @@ pub unsafe fn free_fmu_state<M: Fmi2Model>(
     c: fmi2Component,
     state: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    const CALL: &str = "fmi2FreeFMUstate";
     unsafe {
-        guard::<M>(c, CALL, |i| {
-            i.check_state(Func::FreeFMUstate, CALL)?;
+        guard::<M>(c, Func::FreeFMUstate, |_| {
             let Some(slot) = state.as_mut() else {
                 return Ok(OK);
             };
             if slot.is_null() {
                 return Ok(OK);
             }
-            let s = snapshot::<M>(*slot)
-                .ok_or_else(|| format!("{CALL}: not an FMU state of this FMU"))?;
+            let s = snapshot::<M>(*slot).ok_or(FOREIGN_STATE)?;
             s.magic = 0;
             drop(Box::from_raw(*slot as *mut Snapshot<M>));
             *slot = std::ptr::null_mut();
@@ -569,15 +565,10 @@ pub unsafe fn serialized_size<M: Fmi2Model>(
     state: fmi2FMUstate,
     size: *mut usize,
 ) -> fmi2Status {
-    const CALL: &str = "fmi2SerializedFMUstateSize";
     unsafe {
-        guard::<M>(c, CALL, |i| {
-            i.check_state(Func::SerializedFMUstateSize, CALL)?;
-            let s = snapshot::<M>(state)
-                .ok_or_else(|| format!("{CALL}: not an FMU state of this FMU"))?;
-            let out = size
-                .as_mut()
-                .ok_or_else(|| format!("{CALL}: size is NULL"))?;
+        guard::<M>(c, Func::SerializedFMUstateSize, |i| {
+            let s = snapshot::<M>(state).ok_or(FOREIGN_STATE)?;
+            let out = size.as_mut().ok_or("size is NULL")?;
             *out = i.serialize(s).len();
             Ok(OK)
         })
@@ -592,20 +583,14 @@ pub unsafe fn serialize_state<M: Fmi2Model>(
     bytes: *mut fmi2Byte,
     size: usize,
 ) -> fmi2Status {
-    const CALL: &str = "fmi2SerializeFMUstate";
     unsafe {
-        guard::<M>(c, CALL, |i| {
-            i.check_state(Func::SerializeFMUstate, CALL)?;
-            let s = snapshot::<M>(state)
-                .ok_or_else(|| format!("{CALL}: not an FMU state of this FMU"))?;
+        guard::<M>(c, Func::SerializeFMUstate, |i| {
+            let s = snapshot::<M>(state).ok_or(FOREIGN_STATE)?;
             let data = i.serialize(s);
             if size < data.len() {
-                return Err(format!(
-                    "{CALL}: buffer of {size} bytes, {} needed",
-                    data.len()
-                ));
+                return Err(format!("buffer of {size} bytes, {} needed", data.len()).into());
             }
-            let out = slice_mut(bytes as *mut u8, data.len(), "serializedState", CALL)?;
+            let out = slice_mut(bytes as *mut u8, data.len(), "serializedState")?;
             out.copy_from_slice(&data);
             Ok(OK)
         })
@@ -620,15 +605,11 @@ pub unsafe fn deserialize_state<M: Fmi2Model>(
     size: usize,
     state: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    const CALL: &str = "fmi2DeSerializeFMUstate";
     unsafe {
-        guard::<M>(c, CALL, |i| {
-            i.check_state(Func::DeSerializeFMUstate, CALL)?;
-            let slot = state
-                .as_mut()
-                .ok_or_else(|| format!("{CALL}: FMUstate is NULL"))?;
-            let data = slice(bytes as *const u8, size, "serializedState", CALL)?;
-            let snap = i.deserialize(data).map_err(|e| format!("{CALL}: {e}"))?;
+        guard::<M>(c, Func::DeSerializeFMUstate, |i| {
+            let slot = state.as_mut().ok_or("FMUstate is NULL")?;
+            let data = slice(bytes as *const u8, size, "serializedState")?;
+            let snap = i.deserialize(data)?;
             match snapshot::<M>(*slot) {
                 Some(s) => *s = snap,
                 None => *slot = Box::into_raw(Box::new(snap)) as fmi2FMUstate,

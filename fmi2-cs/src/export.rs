@@ -11,6 +11,7 @@ macro_rules! export_fmi2 {
             use super::*;
             use $crate::api as a;
             use $crate::fmi_sys::fmi2::*;
+            use $crate::state_machine::Func;
             type M = $model;
 
             #[no_mangle]
@@ -60,7 +61,7 @@ macro_rules! export_fmi2 {
             #[no_mangle]
             pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
                 unsafe {
-                    a::simple::<M>(c, "fmi2EnterInitializationMode", |i| {
+                    a::simple::<M>(c, Func::EnterInitializationMode, |i| {
                         i.enter_initialization_mode()
                     })
                 }
@@ -68,18 +69,18 @@ macro_rules! export_fmi2 {
             #[no_mangle]
             pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
                 unsafe {
-                    a::simple::<M>(c, "fmi2ExitInitializationMode", |i| {
+                    a::simple::<M>(c, Func::ExitInitializationMode, |i| {
                         i.exit_initialization_mode()
                     })
                 }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
-                unsafe { a::simple::<M>(c, "fmi2Terminate", |i| i.terminate()) }
+                unsafe { a::simple::<M>(c, Func::Terminate, |i| i.terminate()) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
-                unsafe { a::simple::<M>(c, "fmi2Reset", |i| i.reset()) }
+                unsafe { a::simple::<M>(c, Func::Reset, |i| i.reset()) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetReal(
@@ -115,7 +116,7 @@ macro_rules! export_fmi2 {
                 n: usize,
                 _v: *mut fmi2String,
             ) -> fmi2Status {
-                unsafe { a::get_set_string::<M>(c, "fmi2GetString", vr, n) }
+                unsafe { a::get_set_string::<M>(c, Func::GetString, vr, n) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetReal(
@@ -151,7 +152,7 @@ macro_rules! export_fmi2 {
                 n: usize,
                 _v: *const fmi2String,
             ) -> fmi2Status {
-                unsafe { a::get_set_string::<M>(c, "fmi2SetString", vr, n) }
+                unsafe { a::get_set_string::<M>(c, Func::SetString, vr, n) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetFMUstate(
@@ -210,7 +211,7 @@ macro_rules! export_fmi2 {
                 _dv: *const fmi2Real,
                 _dz: *mut fmi2Real,
             ) -> fmi2Status {
-                unsafe { a::unsupported::<M>(c, "fmi2GetDirectionalDerivative") }
+                unsafe { a::unsupported::<M>(c, Func::GetDirectionalDerivative) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
@@ -220,7 +221,7 @@ macro_rules! export_fmi2 {
                 _o: *const fmi2Integer,
                 _v: *const fmi2Real,
             ) -> fmi2Status {
-                unsafe { a::unsupported::<M>(c, "fmi2SetRealInputDerivatives") }
+                unsafe { a::unsupported::<M>(c, Func::SetRealInputDerivatives) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
@@ -230,7 +231,7 @@ macro_rules! export_fmi2 {
                 _o: *const fmi2Integer,
                 _v: *mut fmi2Real,
             ) -> fmi2Status {
-                unsafe { a::unsupported::<M>(c, "fmi2GetRealOutputDerivatives") }
+                unsafe { a::unsupported::<M>(c, Func::GetRealOutputDerivatives) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2DoStep(
@@ -243,7 +244,7 @@ macro_rules! export_fmi2 {
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
-                unsafe { a::unsupported::<M>(c, "fmi2CancelStep") }
+                unsafe { a::unsupported::<M>(c, Func::CancelStep) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetStatus(
@@ -267,7 +268,7 @@ macro_rules! export_fmi2 {
                 _s: fmi2StatusKind,
                 _v: *mut fmi2Integer,
             ) -> fmi2Status {
-                unsafe { a::get_other_status::<M>(c, "fmi2GetIntegerStatus") }
+                unsafe { a::get_other_status::<M>(c, Func::GetIntegerStatus) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetBooleanStatus(
@@ -283,23 +284,23 @@ macro_rules! export_fmi2 {
                 _s: fmi2StatusKind,
                 _v: *mut fmi2String,
             ) -> fmi2Status {
-                unsafe { a::get_other_status::<M>(c, "fmi2GetStringStatus") }
+                unsafe { a::get_other_status::<M>(c, Func::GetStringStatus) }
             }
             // Model-Exchange functions: this is a co-simulation-only FMU.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2EnterEventMode(c: fmi2Component) -> fmi2Status {
-                unsafe { a::unsupported::<M>(c, "fmi2EnterEventMode") }
+                unsafe { a::unsupported::<M>(c, Func::EnterEventMode) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2NewDiscreteStates(
                 c: fmi2Component,
                 _e: *mut fmi2EventInfo,
             ) -> fmi2Status {
-                unsafe { a::unsupported::<M>(c, "fmi2NewDiscreteStates") }
+                unsafe { a::unsupported::<M>(c, Func::NewDiscreteStates) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: fmi2Component) -> fmi2Status {
-                unsafe { a::unsupported::<M>(c, "fmi2EnterContinuousTimeMode") }
+                unsafe { a::unsupported::<M>(c, Func::EnterContinuousTimeMode) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
@@ -308,11 +309,11 @@ macro_rules! export_fmi2 {
                 _e: *mut fmi2Boolean,
                 _t: *mut fmi2Boolean,
             ) -> fmi2Status {
-                unsafe { a::unsupported::<M>(c, "fmi2CompletedIntegratorStep") }
+                unsafe { a::unsupported::<M>(c, Func::CompletedIntegratorStep) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetTime(c: fmi2Component, _t: fmi2Real) -> fmi2Status {
-                unsafe { a::unsupported::<M>(c, "fmi2SetTime") }
+                unsafe { a::unsupported::<M>(c, Func::SetTime) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetContinuousStates(
@@ -320,7 +321,7 @@ macro_rules! export_fmi2 {
                 _x: *const fmi2Real,
                 _n: usize,
             ) -> fmi2Status {
-                unsafe { a::unsupported::<M>(c, "fmi2SetContinuousStates") }
+                unsafe { a::unsupported::<M>(c, Func::SetContinuousStates) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetDerivatives(
@@ -328,7 +329,7 @@ macro_rules! export_fmi2 {
                 _x: *mut fmi2Real,
                 _n: usize,
             ) -> fmi2Status {
-                unsafe { a::unsupported::<M>(c, "fmi2GetDerivatives") }
+                unsafe { a::unsupported::<M>(c, Func::GetDerivatives) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetEventIndicators(
@@ -336,7 +337,7 @@ macro_rules! export_fmi2 {
                 _x: *mut fmi2Real,
                 _n: usize,
             ) -> fmi2Status {
-                unsafe { a::unsupported::<M>(c, "fmi2GetEventIndicators") }
+                unsafe { a::unsupported::<M>(c, Func::GetEventIndicators) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetContinuousStates(
@@ -344,7 +345,7 @@ macro_rules! export_fmi2 {
                 _x: *mut fmi2Real,
                 _n: usize,
             ) -> fmi2Status {
-                unsafe { a::unsupported::<M>(c, "fmi2GetContinuousStates") }
+                unsafe { a::unsupported::<M>(c, Func::GetContinuousStates) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
@@ -352,7 +353,7 @@ macro_rules! export_fmi2 {
                 _x: *mut fmi2Real,
                 _n: usize,
             ) -> fmi2Status {
-                unsafe { a::unsupported::<M>(c, "fmi2GetNominalsOfContinuousStates") }
+                unsafe { a::unsupported::<M>(c, Func::GetNominalsOfContinuousStates) }
             }
         }
     };

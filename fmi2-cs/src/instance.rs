@@ -1,11 +1,15 @@
 //! One FMU instance: life-cycle state, time, logger and the model. All operations are safe
-//! Rust; `api.rs` converts the C arguments. Every refusal returns an error message that names
-//! the call (and the state or variable), which the API layer logs.
+//! Rust; `api.rs` converts the C arguments. The operations assume the state check of the
+//! API's guard (the call table of `state_machine.rs`); each refusal is an [`Fmi2Error`] whose
+//! message names the variable or value, which the guard logs after the name of the call.
 
-use crate::logging::{Logger, LOG_CALLS, LOG_EVENTS};
+use crate::logging::{LogCategory, Logger};
 use crate::model::{Causality, Fmi2Model, Initial, Kind, ValueType, Variability, Variable};
 use crate::serialization;
-use crate::state_machine::{is_allowed, Func, State};
+pub use crate::snapshot::{Snapshot, SNAPSHOT_MAGIC};
+use crate::state_machine::State;
+use crate::status::{Fmi2Error, Fmi2Result};
+use fmi_sys::fmi2::fmi2Status_fmi2OK;
 
 /// Marks a live instance; checked on every call before the instance is used.
 pub const INSTANCE_MAGIC: u64 = 0x4653_4d55_3249_4e53; // "FSMU2INS"
@@ -24,28 +28,16 @@ pub struct Instance<M: Fmi2Model> {
     /// the model's initialize() has run since the last change of a parameter (or, in
     /// initialization mode, of an input)
     pub initialized: bool,
+    /// the last fmi2DoStep completed (or there was none): what fmi2GetStatus reports
+    pub last_step_ok: bool,
 }
-
-/// A snapshot from fmi2GetFMUstate.
-#[derive(Clone)]
-pub struct Snapshot<M: Fmi2Model> {
-    pub magic: u64,
-    pub model: M,
-    pub state: State,
-    pub time: f64,
-    pub start_time: f64,
-    pub stop_time: Option<f64>,
-    pub initialized: bool,
-}
-
-pub const SNAPSHOT_MAGIC: u64 = 0x4653_4d55_3253_4e50; // "FSMU2SNP"
 
 /// Relative tolerance used to compare communication points with the FMU's own time.
 fn time_tolerance(t: f64) -> f64 {
     1e-9 * t.abs().max(1.0)
 }
 
-pub type OpResult = Result<(), String>;
+pub type OpResult = Fmi2Result<()>;
 
 impl<M: Fmi2Model> Instance<M> {
     pub fn new(logger: Logger, guid: String) -> Self {
@@ -56,9 +48,10 @@ impl<M: Fmi2Model> Instance<M> {
             time: 0.0,
             start_time: 0.0,
             stop_time: None,
-            logger,
+            logger: logger.declaring(M::LOG_CATEGORIES),
             guid,
             initialized: false,
+            last_step_ok: true,
         };
         inst.apply_start_values();
         inst
@@ -89,41 +82,23 @@ impl<M: Fmi2Model> Instance<M> {
         }
     }
 
-    pub fn check_state(&self, func: Func, name: &str) -> OpResult {
-        if is_allowed(func, self.state) {
-            Ok(())
-        } else {
-            Err(format!(
-                "{name}: illegal call sequence in state {}",
-                self.state.name()
-            ))
-        }
-    }
-
     pub fn log_event(&self, msg: &str) {
-        self.logger
-            .log(fmi_sys::fmi2::fmi2Status_fmi2OK, LOG_EVENTS, msg);
+        self.logger.log(fmi2Status_fmi2OK, LogCategory::Events, msg);
     }
 
     pub fn log_call(&self, msg: &str) {
-        if self.logger.is_enabled(LOG_CALLS) {
-            self.logger
-                .log(fmi_sys::fmi2::fmi2Status_fmi2OK, LOG_CALLS, msg);
+        if self.logger.is_enabled(LogCategory::Calls) {
+            self.logger.log(fmi2Status_fmi2OK, LogCategory::Calls, msg);
         }
     }
 
     pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> OpResult {
-        self.check_state(Func::SetupExperiment, "fmi2SetupExperiment")?;
         if !start.is_finite() {
-            return Err(format!(
-                "fmi2SetupExperiment: startTime {start} is not finite"
-            ));
+            return Err(format!("startTime {start} is not finite").into());
         }
         if let Some(s) = stop {
             if s.is_nan() || s < start {
-                return Err(format!(
-                    "fmi2SetupExperiment: stopTime {s} is before startTime {start}"
-                ));
+                return Err(format!("stopTime {s} is before startTime {start}").into());
             }
         }
         self.start_time = start;
@@ -133,25 +108,21 @@ impl<M: Fmi2Model> Instance<M> {
     }
 
     pub fn enter_initialization_mode(&mut self) -> OpResult {
-        self.check_state(Func::EnterInitializationMode, "fmi2EnterInitializationMode")?;
         self.state = State::InitializationMode;
         self.initialized = false;
         Ok(())
     }
 
-    fn ensure_initialized(&mut self, call: &str) -> OpResult {
+    fn ensure_initialized(&mut self) -> OpResult {
         if !self.initialized {
-            self.model
-                .initialize()
-                .map_err(|e| format!("{call}: {e}"))?;
+            self.model.initialize()?;
             self.initialized = true;
         }
         Ok(())
     }
 
     pub fn exit_initialization_mode(&mut self) -> OpResult {
-        self.check_state(Func::ExitInitializationMode, "fmi2ExitInitializationMode")?;
-        self.ensure_initialized("fmi2ExitInitializationMode")?;
+        self.ensure_initialized()?;
         self.time = self.start_time;
         self.state = State::StepComplete;
         self.log_event("initialization complete");
@@ -159,13 +130,11 @@ impl<M: Fmi2Model> Instance<M> {
     }
 
     pub fn terminate(&mut self) -> OpResult {
-        self.check_state(Func::Terminate, "fmi2Terminate")?;
         self.state = State::Terminated;
         Ok(())
     }
 
     pub fn reset(&mut self) -> OpResult {
-        self.check_state(Func::Reset, "fmi2Reset")?;
         self.model = M::blank();
         self.apply_start_values();
         self.state = State::Instantiated;
@@ -173,25 +142,27 @@ impl<M: Fmi2Model> Instance<M> {
         self.start_time = 0.0;
         self.stop_time = None;
         self.initialized = false;
+        self.last_step_ok = true;
         self.log_event("reset to start values");
         Ok(())
     }
 
-    fn variable(vr: u32, call: &str, ty: ValueType) -> Result<&'static Variable<M>, String> {
+    fn variable(vr: u32, ty: ValueType) -> Fmi2Result<&'static Variable<M>> {
         let v = M::variables()
             .get(vr as usize)
-            .ok_or_else(|| format!("{call}: unknown value reference {vr}"))?;
+            .ok_or_else(|| format!("unknown value reference {vr}"))?;
         if v.value_type() != ty {
             return Err(format!(
-                "{call}: value reference {vr} ('{}') is not of type {:?}",
+                "value reference {vr} ('{}') is not of type {:?}",
                 v.name, ty
-            ));
+            )
+            .into());
         }
         Ok(v)
     }
 
     /// May `v` be set in the current state? (FMI 2.0, section 2.2.7 / 4.2.4)
-    fn check_settable(&self, v: &Variable<M>, call: &str) -> OpResult {
+    fn check_settable(&self, v: &Variable<M>) -> OpResult {
         let has_setter = v.has_setter();
         let initial = v.initial();
         let exact_or_approx = matches!(initial, Some(Initial::Exact) | Some(Initial::Approx));
@@ -212,12 +183,13 @@ impl<M: Fmi2Model> Instance<M> {
             Ok(())
         } else {
             Err(format!(
-                "{call}: variable '{}' ({:?}, {:?}) may not be set in state {}",
+                "variable '{}' ({:?}, {:?}) may not be set in state {}",
                 v.name,
                 v.causality,
                 v.variability,
                 self.state.name()
-            ))
+            )
+            .into())
         }
     }
 
@@ -226,7 +198,7 @@ impl<M: Fmi2Model> Instance<M> {
     /// calculated parameters depend on the inputs too: they are recomputed on the next get
     /// or on leaving initialization mode); a tunable parameter changed while stepping is
     /// passed on to the model.
-    fn after_set(&mut self, vrs: &[u32], call: &str) -> OpResult {
+    fn after_set(&mut self, vrs: &[u32]) -> OpResult {
         let vars = M::variables();
         let any = |c: Causality| vrs.iter().any(|&vr| vars[vr as usize].causality == c);
         if self.state == State::InitializationMode && any(Causality::Input) {
@@ -235,68 +207,51 @@ impl<M: Fmi2Model> Instance<M> {
         if any(Causality::Parameter) {
             match self.state {
                 State::InitializationMode | State::Instantiated => self.initialized = false,
-                State::StepComplete => self
-                    .model
-                    .tunable_changed()
-                    .map_err(|e| format!("{call}: {e}"))?,
+                State::StepComplete => self.model.tunable_changed()?,
                 _ => {}
             }
         }
         Ok(())
     }
 
-    /// The common part of the three getters: state check, lazy initialization in
-    /// initialization mode, each value reference looked up with its type, `read` applied.
+    /// The common part of the three getters: lazy initialization in initialization mode, each
+    /// value reference looked up with its type, `read` applied.
     fn get_values<T>(
         &mut self,
-        call: &str,
         ty: ValueType,
         vrs: &[u32],
         out: &mut [T],
         read: impl Fn(&Kind<M>, &M) -> Option<T>,
     ) -> OpResult {
-        self.check_state(Func::GetValues, call)?;
         if self.state == State::InitializationMode {
-            self.ensure_initialized(call)?;
+            self.ensure_initialized()?;
         }
         for (vr, o) in vrs.iter().zip(out.iter_mut()) {
-            let v = Self::variable(*vr, call, ty)?;
+            let v = Self::variable(*vr, ty)?;
             *o = read(&v.kind, &self.model).expect("type checked by Self::variable");
         }
         Ok(())
     }
 
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> OpResult {
-        self.get_values("fmi2GetReal", ValueType::Real, vrs, out, |k, m| match k {
+        self.get_values(ValueType::Real, vrs, out, |k, m| match k {
             Kind::Real { get, .. } => Some(get(m)),
             _ => None,
         })
     }
 
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> OpResult {
-        self.get_values(
-            "fmi2GetInteger",
-            ValueType::Integer,
-            vrs,
-            out,
-            |k, m| match k {
-                Kind::Integer { get, .. } => Some(get(m)),
-                _ => None,
-            },
-        )
+        self.get_values(ValueType::Integer, vrs, out, |k, m| match k {
+            Kind::Integer { get, .. } => Some(get(m)),
+            _ => None,
+        })
     }
 
     pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [i32]) -> OpResult {
-        self.get_values(
-            "fmi2GetBoolean",
-            ValueType::Boolean,
-            vrs,
-            out,
-            |k, m| match k {
-                Kind::Boolean { get, .. } => Some(get(m) as i32),
-                _ => None,
-            },
-        )
+        self.get_values(ValueType::Boolean, vrs, out, |k, m| match k {
+            Kind::Boolean { get, .. } => Some(get(m) as i32),
+            _ => None,
+        })
     }
 
     /// The common part of the three setters. All values are checked before any is applied
@@ -304,44 +259,42 @@ impl<M: Fmi2Model> Instance<M> {
     /// nothing; then `apply` writes each, and [`after_set`](Self::after_set) follows.
     fn set_values<T: Copy>(
         &mut self,
-        call: &str,
         ty: ValueType,
         vrs: &[u32],
         vals: &[T],
         check: impl Fn(&Variable<M>, T) -> OpResult,
         apply: impl Fn(&Kind<M>, &mut M, T),
     ) -> OpResult {
-        self.check_state(Func::SetValues, call)?;
         for (vr, &x) in vrs.iter().zip(vals) {
-            let v = Self::variable(*vr, call, ty)?;
-            self.check_settable(v, call)?;
+            let v = Self::variable(*vr, ty)?;
+            self.check_settable(v)?;
             check(v, x)?;
         }
         for (vr, &x) in vrs.iter().zip(vals) {
             apply(&M::variables()[*vr as usize].kind, &mut self.model, x);
         }
-        self.after_set(vrs, call)
+        self.after_set(vrs)
     }
 
     pub fn set_real(&mut self, vrs: &[u32], vals: &[f64]) -> OpResult {
-        const CALL: &str = "fmi2SetReal";
-        let check = |v: &Variable<M>, x: f64| {
+        let check = |v: &Variable<M>, x: f64| -> OpResult {
             if let Kind::Real { min, max, .. } = v.kind {
                 if !x.is_finite() {
-                    return Err(format!("{CALL}: value {x} for '{}' is not finite", v.name));
+                    return Err(format!("value {x} for '{}' is not finite", v.name).into());
                 }
                 if min.is_some_and(|m| x < m) || max.is_some_and(|m| x > m) {
                     return Err(format!(
-                        "{CALL}: value {x} for '{}' is outside [{}, {}]",
+                        "value {x} for '{}' is outside [{}, {}]",
                         v.name,
                         min.map_or("-inf".into(), |m| m.to_string()),
                         max.map_or("inf".into(), |m| m.to_string())
-                    ));
+                    )
+                    .into());
                 }
             }
             Ok(())
         };
-        self.set_values(CALL, ValueType::Real, vrs, vals, check, |k, m, x| {
+        self.set_values(ValueType::Real, vrs, vals, check, |k, m, x| {
             if let Kind::Real { set: Some(f), .. } = k {
                 f(m, x);
             }
@@ -349,21 +302,21 @@ impl<M: Fmi2Model> Instance<M> {
     }
 
     pub fn set_integer(&mut self, vrs: &[u32], vals: &[i32]) -> OpResult {
-        const CALL: &str = "fmi2SetInteger";
-        let check = |v: &Variable<M>, x: i32| {
+        let check = |v: &Variable<M>, x: i32| -> OpResult {
             if let Kind::Integer { min, max, .. } = v.kind {
                 if min.is_some_and(|m| x < m) || max.is_some_and(|m| x > m) {
                     return Err(format!(
-                        "{CALL}: value {x} for '{}' is outside [{}, {}]",
+                        "value {x} for '{}' is outside [{}, {}]",
                         v.name,
                         min.unwrap_or(i32::MIN),
                         max.unwrap_or(i32::MAX)
-                    ));
+                    )
+                    .into());
                 }
             }
             Ok(())
         };
-        self.set_values(CALL, ValueType::Integer, vrs, vals, check, |k, m, x| {
+        self.set_values(ValueType::Integer, vrs, vals, check, |k, m, x| {
             if let Kind::Integer { set: Some(f), .. } = k {
                 f(m, x);
             }
@@ -372,45 +325,61 @@ impl<M: Fmi2Model> Instance<M> {
 
     pub fn set_boolean(&mut self, vrs: &[u32], vals: &[i32]) -> OpResult {
         let no_check = |_: &Variable<M>, _: i32| Ok(());
-        self.set_values(
-            "fmi2SetBoolean",
-            ValueType::Boolean,
-            vrs,
-            vals,
-            no_check,
-            |k, m, x| {
-                if let Kind::Boolean { set: Some(f), .. } = k {
-                    f(m, x != 0);
-                }
-            },
-        )
+        self.set_values(ValueType::Boolean, vrs, vals, no_check, |k, m, x| {
+            if let Kind::Boolean { set: Some(f), .. } = k {
+                f(m, x != 0);
+            }
+        })
     }
 
+    /// One communication step. Arguments the layer cannot step are refused (`Error`); a step
+    /// the model discards leaves the time at the last successful communication point and the
+    /// instance in `stepFailed`.
     pub fn do_step(&mut self, t: f64, h: f64) -> OpResult {
-        const CALL: &str = "fmi2DoStep";
-        self.check_state(Func::DoStep, CALL)?;
+        self.check_step(t, h).map_err(Fmi2Error::Error)?;
+        match self.model.do_step(self.time, h) {
+            Ok(()) => {
+                // adopt the master's time so that rounding never accumulates
+                self.time = t + h;
+                self.last_step_ok = true;
+                if self.logger.is_enabled(LogCategory::Events) {
+                    while let Some(msg) = self.model.take_log() {
+                        self.log_event(&msg);
+                    }
+                } else {
+                    self.model.clear_log();
+                }
+                Ok(())
+            }
+            Err(e @ Fmi2Error::Discard(_)) => {
+                self.state = State::StepFailed;
+                self.last_step_ok = false;
+                Err(e)
+            }
+            Err(e) => Err(e),
+        }
+    }
+
+    /// The strict doStep contract: a positive finite step from the FMU's own time, not past
+    /// the stop time nor the model's maximum, and one the time can carry.
+    fn check_step(&self, t: f64, h: f64) -> Result<(), String> {
         if !(h.is_finite() && h > 0.0) {
-            return Err(format!(
-                "{CALL}: communicationStepSize {h} must be finite and > 0"
-            ));
+            return Err(format!("communicationStepSize {h} must be finite and > 0"));
         }
         if !t.is_finite() || (t - self.time).abs() > time_tolerance(self.time) {
             return Err(format!(
-                "{CALL}: currentCommunicationPoint {t} does not match the FMU's time {}",
+                "currentCommunicationPoint {t} does not match the FMU's time {}",
                 self.time
             ));
         }
         if let Some(stop) = self.stop_time {
             if t + h > stop + time_tolerance(stop) {
-                return Err(format!(
-                    "{CALL}: step to {} would pass the stop time {stop}",
-                    t + h
-                ));
+                return Err(format!("step to {} would pass the stop time {stop}", t + h));
             }
         }
         if h > M::MAX_STEP_SIZE {
             return Err(format!(
-                "{CALL}: communicationStepSize {h} exceeds this FMU's maximum of {} s",
+                "communicationStepSize {h} exceeds this FMU's maximum of {} s",
                 M::MAX_STEP_SIZE
             ));
         }
@@ -420,26 +389,12 @@ impl<M: Fmi2Model> Instance<M> {
         // steps: 5e-5)
         if ((t + h) - t - h).abs() > 1e-3 * h {
             return Err(format!(
-                "{CALL}: communicationStepSize {h} is below the resolution of the time {t} \
+                "communicationStepSize {h} is below the resolution of the time {t} \
                  (t + h - t = {})",
                 (t + h) - t
             ));
         }
-        match self.model.do_step(self.time, h) {
-            Ok(()) => {
-                // adopt the master's time so that rounding never accumulates
-                self.time = t + h;
-                if self.logger.is_enabled(LOG_EVENTS) {
-                    while let Some(msg) = self.model.take_log() {
-                        self.log_event(&msg);
-                    }
-                } else {
-                    self.model.clear_log();
-                }
-                Ok(())
-            }
-            Err(e) => Err(format!("{CALL}: {e}")),
-        }
+        Ok(())
     }
 
     pub fn snapshot(&self) -> Snapshot<M> {
@@ -451,6 +406,7 @@ impl<M: Fmi2Model> Instance<M> {
             start_time: self.start_time,
             stop_time: self.stop_time,
             initialized: self.initialized,
+            last_step_ok: self.last_step_ok,
         }
     }
 
@@ -461,6 +417,7 @@ impl<M: Fmi2Model> Instance<M> {
         self.start_time = s.start_time;
         self.stop_time = s.stop_time;
         self.initialized = s.initialized;
+        self.last_step_ok = s.last_step_ok;
     }
 
     pub fn serialize(&self, s: &Snapshot<M>) -> Vec<u8> {

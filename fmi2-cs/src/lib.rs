@@ -9,12 +9,16 @@ pub mod instance;
 pub mod logging;
 pub mod model;
 pub mod serialization;
+pub mod snapshot;
 pub mod state_machine;
+pub mod status;
 pub mod xml;
 
 pub use fmi_sys;
+pub use logging::LogCategory;
 pub use model::{
     Causality, DefaultExperiment, Fmi2Model, Initial, Kind, UnitDef, ValueType, Variability,
     Variable,
 };
 pub use state_io;
+pub use status::{Fmi2Error, Fmi2Result};

@@ -4,38 +4,81 @@
 use fmi_sys::fmi2::{fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2Status};
 use std::ffi::CString;
 
-/// Log categories declared in the modelDescription (`LogCategories`), switchable with
-/// `fmi2SetDebugLogging`.
-pub const CATEGORIES: &[(&str, &str)] = &[
-    (
-        "logEvents",
-        "Life-cycle events: instantiation, initialization, reset, state handling",
-    ),
-    ("logStatusWarning", "Calls that return fmi2Warning"),
-    (
-        "logStatusError",
-        "Calls that return fmi2Error (refused calls, bad values)",
-    ),
-    (
-        "logStatusFatal",
-        "Calls that return fmi2Fatal (internal faults)",
-    ),
-    ("logCalls", "Every API call (verbose)"),
-];
+/// A log category, switchable with `fmi2SetDebugLogging`. A model declares the ones it uses
+/// in the modelDescription (`LogCategories`) with
+/// [`Fmi2Model::LOG_CATEGORIES`](crate::Fmi2Model::LOG_CATEGORIES).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LogCategory {
+    Events,
+    StatusWarning,
+    StatusDiscard,
+    StatusError,
+    StatusFatal,
+    Calls,
+}
 
-pub const LOG_EVENTS: usize = 0;
-pub const LOG_WARNING: usize = 1;
-pub const LOG_ERROR: usize = 2;
-pub const LOG_FATAL: usize = 3;
-pub const LOG_CALLS: usize = 4;
+impl LogCategory {
+    /// The categories of a model that never discards a step, in modelDescription order.
+    pub const DEFAULT: &'static [LogCategory] = &[
+        LogCategory::Events,
+        LogCategory::StatusWarning,
+        LogCategory::StatusError,
+        LogCategory::StatusFatal,
+        LogCategory::Calls,
+    ];
+    /// Every category.
+    pub const ALL: &'static [LogCategory] = &[
+        LogCategory::Events,
+        LogCategory::StatusWarning,
+        LogCategory::StatusDiscard,
+        LogCategory::StatusError,
+        LogCategory::StatusFatal,
+        LogCategory::Calls,
+    ];
+
+    /// The name in the modelDescription and in `fmi2SetDebugLogging`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            LogCategory::Events => "logEvents",
+            LogCategory::StatusWarning => "logStatusWarning",
+            LogCategory::StatusDiscard => "logStatusDiscard",
+            LogCategory::StatusError => "logStatusError",
+            LogCategory::StatusFatal => "logStatusFatal",
+            LogCategory::Calls => "logCalls",
+        }
+    }
+
+    pub const fn description(self) -> &'static str {
+        match self {
+            LogCategory::Events => {
+                "Life-cycle events: instantiation, initialization, reset, state handling"
+            }
+            LogCategory::StatusWarning => "Calls that return fmi2Warning",
+            LogCategory::StatusDiscard => "Calls that return fmi2Discard (steps not taken)",
+            LogCategory::StatusError => "Calls that return fmi2Error (refused calls, bad values)",
+            LogCategory::StatusFatal => "Calls that return fmi2Fatal (internal faults)",
+            LogCategory::Calls => "Every API call (verbose)",
+        }
+    }
+
+    const fn bit(self) -> u32 {
+        1 << self as u32
+    }
+
+    fn mask(cats: &[LogCategory]) -> u32 {
+        cats.iter().fold(0, |m, c| m | c.bit())
+    }
+}
 
 /// The logger of one instance.
 pub struct Logger {
     callback: fmi2CallbackLogger,
     env: fmi2ComponentEnvironment,
     instance_name: CString,
-    /// per category: enabled?
-    enabled: [bool; CATEGORIES.len()],
+    /// the categories the model declares (bits of [`LogCategory`])
+    declared: u32,
+    /// the categories switched on (of the declared ones)
+    enabled: u32,
 }
 
 // The environment pointer is the host's; FMI lets the host call an instance from any thread
@@ -43,19 +86,30 @@ pub struct Logger {
 unsafe impl Send for Logger {}
 
 impl Logger {
+    /// A logger of the [`LogCategory::DEFAULT`] categories, all on or all off.
     pub fn new(
         callback: fmi2CallbackLogger,
         env: fmi2ComponentEnvironment,
         instance_name: &str,
         logging_on: bool,
     ) -> Self {
+        let declared = LogCategory::mask(LogCategory::DEFAULT);
         Logger {
             callback,
             env,
             instance_name: to_cstring(instance_name),
+            declared,
             // FMI 2.0: with loggingOn = false the logger is never called
-            enabled: [logging_on; CATEGORIES.len()],
+            enabled: if logging_on { declared } else { 0 },
         }
+    }
+
+    /// The same logger for a model that declares `categories` (those on that were on).
+    pub fn declaring(mut self, categories: &[LogCategory]) -> Self {
+        let on = self.enabled != 0;
+        self.declared = LogCategory::mask(categories);
+        self.enabled = if on { self.declared } else { 0 };
+        self
     }
 
     pub fn instance_name(&self) -> &str {
@@ -63,30 +117,32 @@ impl Logger {
     }
 
     pub fn set_all(&mut self, on: bool) {
-        self.enabled = [on; CATEGORIES.len()];
+        self.enabled = if on { self.declared } else { 0 };
     }
 
-    /// Switch one category by name; false if the name is not declared.
+    /// Switch one category by name; false if the model does not declare it.
     pub fn set_category(&mut self, name: &str, on: bool) -> bool {
-        match CATEGORIES.iter().position(|(n, _)| *n == name) {
-            Some(i) => {
-                self.enabled[i] = on;
-                true
-            }
-            None => false,
+        let found = LogCategory::ALL
+            .iter()
+            .find(|c| c.name() == name && self.declared & c.bit() != 0);
+        match found {
+            Some(c) if on => self.enabled |= c.bit(),
+            Some(c) => self.enabled &= !c.bit(),
+            None => return false,
         }
+        true
     }
 
-    pub fn is_enabled(&self, category: usize) -> bool {
-        self.enabled.get(category).copied().unwrap_or(false)
+    pub fn is_enabled(&self, category: LogCategory) -> bool {
+        self.enabled & category.bit() != 0
     }
 
-    pub fn log(&self, status: fmi2Status, category: usize, msg: &str) {
+    pub fn log(&self, status: fmi2Status, category: LogCategory, msg: &str) {
         if !self.is_enabled(category) {
             return;
         }
         if let Some(cb) = self.callback {
-            let cat = to_cstring(CATEGORIES[category].0);
+            let cat = to_cstring(category.name());
             let msg = to_cstring(msg);
             // SAFETY: the callback was supplied by the host in fmi2Instantiate; all string
             // arguments are valid NUL-terminated strings that outlive the call.
@@ -107,4 +163,25 @@ impl Logger {
 /// A C string from any Rust string (interior NULs replaced).
 pub fn to_cstring(s: &str) -> CString {
     CString::new(s.replace('\0', "\u{FFFD}")).expect("NULs removed")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn categories_switch_by_name_among_the_declared_ones() {
+        let mut l = Logger::new(None, std::ptr::null_mut(), "t", true);
+        assert!(l.is_enabled(LogCategory::Calls));
+        assert!(!l.is_enabled(LogCategory::StatusDiscard));
+        assert!(!l.set_category("logStatusDiscard", true));
+        assert!(l.set_category("logCalls", false));
+        assert!(!l.is_enabled(LogCategory::Calls));
+        let mut l = l.declaring(LogCategory::ALL);
+        assert!(l.is_enabled(LogCategory::StatusDiscard));
+        l.set_all(false);
+        assert!(!l.is_enabled(LogCategory::Events));
+        assert!(l.set_category("logStatusDiscard", true));
+        assert!(l.is_enabled(LogCategory::StatusDiscard));
+    }
 }

@@ -1,6 +1,8 @@
 //! What a model provides to the generic FMI 2.0 layer: one declaration of its variables and a
 //! small set of life-cycle hooks. Nothing here knows what the model simulates.
 
+use crate::logging::LogCategory;
+use crate::status::Fmi2Result;
 use state_io::{StateReader, StateWriter};
 
 /// FMI 2.0 causality (subset used by co-simulation slaves).
@@ -316,11 +318,18 @@ pub trait Fmi2Model: Clone + Send + 'static {
     const MODEL_IDENTIFIER: &'static str;
     const MODEL_NAME: &'static str;
     const DESCRIPTION: &'static str;
+    /// The model's version (`version` of the modelDescription); part of the GUID.
+    const VERSION: &'static str;
+    /// `generationTool` of the modelDescription; part of the GUID.
+    const GENERATION_TOOL: &'static str = concat!("fmi2-cs ", env!("CARGO_PKG_VERSION"));
     /// Format version of the model's serialized state (bump on any layout change).
     const STATE_VERSION: u32;
     /// Largest communication step accepted (s): the work of a step grows with its size, so an
     /// absurd step (1e300 s) is refused instead of running for ever.
     const MAX_STEP_SIZE: f64 = f64::INFINITY;
+    /// The log categories of the modelDescription; a model that discards steps adds
+    /// [`LogCategory::StatusDiscard`] (its discards are logged there).
+    const LOG_CATEGORIES: &'static [LogCategory] = LogCategory::DEFAULT;
 
     /// The one declaration of the model's variables; value reference = index.
     fn variables() -> &'static [Variable<Self>];
@@ -333,12 +342,16 @@ pub trait Fmi2Model: Clone + Send + 'static {
     fn blank() -> Self;
     /// Build the internal model from the parameters (validating them) and compute the
     /// calculated parameters and initial outputs. Called once per initialization; must be
-    /// idempotent until the first step.
-    fn initialize(&mut self) -> Result<(), String>;
-    /// Advance from `t` by `h > 0` (the layer has checked the communication point).
-    fn do_step(&mut self, t: f64, h: f64) -> Result<(), String>;
+    /// idempotent until the first step. A refusal is an `Error` (a plain message converts).
+    fn initialize(&mut self) -> Fmi2Result;
+    /// Advance from `t` by `h > 0` (the layer has checked the communication point). A step the
+    /// model cannot complete but that leaves the instance usable is a
+    /// [`Fmi2Error::Discard`](crate::Fmi2Error::Discard): the layer keeps the time at `t` and
+    /// moves to `stepFailed`, where the master may restore an FMU state; the model's values
+    /// need not be those of `t` then. Any other error moves the instance to the error state.
+    fn do_step(&mut self, t: f64, h: f64) -> Fmi2Result;
     /// A tunable parameter was changed after initialization.
-    fn tunable_changed(&mut self) -> Result<(), String> {
+    fn tunable_changed(&mut self) -> Fmi2Result {
         Ok(())
     }
     /// A message the model wants logged (category `logEvents`, status OK). The layer drains

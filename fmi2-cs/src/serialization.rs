@@ -14,8 +14,8 @@
 //! ```
 //! Anything else (foreign, truncated, corrupt, other model version) is refused with a message.
 
-use crate::instance::{Snapshot, SNAPSHOT_MAGIC};
 use crate::model::{Fmi2Model, Kind};
+use crate::snapshot::{Snapshot, SNAPSHOT_MAGIC};
 use crate::state_machine::State;
 use state_io::{StateReader, StateWriter};
 
@@ -159,5 +159,7 @@ pub fn deserialize<M: Fmi2Model>(
         start_time,
         stop_time: has_stop.then_some(stop),
         initialized,
+        // not in the format: a state serialized after a discarded step is in stepFailed
+        last_step_ok: state != State::StepFailed,
     })
 }

@@ -1,7 +1,10 @@
 //! The FMI 2.0 co-simulation state machine as ONE table: for every API function, the set of
 //! states it may be called in (FMI 2.0.4, section 4.2.4, state chart of the slave).
 
-/// Slave states. `StepInProgress` never occurs: `fmi2DoStep` always completes synchronously.
+/// Slave states. `StepInProgress` never occurs: `fmi2DoStep` always completes synchronously
+/// (it never returns `fmi2Pending`). `StepFailed` is entered when the model discards a step
+/// (`fmi2DoStep` returns `fmi2Discard`): the master may read values and the status, restore an
+/// FMU state, reset or terminate.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[repr(u32)]
 pub enum State {
@@ -44,9 +47,31 @@ impl State {
     }
 }
 
-/// Every exported function that takes an instance.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Func {
+/// Declares [`Func`] (one variant per exported function that takes an instance), its C name
+/// (`fmi2` + the variant) and the list of all of them.
+macro_rules! funcs {
+    ($($(#[$doc:meta])* $f:ident,)*) => {
+        /// Every exported function that takes an instance.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        pub enum Func {
+            $($(#[$doc])* $f,)*
+        }
+
+        impl Func {
+            /// Every function, in declaration order.
+            pub const ALL: &'static [Func] = &[$(Func::$f,)*];
+
+            /// The C name of the function, as the log lines name it.
+            pub const fn name(self) -> &'static str {
+                match self {
+                    $(Func::$f => concat!("fmi2", stringify!($f)),)*
+                }
+            }
+        }
+    };
+}
+
+funcs! {
     SetDebugLogging,
     FreeInstance,
     SetupExperiment,
@@ -54,8 +79,14 @@ pub enum Func {
     ExitInitializationMode,
     Terminate,
     Reset,
-    GetValues,
-    SetValues,
+    GetReal,
+    GetInteger,
+    GetBoolean,
+    GetString,
+    SetReal,
+    SetInteger,
+    SetBoolean,
+    SetString,
     GetFMUstate,
     SetFMUstate,
     FreeFMUstate,
@@ -68,8 +99,21 @@ pub enum Func {
     DoStep,
     CancelStep,
     GetStatus,
-    /// Model-Exchange functions: never allowed in a co-simulation slave.
-    ModelExchange,
+    GetRealStatus,
+    GetIntegerStatus,
+    GetBooleanStatus,
+    GetStringStatus,
+    // the Model-Exchange functions: never allowed in a co-simulation slave
+    EnterEventMode,
+    NewDiscreteStates,
+    EnterContinuousTimeMode,
+    CompletedIntegratorStep,
+    SetTime,
+    SetContinuousStates,
+    GetDerivatives,
+    GetEventIndicators,
+    GetContinuousStates,
+    GetNominalsOfContinuousStates,
 }
 
 const INST: u32 = State::Instantiated as u32;
@@ -81,34 +125,50 @@ const ERR: u32 = State::Error as u32;
 const FATAL: u32 = State::Fatal as u32;
 const ALIVE: u32 = INST | INIT | DONE | FAIL | TERM | ERR;
 
-/// The table: states in which each function may be called.
+/// The table: states in which each function may be called. A function allowed in no state is
+/// one the modelDescription declares unsupported.
 pub const fn allowed_states(f: Func) -> u32 {
+    use Func::*;
     match f {
-        Func::SetDebugLogging => ALIVE,
-        Func::FreeInstance => ALIVE | FATAL,
-        Func::SetupExperiment => INST,
-        Func::EnterInitializationMode => INST,
-        Func::ExitInitializationMode => INIT,
-        Func::Terminate => DONE | FAIL,
-        Func::Reset => ALIVE,
-        Func::GetValues => INIT | DONE | FAIL | TERM | ERR,
+        SetDebugLogging => ALIVE,
+        FreeInstance => ALIVE | FATAL,
+        SetupExperiment => INST,
+        EnterInitializationMode => INST,
+        ExitInitializationMode => INIT,
+        Terminate => DONE | FAIL,
+        Reset => ALIVE,
+        GetReal | GetInteger | GetBoolean | GetString => INIT | DONE | FAIL | TERM | ERR,
         // which variables may be set in which state is checked per variable (set_allowed)
-        Func::SetValues => INST | INIT | DONE,
-        Func::GetFMUstate => INIT | DONE | FAIL | TERM | ERR,
-        Func::SetFMUstate => INIT | DONE | FAIL | TERM | ERR,
-        Func::FreeFMUstate => ALIVE,
-        Func::SerializedFMUstateSize => ALIVE,
-        Func::SerializeFMUstate => ALIVE,
-        Func::DeSerializeFMUstate => ALIVE,
+        SetReal | SetInteger | SetBoolean | SetString => INST | INIT | DONE,
+        GetFMUstate => INIT | DONE | FAIL | TERM | ERR,
+        SetFMUstate => INIT | DONE | FAIL | TERM | ERR,
+        FreeFMUstate => ALIVE,
+        SerializedFMUstateSize => ALIVE,
+        SerializeFMUstate => ALIVE,
+        DeSerializeFMUstate => ALIVE,
         // declared unsupported in the modelDescription: refused everywhere
-        Func::GetDirectionalDerivative => 0,
-        Func::SetRealInputDerivatives => 0,
-        Func::GetRealOutputDerivatives => 0,
-        Func::CancelStep => 0,
-        Func::DoStep => DONE,
-        Func::GetStatus => DONE | FAIL | TERM,
-        Func::ModelExchange => 0,
+        GetDirectionalDerivative | SetRealInputDerivatives | GetRealOutputDerivatives => 0,
+        CancelStep => 0,
+        DoStep => DONE,
+        GetStatus | GetRealStatus | GetIntegerStatus | GetBooleanStatus | GetStringStatus => {
+            DONE | FAIL | TERM
+        }
+        EnterEventMode
+        | NewDiscreteStates
+        | EnterContinuousTimeMode
+        | CompletedIntegratorStep
+        | SetTime
+        | SetContinuousStates
+        | GetDerivatives
+        | GetEventIndicators
+        | GetContinuousStates
+        | GetNominalsOfContinuousStates => 0,
     }
+}
+
+/// Declared unsupported: allowed in no state.
+pub const fn is_supported(f: Func) -> bool {
+    allowed_states(f) != 0
 }
 
 pub fn is_allowed(f: Func, s: State) -> bool {
@@ -130,10 +190,18 @@ mod tests {
         assert!(is_allowed(Func::Reset, State::Error));
         assert!(!is_allowed(Func::Reset, State::Fatal));
         assert!(is_allowed(Func::FreeInstance, State::Fatal));
-        assert!(!is_allowed(Func::GetValues, State::Instantiated));
+        assert!(!is_allowed(Func::GetReal, State::Instantiated));
         for s in [State::Instantiated, State::StepComplete, State::Error] {
-            assert!(!is_allowed(Func::ModelExchange, s));
+            assert!(!is_allowed(Func::SetTime, s));
         }
+    }
+
+    #[test]
+    fn names_are_the_c_symbols() {
+        assert_eq!(Func::DoStep.name(), "fmi2DoStep");
+        assert_eq!(Func::DeSerializeFMUstate.name(), "fmi2DeSerializeFMUstate");
+        assert_eq!(Func::ALL.len(), 41);
+        assert!(Func::ALL.iter().all(|f| f.name().starts_with("fmi2")));
     }
 
     #[test]

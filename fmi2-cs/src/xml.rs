@@ -7,7 +7,6 @@
 //!
 //! The GUID is derived from the content: SHA-256 of the document written with an empty GUID.
 
-use crate::logging::CATEGORIES;
 use crate::model::{Causality, Fmi2Model, Initial, Kind, Variability};
 use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
 use quick_xml::Writer;
@@ -77,11 +76,8 @@ fn write<M: Fmi2Model>(guid: &str) -> Vec<u8> {
             ("modelName", M::MODEL_NAME.into()),
             ("guid", guid.into()),
             ("description", M::DESCRIPTION.into()),
-            ("version", env!("CARGO_PKG_VERSION").into()),
-            (
-                "generationTool",
-                concat!(env!("CARGO_PKG_NAME"), " ", env!("CARGO_PKG_VERSION")).into(),
-            ),
+            ("version", M::VERSION.into()),
+            ("generationTool", M::GENERATION_TOOL.into()),
             ("variableNamingConvention", "flat".into()),
             ("numberOfEventIndicators", "0".into()),
         ],
@@ -125,10 +121,13 @@ fn write<M: Fmi2Model>(guid: &str) -> Vec<u8> {
     }
     d.close("UnitDefinitions");
     d.open("LogCategories", &[]);
-    for (name, desc) in CATEGORIES {
+    for c in M::LOG_CATEGORIES {
         d.empty(
             "Category",
-            &[("name", (*name).into()), ("description", (*desc).into())],
+            &[
+                ("name", c.name().into()),
+                ("description", c.description().into()),
+            ],
         );
     }
     d.close("LogCategories");

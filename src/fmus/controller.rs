@@ -7,7 +7,7 @@ use crate::control::controller::{
     ControlMode, Controller, ControllerInputs, ControllerOutputs, ControllerParams,
 };
 use crate::fmi2::{
-    Causality::*, DefaultExperiment, Fmi2Model, UnitDef, Variability::*, Variable as V,
+    Causality::*, DefaultExperiment, Fmi2Model, Fmi2Result, UnitDef, Variability::*, Variable as V,
 };
 use crate::state_io::{StateReader, StateWriter};
 
@@ -489,6 +489,9 @@ impl Fmi2Model for ControllerFmu {
     const DESCRIPTION: &'static str = "Drill-string active damping: PI speed controller with \
         estimator-based drill-string torque feedback, damping-optimum tuning, back-spin \
         prevention and auto-tuning";
+    const VERSION: &'static str = env!("CARGO_PKG_VERSION");
+    const GENERATION_TOOL: &'static str =
+        concat!(env!("CARGO_PKG_NAME"), " ", env!("CARGO_PKG_VERSION"));
     const STATE_VERSION: u32 = 2;
     /// one hour of simulated time per communication step at most
     const MAX_STEP_SIZE: f64 = 3600.0;
@@ -518,7 +521,7 @@ impl Fmi2Model for ControllerFmu {
             log_len: 0,
         }
     }
-    fn initialize(&mut self) -> Result<(), String> {
+    fn initialize(&mut self) -> Fmi2Result {
         self.p.J_2 = (self.J_2_override > 0.0).then_some(self.J_2_override);
         self.p.c = (self.c_override > 0.0).then_some(self.c_override);
         self.ctrl = Some(Controller::new(&self.p)?);
@@ -527,7 +530,7 @@ impl Fmi2Model for ControllerFmu {
         self.log_len = 0;
         Ok(())
     }
-    fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
+    fn do_step(&mut self, t: f64, h: f64) -> Fmi2Result {
         let ctrl = self.ctrl.as_mut().ok_or("controller not initialized")?;
         let T = self.p.T;
         // sample indices are exact in f64 (and fit i64) below 2^53 in magnitude only: beyond, k T stops
@@ -537,7 +540,8 @@ impl Fmi2Model for ControllerFmu {
                 "time {:e} s is beyond the range of the sample clock ({MAX_SAMPLE_INDEX:e} \
                  samples of T = {T} s)",
                 t + h
-            ));
+            )
+            .into());
         }
         // sample instants are k T; tolerance so that a communication grid of multiples of T
         // hits every sample exactly once despite rounding

@@ -2,7 +2,7 @@
 
 use super::units::UNITS;
 use crate::fmi2::{
-    Causality::*, DefaultExperiment, Fmi2Model, UnitDef, Variability::*, Variable as V,
+    Causality::*, DefaultExperiment, Fmi2Model, Fmi2Result, UnitDef, Variability::*, Variable as V,
 };
 use crate::plant::{NaturalFrequencies, Plant, PlantOutputs, PlantParams};
 use crate::state_io::{StateReader, StateWriter};
@@ -255,6 +255,9 @@ impl Fmi2Model for PlantFmu {
     const MODEL_NAME: &'static str = "DrillStringPlant";
     const DESCRIPTION: &'static str = "Distributed (lumped-chain) drill string with top drive, \
         torque and braking-power limits, and stick-slip bit friction";
+    const VERSION: &'static str = env!("CARGO_PKG_VERSION");
+    const GENERATION_TOOL: &'static str =
+        concat!(env!("CARGO_PKG_NAME"), " ", env!("CARGO_PKG_VERSION"));
     const STATE_VERSION: u32 = 1;
     /// one hour of simulated time per communication step at most
     const MAX_STEP_SIZE: f64 = 3600.0;
@@ -285,7 +288,7 @@ impl Fmi2Model for PlantFmu {
             },
         }
     }
-    fn initialize(&mut self) -> Result<(), String> {
+    fn initialize(&mut self) -> Fmi2Result {
         let mut plant = Plant::new(&self.p)?;
         plant.set_inputs(self.m_1R, self.WoB);
         // the outputs at the start time: the bit friction of the initial state too
@@ -295,7 +298,7 @@ impl Fmi2Model for PlantFmu {
         self.plant = Some(plant);
         Ok(())
     }
-    fn do_step(&mut self, _t: f64, h: f64) -> Result<(), String> {
+    fn do_step(&mut self, _t: f64, h: f64) -> Fmi2Result {
         let plant = self.plant.as_mut().ok_or("plant not initialized")?;
         plant.set_inputs(self.m_1R, self.WoB);
         plant.advance(h);
