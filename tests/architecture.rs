@@ -79,16 +79,19 @@ fn closure(graph: &BTreeMap<String, Vec<String>>, pkg: &str) -> BTreeSet<String>
 #[test]
 fn fmi_layer_depends_on_no_drill_string_crate() {
     let graph = lock_graph();
-    let deps = closure(&graph, "fmi2-cs");
-    for drill in [
-        "drillstring",
-        "fmu-plant",
-        "fmu-controller",
-        "fmu_build",
-        "drillsim-runner",
-    ] {
-        assert!(graph.contains_key(drill), "{drill} not in Cargo.lock");
-        assert!(!deps.contains(drill), "fmi2-cs depends on {drill}");
+    // the layer, and its example FMU (which needs nothing else to be shipped)
+    for pkg in ["fmi2-cs", "first-order-lag"] {
+        let deps = closure(&graph, pkg);
+        for drill in [
+            "drillstring",
+            "fmu-plant",
+            "fmu-controller",
+            "fmu_build",
+            "drillsim-runner",
+        ] {
+            assert!(graph.contains_key(drill), "{drill} not in Cargo.lock");
+            assert!(!deps.contains(drill), "{pkg} depends on {drill}");
+        }
     }
     // the direct dependencies, as a list: a new one is a decision, not an accident
     let direct: BTreeSet<&str> = graph["fmi2-cs"].iter().map(String::as_str).collect();

@@ -1,9 +1,10 @@
 //! Packaging tool: builds the FMU cdylibs in release mode for Linux (the host) and for
 //! Windows (`x86_64-pc-windows-gnu`, cross-compiled with MinGW-w64) and writes
 //! `target/fmu/<id>.fmu` (modelDescription.xml, binaries/linux64/<id>.so,
-//! binaries/win64/<id>.dll, documentation/index.html and documentation/design.md, the design
-//! document the page cites). Also writes or checks the golden modelDescription files under
-//! `modelDescription/`.
+//! binaries/win64/<id>.dll, documentation/index.html and, for the drill-string FMUs,
+//! documentation/design.md, the design document the page cites), the two drill-string FMUs
+//! and the example of the FMI layer (`FirstOrderLag`, fmi2-cs/examples/first_order_lag).
+//! Also writes or checks the golden modelDescription files under `modelDescription/`.
 //!
 //! Usage:
 //!   fmu_build                 build both FMUs
@@ -18,6 +19,7 @@ use drillstring::fmus::{controller::ControllerFmu, plant::PlantFmu};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use FirstOrderLag::Lag;
 
 /// The design document the documentation pages and variable descriptions cite.
 const DESIGN: &str = include_str!("../../docs/design.md");
@@ -27,14 +29,17 @@ struct Fmu {
     package: &'static str,
     xml: String,
     doc: String,
+    /// ships docs/design.md, which its documentation page and variable descriptions cite
+    design: bool,
 }
 
-fn fmu<M: Fmi2Model>(package: &'static str) -> Fmu {
+fn fmu<M: Fmi2Model>(package: &'static str, design: bool) -> Fmu {
     Fmu {
         id: M::MODEL_IDENTIFIER,
         package,
         xml: xml::model_description::<M>(),
-        doc: documentation::<M>(),
+        doc: documentation::<M>(design),
+        design,
     }
 }
 
@@ -45,8 +50,9 @@ fn esc(s: &str) -> String {
 }
 
 /// documentation/index.html: the equations fragment of the model and a table of every
-/// variable generated from the same declaration as the XML.
-fn documentation<M: Fmi2Model>() -> String {
+/// variable generated from the same declaration as the XML; with `design`, a note on the
+/// design document's references.
+fn documentation<M: Fmi2Model>(design: bool) -> String {
     let mut rows = String::new();
     for (vr, r) in docs::variable_rows::<M>().iter().enumerate() {
         rows.push_str(&format!("<tr><td>{vr}</td>"));
@@ -64,19 +70,22 @@ fn documentation<M: Fmi2Model>() -> String {
         "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{id}</title>\
          <style>body{{font-family:sans-serif;max-width:70em}}td,th{{padding:2px 8px;\
          border-bottom:1px solid #ddd;text-align:left}}</style></head><body>\n\
-         <h1>{id}</h1>\n<p>{desc}</p>\n<p>References \"design §n.m\" and equation numbers \
-         \"(n.k)\" are to the sections of <a href=\"design.md\">design.md</a> in this folder \
-         (<code>docs/design.md</code> of the source repository).</p>\n{body}\n\
+         <h1>{id}</h1>\n<p>{desc}</p>\n{refs}{body}\n\
          <h2>Variables</h2>\n<table>\n<tr><th>vr</th>\
          <th>name</th><th>causality</th><th>type</th><th>start</th>\
          <th>unit (display)</th><th>range</th><th>description</th></tr>\n{rows}</table>\n\
          <p>FMI 2.0 co-simulation; GUID <code>{guid}</code>.</p>\n</body></html>\n",
         id = M::MODEL_IDENTIFIER,
         desc = esc(M::DESCRIPTION),
+        refs = if design { DESIGN_REFS } else { "" },
         body = M::documentation(),
         guid = xml::guid::<M>(),
     )
 }
+
+const DESIGN_REFS: &str = "<p>References \"design §n.m\" and equation numbers \"(n.k)\" are \
+     to the sections of <a href=\"design.md\">design.md</a> in this folder \
+     (<code>docs/design.md</code> of the source repository).</p>\n";
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -103,13 +112,15 @@ fn package(f: &Fmu, so: &Path, dll: &Path, out: &Path) -> Result<(), String> {
         .compression_method(zip::CompressionMethod::Deflated)
         .last_modified_time(zip::DateTime::default())
         .unix_permissions(0o644);
-    let entries: [(String, &[u8]); 5] = [
+    let mut entries: Vec<(String, &[u8])> = vec![
         ("modelDescription.xml".into(), f.xml.as_bytes()),
         (format!("binaries/linux64/{}.so", f.id), &linux),
         (format!("binaries/win64/{}.dll", f.id), &windows),
         ("documentation/index.html".into(), f.doc.as_bytes()),
-        ("documentation/design.md".into(), DESIGN.as_bytes()),
     ];
+    if f.design {
+        entries.push(("documentation/design.md".into(), DESIGN.as_bytes()));
+    }
     for (name, data) in entries {
         z.start_file(name, opts).map_err(|e| e.to_string())?;
         z.write_all(data).map_err(|e| e.to_string())?;
@@ -121,8 +132,9 @@ fn package(f: &Fmu, so: &Path, dll: &Path, out: &Path) -> Result<(), String> {
 fn run() -> Result<(), String> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let fmus = [
-        fmu::<PlantFmu>("fmu-plant"),
-        fmu::<ControllerFmu>("fmu-controller"),
+        fmu::<PlantFmu>("fmu-plant", true),
+        fmu::<ControllerFmu>("fmu-controller", true),
+        fmu::<Lag>("first-order-lag", false),
     ];
     let md_dir = root().join("modelDescription");
     if args.iter().any(|a| a == "--readme") {
@@ -240,7 +252,7 @@ mod tests {
         let (so, dll) = (dir.join("fake.so"), dir.join("fake.dll"));
         std::fs::write(&so, b"\x7fELF not really a library").unwrap();
         std::fs::write(&dll, b"MZ not really a library either").unwrap();
-        let f = fmu::<PlantFmu>("fmu-plant");
+        let f = fmu::<PlantFmu>("fmu-plant", true);
         let (a, b) = (dir.join("a.fmu"), dir.join("b.fmu"));
         package(&f, &so, &dll, &a).unwrap();
         std::thread::sleep(std::time::Duration::from_millis(1100)); // a later mtime changes nothing
