@@ -1,18 +1,24 @@
-//! Generic FMI 2.0 co-simulation layer. Knows nothing of the models it serves: a model implements
-//! [`Fmi2Model`] (one variable table plus life-cycle hooks) and a cdylib calls
+//! A generic FMI 2.0 co-simulation layer. It knows nothing of the models it serves: a model
+//! implements [`Fmi2Model`] (one variable table plus life-cycle hooks) and a cdylib calls
 //! [`export_fmi2!`](crate::export_fmi2) to get every FMI 2.0 C function.
 
 pub mod api;
 pub mod docs;
+mod export;
 pub mod instance;
 pub mod logging;
 pub mod model;
 pub mod serialization;
+pub mod snapshot;
 pub mod state_machine;
+pub mod status;
 pub mod xml;
 
 pub use fmi_sys;
+pub use logging::LogCategory;
 pub use model::{
     Causality, DefaultExperiment, Fmi2Model, Initial, Kind, UnitDef, ValueType, Variability,
     Variable,
 };
+pub use state_io;
+pub use status::{Fmi2Error, Fmi2Result};

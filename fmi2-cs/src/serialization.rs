@@ -14,10 +14,10 @@
 //! ```
 //! Anything else (foreign, truncated, corrupt, other model version) is refused with a message.
 
-use super::instance::{Snapshot, SNAPSHOT_MAGIC};
-use super::model::{Fmi2Model, Kind};
-use super::state_machine::State;
-use crate::state_io::{StateReader, StateWriter};
+use crate::model::{Fmi2Model, Kind};
+use crate::snapshot::{Snapshot, SNAPSHOT_MAGIC};
+use crate::state_machine::State;
+use state_io::{StateReader, StateWriter};
 
 pub const MAGIC: &[u8; 8] = b"DSFMU2ST";
 pub const FORMAT_VERSION: u64 = 1;
@@ -159,5 +159,7 @@ pub fn deserialize<M: Fmi2Model>(
         start_time,
         stop_time: has_stop.then_some(stop),
         initialized,
+        // not in the format: a state serialized after a discarded step is in stepFailed
+        last_step_ok: state != State::StepFailed,
     })
 }
