@@ -16,7 +16,7 @@ WIN64_TARGET := x86_64-pc-windows-gnu
 # foreign target by itself (expanded when a recipe runs, after `deps` installed it)
 export BINDGEN_EXTRA_CLANG_ARGS_x86_64_pc_windows_gnu = -I$(lastword $(sort $(wildcard /usr/lib/llvm-*/lib/clang/*/include)))
 
-.PHONY: all deps browser venv fmus runner xml readme test test-rust test-python lint demo bench sweep clean fuzz
+.PHONY: all deps browser venv fmus runner xml readme refs test test-rust test-python lint demo bench sweep clean fuzz
 
 all: fmus
 
@@ -77,6 +77,11 @@ lint: deps
 	$(CARGO) fmt --all -- --check
 	$(CARGO) clippy --workspace --all-targets --locked -- -D warnings
 	$(CARGO) run --release --locked -p fmu_build -- --readme --check
+
+# the reference results of each FMU's default experiment, fmus/<id>/<id>_in.csv and
+# <id>_ref.csv (python/drillsim/refs.py); tests/python/test_reference_results.py compares them
+refs: fmus venv
+	$(PY) -m drillsim.refs
 
 test-rust: fmus
 	$(CARGO) test --workspace --release --locked
