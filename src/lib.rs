@@ -9,6 +9,7 @@
 //!   for `tests/fuzz_regressions.rs`; nothing else uses it.
 #![allow(non_snake_case)] // names follow the paper's symbols: J_1, K_R, Omega_02, ...
 
+pub mod codec;
 pub mod control;
 pub mod fmi2;
 pub mod fmus;

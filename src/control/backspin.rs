@@ -55,31 +55,20 @@
 //! Only the drilling direction (positive `omega_R_op`, positive string torque) latches and
 //! releases; the braking-power bound holds in both directions.
 
+use crate::codec::{self, Field};
 use crate::state_io::{StateReader, StateWriter};
 
-/// Supervisor state (design §8 output `backspin_state`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[repr(i32)]
-pub enum BackspinState {
-    /// 0: the operator's reference passes (torque reserve kept, braking-power bound active)
-    Normal = 0,
-    /// 1: torque saturated with the string wound: motor brought to rest, string held
-    Holding = 1,
-    /// 2: controlled release of the string torque within the braking power
-    Release = 2,
-    /// 3: ramping back to the operator's reference
-    Returning = 3,
-}
-
-impl BackspinState {
-    pub fn from_i64(v: i64) -> Result<Self, String> {
-        match v {
-            0 => Ok(BackspinState::Normal),
-            1 => Ok(BackspinState::Holding),
-            2 => Ok(BackspinState::Release),
-            3 => Ok(BackspinState::Returning),
-            _ => Err(format!("backspin state {v} is not 0..3")),
-        }
+crate::int_enum! {
+    /// Supervisor state (design §8 output `backspin_state`).
+    pub enum BackspinState: i32 {
+        /// 0: the operator's reference passes (torque reserve kept, braking-power bound active)
+        Normal = 0,
+        /// 1: torque saturated with the string wound: motor brought to rest, string held
+        Holding = 1,
+        /// 2: controlled release of the string torque within the braking power
+        Release = 2,
+        /// 3: ramping back to the operator's reference
+        Returning = 3,
     }
 }
 
@@ -396,42 +385,28 @@ impl Backspin {
     }
 
     pub fn write_state(&self, w: &mut StateWriter) {
-        w.u64(STATE_TAG);
-        w.i64(self.state as i64);
-        w.f64s(&[
-            self.omega_R,
-            self.omega_1s,
-            self.M_max,
-            self.m_stuck,
-            self.a_stop,
-        ]);
+        self.put(w);
     }
 
     /// Restores a state written by [`write_state`](Self::write_state); on error unchanged.
     pub fn read_state(&mut self, r: &mut StateReader) -> Result<(), String> {
-        if r.u64()? != STATE_TAG {
-            return Err("backspin state: wrong tag/version".into());
-        }
-        let state = BackspinState::from_i64(r.i64()?)?;
-        let mut s = [0.0; 5];
-        r.f64s_into(&mut s)?;
-        if s.iter().any(|v| !v.is_finite()) {
-            return Err("backspin state: non-finite value".into());
-        }
-        if s[4] < 0.0 {
+        codec::restore(self, r)
+    }
+
+    fn check_state(&mut self) -> Result<(), String> {
+        if self.a_stop < 0.0 {
             return Err(format!(
                 "backspin state: stopping deceleration {} < 0",
-                s[4]
+                self.a_stop
             ));
         }
-        self.state = state;
-        self.omega_R = s[0];
-        self.omega_1s = s[1];
-        self.M_max = s[2];
-        self.m_stuck = s[3];
-        self.a_stop = s[4];
         Ok(())
     }
+}
+
+crate::state_codec! {
+    Backspin, tag STATE_TAG, "backspin state", check Backspin::check_state;
+    state, [omega_R, omega_1s, M_max, m_stuck, a_stop]
 }
 
 #[cfg(test)]

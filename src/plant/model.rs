@@ -34,6 +34,7 @@ use super::chain::{stable_step, Boundary, Chain};
 use super::drive::{delivered_torque, lag_factor};
 use super::friction::{bit_friction_now, bit_step, friction_levels};
 use super::{NaturalFrequencies, PlantOutputs, PlantParams, MAX_WORK_PER_SECOND};
+use crate::codec::{self, Field};
 use crate::state_io::{StateReader, StateWriter};
 
 /// Tag at the start of a serialized plant state ("PLANT", version 1).
@@ -441,59 +442,43 @@ impl Plant {
     /// Appends the complete dynamic state (angles, speeds, torque-loop state, inputs, last
     /// friction torque and stick flag); reading it back continues bit-identically.
     pub fn write_state(&self, w: &mut StateWriter) {
-        w.u64(STATE_TAG);
-        w.f64s(&self.theta);
-        w.f64s(&self.omega);
-        w.f64(self.m_1);
-        w.f64(self.m_1R);
-        w.f64(self.WoB);
-        w.f64(self.m_f2);
-        w.bool(self.bit_stuck);
+        self.put(w);
     }
 
     /// Restores a state written by [`Plant::write_state`] of a plant with the same element
     /// counts. On error the plant is left unchanged.
     pub fn read_state(&mut self, r: &mut StateReader) -> Result<(), String> {
-        if r.u64()? != STATE_TAG {
-            return Err("plant state: wrong tag or version".into());
-        }
-        let n = self.J.len();
-        let mut theta = vec![0.0; n];
-        let mut omega = vec![0.0; n];
-        r.f64s_into(&mut theta)
-            .map_err(|e| format!("plant state (theta): {e}"))?;
-        r.f64s_into(&mut omega)
-            .map_err(|e| format!("plant state (omega): {e}"))?;
-        let m_1 = r.finite()?;
-        let m_1R = r.finite()?;
-        let WoB = r.finite()?;
-        let m_f2 = r.finite()?;
-        let bit_stuck = r.bool()?;
+        codec::restore(self, r)
+    }
+
+    /// The plausibility of a state just read, and the friction levels of its inputs.
+    fn check_state(&mut self) -> Result<(), String> {
         // finite is not enough: a state of this plant never holds magnitudes like these, and
         // a forged (checksum-valid) one with an angle of 1e300 rad overflows the element
         // torques to inf (or, huge but equal angles, leaves the twists without resolution)
         const PLAUSIBLE: f64 = 1e12; // rad, rad/s, N.m, t
-        let element_torques = (0..n - 1)
-            .map(|e| self.k[e] * (theta[e] - theta[e + 1]) + self.d[e] * (omega[e] - omega[e + 1]));
-        if theta
+        let n = self.J.len();
+        let element_torques = (0..n - 1).map(|e| self.element_torque(e));
+        if self
+            .theta
             .iter()
-            .chain(&omega)
-            .chain(&[m_1, m_1R, WoB, m_f2])
+            .chain(&self.omega)
+            .chain(&[self.m_1, self.m_1R, self.WoB, self.m_f2])
             .copied()
             .chain(element_torques)
             .any(|v| v.is_nan() || v.abs() > PLAUSIBLE)
         {
             return Err("plant state: implausible magnitude".into());
         }
-        if WoB < 0.0 {
-            return Err(format!("plant state: negative weight on bit {WoB}"));
+        if self.WoB < 0.0 {
+            return Err(format!("plant state: negative weight on bit {}", self.WoB));
         }
-        self.theta.copy_from_slice(&theta);
-        self.omega.copy_from_slice(&omega);
-        self.m_1 = m_1;
-        self.m_f2 = m_f2;
-        self.bit_stuck = bit_stuck;
-        self.set_inputs(m_1R, WoB);
+        self.set_inputs(self.m_1R, self.WoB);
         Ok(())
     }
+}
+
+crate::state_codec! {
+    Plant, tag STATE_TAG, "plant state", check Plant::check_state;
+    theta, omega, m_1, m_1R, WoB, m_f2, bit_stuck
 }
