@@ -7,7 +7,10 @@
 //!   (written as `i64`), `bool`, `Option<f64>` (a flag and the value, 0 when absent), a
 //!   vector or array of `f64` (its length, then the values; read back only at the length the
 //!   reader already has), an array of such rows (each row on its own), an enum declared with
-//!   [`int_enum!`] (its code as `i64`), or a block with a `state_codec!` of its own;
+//!   [`int_enum!`] (its code as `i64`), a block with a `state_codec!` of its own, or
+//!   `(get, set)` as in a group, or `{put, take}`: functions that write and read a part
+//!   whose shape depends on fields read before it (`put(&self, &mut StateWriter)`,
+//!   `take(&mut self, &mut StateReader) -> StateResult<()>`);
 //! - a group `[a, b.c, ..]`: the listed places as one vector of `f64` ([`Scalars`]: `f64`,
 //!   `bool` as 0/1, counts as integral values, enums by their code, arrays and small blocks
 //!   as several values), `_` for an unused slot (written 0, ignored when read) and
@@ -317,6 +320,14 @@ macro_rules! codec_items {
         $w.f64s(&v);
         $crate::codec_items!(put $s $w; $($($rest)*)?);
     };
+    (put $s:ident $w:ident; {$put:expr, $take:expr} $(, $($rest:tt)*)?) => {
+        ($put)(&*$s, &mut *$w);
+        $crate::codec_items!(put $s $w; $($($rest)*)?);
+    };
+    (put $s:ident $w:ident; ($get:expr, $set:expr) $(, $($rest:tt)*)?) => {
+        $crate::codec::Field::put(&($get)(&*$s), $w);
+        $crate::codec_items!(put $s $w; $($($rest)*)?);
+    };
     (put $s:ident $w:ident; $($f:ident).+ $(, $($rest:tt)*)?) => {
         $crate::codec::Field::put(&$s.$($f).+, $w);
         $crate::codec_items!(put $s $w; $($($rest)*)?);
@@ -328,6 +339,16 @@ macro_rules! codec_items {
         let mut at = 0usize;
         $crate::codec_group!(take $s v at; $($g)*);
         debug_assert_eq!(at, v.len());
+        $crate::codec_items!(take $s $r; $($($rest)*)?);
+    };
+    (take $s:ident $r:ident; {$put:expr, $take:expr} $(, $($rest:tt)*)?) => {
+        ($take)(&mut *$s, &mut *$r)?;
+        $crate::codec_items!(take $s $r; $($($rest)*)?);
+    };
+    (take $s:ident $r:ident; ($get:expr, $set:expr) $(, $($rest:tt)*)?) => {
+        let mut x = ($get)(&*$s);
+        $crate::codec::Field::take(&mut x, $r)?;
+        ($set)(&mut *$s, x)?;
         $crate::codec_items!(take $s $r; $($($rest)*)?);
     };
     (take $s:ident $r:ident; $($f:ident).+ $(, $($rest:tt)*)?) => {

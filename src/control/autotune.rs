@@ -45,6 +45,7 @@
 
 use super::design::TwoMass;
 use super::freq_estimator::{FreqEstimator, FreqEstimatorConfig};
+use crate::codec::{self, Field};
 use crate::state_io::{StateReader, StateWriter};
 use std::f64::consts::PI;
 
@@ -123,62 +124,46 @@ impl AutotuneConfig {
     }
 }
 
-/// `autotune_state` (design §7.2).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[repr(i32)]
-pub enum AutotuneState {
-    Idle = 0,
-    IdentifyingOmega02 = 1,
-    WaitingBitOnBottom = 2,
-    IdentifyingOmega01 = 3,
-    Done = 4,
-    WaitingBitOffBottom = 5,
-    Failed = -1,
-}
-
-impl AutotuneState {
-    fn from_i32(v: i64) -> Option<Self> {
-        use AutotuneState::*;
-        Some(match v {
-            0 => Idle,
-            1 => IdentifyingOmega02,
-            2 => WaitingBitOnBottom,
-            3 => IdentifyingOmega01,
-            4 => Done,
-            5 => WaitingBitOffBottom,
-            -1 => Failed,
-            _ => return None,
-        })
+crate::int_enum! {
+    /// `autotune_state` (design §7.2).
+    pub enum AutotuneState: i32 {
+        Idle = 0,
+        IdentifyingOmega02 = 1,
+        WaitingBitOnBottom = 2,
+        IdentifyingOmega01 = 3,
+        Done = 4,
+        WaitingBitOffBottom = 5,
+        Failed = -1,
     }
 }
 
-/// Why auto-tuning failed (state -1); the old tuning is kept.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[repr(u8)]
-pub enum AutotuneFailure {
-    /// (a): no oscillation of the string torque found within the timeout
-    NoOscillationOmega02 = 1,
-    /// (b): no oscillation of the motor speed found within the timeout
-    NoOscillationOmega01 = 2,
-    /// (a): an oscillation, but the estimate did not converge within the timeout
-    NotConvergedOmega02 = 3,
-    /// (b): an oscillation, but the estimate did not converge within the timeout
-    NotConvergedOmega01 = 4,
-    /// an identified frequency is outside the range the estimator was set up for, or the
-    /// mode is too strongly damped to be the string's free mode
-    ImplausibleFrequency = 5,
-    /// `Omega_01 >= Omega_02` would mean `J_2 >= J_1`
-    Inconsistent = 6,
-    /// (b): the motor speed drifted (bit slipping or free)
-    BitNotHeld = 7,
-    /// the bit was put on bottom during (a)
-    BitLandedDuringOmega02 = 8,
-    /// the bit was lifted or rotation commanded during (b)
-    InterruptedOmega01 = 9,
-    /// the driller did not establish the next experiment's condition in time
-    WaitTimeout = 10,
-    /// the identified model was refused by the tuning (design §4-5)
-    RetuneRefused = 11,
+crate::int_enum! {
+    /// Why auto-tuning failed (state -1); the old tuning is kept.
+    pub enum AutotuneFailure: u8 {
+        /// (a): no oscillation of the string torque found within the timeout
+        NoOscillationOmega02 = 1,
+        /// (b): no oscillation of the motor speed found within the timeout
+        NoOscillationOmega01 = 2,
+        /// (a): an oscillation, but the estimate did not converge within the timeout
+        NotConvergedOmega02 = 3,
+        /// (b): an oscillation, but the estimate did not converge within the timeout
+        NotConvergedOmega01 = 4,
+        /// an identified frequency is outside the range the estimator was set up for, or the
+        /// mode is too strongly damped to be the string's free mode
+        ImplausibleFrequency = 5,
+        /// `Omega_01 >= Omega_02` would mean `J_2 >= J_1`
+        Inconsistent = 6,
+        /// (b): the motor speed drifted (bit slipping or free)
+        BitNotHeld = 7,
+        /// the bit was put on bottom during (a)
+        BitLandedDuringOmega02 = 8,
+        /// the bit was lifted or rotation commanded during (b)
+        InterruptedOmega01 = 9,
+        /// the driller did not establish the next experiment's condition in time
+        WaitTimeout = 10,
+        /// the identified model was refused by the tuning (design §4-5)
+        RetuneRefused = 11,
+    }
 }
 
 impl AutotuneFailure {
@@ -209,24 +194,6 @@ impl AutotuneFailure {
             WaitTimeout => "timeout waiting for the driller to move the bit",
             RetuneRefused => "re-tuning refused the identified model",
         }
-    }
-
-    fn from_u8(v: u64) -> Option<Self> {
-        use AutotuneFailure::*;
-        Some(match v {
-            1 => NoOscillationOmega02,
-            2 => NoOscillationOmega01,
-            3 => NotConvergedOmega02,
-            4 => NotConvergedOmega01,
-            5 => ImplausibleFrequency,
-            6 => Inconsistent,
-            7 => BitNotHeld,
-            8 => BitLandedDuringOmega02,
-            9 => InterruptedOmega01,
-            10 => WaitTimeout,
-            11 => RetuneRefused,
-            _ => return None,
-        })
     }
 }
 
@@ -262,10 +229,14 @@ pub struct AutotuneInputs {
     pub m_1R_last: f64,
 }
 
-/// Sub-phases of an experiment.
-const PH_EXCITE: u8 = 0;
-const PH_ESTIMATE: u8 = 1;
-const PH_RAMP_OUT: u8 = 2;
+crate::int_enum! {
+    /// Sub-phases of an experiment.
+    enum Phase: u8 {
+        Excite = 0,
+        Estimate = 1,
+        RampOut = 2,
+    }
+}
 
 const STATE_TAG: u64 = 0x4154_554e_4500_0001; // "ATUNE" v1
 
@@ -279,7 +250,7 @@ pub struct Autotuner {
     last_autotune: bool,
     /// samples in the current state / sub-phase
     n: u64,
-    phase: u8,
+    phase: Phase,
     n_phase: u64,
     /// samples the waiting condition has held; samples waited
     n_cond: u64,
@@ -319,7 +290,7 @@ impl Autotuner {
             failure: None,
             last_autotune: false,
             n: 0,
-            phase: PH_EXCITE,
+            phase: Phase::Excite,
             n_phase: 0,
             n_cond: 0,
             n_wait: 0,
@@ -379,7 +350,7 @@ impl Autotuner {
     fn enter(&mut self, s: AutotuneState) {
         self.state = s;
         self.n = 0;
-        self.phase = PH_EXCITE;
+        self.phase = Phase::Excite;
         self.n_phase = 0;
         self.n_cond = 0;
         self.est = None;
@@ -622,16 +593,16 @@ impl Autotuner {
         let tau_up = 0.25 * T_exp;
         let d = self.cfg.delta_omega_a;
         let offset = match self.phase {
-            PH_EXCITE => {
+            Phase::Excite => {
                 let off = d * (self.t(self.n_phase) / tau_up).min(1.0);
                 // estimation starts a quarter period after the ramp (higher modes decay)
                 if self.t(self.n_phase) >= 2.0 * tau_up {
-                    self.phase = PH_ESTIMATE;
+                    self.phase = Phase::Estimate;
                     self.n_phase = 0;
                 }
                 off
             }
-            PH_ESTIMATE => {
+            Phase::Estimate => {
                 let r = self.estimate(
                     u.m_hat,
                     AutotuneFailure::NoOscillationOmega02,
@@ -639,14 +610,14 @@ impl Autotuner {
                 )?;
                 if let Some((w, zeta)) = r {
                     self.Omega_02_id = Some(self.accept(w, zeta)?);
-                    self.phase = PH_RAMP_OUT;
+                    self.phase = Phase::RampOut;
                     self.n_phase = 0;
                     self.offset_0 = d;
                     self.est = None;
                 }
                 d
             }
-            _ => {
+            Phase::RampOut => {
                 // ramp out over one identified period: no net excitation of that mode
                 let T_id = Self::period(self.Omega_02_id.unwrap_or(self.Omega_exp));
                 let x = self.t(self.n_phase) / T_id;
@@ -686,11 +657,11 @@ impl Autotuner {
         }
         let tau = 0.25 * Self::period(self.Omega_exp);
         let mut m_1R = self.m_hold;
-        if self.phase == PH_EXCITE {
+        if self.phase == Phase::Excite {
             if self.t(self.n_phase) <= tau {
                 m_1R += self.pulse;
             } else if self.t(self.n_phase) >= 1.5 * tau {
-                self.phase = PH_ESTIMATE;
+                self.phase = Phase::Estimate;
                 self.n_phase = 0;
             }
         } else {
@@ -747,91 +718,61 @@ impl Autotuner {
 
     /// Serializes the dynamic state (configuration and `T` are parameters).
     pub fn write_state(&self, w: &mut StateWriter) {
-        w.u64(STATE_TAG);
-        w.i64(self.state as i32 as i64);
-        w.u64(self.failure.map_or(0, |f| f as u8 as u64));
-        w.bool(self.last_autotune);
-        w.u64(self.n);
-        w.u64(self.phase as u64);
-        w.u64(self.n_phase);
-        w.u64(self.n_cond);
-        w.u64(self.n_wait);
-        w.bool(self.Omega_01_id.is_some());
-        w.f64(self.Omega_01_id.unwrap_or(0.0));
-        w.bool(self.Omega_02_id.is_some());
-        w.f64(self.Omega_02_id.unwrap_or(0.0));
-        w.f64s(&[
-            self.Omega_exp,
-            self.dir,
-            self.offset_0,
-            self.m_hold,
-            self.pulse,
-            self.s_1,
-            self.s_2,
-            self.theta_1,
-        ]);
-        w.u64(self.s_n);
-        w.f64s(&self.durations);
-        w.bool(self.est.is_some());
-        if let Some(e) = &self.est {
-            e.write_state(w);
-        }
+        self.put(w);
     }
 
     /// Restores a state written by [`write_state`](Self::write_state); on error `self` is
     /// unchanged.
     pub fn read_state(&mut self, r: &mut StateReader) -> Result<(), String> {
-        if r.u64()? != STATE_TAG {
-            return Err("autotune state: wrong tag/version".into());
+        codec::restore(self, r)
+    }
+
+    /// The running experiment's frequency estimator: a flag, then its state.
+    fn put_estimator(&self, w: &mut StateWriter) {
+        w.bool(self.est.is_some());
+        if let Some(e) = &self.est {
+            e.put(w);
         }
-        let mut s = self.clone();
-        s.state = AutotuneState::from_i32(r.i64()?).ok_or("autotune state: bad state")?;
-        s.failure = match r.u64()? {
-            0 => None,
-            v => Some(AutotuneFailure::from_u8(v).ok_or("autotune state: bad failure code")?),
-        };
-        s.last_autotune = r.bool()?;
-        s.n = r.u64()?;
-        s.phase = match r.u64()? {
-            v @ 0..=2 => v as u8,
-            _ => return Err("autotune state: bad phase".into()),
-        };
-        s.n_phase = r.u64()?;
-        s.n_cond = r.u64()?;
-        s.n_wait = r.u64()?;
-        let has01 = r.bool()?;
-        let w01 = r.finite()?;
-        let has02 = r.bool()?;
-        let w02 = r.finite()?;
-        s.Omega_01_id = has01.then_some(w01);
-        s.Omega_02_id = has02.then_some(w02);
-        let mut f = [0.0; 8];
-        r.f64s_into(&mut f)?;
-        [
-            s.Omega_exp,
-            s.dir,
-            s.offset_0,
-            s.m_hold,
-            s.pulse,
-            s.s_1,
-            s.s_2,
-            s.theta_1,
-        ] = f;
-        s.s_n = r.u64()?;
-        r.f64s_into(&mut s.durations)?;
-        s.est = if r.bool()? {
-            if !(s.Omega_exp.is_finite() && s.Omega_exp > 0.0) {
+    }
+
+    /// Reads the estimator into one set up for the expected frequency read before it.
+    fn take_estimator(&mut self, r: &mut StateReader) -> Result<(), String> {
+        self.est = if r.bool()? {
+            if !(self.Omega_exp.is_finite() && self.Omega_exp > 0.0) {
                 return Err("autotune state: bad expected frequency".into());
             }
-            let mut e = FreqEstimator::new(&FreqEstimatorConfig::new(s.T, s.Omega_exp))?;
-            e.read_state(r)?;
+            let mut e = FreqEstimator::new(&FreqEstimatorConfig::new(self.T, self.Omega_exp))?;
+            e.take(r)?;
             Some(e)
         } else {
             None
         };
-        *self = s;
         Ok(())
     }
+}
+
+/// The failure of a failed run, 0 for none.
+impl Field for Option<AutotuneFailure> {
+    fn put(&self, w: &mut StateWriter) {
+        w.u64(self.map_or(0, |f| f.code() as u64));
+    }
+    fn take(&mut self, r: &mut StateReader) -> Result<(), String> {
+        *self = match r.u64()? {
+            0 => None,
+            v => Some(
+                AutotuneFailure::from_code(v as i64).ok_or("autotune state: bad failure code")?,
+            ),
+        };
+        Ok(())
+    }
+}
+
+crate::state_codec! {
+    Autotuner, tag STATE_TAG, "autotune state";
+    state, failure, last_autotune, n, phase, n_phase, n_cond, n_wait, Omega_01_id, Omega_02_id,
+    [Omega_exp, dir, offset_0, m_hold, pulse, s_1, s_2, theta_1],
+    s_n, durations,
+    {Autotuner::put_estimator, Autotuner::take_estimator}
 }
 
 #[cfg(test)]

@@ -23,29 +23,25 @@ use super::identify::{IdentDrive, IdentResult, Identifier, IdentifyConfig};
 use super::pi_controller::PiController;
 use super::tuning::{tune_pi_m, tune_soft_speed, tune_stiff_pi, DampingRatios, PiGains};
 use super::watchdog::Watchdog;
+use crate::codec::Field;
 use crate::geometry::Geometry;
 use crate::state_io::{StateReader, StateWriter};
 
-/// Control mode (design §8 parameter `mode`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[repr(i32)]
-pub enum ControlMode {
-    /// 0: pure PI tuned as a stiff speed loop (today's rig default; baseline)
-    StiffPi = 0,
-    /// 1: PI + estimator-based torque feedback, damping-optimum tuning (the paper)
-    PiTorqueFeedback = 1,
-    /// 2: industrial "soft speed" PI (baseline, design §9)
-    SoftSpeed = 2,
+crate::int_enum! {
+    /// Control mode (design §8 parameter `mode`).
+    pub enum ControlMode: i32 {
+        /// 0: pure PI tuned as a stiff speed loop (today's rig default; baseline)
+        StiffPi = 0,
+        /// 1: PI + estimator-based torque feedback, damping-optimum tuning (the paper)
+        PiTorqueFeedback = 1,
+        /// 2: industrial "soft speed" PI (baseline, design §9)
+        SoftSpeed = 2,
+    }
 }
 
 impl ControlMode {
     pub fn from_i32(v: i32) -> Result<Self, String> {
-        match v {
-            0 => Ok(ControlMode::StiffPi),
-            1 => Ok(ControlMode::PiTorqueFeedback),
-            2 => Ok(ControlMode::SoftSpeed),
-            _ => Err(format!("mode must be 0, 1 or 2 (got {v})")),
-        }
+        Self::from_code(v as i64).ok_or_else(|| format!("mode must be 0, 1 or 2 (got {v})"))
     }
 }
 
@@ -300,7 +296,7 @@ pub struct Controller {
     bs: Backspin,
     /// auto-tuner (design §7.2) and the drive it asked for in the last sample
     at: Autotuner,
-    drive: u8,
+    drive: DriveKind,
     /// `J_1` identification and the torque over the sample that ended now (its input)
     id: Identifier,
     m_1_last: f64,
@@ -330,22 +326,30 @@ fn lag_weights(T: f64, T_sigma: f64) -> (f64, f64) {
     }
 }
 
-/// Which tuning the watchdog left in place (`watchdog_state`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[repr(i32)]
-enum Fallback {
-    /// the full design for the inertia in use
-    Full = 0,
-    /// the design for `fallback_ratio` times it
-    Reduced = 1,
-    /// the soft-speed PI (the reduced design chattered too)
-    SoftSpeed = 2,
+crate::int_enum! {
+    /// Which tuning the watchdog left in place (`watchdog_state`).
+    enum Fallback: i32 {
+        /// the full design for the inertia in use
+        Full = 0,
+        /// the design for `fallback_ratio` times it
+        Reduced = 1,
+        /// the soft-speed PI (the reduced design chattered too)
+        SoftSpeed = 2,
+    }
 }
 
-/// `Controller::drive`: which drive the auto-tuner asked for (design §7.2).
-const DRIVE_NORMAL: u8 = 0;
-const DRIVE_STIFF: u8 = 1;
-const DRIVE_TORQUE: u8 = 2;
+crate::int_enum! {
+    /// `Controller::drive`: which drive the auto-tuner asked for (design §7.2).
+    enum DriveKind: u8 {
+        Normal = 0,
+        Stiff = 1,
+        Torque = 2,
+    }
+}
+
+const DRIVE_NORMAL: DriveKind = DriveKind::Normal;
+const DRIVE_STIFF: DriveKind = DriveKind::Stiff;
+const DRIVE_TORQUE: DriveKind = DriveKind::Torque;
 
 impl Controller {
     pub fn new(p: &ControllerParams) -> Result<Self, String> {
@@ -872,8 +876,36 @@ impl Controller {
         Ok(())
     }
 
-    fn write_outputs(o: &ControllerOutputs, w: &mut StateWriter) {
-        w.f64s(&[
+    /// Serializes the dynamic state (parameters are not part of it; the design model is,
+    /// since the auto-tuner may have changed it).
+    pub fn write_state(&self, w: &mut StateWriter) {
+        self.put(w);
+    }
+
+    /// Restores a state written by [`write_state`](Self::write_state) of a controller with
+    /// the same parameters; all-or-nothing (on error the controller is unchanged).
+    pub fn read_state(&mut self, r: &mut StateReader) -> Result<(), String> {
+        let mut c = self.clone();
+        c.take(r)?;
+        c.rebuild_restored(self)?;
+        *self = c;
+        Ok(())
+    }
+
+    /// The plausibility of a state just read.
+    fn check_state(&mut self) -> Result<(), String> {
+        let o = &self.out;
+        if IdentResult::from_code(o.J_1_ident as i64).is_none()
+            || !(0..=2).contains(&o.watchdog_state)
+        {
+            return Err("controller state: identification/watchdog output".into());
+        }
+        let model = self.model;
+        model.validate()?;
+        // a state of this controller never holds magnitudes like these; refusing them keeps
+        // a forged (checksum-valid) state from driving the arithmetic into inf/NaN
+        const PLAUSIBLE: f64 = 1e12;
+        let outputs = [
             o.m_1R,
             o.m_hat,
             o.omega_R,
@@ -888,139 +920,43 @@ impl Controller {
             o.K_1e,
             o.K_2e,
             o.K_3e,
-        ]);
-        w.i64(o.backspin_state as i64);
-        w.i64(o.autotune_state as i64);
-    }
-
-    /// Serializes the dynamic state (parameters are not part of it; the design model is,
-    /// since the auto-tuner may have changed it).
-    pub fn write_state(&self, w: &mut StateWriter) {
-        w.u64(STATE_TAG);
-        w.bool(self.initialized);
-        let m = &self.model;
-        w.f64s(&[m.J_1, m.J_2, m.c, m.d]);
-        w.f64s(&[
+        ];
+        let internal = [
             self.pi.x_I(),
             self.m_1_model,
             self.last_e,
             self.last_m_hat,
             self.last_M_max,
-        ]);
-        w.f64s(&self.est.state());
-        Self::write_outputs(&self.out, w);
-        // design §7.2: auto-tuner state and the drive it holds
-        w.u64(self.drive as u64);
-        self.at.write_state(w);
-        // design §6: back-spin supervisor state
-        self.bs.write_state(w);
-        // identification, watchdog, fallback
-        w.f64s(&self.id.state());
-        for g in self.id.grid() {
-            w.f64s(g);
-        }
-        w.f64s(&self.wd.state());
-        w.bool(self.id_stiff);
-        w.bool(self.id_torque);
-        w.u64(self.fallback as u64);
-        w.f64s(&[
-            self.J_1_full,
-            self.m_1_last,
-            self.out.J_1_hat,
-            self.out.J_1_id,
-        ]);
-        w.i64(self.out.J_1_ident as i64);
-        w.i64(self.out.watchdog_state as i64);
-        w.f64(self.p.T);
-        w.f64(self.p.T_sigma);
-    }
-
-    /// Restores a state written by [`write_state`](Self::write_state) of a controller with
-    /// the same parameters; all-or-nothing (on error the controller is unchanged).
-    pub fn read_state(&mut self, r: &mut StateReader) -> Result<(), String> {
-        if r.u64()? != STATE_TAG {
-            return Err("controller state: wrong tag/version".into());
-        }
-        let initialized = r.bool()?;
-        let mut m = [0.0; 4];
-        r.f64s_into(&mut m)?;
-        let mut s = [0.0; 5];
-        r.f64s_into(&mut s)?;
-        let mut x = [0.0; 3];
-        r.f64s_into(&mut x)?;
-        let mut o = [0.0; 14];
-        r.f64s_into(&mut o)?;
-        let to_i32 = |v: i64| i32::try_from(v).map_err(|_| format!("controller state: {v}"));
-        let backspin_state = to_i32(r.i64()?)?;
-        let autotune_state = to_i32(r.i64()?)?;
-        let drive = match r.u64()? {
-            v @ 0..=2 => v as u8,
-            v => return Err(format!("controller state: drive {v}")),
-        };
-        let mut at = self.at.clone();
-        at.read_state(r)?;
-        let mut bs = self.bs.clone();
-        bs.read_state(r)?;
-        let mut id_s = [0.0; super::identify::STATE_LEN];
-        r.f64s_into(&mut id_s)?;
-        let mut grid = *self.id.grid();
-        for g in grid.iter_mut() {
-            r.f64s_into(g)?;
-        }
-        let mut id = self.id.clone();
-        id.restore(&id_s, &grid)?;
-        let mut wd_s = self.wd.state();
-        r.f64s_into(&mut wd_s)?;
-        let mut wd = self.wd.clone();
-        wd.restore(&wd_s)?;
-        let id_stiff = r.bool()?;
-        let id_torque = r.bool()?;
-        let fallback = match r.u64()? {
-            0 => Fallback::Full,
-            1 => Fallback::Reduced,
-            2 => Fallback::SoftSpeed,
-            v => return Err(format!("controller state: fallback {v}")),
-        };
-        let mut extra = [0.0; 4];
-        r.f64s_into(&mut extra)?;
-        let J_1_ident = to_i32(r.i64()?)?;
-        let watchdog_state = to_i32(r.i64()?)?;
-        if IdentResult::from_i32(J_1_ident).is_none() || !(0..=2).contains(&watchdog_state) {
-            return Err("controller state: identification/watchdog output".into());
-        }
-        let T_run = r.f64()?;
-        let T_sigma_run = r.f64()?;
-        let model = TwoMass {
-            J_1: m[0],
-            J_2: m[1],
-            c: m[2],
-            d: m[3],
-        };
-        model.validate()?;
-        // a state of this controller never holds magnitudes like these; refusing them keeps
-        // a forged (checksum-valid) state from driving the arithmetic into inf/NaN
-        const PLAUSIBLE: f64 = 1e12;
-        if s.iter().chain(&x).chain(&o).any(|v| v.abs() > PLAUSIBLE) {
+        ];
+        let implausible = |v: &f64| v.abs() > PLAUSIBLE;
+        if internal
+            .iter()
+            .chain(&self.est.state())
+            .chain(&outputs)
+            .any(implausible)
+        {
             return Err("controller state: implausible magnitude".into());
         }
         // the inertia in use: identified (within 2x of the parameter, less the bias) or the
         // fallback's fraction of it
         let ratio = model.J_1 / self.p.J_1;
-        let full = extra[0] / self.p.J_1;
+        let full = self.J_1_full / self.p.J_1;
         if !((0.1..=2.5).contains(&ratio) && full > 0.1 && full <= 2.5) {
             return Err(format!(
                 "controller state: J_1 in use {} kg.m2 is implausible for the parameter {} kg.m2",
                 model.J_1, self.p.J_1
             ));
         }
-        if extra.iter().any(|v| !v.is_finite() || v.abs() > PLAUSIBLE) {
+        if [self.J_1_full, self.m_1_last, o.J_1_hat, o.J_1_id]
+            .iter()
+            .any(implausible)
+        {
             return Err("controller state: implausible magnitude".into());
         }
         // the auto-tuner's identified frequencies are reported (report_autotune) as the
         // two-mass model they give with the stored model's value for a missing one: it must be
-        // a valid model (an identified frequency of 0 gave c = J_2 = 0, Omega_02_hat = NaN;
-        // cargo fuzz, fuzz/regressions/deserialize_state/controller-identified-frequency-zero-crash)
-        let (w01, w02) = at.identified();
+        // a valid model (an identified frequency of 0 gives c = J_2 = 0, Omega_02_hat = NaN)
+        let (w01, w02) = self.at.identified();
         if w01.is_some() || w02.is_some() {
             let id = TwoMass::from_frequencies(
                 model.J_1,
@@ -1034,65 +970,64 @@ impl Controller {
                 ));
             }
         }
-        // rebuild gains and discrete matrices for the stored model (deterministic)
-        let mut c = self.clone();
-        c.set_timing(T_run, T_sigma_run)?;
-        c.drive = drive;
-        c.at = at;
-        c.bs = bs;
-        c.bs.set_J_1(extra[0]);
-        c.id = id;
-        c.wd = wd;
-        c.id_stiff = id_stiff;
-        c.id_torque = id_torque;
-        c.fallback = fallback;
-        c.J_1_full = extra[0];
-        c.m_1_last = extra[1];
-        let mode = c.wanted_mode();
-        if model != c.model {
-            c.est
-                .retune(model.J_1, Self::estimator_gains(&c.p, &model)?)?;
-            c.model = model;
-        }
-        if model != self.model || mode != c.active {
-            // the PI gains for the stored model and the tuning its drive/supervisor runs
-            let gains = mode_gains(&c.p, &model, mode)?;
-            c.pi = PiController::new(gains, c.p.T)?;
-            c.active = mode;
-        }
-        c.initialized = initialized;
-        c.pi.set_x_I(s[0]);
-        c.m_1_model = s[1];
-        c.last_e = s[2];
-        c.last_m_hat = s[3];
-        c.last_M_max = s[4];
-        c.est.set_state(x);
-        c.out = ControllerOutputs {
-            m_1R: o[0],
-            m_hat: o[1],
-            omega_R: o[2],
-            M_max: o[3],
-            Omega_01_hat: o[4],
-            Omega_02_hat: o[5],
-            J_2_hat: o[6],
-            c_hat: o[7],
-            K_R: o[8],
-            T_I: o[9],
-            K_m: o[10],
-            K_1e: o[11],
-            K_2e: o[12],
-            K_3e: o[13],
-            backspin_state,
-            autotune_state,
-            J_1_hat: extra[2],
-            J_1_id: extra[3],
-            J_1_ident,
-            watchdog_state,
-            T_sigma_hat: c.p.T_sigma,
-        };
-        *self = c;
         Ok(())
     }
+
+    /// After [`Field::take`]: the parts that derive from the state read (PI gains, the
+    /// estimator's discretization, the lag weights for the stored sample time and model),
+    /// built as a parameter change builds them from the instance `old` the state was read
+    /// into; the integral part, estimator state and outputs are those read.
+    fn rebuild_restored(&mut self, old: &Controller) -> Result<(), String> {
+        let (model, x_I, x, out) = (self.model, self.pi.x_I(), self.est.state(), self.out);
+        let mut timed = old.clone();
+        timed.set_timing(self.p.T, self.p.T_sigma)?;
+        self.p = timed.p;
+        self.model = timed.model;
+        self.pi = timed.pi;
+        self.est = timed.est;
+        self.a_lag = timed.a_lag;
+        self.a_avg = timed.a_avg;
+        self.active = timed.active;
+        self.bs.set_J_1(self.J_1_full);
+        let mode = self.wanted_mode();
+        if model != self.model {
+            self.est
+                .retune(model.J_1, Self::estimator_gains(&self.p, &model)?)?;
+            self.model = model;
+        }
+        if model != old.model || mode != self.active {
+            // the PI gains for the stored model and the tuning its drive/supervisor runs
+            let gains = mode_gains(&self.p, &model, mode)?;
+            self.pi = PiController::new(gains, self.p.T)?;
+            self.active = mode;
+        }
+        self.pi.set_x_I(x_I);
+        self.est.set_state(x);
+        self.out = ControllerOutputs {
+            T_sigma_hat: self.p.T_sigma,
+            ..out
+        };
+        Ok(())
+    }
+}
+
+crate::state_codec! {
+    Controller, tag STATE_TAG, "controller state", check Controller::check_state;
+    initialized,
+    [model.J_1, model.J_2, model.c, model.d],
+    [pi, m_1_model, last_e, last_m_hat, last_M_max],
+    [est],
+    [
+        out.m_1R, out.m_hat, out.omega_R, out.M_max, out.Omega_01_hat, out.Omega_02_hat,
+        out.J_2_hat, out.c_hat, out.K_R, out.T_I, out.K_m, out.K_1e, out.K_2e, out.K_3e
+    ],
+    out.backspin_state, out.autotune_state,
+    // design §7.2: the drive the auto-tuner asked for, its state; design §6: the back-spin
+    // supervisor's; identification, watchdog and the fallback they set
+    drive, at, bs, id, wd, id_stiff, id_torque, fallback,
+    [J_1_full, m_1_last, out.J_1_hat, out.J_1_id],
+    out.J_1_ident, out.watchdog_state,
+    p.T, p.T_sigma
 }
 
 #[cfg(test)]

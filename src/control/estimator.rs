@@ -283,6 +283,18 @@ impl TorqueEstimator {
     }
 }
 
+/// In a state layout: `[omega_1_hat, m_hat, mdot_hat]` (gains and matrices are derived).
+impl crate::codec::Scalars for TorqueEstimator {
+    const N: usize = 3;
+    fn put(&self, out: &mut Vec<f64>) {
+        out.extend_from_slice(&self.state());
+    }
+    fn take(&mut self, v: &[f64]) -> Result<(), String> {
+        self.x = Vector3::new(v[0], v[1], v[2]);
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

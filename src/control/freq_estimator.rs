@@ -56,6 +56,7 @@
 //!   (reset, inflation or re-decimation), and over the last `conv_window` decimated samples
 //!   the spread `(max - min)/mean` of `Omega_d` below `conv_tol`.
 
+use crate::codec::{self, Field};
 use crate::state_io::{StateReader, StateResult, StateWriter};
 use std::f64::consts::PI;
 
@@ -779,90 +780,62 @@ impl FreqEstimator {
     /// Serializes the dynamic state (the configuration is not written; `read_state` checks
     /// that the decimation and the convergence window match).
     pub fn write_state(&self, w: &mut StateWriter) {
-        w.u64(STATE_VERSION);
-        w.u64(self.M0);
-        w.u64(self.cfg.conv_window as u64);
-        w.u64(self.M);
-        w.u64(self.redecimations);
-        w.u64(self.hist_len);
-        w.bool(self.started);
-        w.f64(self.acc);
-        w.u64(self.acc_n);
-        w.f64s(&self.y_hist);
-        w.u64(self.n_in);
-        w.f64(self.sigma2_in);
-        w.u64(self.n_sigma);
-        w.f64s(&self.u_hist);
-        w.u64(self.n_dec);
-        w.f64s(&self.theta);
-        for row in &self.P {
-            w.f64s(row);
-        }
-        w.f64(self.R_hat);
-        w.u64(self.n_upd);
-        w.u64(self.n_since);
-        w.f64(self.eta);
-        w.u64(self.inflations);
-        w.f64(self.u_mean);
-        w.f64(self.u_var);
-        w.bool(self.bc_active);
-        w.f64s(&self.conv_buf);
-        w.u64(self.conv_len);
-        w.u64(self.conv_pos);
+        self.put(w);
     }
 
     /// Restores a state written by [`write_state`](Self::write_state) by an estimator with
     /// the same configuration. On error `self` is left unchanged.
     pub fn read_state(&mut self, r: &mut StateReader) -> StateResult<()> {
-        let mut s = self.clone();
-        if r.u64()? != STATE_VERSION {
-            return Err("FreqEstimator state: unknown version".into());
+        codec::restore(self, r)
+    }
+
+    /// The configuration a state must have been written with (`M0`, `conv_window`).
+    fn base_decimation(&self) -> u64 {
+        self.M0
+    }
+    fn check_base_decimation(&mut self, M0: u64) -> StateResult<()> {
+        if M0 == self.M0 {
+            Ok(())
+        } else {
+            Err("FreqEstimator state: written with another configuration".into())
         }
-        if r.u64()? != self.M0 || r.u64()? != self.cfg.conv_window as u64 {
-            return Err("FreqEstimator state: written with another configuration".into());
+    }
+    fn conv_window(&self) -> u64 {
+        self.cfg.conv_window as u64
+    }
+    fn check_conv_window(&mut self, n: u64) -> StateResult<()> {
+        if n == self.conv_window() {
+            Ok(())
+        } else {
+            Err("FreqEstimator state: written with another configuration".into())
         }
-        s.M = r.u64()?;
-        if s.M == 0 || s.M > 4 * s.M0 {
+    }
+
+    /// The ranges of a state just read, and the decimated sample time of its decimation.
+    fn check_state(&mut self) -> StateResult<()> {
+        if self.M == 0 || self.M > 4 * self.M0 {
             return Err("FreqEstimator state: decimation out of range".into());
         }
-        s.T_f = s.M as f64 * s.cfg.T_s;
-        s.redecimations = r.u64()?;
-        s.hist_len = r.u64()?;
-        s.started = r.bool()?;
-        s.acc = r.finite()?;
-        s.acc_n = r.u64()?;
-        r.f64s_into(&mut s.y_hist)?;
-        s.n_in = r.u64()?;
-        s.sigma2_in = r.finite()?;
-        s.n_sigma = r.u64()?;
-        r.f64s_into(&mut s.u_hist)?;
-        s.n_dec = r.u64()?;
-        r.f64s_into(&mut s.theta)?;
-        for row in s.P.iter_mut() {
-            r.f64s_into(row)?;
-        }
-        s.R_hat = r.finite()?;
-        s.n_upd = r.u64()?;
-        s.n_since = r.u64()?;
-        s.eta = r.finite()?;
-        s.inflations = r.u64()?;
-        s.u_mean = r.finite()?;
-        s.u_var = r.finite()?;
-        s.bc_active = r.bool()?;
-        r.f64s_into(&mut s.conv_buf)?;
-        s.conv_len = r.u64()?;
-        s.conv_pos = r.u64()?;
-        if s.acc_n >= s.M
-            || s.n_in > 3
-            || s.hist_len > 3
-            || s.conv_len > CONV_WINDOW_MAX as u64
-            || s.conv_pos >= CONV_WINDOW_MAX as u64
+        self.T_f = self.M as f64 * self.cfg.T_s;
+        if self.acc_n >= self.M
+            || self.n_in > 3
+            || self.hist_len > 3
+            || self.conv_len > CONV_WINDOW_MAX as u64
+            || self.conv_pos >= CONV_WINDOW_MAX as u64
         {
             return Err("FreqEstimator state: counters out of range".into());
         }
-        *self = s;
         Ok(())
     }
+}
+
+crate::state_codec! {
+    FreqEstimator, tag STATE_VERSION, "FreqEstimator state", check FreqEstimator::check_state;
+    (FreqEstimator::base_decimation, FreqEstimator::check_base_decimation),
+    (FreqEstimator::conv_window, FreqEstimator::check_conv_window),
+    M, redecimations, hist_len, started, acc, acc_n, y_hist, n_in, sigma2_in, n_sigma, u_hist,
+    n_dec, theta, P, R_hat, n_upd, n_since, eta, inflations, u_mean, u_var, bc_active,
+    conv_buf, conv_len, conv_pos
 }
 
 #[cfg(test)]

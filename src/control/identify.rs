@@ -27,6 +27,7 @@
 //! identified `Z` within 25 % of the geometry's, and the fit residual (as a torque, over
 //! tenths of the window) within 3 % of the peak torque.
 
+use crate::codec;
 use crate::geometry::Geometry;
 use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 
@@ -73,70 +74,23 @@ impl IdentifyConfig {
     }
 }
 
-/// Outcome of the last identification (`J_1_ident` output).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[repr(i32)]
-pub enum IdentResult {
-    /// none attempted yet
-    None = 0,
-    /// accepted: the inertia in use is the identified one (less the bias)
-    Accepted = 1,
-    /// running (the ramp is on)
-    Running = 2,
-    BitOnBottom = -1,
-    Ringing = -2,
-    WindowTooShort = -3,
-    ImpedanceOff = -4,
-    Residual = -5,
-    Interrupted = -6,
-    Saturated = -7,
-    Implausible = -8,
-}
-
-impl IdentResult {
-    pub fn from_i32(v: i32) -> Option<Self> {
-        use IdentResult::*;
-        [
-            None,
-            Accepted,
-            Running,
-            BitOnBottom,
-            Ringing,
-            WindowTooShort,
-            ImpedanceOff,
-            Residual,
-            Interrupted,
-            Saturated,
-            Implausible,
-        ]
-        .into_iter()
-        .find(|r| *r as i32 == v)
-    }
-
-    /// Why it was refused, for the log.
-    pub fn reason(self) -> &'static str {
-        use IdentResult::*;
-        match self {
-            None => "none",
-            Accepted => "accepted",
-            Running => "running",
-            BitOnBottom => "refused: bit on bottom",
-            Ringing => "refused: the string still rings (torque varies at rest)",
-            WindowTooShort => {
-                "refused: the torsional wave returns before a usable window (top section too short)"
-            }
-            ImpedanceOff => {
-                "refused: identified string impedance more than Z_tolerance from the geometry"
-            }
-            Residual => "refused: fit residual above max_residual of the peak torque",
-            Interrupted => {
-                "refused: interrupted (reference changed, bit on bottom or supervisor active)"
-            }
-            Saturated => "refused: torque command reached its limit during the ramp",
-            Implausible => {
-                "refused: identified inertia not positive or more than 2x from the model"
-            }
-        }
+crate::int_enum! {
+    /// Outcome of the last identification (`J_1_ident` output).
+    pub enum IdentResult: i32 {
+        /// none attempted yet
+        None = 0,
+        /// accepted: the inertia in use is the identified one (less the bias)
+        Accepted = 1,
+        /// running (the ramp is on)
+        Running = 2,
+        BitOnBottom = -1,
+        Ringing = -2,
+        WindowTooShort = -3,
+        ImpedanceOff = -4,
+        Residual = -5,
+        Interrupted = -6,
+        Saturated = -7,
+        Implausible = -8,
     }
 }
 
@@ -239,9 +193,6 @@ impl RestBlocks {
         }
     }
 }
-
-/// Length of the identifier's serialized state.
-pub const STATE_LEN: usize = 52;
 
 /// What the identifier asks of the drive in this sample.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -721,123 +672,116 @@ impl Identifier {
         Some(if a < 1e-12 { 0.0 } else { -self.T / a.ln() })
     }
 
-    /// Dynamic state, for the controller's serialization.
-    pub fn state(&self) -> [f64; STATE_LEN] {
-        let mut s = [0.0; STATE_LEN];
-        // s[0] is unused (0)
-        s[34..44].copy_from_slice(&self.blocks.to_array());
-        s[44] = self.holding as u8 as f64;
-        s[45..48].copy_from_slice(&self.lag);
-        s[48] = self.meas_prev;
-        s[49] = self.meas;
-        s[50] = self.cmd_last;
-        s[51] = self.last.and_then(|l| l.T_sigma).unwrap_or(-1.0);
-        s[3] = self.running as u8 as f64;
-        s[4] = self.k as f64;
-        s[5] = self.omega_0;
-        s[6] = self.a;
-        s[7] = self.omega_target;
-        s[8] = self.I_m;
-        s[9] = self.I_w;
-        s[10] = self.dw_last;
-        s[11] = self.peak;
-        for i in 0..3 {
-            for j in 0..3 {
-                s[12 + 3 * i + j] = self.A[(i, j)];
-            }
-            s[21 + i] = self.b[i];
-        }
-        s[32] = self.m_0;
-        s[33] = self.t_skip;
-        s[24] = self.n_grid as f64;
-        s[25] = self.result as i32 as f64;
-        let l = self.last.unwrap_or(Identified {
-            J_1: 0.0,
-            Z: 0.0,
-            m_0: 0.0,
+    /// The last identification's inertia, impedance and offset, and whether there is one.
+    fn last_head(&self) -> [f64; 4] {
+        self.last.map_or([0.0; 4], |l| [l.J_1, l.Z, l.m_0, 1.0])
+    }
+    fn set_last_head(&mut self, v: [f64; 4]) -> Result<(), String> {
+        let mut has = false;
+        codec::Scalars::take(&mut has, &v[3..])?;
+        self.last = has.then_some(Identified {
+            J_1: v[0],
+            Z: v[1],
+            m_0: v[2],
             T_sigma: None,
         });
-        s[26] = l.J_1;
-        s[27] = l.Z;
-        s[28] = l.m_0;
-        s[29] = self.last.is_some() as u8 as f64;
-        s[30] = self.T;
-        s[31] = self.tail as u8 as f64;
-        s
+        Ok(())
     }
 
-    /// Grid points of the residual check (serialized beside [`state`](Self::state)).
-    pub fn grid(&self) -> &[[f64; 4]; GRID] {
-        &self.grid
+    /// The last identification's torque lag, -1 for none.
+    fn last_T_sigma(&self) -> f64 {
+        self.last.and_then(|l| l.T_sigma).unwrap_or(-1.0)
+    }
+    fn set_last_T_sigma(&mut self, v: f64) -> Result<(), String> {
+        if !(v == -1.0 || (0.0..=MAX_T_SIGMA).contains(&v)) {
+            return Err(format!("identifier state: identified T_sigma {v}"));
+        }
+        if let Some(l) = &mut self.last {
+            l.T_sigma = (v >= 0.0).then_some(v);
+        }
+        Ok(())
     }
 
-    /// Restores [`state`](Self::state) and [`grid`](Self::grid); all-or-nothing.
-    pub fn restore(&mut self, s: &[f64; STATE_LEN], grid: &[[f64; 4]; GRID]) -> Result<(), String> {
-        let flag = |v: f64| match v {
-            0.0 => Ok(false),
-            1.0 => Ok(true),
-            _ => Err(format!("identifier state: flag {v}")),
-        };
-        let running = flag(s[3])?;
-        let tail = flag(s[31])?;
-        let has_last = flag(s[29])?;
-        let result = IdentResult::from_i32(s[25] as i32)
-            .filter(|r| *r as i32 as f64 == s[25])
-            .ok_or_else(|| format!("identifier state: result {}", s[25]))?;
-        let n_grid = s[24];
-        if !(n_grid >= 0.0 && n_grid <= GRID as f64 && n_grid.fract() == 0.0) {
-            return Err(format!("identifier state: grid count {n_grid}"));
+    fn check_state(&mut self) -> Result<(), String> {
+        if self.n_grid > GRID {
+            return Err(format!("identifier state: grid count {}", self.n_grid));
         }
-        if !(s[4] >= 0.0 && s[4] < 9.0e15 && s[4].fract() == 0.0) {
-            return Err(format!("identifier state: sample count {}", s[4]));
+        // every value is finite (read as such)
+        if self.T <= 0.0 {
+            return Err(format!("identifier state: sample time {}", self.T));
         }
-        if !(s[30].is_finite() && s[30] > 0.0) {
-            return Err(format!("identifier state: sample time {}", s[30]));
+        if let Some(l) = self.last.filter(|l| l.J_1 <= 0.0) {
+            return Err(format!("identifier state: identified J_1 {}", l.J_1));
         }
-        if !(s[51] == -1.0 || (s[51] >= 0.0 && s[51] <= MAX_T_SIGMA)) {
-            return Err(format!("identifier state: identified T_sigma {}", s[51]));
-        }
-        if has_last && !(s[26].is_finite() && s[26] > 0.0) {
-            return Err(format!("identifier state: identified J_1 {}", s[26]));
-        }
-        let blocks = RestBlocks::from_array(&s[34..44]);
-        if ![0.0, 1.0, 2.0].contains(&blocks.complete) || blocks.n < 0.0 {
+        if ![0.0, 1.0, 2.0].contains(&self.blocks.complete) || self.blocks.n < 0.0 {
             return Err("identifier state: rest blocks".into());
         }
-        self.holding = flag(s[44])?;
-        self.blocks = blocks;
-        self.running = running;
-        self.tail = tail;
-        self.k = s[4] as u64;
-        self.omega_0 = s[5];
-        self.a = s[6];
-        self.omega_target = s[7];
-        self.I_m = s[8];
-        self.I_w = s[9];
-        self.dw_last = s[10];
-        self.peak = s[11];
-        for i in 0..3 {
-            for j in 0..3 {
-                self.A[(i, j)] = s[12 + 3 * i + j];
-            }
-            self.b[i] = s[21 + i];
-        }
-        self.m_0 = s[32];
-        self.t_skip = s[33];
-        self.n_grid = n_grid as usize;
-        self.result = result;
-        self.last = has_last.then_some(Identified {
-            J_1: s[26],
-            Z: s[27],
-            m_0: s[28],
-            T_sigma: (s[51] >= 0.0).then_some(s[51]),
-        });
-        self.lag.copy_from_slice(&s[45..48]);
-        self.meas_prev = s[48];
-        self.meas = s[49];
-        self.cmd_last = s[50];
-        self.T = s[30];
-        self.grid = *grid;
         Ok(())
+    }
+}
+
+/// As 10 values of the identifier's state.
+impl codec::Scalars for RestBlocks {
+    const N: usize = 10;
+    fn put(&self, out: &mut Vec<f64>) {
+        out.extend_from_slice(&self.to_array());
+    }
+    fn take(&mut self, v: &[f64]) -> Result<(), String> {
+        *self = RestBlocks::from_array(v);
+        Ok(())
+    }
+}
+
+// the first three slots are unused (0)
+crate::state_codec! {
+    Identifier, check Identifier::check_state;
+    [
+        _, _, _, running, k, omega_0, a, omega_target, I_m, I_w, dw_last, peak, A, b, n_grid,
+        result, (Identifier::last_head, Identifier::set_last_head), T, tail, m_0, t_skip,
+        blocks, holding, lag, meas_prev, meas, cmd_last,
+        (Identifier::last_T_sigma, Identifier::set_last_T_sigma)
+    ],
+    grid
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::codec::Field;
+    use crate::state_io::{StateReader, StateWriter};
+
+    fn bytes(id: &Identifier) -> Vec<u8> {
+        let mut w = StateWriter::default();
+        id.put(&mut w);
+        w.bytes
+    }
+
+    #[test]
+    fn state_layout_is_52_values_and_the_grid() {
+        let mut id = Identifier::new(&IdentifyConfig::default(), &Geometry::default(), 0.01);
+        id.k = 7;
+        id.result = IdentResult::Residual;
+        id.last = Some(Identified {
+            J_1: 3000.0,
+            Z: 2.0,
+            m_0: 1.0,
+            T_sigma: Some(0.02),
+        });
+        let b = bytes(&id);
+        assert_eq!(b.len(), 8 + 52 * 8 + GRID * (8 + 4 * 8));
+        let at = |i: usize| f64::from_le_bytes(b[8 + 8 * i..16 + 8 * i].try_into().unwrap());
+        assert_eq!(
+            (at(4), at(25), at(26), at(29), at(30), at(51)),
+            (7.0, -5.0, 3000.0, 1.0, 0.01, 0.02)
+        );
+        let mut back = Identifier::new(&IdentifyConfig::default(), &Geometry::default(), 0.01);
+        back.take(&mut StateReader::new(&b)).unwrap();
+        assert_eq!(bytes(&back), b);
+        assert_eq!(back.last, id.last);
+        // a torque lag outside its range is refused
+        let mut bad = b.clone();
+        bad[8 + 8 * 51..16 + 8 * 51].copy_from_slice(&0.9f64.to_le_bytes());
+        let e = back.take(&mut StateReader::new(&bad)).unwrap_err();
+        assert!(e.contains("T_sigma"), "{e}");
     }
 }

@@ -109,6 +109,18 @@ impl PiController {
     }
 }
 
+/// In a state layout: the integral part (the gains are parameters).
+impl crate::codec::Scalars for PiController {
+    const N: usize = 1;
+    fn put(&self, out: &mut Vec<f64>) {
+        out.push(self.x_I);
+    }
+    fn take(&mut self, v: &[f64]) -> Result<(), String> {
+        self.x_I = v[0];
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -92,37 +92,17 @@ impl Watchdog {
         self.n == SWINGS && self.t - self.times[0] <= window
     }
 
-    pub fn state(&self) -> [f64; 6 + SWINGS] {
-        let mut s = [0.0; 6 + SWINGS];
-        s[0] = self.T;
-        s[1] = self.t;
-        s[2] = self.dir;
-        s[3] = self.ext;
-        s[4] = self.n as f64;
-        s[5] = self.hold;
-        s[6..].copy_from_slice(&self.times);
-        s
-    }
-
-    pub fn restore(&mut self, s: &[f64; 6 + SWINGS]) -> Result<(), String> {
-        if !(s[0].is_finite()
-            && s[0] > 0.0
-            && [-1.0, 0.0, 1.0].contains(&s[2])
-            && s[4] >= 0.0
-            && s[4] <= SWINGS as f64
-            && s[4].fract() == 0.0)
-        {
+    fn check_state(&mut self) -> Result<(), String> {
+        if !(self.T > 0.0 && [-1.0, 0.0, 1.0].contains(&self.dir) && self.n <= SWINGS) {
             return Err("watchdog state: implausible".into());
         }
-        self.T = s[0];
-        self.t = s[1];
-        self.dir = s[2];
-        self.ext = s[3];
-        self.n = s[4] as usize;
-        self.hold = s[5];
-        self.times.copy_from_slice(&s[6..]);
         Ok(())
     }
+}
+
+crate::state_codec! {
+    Watchdog, check Watchdog::check_state;
+    [T, t, dir, ext, n, hold, times]
 }
 
 #[cfg(test)]
