@@ -26,7 +26,7 @@ deps:
 	  echo "installing libclang-dev (bindgen)"; \
 	  apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q libclang-dev; \
 	fi
-	@# libtbb.so.12: needed by ecospy's libecosc.so (importer tests, issue 7)
+	@# libtbb.so.12: needed by ecospy's libecosc.so (importer tests)
 	@if ! dpkg -s libtbb12 >/dev/null 2>&1; then \
 	  echo "installing libtbb12 (Ecos)"; \
 	  apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q libtbb12; \
@@ -98,7 +98,7 @@ bench: fmus runner venv
 	$(CARGO) bench --locked -p drillstring
 	$(PY) -m drillsim.bench --out out
 
-# robustness study on Dask (issue 9): sweeps/default.json, 2000 cases, resumable; e.g.
+# robustness study on Dask: sweeps/default.json, 2000 cases, resumable; e.g.
 # SWEEP_ARGS="--scheduler tcp://host:8786" or SWEEP_ARGS="--sample 400"
 SWEEP ?= sweeps/default.json
 SWEEP_OUT ?= out/sweep

@@ -1,4 +1,4 @@
-//! Closed loop of S2 through a native Rust master (issue 8): the `fmi` crate loads both
+//! Closed loop of S2 through a native Rust master: the `fmi` crate loads both
 //! packaged `.fmu`s (dlopen of `binaries/linux64/*.so`), value references are resolved by
 //! name once, and every 5 ms step does what `python/drillsim/master.py` `simulate` does:
 //! operator inputs, the connections (`m_1R` -> plant, `omega_1`, `m_1` -> controller, Jacobi),

@@ -1,4 +1,4 @@
-//! Controller cost (issue 8, issue 3): ns per controller sample in-process and ns per
+//! Controller cost: ns per controller sample in-process and ns per
 //! `fmi2DoStep` of one sample through the C API of the packaged `.so` (dlopen'ed by the `fmi`
 //! crate, which calls the symbol through a function pointer and converts the status).
 //!

@@ -1,4 +1,4 @@
-//! Plant cost (issue 8): real-time factor of the default rig at its default element count
+//! Plant cost: real-time factor of the default rig at its default element count
 //! (40 + 4 + 4) and at 2x / 4x elements, in-process (`Plant::advance`) and through the
 //! packaged `.so` (`fmi2SetReal` of `m_1R`, `WoB` + `fmi2DoStep` per 5 ms step).
 //!

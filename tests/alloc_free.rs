@@ -1,4 +1,4 @@
-//! The hot paths are allocation-free (issue 8): no heap allocation inside `fmi2DoStep`, nor in
+//! The hot paths are allocation-free: no heap allocation inside `fmi2DoStep`, nor in
 //! the `fmi2SetReal` / `fmi2GetReal` / `fmi2GetInteger` / `fmi2GetBoolean` calls a master makes
 //! every step, for either FMU.
 //!

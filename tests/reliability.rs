@@ -1,4 +1,4 @@
-//! Reliability battery (issue 7): the packaged FMUs' shared libraries, loaded like an importer
+//! Reliability battery: the packaged FMUs' shared libraries, loaded like an importer
 //! loads them (extracted from target/fmu/<id>.fmu, symbols through `fmi-sys`'s dlopen
 //! binding), called the ways a careless or hostile importer calls them:
 //!

@@ -1,4 +1,4 @@
-//! Shared pieces of the benches (issue 8): the S2 scenario, an in-process closed loop that
+//! Shared pieces of the benches: the S2 scenario, an in-process closed loop that
 //! records the controller's and the plant's input traces, FMU loading through the `fmi`
 //! crate (dlopen of the packaged binaries) and a small JSON side-file writer for the
 //! figures criterion does not know about (element counts, internal steps, SSS).

@@ -1,4 +1,4 @@
-"""`make bench` (issue 8): collects the criterion figures of `cargo bench` (benches/*.rs), runs
+"""`make bench`: collects the criterion figures of `cargo bench` (benches/*.rs), runs
 the timed co-simulations and the Python baselines, and writes out/bench.json and out/bench.md.
 
 Everything is measured in this one run on this machine (noted in the output):
@@ -47,7 +47,7 @@ T_END = 60.0
 N = int(round(T_END / H))
 OMEGA_OP = 2.0 * math.pi  # 60 rpm
 
-# issue 8 targets (medians)
+# the performance targets (medians)
 TARGETS = {
     "controller_sample_ns": 200.0,
     "controller_fmi2DoStep_ns": 1000.0,

@@ -1,4 +1,4 @@
-"""Robustness studies at scale: parameter sweeps of the closed loop on Dask (issue 9).
+"""Robustness studies at scale: parameter sweeps of the closed loop on Dask.
 
     python -m drillsim.sweep sweeps/default.json --out out/sweep/default.parquet \
         [--scheduler tcp://host:port] [--workers N] [--sample N] [--no-progress]

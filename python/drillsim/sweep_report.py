@@ -1,4 +1,4 @@
-"""Report of a sweep's results (issue 9): heat maps and the robustness table.
+"""Report of a sweep's results: heat maps and the robustness table.
 
     python -m drillsim.sweep_report out/sweep/default.parquet --out out/sweep
 

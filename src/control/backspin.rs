@@ -130,10 +130,25 @@ pub fn torque_range(M_max: f64, P_brake_ctrl: f64, omega_1: f64) -> (f64, f64) {
 
 /// Deceleration torque budget `M_acc = max(M_res, 0.05 M_max_op)` (N.m), module comment.
 pub fn deceleration_torque(M_res: f64, M_max_op: f64) -> f64 {
-    M_res.max(0.05 * M_max_op.max(0.0))
+    M_res.max(MIN_DECELERATION_FRACTION * M_max_op.max(0.0))
 }
 
 const STATE_TAG: u64 = 0x4253_5049_4e00_0002; // "BSPIN" v2
+
+/// Smallest deceleration torque budget, as a fraction of the operator's torque limit.
+const MIN_DECELERATION_FRACTION: f64 = 0.05;
+/// Hysteresis of the latch: the string counts as wound from `M_drill - WOUND_MARGIN M_acc`
+/// and as freed below `M_drill - M_acc`.
+const WOUND_MARGIN: f64 = 0.5;
+/// A release is over once the string torque is below this fraction of the operator's limit.
+const RELEASED_FRACTION: f64 = 0.02;
+/// The stop's exponential tail in state 1: its time constant in units of `T_e`, and its
+/// smallest rate as a fraction of the reference rate limit.
+const TAIL_TIME_CONSTANT: f64 = 2.0;
+const TAIL_MIN_RATE: f64 = 0.1;
+/// Returning: the string still swings while `|mdot_hat|` exceeds this multiple of the
+/// torque rate `c omega_R_op` that the motor's rotation at the reference explains.
+const SWING_RATE_FACTOR: f64 = 2.0;
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Backspin {
@@ -240,11 +255,11 @@ impl Backspin {
         // design §6: torque limit while drilling keeps the reserve
         let M_drill = (M_max_op - self.M_res).max(0.0);
         // hysteresis of width M_acc/2 between latching and freeing (works for M_res = 0 too)
-        let wound = m >= M_drill - 0.5 * M_acc;
+        let wound = m >= M_drill - WOUND_MARGIN * M_acc;
         let freed = m < M_drill - M_acc;
         let stop = u.omega_R_op <= 0.0;
         let must_release = stop && m > M_acc;
-        let released = m <= 0.02 * M_max_op;
+        let released = m <= RELEASED_FRACTION * M_max_op;
         // the string takes the torque limit: the output saturated with the string wound, or
         // the string beyond the drilling limit while the output is not (a slow loop whose
         // motor is still turning winds it further on its own inertia)
@@ -313,8 +328,9 @@ impl Backspin {
                 // the stop ends in an exponential approach (time constant 2 T_e, down to a
                 // tenth of a) instead of a corner: the torque step at standstill made the
                 // stiff loop touch the limit (mode 0 in S4)
-                let tail = self.omega_R.max(0.0) * self.T / (2.0 * u.T_e.max(self.T));
-                let down = dw_dec.min(tail.max(0.1 * dw));
+                let tail =
+                    self.omega_R.max(0.0) * self.T / (TAIL_TIME_CONSTANT * u.T_e.max(self.T));
+                let down = dw_dec.min(tail.max(TAIL_MIN_RATE * dw));
                 let omega_R = self.omega_R + (target - self.omega_R).clamp(-down, dw);
                 (omega_R, M_max_op)
             }
@@ -348,7 +364,7 @@ impl Backspin {
                 // `|mdot_hat| > 2 c omega_R_op`), the reference waits: the swing past zero
                 // then meets a slow motor, which the braking budget can hold
                 // (only on the way up to a drilling speed; a reverse speed is never held)
-                let swinging = u.mdot_hat.abs() > 2.0 * u.c * u.omega_R_op;
+                let swinging = u.mdot_hat.abs() > SWING_RATE_FACTOR * u.c * u.omega_R_op;
                 let up = u.omega_R_op > 0.0 && self.omega_R >= 0.0 && self.omega_R < u.omega_R_op;
                 let omega_R = if swinging && up {
                     self.omega_R

@@ -511,7 +511,7 @@ fn internal_step_is_stable_for_the_highest_mode() {
 
 #[test]
 fn internal_step_stays_h_max_at_2x_and_4x_elements() {
-    // issue 8: the element count must not shrink the step of the default rig (nor of a
+    // the element count must not shrink the step of the default rig (nor of a
     // shorter or a longer string) as long as its highest mode is inside the leapfrog limit
     for l_dp in [1000.0, 3000.0, 5000.0] {
         for m in [1, 2, 4] {

@@ -1,4 +1,4 @@
-"""The closed loop in importers we did not write (issue 7): fmpy's own SSP runner, libcosim
+"""The closed loop in importers we did not write: fmpy's own SSP runner, libcosim
 (libcosimpy: from the OSP file, from the SSP package, from explicit connections) and Ecos
 (ecospy: in-process, from the SSP package, and through its proxyfmu server, one process per
 FMU instance). Every run is the default drilling scenario S2 (60 rpm, WoB ramp to 15 t over
@@ -48,7 +48,7 @@ START = {"controller.omega_R_op": OMEGA_R_OP, "controller.bit_on_bottom": True,
          "controller.mode": 1}
 SIGNALS = ["plant.omega_1", "plant.omega_2", "plant.m", "plant.m_1", "plant.m_f2",
            "controller.m_1R", "controller.m_hat", "controller.omega_R"]
-# issue 7: within 1e-6 relative (all importers here agree from the very first step)
+# within 1e-6 relative (all importers here agree from the very first step)
 REL = 1e-6
 
 

@@ -1,25 +1,16 @@
-"""Scenario outcomes of design §9 (issue 6) through the two FMUs in closed loop (fmpy).
+"""Scenario outcomes of design §9 through the two FMUs in closed loop (fmpy).
 
 The full suite with the bisection envelope is `make demo`; these tests run the cases the
 acceptance criteria name, plus a three-run check of the envelope ratios at 60 rpm."""
 from __future__ import annotations
 
 import functools
-import subprocess
 
 import pytest
 
 from drillsim import scenarios as S
-from drillsim.master import ROOT
 
 pytestmark = pytest.mark.usefixtures("plant_path", "controller_path")
-
-
-def committed(path: str) -> bool:
-    """Whether a file has landed on the branch (another engineer's feature)."""
-    out = subprocess.run(["git", "log", "--oneline", "-1", "--", path], cwd=ROOT,
-                         capture_output=True, text=True)
-    return out.returncode == 0 and bool(out.stdout.strip())
 
 
 @functools.lru_cache(maxsize=None)
@@ -140,7 +131,7 @@ def test_stiff_pi_tolerates_a_communication_step_of_4T():
     assert min(case.get("comm_step", sc["comm_step"]), case["controller"]["T"]) == 0.001
 
 
-# --- S3 (issue 5) ------------------------------------------------------------------------
+# --- S3 ---------------------------------------------------------------------------------
 
 
 def test_S3_wrong_geometry_initial_tuning_is_reported():
@@ -154,8 +145,6 @@ def test_S3_wrong_geometry_initial_tuning_is_reported():
 
 
 def test_S3_auto_tuning_recovers_the_drilling_performance():
-    if not committed("src/control/autotune.rs"):
-        pytest.xfail("auto-tuner (issue 5, src/control/autotune.rs) not landed yet")
     m = metrics("S3", "geometry 1000 m, auto-tuned")
     print("S3 auto-tuned:", m)
     assert m["autotune_state_max"] > 0, "autotune input had no effect"
@@ -163,7 +152,7 @@ def test_S3_auto_tuning_recovers_the_drilling_performance():
     assert m["SSS"] < 0.05
 
 
-# --- S4 (issue 4) ------------------------------------------------------------------------
+# --- S4 ---------------------------------------------------------------------------------
 
 
 def test_S4_without_prevention_the_motor_runs_away_backwards():
@@ -179,8 +168,6 @@ def test_S4_without_prevention_the_motor_runs_away_backwards():
 
 
 def test_S4_back_spin_prevention_limits_reverse_rotation():
-    if not committed("src/control/backspin.rs"):
-        pytest.xfail("back-spin prevention (issue 4, src/control/backspin.rs) not landed yet")
     sc = S.load("S4")
     P_brake = sc["rig"]["plant"]["P_brake"]
     off = metrics("S4", "without back-spin prevention")

@@ -1,4 +1,4 @@
-"""Parameter sweeps on Dask (issue 9): the 200-case sweep sweeps/ci.json run on a 2-worker
+"""Parameter sweeps on Dask: the 200-case sweep sweeps/ci.json run on a 2-worker
 LocalCluster must give exactly the results of the same cases run serially (the FMUs are
 deterministic), resume without rerunning stored cases, survive an interruption and a worker
 killed mid-sweep with every case stored exactly once."""
