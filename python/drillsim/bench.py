@@ -318,9 +318,8 @@ class Chain:
         self.d = b * self.k
 
 
-PLANT_DEFAULT = {**rig.DEFAULT, "T_sigma": 0.01, "M_max_drive": 50e3, "P_brake": 150e3,
-                 "n_dp": 40, "n_hw": 4, "n_c": 4, "zeta_s": 0.01, "mu_s": 0.8, "mu_c": 0.5,
-                 "r_bit": 0.108, "omega_str": 1.1, "h_max": 1e-3}
+# the plant FMU's parameter start values
+PLANT_DEFAULT = dict(rig.PLANT)
 
 
 def friction_levels(WoB: float, p: dict) -> tuple[float, float]:

@@ -84,18 +84,21 @@ import numpy as np
 from . import metrics as M
 from .master import CONTROLLER_FMU, PLANT_FMU, ROOT, simulate
 from .metrics import SSS_FREE  # noqa: F401 (the report's threshold, re-exported)
-from . import runner
+from . import rig, runner
 from .inputs import InputError, check_keys, check_parameters, load_json, report_and_exit
 from .runner import RUNNER_BIN
 from .scenarios import RPM, Operator, case_setup
 
 SWEEP_DIR = ROOT / "sweeps"
 
-# case keys, their types and defaults (the defaults are the design §8 rig and the S2 drilling)
+# case keys, their types and defaults (the defaults are the FMUs' start values, design §8,
+# and the S2 drilling)
 CASE_KEYS: Dict[str, Any] = {
-    "l_dp": 3000.0, "l_dp_ctrl": None, "WoB": 15.0, "rpm": 60.0, "mu_s": 0.8,
-    "friction_ratio": 0.625, "J_1": 3000.0, "J_1_error": 0.0, "k_T": 1.0, "T_sigma": 0.01,
-    "T_sigma_ctrl": None, "T": 0.005, "mode": 1, "autotune": False, "startup": False,
+    "l_dp": rig.PLANT["l_dp"], "l_dp_ctrl": None, "WoB": 15.0, "rpm": 60.0,
+    "mu_s": rig.PLANT["mu_s"], "friction_ratio": rig.PLANT["mu_c"] / rig.PLANT["mu_s"],
+    "J_1": rig.PLANT["J_1"], "J_1_error": 0.0, "k_T": rig.PLANT["k_T"],
+    "T_sigma": rig.PLANT["T_sigma"], "T_sigma_ctrl": None, "T": rig.CONTROLLER["T"],
+    "mode": rig.CONTROLLER["mode"], "autotune": False, "startup": False,
 }
 SETTINGS: Dict[str, Any] = {
     "duration": 40.0, "comm_step": 0.005, "scheme": "gauss-seidel", "wob_ramp": [2.0, 12.0],

@@ -12,11 +12,12 @@ import numpy as np
 import pytest
 
 from conftest import fmu_path
+from drillsim import rig
 from drillsim.master import simulate
 from drillsim.metrics import stick_slip_severity, window
 
 W60 = 2.0 * math.pi
-J_1 = 3000.0
+J_1 = rig.PLANT["J_1"]  # the plant's top-drive inertia (its start value)
 RECORD = [
     "plant.omega_1", "plant.omega_2", "plant.bit_stuck", "plant.Omega_01", "plant.Omega_02",
     "controller.m_1R", "controller.autotune_state", "controller.Omega_01_hat",

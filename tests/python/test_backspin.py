@@ -18,14 +18,17 @@ import pytest
 
 from conftest import fmu_path
 from drillsim import metrics as M
+from drillsim import rig as defaults
 from drillsim.master import simulate
 
 RPM60 = 2.0 * math.pi
 H = 0.005
-P_BRAKE = 150e3
-P_BRAKE_CTRL = 120e3
-M_RES = 5e3
-M_MAX_OP = 50e3
+# the FMUs' start values (the drive's braking power, the controller's budget and reserve, the
+# operator's torque limit)
+P_BRAKE = defaults.PLANT["P_brake"]
+P_BRAKE_CTRL = defaults.CONTROLLER["P_brake_ctrl"]
+M_RES = defaults.CONTROLLER["M_res"]
+M_MAX_OP = defaults.CONTROLLER["M_max_op"]
 RECORD = [
     "plant.omega_1", "plant.omega_2", "plant.m", "plant.m_1", "plant.P_1",
     "controller.m_1R", "controller.m_hat", "controller.omega_R", "controller.M_max",
@@ -63,10 +66,7 @@ def run(operator, t_end, prevention, rig=None, mode=1, plant_extra=None):
 
 def design_c(rig: dict) -> float:
     """Series stiffness of the string (design §2), for the wind-up angle m / c."""
-    G = 79.3e9
-    l_dp = rig.get("l_dp", 3000.0)
-    parts = [(l_dp, 0.127, 0.1086), (150.0, 0.127, 0.0762), (150.0, 0.2032, 0.0714)]
-    return 1.0 / sum(l / (G * math.pi * (do**4 - di**4) / 32.0) for l, do, di in parts)
+    return defaults.series_stiffness(rig)
 
 
 def s4_figures(r, label: str) -> dict:
