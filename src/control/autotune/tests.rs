@@ -1,0 +1,386 @@
+//! Tests of the auto-tuner (design §7.2) in closed loop with the distributed plant: the
+//! identification for several lengths, S3, failures, cancel and timeout, state round trip.
+
+use super::*;
+use crate::control::controller::{Controller, ControllerInputs, ControllerParams};
+use crate::geometry::Geometry;
+use crate::plant::{modal_two_mass, Plant, PlantParams};
+
+/// Closed loop of the controller and the distributed plant (design §1), sampled at `T`
+/// with the command held over the sample (the exact ZOH loop).
+pub(crate) struct Rig {
+    pub ctrl: Controller,
+    pub plant: Plant,
+    pub u: ControllerInputs,
+    pub WoB: f64,
+    pub t: f64,
+    /// samples of experiment (b), and those with the plant's bit stuck
+    pub samples_b: u64,
+    pub stuck_b: u64,
+}
+
+impl Rig {
+    pub fn new(l_plant: f64, l_ctrl: f64, omega_0: f64) -> Rig {
+        let pp = PlantParams {
+            geometry: Geometry::with_drill_pipe_length(l_plant),
+            omega_init: omega_0,
+            ..Default::default()
+        };
+        let cp = ControllerParams {
+            geometry: Geometry::with_drill_pipe_length(l_ctrl),
+            ..Default::default()
+        };
+        Rig {
+            ctrl: Controller::new(&cp).unwrap(),
+            plant: Plant::new(&pp).unwrap(),
+            u: ControllerInputs {
+                omega_R_op: omega_0,
+                ..Default::default()
+            },
+            WoB: 0.0,
+            t: 0.0,
+            samples_b: 0,
+            stuck_b: 0,
+        }
+    }
+    pub fn step(&mut self) {
+        let T = self.ctrl.params().T;
+        let y = self.plant.outputs();
+        self.u.omega_1 = y.omega_1;
+        self.u.m_1 = y.m_1;
+        let m_1R = self.ctrl.sample(&self.u).m_1R;
+        self.plant.set_inputs(m_1R, self.WoB);
+        self.plant.advance(T);
+        self.t += T;
+        if self.ctrl.autotuner().state() == AutotuneState::IdentifyingOmega01 {
+            self.samples_b += 1;
+            self.stuck_b += u64::from(self.plant.outputs().bit_stuck);
+        }
+    }
+}
+
+/// The driller of docs/autotune.md: off bottom at `omega_0`, presses `autotune`; on
+/// state 2 stops rotation, waits until the string is at rest, puts the bit on bottom
+/// with `WoB_b`. Returns the final state and the time.
+pub(crate) fn drive_procedure(rig: &mut Rig, WoB_b: f64, t_max: f64) -> (AutotuneState, f64) {
+    let t_press = rig.t + 1.0;
+    let mut t_stop: Option<f64> = None;
+    while rig.t < t_max {
+        rig.u.autotune = rig.t >= t_press;
+        let s = rig.ctrl.autotuner().state();
+        match s {
+            AutotuneState::Done | AutotuneState::Failed if rig.t > t_press => return (s, rig.t),
+            AutotuneState::WaitingBitOnBottom => {
+                rig.u.omega_R_op = 0.0;
+                let ts = *t_stop.get_or_insert(rig.t);
+                let y = rig.plant.outputs();
+                if rig.t - ts > 5.0 && y.omega_2.abs() < 0.02 && y.omega_1.abs() < 0.01 {
+                    rig.WoB = WoB_b;
+                    rig.u.bit_on_bottom = true;
+                }
+            }
+            AutotuneState::WaitingBitOffBottom => {
+                rig.WoB = 0.0;
+                rig.u.bit_on_bottom = false;
+            }
+            _ => {}
+        }
+        rig.step();
+    }
+    (rig.ctrl.autotuner().state(), rig.t)
+}
+
+/// design §9 S2/S3 drilling: off bottom at 60 rpm for 30 s, WoB ramped 0 -> 15 t over 20 s,
+/// held 40 s; stick-slip severity `(max - min) / (2 mean)` of `omega_2` over the last 20 s.
+pub(crate) fn drilling_sss_at(rig: &mut Rig, omega_R: f64, WoB_max: f64) -> f64 {
+    rig.u.omega_R_op = omega_R;
+    rig.u.bit_on_bottom = false;
+    rig.WoB = 0.0;
+    let t0 = rig.t;
+    let (mut lo, mut hi, mut sum, mut n) = (f64::INFINITY, f64::NEG_INFINITY, 0.0, 0u64);
+    while rig.t < t0 + 90.0 {
+        let tr = rig.t - t0;
+        rig.WoB = WoB_max * ((tr - 30.0) / 20.0).clamp(0.0, 1.0);
+        rig.u.bit_on_bottom = tr >= 30.0;
+        rig.step();
+        if rig.t - t0 >= 70.0 {
+            let w = rig.plant.outputs().omega_2;
+            lo = lo.min(w);
+            hi = hi.max(w);
+            sum += w;
+            n += 1;
+        }
+    }
+    (hi - lo) / (2.0 * sum / n as f64)
+}
+
+/// Off-bottom speed step +1 rad/s from 60 rpm (design §9 S1): first-mode damping ratio from
+/// the log decrement of the bit-speed error over up to 4 half periods after its largest
+/// extremum; 1.0 when there is no second extremum to measure (no overshoot).
+pub(crate) fn step_damping(rig: &mut Rig) -> f64 {
+    rig.u.bit_on_bottom = false;
+    rig.WoB = 0.0;
+    rig.u.omega_R_op = 2.0 * PI;
+    let t0 = rig.t;
+    while rig.t < t0 + 20.0 {
+        rig.step();
+    }
+    rig.u.omega_R_op = 2.0 * PI + 1.0;
+    let mut y = Vec::new();
+    while rig.t < t0 + 80.0 {
+        rig.step();
+        y.push(rig.plant.outputs().omega_2 - rig.u.omega_R_op);
+    }
+    let mut ext = Vec::new();
+    for i in 1..y.len() - 1 {
+        if (y[i] - y[i - 1]) * (y[i + 1] - y[i]) < 0.0 {
+            ext.push(y[i].abs());
+        }
+    }
+    let peak = ext.iter().cloned().fold(0.0, f64::max);
+    let i0 = ext.iter().position(|&v| v == peak).unwrap();
+    let n = (ext.len() - i0 - 1).min(4);
+    if n == 0 || ext[i0 + n] < 1e-4 * peak {
+        return 1.0;
+    }
+    let d = (ext[i0] / ext[i0 + n]).ln() / n as f64;
+    d / (PI * PI + d * d).sqrt()
+}
+
+/// design §7.3 on the distributed plant: strings of 1000, 3000 and 5000 m, controller
+/// geometry right or wrong; identified frequencies within 1 % of the plant's lumped-chain
+/// eigenfrequencies, `c_hat` within 5 % and `J_2_hat` within 10 % of the modal two-mass
+/// equivalent; each experiment under 10 periods of the mode it identifies.
+#[test]
+fn identifies_the_plant_for_several_lengths() {
+    for (l_plant, l_ctrl) in [
+        (1000.0, 1000.0),
+        (1000.0, 3000.0),
+        (3000.0, 3000.0),
+        (3000.0, 1000.0),
+        (5000.0, 5000.0),
+        (5000.0, 3000.0),
+    ] {
+        let mut rig = Rig::new(l_plant, l_ctrl, 2.0 * PI);
+        let (s, t_end) = drive_procedure(&mut rig, 5.0, 900.0);
+        let at = rig.ctrl.autotuner();
+        assert_eq!(
+            s,
+            AutotuneState::Done,
+            "{l_plant}/{l_ctrl}: {:?}",
+            at.failure()
+        );
+        let nf = rig.plant.natural_frequencies();
+        let (c, J_2) = modal_two_mass(&nf, rig.plant.params().J_1);
+        let (w01, w02) = at.identified();
+        let (w01, w02) = (w01.unwrap(), w02.unwrap());
+        let o = *rig.ctrl.outputs();
+        let [d_a, d_b] = at.durations();
+        let (p_a, p_b) = (2.0 * PI / nf.Omega_02, 2.0 * PI / nf.Omega_01);
+        eprintln!(
+            "plant {l_plant} m, controller {l_ctrl} m: done at {t_end:.1} s; \
+             Omega_01 {w01:.4} vs {:.4} ({:+.3} %), Omega_02 {w02:.4} vs {:.4} ({:+.3} %); \
+             c_hat {:.1} vs {c:.1} ({:+.2} %), J_2_hat {:.1} vs {J_2:.1} ({:+.2} %); \
+             (a) {d_a:.1} s = {:.1} periods, (b) {d_b:.1} s = {:.1} periods; \
+             bit stuck in {}/{} samples of (b)",
+            nf.Omega_01,
+            100.0 * (w01 / nf.Omega_01 - 1.0),
+            nf.Omega_02,
+            100.0 * (w02 / nf.Omega_02 - 1.0),
+            o.c_hat,
+            100.0 * (o.c_hat / c - 1.0),
+            o.J_2_hat,
+            100.0 * (o.J_2_hat / J_2 - 1.0),
+            d_a / p_a,
+            d_b / p_b,
+            rig.stuck_b,
+            rig.samples_b,
+        );
+        assert!((w01 / nf.Omega_01 - 1.0).abs() < 0.01);
+        assert!((w02 / nf.Omega_02 - 1.0).abs() < 0.01);
+        assert!((o.c_hat / c - 1.0).abs() < 0.05);
+        assert!((o.J_2_hat / J_2 - 1.0).abs() < 0.10);
+        // the new tuning is in use
+        assert_eq!(
+            *rig.ctrl.design(),
+            TwoMass::from_frequencies(3000.0, w01, w02)
+        );
+        assert!(d_a < 10.0 * p_a && d_b < 10.0 * p_b, "{d_a} {d_b}");
+        // the plant held the bit by static friction during all of (b)
+        assert!(rig.samples_b > 0 && rig.stuck_b == rig.samples_b);
+    }
+}
+
+/// design §9 S3: 1000 m assumed, 3000 m real. The geometry tuning damps the first mode
+/// poorly and leaves stick-slip at 40 rpm / 10 t; after auto-tuning the drilling scenario
+/// (60 rpm, WoB ramp to 15 t) has SSS < 0.05, the first mode is well damped and the
+/// 40 rpm / 10 t stick-slip is gone.
+#[test]
+fn s3_autotuning_from_a_wrong_geometry() {
+    let w60 = 2.0 * PI;
+    let w40 = 40.0 * PI / 30.0;
+    let tuned = |omega_0: f64| {
+        let mut rig = Rig::new(3000.0, 1000.0, omega_0);
+        let (s, _) = drive_procedure(&mut rig, 5.0, 900.0);
+        assert_eq!(s, AutotuneState::Done);
+        rig
+    };
+    let zeta_0 = step_damping(&mut Rig::new(3000.0, 1000.0, w60));
+    let sss_0 = drilling_sss_at(&mut Rig::new(3000.0, 1000.0, w60), w60, 15.0);
+    let sss40_0 = drilling_sss_at(&mut Rig::new(3000.0, 1000.0, w40), w40, 10.0);
+    let zeta_1 = step_damping(&mut tuned(w60));
+    let sss_1 = drilling_sss_at(&mut tuned(w60), w60, 15.0);
+    let sss40_1 = drilling_sss_at(&mut tuned(w40), w40, 10.0);
+    eprintln!(
+        "S3 (1000 m assumed, 3000 m real): first-mode damping {zeta_0:.3} -> {zeta_1:.3} \
+         (1.0 = no overshoot to measure); SSS 60 rpm/15 t {sss_0:.3} -> {sss_1:.3}; \
+         SSS 40 rpm/10 t {sss40_0:.3} -> {sss40_1:.3}"
+    );
+    assert!(zeta_0 < 0.35, "initial tuning should damp poorly: {zeta_0}");
+    assert!(zeta_1 > 0.6, "{zeta_1}");
+    assert!(sss_1 < 0.05, "{sss_1}");
+    assert!(
+        sss40_0 > 0.5,
+        "initial tuning should stick-slip at 40 rpm: {sss40_0}"
+    );
+    assert!(sss40_1 < 0.05, "{sss40_1}");
+}
+
+/// Failures keep the old tuning and say why: the driller claims "on bottom" without
+/// weight (free bit). With very little weight (0.02 t: `M_S` 17 N.m against a ~100 N.m
+/// swing) the bit slips until friction has taken the swing below `M_S`; then it is held
+/// and the run may finish: either way no wrong model is accepted.
+#[test]
+fn bit_not_held_fails_and_keeps_the_old_tuning() {
+    for WoB in [0.0, 0.02] {
+        let mut rig = Rig::new(3000.0, 1000.0, 2.0 * PI);
+        let (design, gains) = (*rig.ctrl.design(), *rig.ctrl.gains());
+        let (s, _) = drive_procedure(&mut rig, WoB, 900.0);
+        let f = rig.ctrl.autotune_failure();
+        eprintln!(
+            "WoB {WoB} t: {s:?} {f:?} ({}), bit stuck {}/{} samples, Omega_01 {:?}",
+            f.map_or("", |f| f.reason()),
+            rig.stuck_b,
+            rig.samples_b,
+            rig.ctrl.autotuner().identified().0
+        );
+        if WoB == 0.0 || s == AutotuneState::Failed {
+            assert_eq!(s, AutotuneState::Failed);
+            assert_eq!(f, Some(AutotuneFailure::BitNotHeld));
+            assert_eq!(rig.ctrl.outputs().autotune_state, -1);
+            assert_eq!(*rig.ctrl.design(), design);
+            assert_eq!(*rig.ctrl.gains(), gains);
+            assert_eq!(rig.ctrl.outputs().c_hat, design.c);
+            // the speed loop is back: the string is stopped again
+            for _ in 0..4000 {
+                rig.step();
+            }
+            assert!(rig.plant.outputs().omega_1.abs() < 0.05);
+        } else {
+            assert_eq!(s, AutotuneState::Done);
+            let W01 = rig.plant.natural_frequencies().Omega_01;
+            let w01 = rig.ctrl.autotuner().identified().0.unwrap();
+            // the slipping start biases the estimate (+0.97 % measured): not the held-bit
+            // accuracy of 1 % asserted above, but no gross error either
+            assert!((w01 / W01 - 1.0).abs() < 0.02, "{w01} vs {W01}");
+        }
+    }
+}
+
+#[test]
+fn second_press_cancels_and_no_oscillation_times_out() {
+    let mut rig = Rig::new(3000.0, 3000.0, 2.0 * PI);
+    let gains = *rig.ctrl.gains();
+    rig.u.autotune = true;
+    for _ in 0..2000 {
+        rig.step();
+    }
+    assert_eq!(rig.ctrl.outputs().autotune_state, 1);
+    assert_ne!(*rig.ctrl.gains(), gains, "stiff PI during (a)");
+    rig.u.autotune = false;
+    rig.step();
+    rig.u.autotune = true;
+    rig.step();
+    assert_eq!(rig.ctrl.autotuner().state(), AutotuneState::Idle);
+    assert_eq!(*rig.ctrl.gains(), gains);
+    // a signal without oscillation: (a) times out after timeout_periods
+    let model = TwoMass::from_geometry(&Geometry::default(), 3000.0);
+    let mut at = Autotuner::new(&AutotuneConfig::default(), 0.005).unwrap();
+    let mut u = AutotuneInputs {
+        autotune: true,
+        bit_on_bottom: false,
+        omega_R_op: 5.0,
+        omega_1: 5.0,
+        m_hat: 0.0,
+        m_1R_last: 0.0,
+    };
+    let mut n = 0u64;
+    while at.state() != AutotuneState::Failed && n < 1_000_000 {
+        u.m_hat = 1e-3 * ((n * 7919) % 13) as f64; // small aperiodic ripple
+        at.step(&u, &model);
+        n += 1;
+    }
+    let t = n as f64 * 0.005;
+    eprintln!("no oscillation: {:?} after {t:.1} s", at.failure());
+    assert_eq!(at.failure(), Some(AutotuneFailure::NoOscillationOmega02));
+    let limit = 30.0 * 2.0 * PI / model.Omega_02();
+    assert!(t > limit && t < limit + 5.0, "{t} vs {limit}");
+}
+
+/// State written during each experiment restores into a fresh controller and the run
+/// continues bit-identically (design §8 state serialization).
+#[test]
+fn state_round_trip_during_the_experiments() {
+    for at_state in [
+        AutotuneState::IdentifyingOmega02,
+        AutotuneState::IdentifyingOmega01,
+    ] {
+        let mut rig = Rig::new(3000.0, 1000.0, 2.0 * PI);
+        rig.u.autotune = true;
+        // reach the middle of the experiment
+        let mut k = 0;
+        loop {
+            let s = rig.ctrl.autotuner().state();
+            if s == at_state {
+                k += 1;
+                if k == 3000 {
+                    break;
+                }
+            }
+            if s == AutotuneState::WaitingBitOnBottom {
+                rig.u.omega_R_op = 0.0;
+                if rig.plant.outputs().omega_1.abs() < 0.01 {
+                    rig.WoB = 5.0;
+                    rig.u.bit_on_bottom = true;
+                }
+            }
+            rig.step();
+        }
+        let mut w = StateWriter::default();
+        rig.ctrl.write_state(&mut w);
+        let mut c2 = Controller::new(rig.ctrl.params()).unwrap();
+        let mut r = StateReader::new(&w.bytes);
+        c2.read_state(&mut r).unwrap();
+        r.finish().unwrap();
+        assert_eq!(c2.gains(), rig.ctrl.gains());
+        let mut plant2 = rig.plant.clone();
+        let u = rig.u;
+        for _ in 0..20_000 {
+            let a = *rig.ctrl.sample(&ControllerInputs {
+                omega_1: rig.plant.outputs().omega_1,
+                ..u
+            });
+            let b = *c2.sample(&ControllerInputs {
+                omega_1: plant2.outputs().omega_1,
+                ..u
+            });
+            assert_eq!(a.m_1R.to_bits(), b.m_1R.to_bits());
+            assert_eq!(a, b);
+            rig.plant.set_inputs(a.m_1R, rig.WoB);
+            rig.plant.advance(0.005);
+            plant2.set_inputs(b.m_1R, rig.WoB);
+            plant2.advance(0.005);
+        }
+        assert_eq!(rig.ctrl.autotuner().state(), c2.autotuner().state());
+    }
+}
