@@ -58,25 +58,22 @@ impl Field for f64 {
     }
 }
 
-impl Field for u64 {
-    fn put(&self, w: &mut StateWriter) {
-        w.u64(*self);
-    }
-    fn take(&mut self, r: &mut StateReader) -> StateResult<()> {
-        *self = r.u64()?;
-        Ok(())
-    }
+/// A value written by the `StateWriter` method of its name and read back by the reader's.
+macro_rules! primitive_field {
+    ($($t:ident),+) => {$(
+        impl Field for $t {
+            fn put(&self, w: &mut StateWriter) {
+                w.$t(*self);
+            }
+            fn take(&mut self, r: &mut StateReader) -> StateResult<()> {
+                *self = r.$t()?;
+                Ok(())
+            }
+        }
+    )+};
 }
 
-impl Field for i64 {
-    fn put(&self, w: &mut StateWriter) {
-        w.i64(*self);
-    }
-    fn take(&mut self, r: &mut StateReader) -> StateResult<()> {
-        *self = r.i64()?;
-        Ok(())
-    }
-}
+primitive_field!(u64, i64, bool);
 
 impl Field for i32 {
     fn put(&self, w: &mut StateWriter) {
@@ -85,16 +82,6 @@ impl Field for i32 {
     fn take(&mut self, r: &mut StateReader) -> StateResult<()> {
         let v = r.i64()?;
         *self = i32::try_from(v).map_err(|_| format!("state: integer {v} out of range"))?;
-        Ok(())
-    }
-}
-
-impl Field for bool {
-    fn put(&self, w: &mut StateWriter) {
-        w.bool(*self);
-    }
-    fn take(&mut self, r: &mut StateReader) -> StateResult<()> {
-        *self = r.bool()?;
         Ok(())
     }
 }
@@ -112,31 +99,24 @@ impl Field for Option<f64> {
     }
 }
 
-impl Field for [f64] {
-    fn put(&self, w: &mut StateWriter) {
-        w.f64s(self);
-    }
-    fn take(&mut self, r: &mut StateReader) -> StateResult<()> {
-        r.f64s_into(self)
-    }
+/// A vector of values: its length, then the values (read back at the length it has).
+macro_rules! vector_field {
+    ($(impl$(<const $n:ident: usize>)? for $t:ty;)+) => {$(
+        impl$(<const $n: usize>)? Field for $t {
+            fn put(&self, w: &mut StateWriter) {
+                w.f64s(self);
+            }
+            fn take(&mut self, r: &mut StateReader) -> StateResult<()> {
+                r.f64s_into(self)
+            }
+        }
+    )+};
 }
 
-impl Field for Vec<f64> {
-    fn put(&self, w: &mut StateWriter) {
-        w.f64s(self);
-    }
-    fn take(&mut self, r: &mut StateReader) -> StateResult<()> {
-        r.f64s_into(self)
-    }
-}
-
-impl<const N: usize> Field for [f64; N] {
-    fn put(&self, w: &mut StateWriter) {
-        w.f64s(self);
-    }
-    fn take(&mut self, r: &mut StateReader) -> StateResult<()> {
-        r.f64s_into(self)
-    }
+vector_field! {
+    impl for [f64];
+    impl for Vec<f64>;
+    impl<const N: usize> for [f64; N];
 }
 
 /// Rows of a matrix, each as a vector of its own.
