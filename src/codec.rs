@@ -1,5 +1,5 @@
 //! The state codec: each model block declares its serialized fields once, in layout order,
-//! with [`state_codec!`]; the same list writes and reads them, on the little-endian
+//! with [`state_codec!`](crate::state_codec); the same list writes and reads them, on the little-endian
 //! [`StateWriter`]/[`StateReader`] of [`crate::state_io`].
 //!
 //! A field is one of
@@ -7,9 +7,9 @@
 //!   (written as `i64`), `bool`, `Option<f64>` (a flag and the value, 0 when absent), a
 //!   vector or array of `f64` (its length, then the values; read back only at the length the
 //!   reader already has), an array of such rows (each row on its own), an enum declared with
-//!   [`int_enum!`] (its code as `i64`), a block with a `state_codec!` of its own, or
-//!   `(get, set)` as in a group, or `{put, take}`: functions that write and read a part
-//!   whose shape depends on fields read before it (`put(&self, &mut StateWriter)`,
+//!   [`int_enum!`](crate::int_enum) (its code as `i64`), a block with a `state_codec!` of
+//!   its own, `(get, set)` as in a group, or `{put, take}`: functions that write and read a
+//!   part whose shape depends on fields read before it (`put(&self, &mut StateWriter)`,
 //!   `take(&mut self, &mut StateReader) -> StateResult<()>`);
 //! - a group `[a, b.c, ..]`: the listed places as one vector of `f64` ([`Scalars`]: `f64`,
 //!   `bool` as 0/1, counts as integral values, enums by their code, arrays and small blocks
@@ -345,7 +345,7 @@ macro_rules! codec_items {
 ///     state, [omega_R, omega_1s, M_max, m_stuck, a_stop]
 /// }
 /// ```
-/// `tag` (optional): a `u64` written first and refused with "<name>: wrong tag/version" when
+/// `tag` (optional): a `u64` written first and refused with `"<name>: wrong tag/version"` when
 /// it differs; `check` (optional): `fn(&mut Self) -> StateResult<()>` run after every field
 /// was read.
 #[macro_export]
