@@ -13,6 +13,10 @@ Jacobi scheme) under `OPERATOR`: the plant's input file holds the controller's c
 the weight on bit it saw, the controller's the plant's outputs and the operator's inputs it
 saw. Each FMU alone on its input file therefore repeats its part of that closed loop exactly.
 
+The files stay beside the model's source, as in Reference-FMUs, and are not packaged into the
+.fmu: they are outputs of the built FMU (packaging them would make the archive depend on a run
+of itself), and FMI 2.0 has no place for them other than free-form documentation.
+
     python -m drillsim.refs            rewrite the input and reference files
     python -m drillsim.refs --check    re-simulate and compare (exit 1 on a difference)
 """
