@@ -16,7 +16,7 @@ WIN64_TARGET := x86_64-pc-windows-gnu
 # foreign target by itself (expanded when a recipe runs, after `deps` installed it)
 export BINDGEN_EXTRA_CLANG_ARGS_x86_64_pc_windows_gnu = -I$(lastword $(sort $(wildcard /usr/lib/llvm-*/lib/clang/*/include)))
 
-.PHONY: all deps browser venv fmus runner xml readme test test-rust test-python lint demo bench sweep clean fuzz
+.PHONY: all deps browser venv fmus runner xml readme refs test test-rust test-python lint demo bench sweep clean fuzz
 
 all: fmus
 
@@ -26,7 +26,7 @@ deps:
 	  echo "installing libclang-dev (bindgen)"; \
 	  apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q libclang-dev; \
 	fi
-	@# libtbb.so.12: needed by ecospy's libecosc.so (importer tests, issue 7)
+	@# libtbb.so.12: needed by ecospy's libecosc.so (importer tests)
 	@if ! dpkg -s libtbb12 >/dev/null 2>&1; then \
 	  echo "installing libtbb12 (Ecos)"; \
 	  apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q libtbb12; \
@@ -78,6 +78,11 @@ lint: deps
 	$(CARGO) clippy --workspace --all-targets --locked -- -D warnings
 	$(CARGO) run --release --locked -p fmu_build -- --readme --check
 
+# the reference results of each FMU's default experiment, fmus/<id>/<id>_in.csv and
+# <id>_ref.csv (python/drillsim/refs.py); tests/python/test_reference_results.py compares them
+refs: fmus venv
+	$(PY) -m drillsim.refs
+
 test-rust: fmus
 	$(CARGO) test --workspace --release --locked
 
@@ -93,7 +98,7 @@ bench: fmus runner venv
 	$(CARGO) bench --locked -p drillstring
 	$(PY) -m drillsim.bench --out out
 
-# robustness study on Dask (issue 9): sweeps/default.json, 2000 cases, resumable; e.g.
+# robustness study on Dask: sweeps/default.json, 2000 cases, resumable; e.g.
 # SWEEP_ARGS="--scheduler tcp://host:8786" or SWEEP_ARGS="--sample 400"
 SWEEP ?= sweeps/default.json
 SWEEP_OUT ?= out/sweep

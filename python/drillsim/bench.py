@@ -1,4 +1,4 @@
-"""`make bench` (issue 8): collects the criterion figures of `cargo bench` (benches/*.rs), runs
+"""`make bench`: collects the criterion figures of `cargo bench` (benches/*.rs), runs
 the timed co-simulations and the Python baselines, and writes out/bench.json and out/bench.md.
 
 Everything is measured in this one run on this machine (noted in the output):
@@ -47,7 +47,7 @@ T_END = 60.0
 N = int(round(T_END / H))
 OMEGA_OP = 2.0 * math.pi  # 60 rpm
 
-# issue 8 targets (medians)
+# the performance targets (medians)
 TARGETS = {
     "controller_sample_ns": 200.0,
     "controller_fmi2DoStep_ns": 1000.0,
@@ -318,9 +318,8 @@ class Chain:
         self.d = b * self.k
 
 
-PLANT_DEFAULT = {**rig.DEFAULT, "T_sigma": 0.01, "M_max_drive": 50e3, "P_brake": 150e3,
-                 "n_dp": 40, "n_hw": 4, "n_c": 4, "zeta_s": 0.01, "mu_s": 0.8, "mu_c": 0.5,
-                 "r_bit": 0.108, "omega_str": 1.1, "h_max": 1e-3}
+# the plant FMU's parameter start values
+PLANT_DEFAULT = dict(rig.PLANT)
 
 
 def friction_levels(WoB: float, p: dict) -> tuple[float, float]:

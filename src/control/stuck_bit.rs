@@ -129,6 +129,11 @@ impl StuckBit {
     }
 }
 
+crate::state_codec! {
+    StuckBit;
+    [stuck, omega_hold, wait]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
