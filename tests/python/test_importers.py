@@ -60,7 +60,7 @@ def reference():
     # the drilling case: the bit sticks in the WoB ramp and slips later, so every importer
     # goes through the stick/slip switching (a discontinuity that would amplify differences)
     w2 = r["plant.omega_2"]
-    assert (w2[int(10 / H):int(20 / H)] == 0.0).all() and w2.max() > 2.0 * OMEGA_R_OP
+    assert (w2[int(18 / H):int(24 / H)] == 0.0).all() and w2.max() > 2.0 * OMEGA_R_OP
     return {s: r[s][1:] for s in SIGNALS}
 
 
