@@ -1,25 +1,17 @@
 #![allow(non_snake_case)]
 //! S2 envelopes (20 s WoB ramp, health criterion) for modes and speeds on a rig:
 //! `cargo run --release --example envelope -- mode=0,1 rpm=40,60,80 l=3000 J1=3000 ...`
+mod common;
+
 use drillstring::control::controller::{ControlMode, ControllerParams};
 use drillstring::geometry::Geometry;
 use drillstring::plant::PlantParams;
 use drillstring::sim::{s2_drilling, s2_envelope};
 
 fn main() {
-    let mut kv = std::collections::HashMap::new();
-    for a in std::env::args().skip(1) {
-        let (k, v) = a.split_once('=').expect("key=value");
-        kv.insert(k.to_string(), v.to_string());
-    }
-    let g = |k: &str, d: &str| -> Vec<f64> {
-        kv.get(k)
-            .map(|s| s.as_str())
-            .unwrap_or(d)
-            .split(',')
-            .map(|x| x.parse().unwrap())
-            .collect()
-    };
+    let args = common::Args::parse();
+    let kv = &args.0;
+    let g = |k: &str, d: &str| args.list(k, d);
     let l = g("l", "3000")[0];
     let J1 = g("J1", "3000")[0];
     let geometry = Geometry::with_drill_pipe_length(l);

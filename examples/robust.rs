@@ -1,25 +1,17 @@
 #![allow(non_snake_case)]
 //! Experiment runner: S2-like drilling runs over a grid, printing health metrics.
 //! `cargo run --release --example robust -- key=value ...`
+mod common;
+
 use drillstring::control::controller::{ControlMode, ControllerParams};
 use drillstring::geometry::Geometry;
 use drillstring::plant::PlantParams;
 use drillstring::sim::{ClosedLoop, Health, Operator, Scheme};
 
 fn main() {
-    let mut kv = std::collections::HashMap::new();
-    for a in std::env::args().skip(1) {
-        let (k, v) = a.split_once('=').expect("key=value");
-        kv.insert(k.to_string(), v.to_string());
-    }
-    let g = |k: &str, d: &str| -> Vec<f64> {
-        kv.get(k)
-            .map(|s| s.as_str())
-            .unwrap_or(d)
-            .split(',')
-            .map(|x| x.parse().unwrap())
-            .collect()
-    };
+    let args = common::Args::parse();
+    let kv = &args.0;
+    let g = |k: &str, d: &str| args.list(k, d);
     let startup = kv.contains_key("startup") || kv.contains_key("onbottom");
     let onbottom = kv.contains_key("onbottom");
     let ident = kv.get("ident").map(|s| s != "0").unwrap_or(true);
