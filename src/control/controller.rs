@@ -282,6 +282,10 @@ pub fn mode_gains(
 /// After the stuck-bit hold releases, PI_m's integral bound follows `m_hat` through a lag of
 /// `BOUND_LAG_PERIODS / Omega_02` (design §11.2).
 const BOUND_LAG_PERIODS: f64 = 3.0;
+/// Share of PI_m's answer to the string's unloading (`K_m` times the drop of `m_hat` since the
+/// hold released) that the speed reference gives back at the release, fading to none over a
+/// tool-side period (design §11.2).
+const BREAKAWAY_SHARE: f64 = 0.3;
 
 const STATE_TAG: u64 = 0x4453_4354_524c_0005; // "DSCTRL" v5: with the stuck-bit hold
 
@@ -316,6 +320,8 @@ pub struct Controller {
     stuck: StuckBit,
     /// slow component of m_hat, the reference of PI_m's integral bound (N.m)
     m_bound: f64,
+    /// `m_hat` when the hold released (N.m)
+    m_rel: f64,
     id_torque: bool,
     /// loop-health watchdog; `fallback` while the fallback tuning runs, `J_1_full` the
     /// inertia of the full design then
@@ -393,6 +399,7 @@ impl Controller {
             id_stiff: false,
             stuck: StuckBit::default(),
             m_bound: 0.0,
+            m_rel: 0.0,
             id_torque: false,
             wd: Watchdog::new(p.T),
             fallback: Fallback::Full,
@@ -474,7 +481,7 @@ impl Controller {
         let hold = self.p.stuck_bit_hold
             && self.p.mode == ControlMode::PiTorqueFeedback
             && bs.state == super::backspin::BackspinState::Normal;
-        let omega_R = self
+        let mut omega_R = self
             .stuck
             .step(&StuckBitInputs {
                 omega_R: if hold { bs.omega_R } else { 0.0 },
@@ -489,7 +496,22 @@ impl Controller {
                 dwell: 2.0 * std::f64::consts::PI / self.model.Omega_02(),
             })
             .unwrap_or(bs.omega_R);
+        if self.out.bit_stuck && !self.stuck.stuck() {
+            self.m_rel = m_hat;
+        }
         self.out.bit_stuck = self.stuck.stuck();
+        // design §11.2: after the breakaway the speed reference gives back a share of PI_m's
+        // answer to the string's unloading, fading over the tool-side period of the wait
+        // (never through zero: a stop or a reversal ends it)
+        if self.stuck.wait() > 0.0 && self.active == ControlMode::PiTorqueFeedback && omega_R != 0.0
+        {
+            let dwell = 2.0 * std::f64::consts::PI / self.model.Omega_02();
+            let share = BREAKAWAY_SHARE * self.stuck.wait() / dwell;
+            let PiGains { K_R, K_m, .. } = *self.pi.gains();
+            let s = omega_R.signum();
+            let unloaded = (s * (self.m_rel - m_hat)).max(0.0);
+            omega_R = s * (s * omega_R - share * K_m * unloaded / K_R).max(0.0);
+        }
         let e = omega_R - u.omega_1;
         let want = self.wanted_mode();
         if want != self.active {
@@ -976,6 +998,7 @@ impl Controller {
             self.last_m_hat,
             self.last_M_max,
             self.m_bound,
+            self.m_rel,
             self.stuck.omega_hold(),
         ];
         let implausible = |v: &f64| v.abs() > PLAUSIBLE;
@@ -1080,7 +1103,7 @@ crate::state_codec! {
     out.J_1_ident, out.watchdog_state,
     p.T, p.T_sigma,
     // design §11: the stuck-bit hold and PI_m's integral bound after its release
-    stuck, m_bound
+    stuck, m_bound, m_rel
 }
 
 #[cfg(test)]
