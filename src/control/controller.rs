@@ -477,6 +477,27 @@ impl Controller {
                 self.fallback = Fallback::Full;
             }
         }
+        let omega_R = self.stuck_bit_reference(u, &bs, m_hat);
+        let e = omega_R - u.omega_1;
+        let want = self.wanted_mode();
+        if want != self.active {
+            // design §6: the string is held by the stiff speed loop (bumpless gain switch)
+            self.switch_mode(want, self.out.m_1R, e, m_hat);
+        } else if bs.reinit {
+            self.pi.reinit(self.out.m_1R, e, m_hat);
+        }
+        self.out.backspin_state = bs.state as i32;
+        (omega_R, bs.M_max)
+    }
+
+    /// Stuck-bit hold (design §11.2): the reference of the stiff PI while the hold is on,
+    /// the supervisor's otherwise, less the breakaway share (11.2) after a release.
+    fn stuck_bit_reference(
+        &mut self,
+        u: &ControllerInputs,
+        bs: &super::backspin::BackspinOutput,
+        m_hat: f64,
+    ) -> f64 {
         // design §11: the stiff PI winds a stuck string (PI_m's tuning only)
         let hold = self.p.stuck_bit_hold
             && self.p.mode == ControlMode::PiTorqueFeedback
@@ -512,16 +533,7 @@ impl Controller {
             let unloaded = (s * (self.m_rel - m_hat)).max(0.0);
             omega_R = s * (s * omega_R - share * K_m * unloaded / K_R).max(0.0);
         }
-        let e = omega_R - u.omega_1;
-        let want = self.wanted_mode();
-        if want != self.active {
-            // design §6: the string is held by the stiff speed loop (bumpless gain switch)
-            self.switch_mode(want, self.out.m_1R, e, m_hat);
-        } else if bs.reinit {
-            self.pi.reinit(self.out.m_1R, e, m_hat);
-        }
-        self.out.backspin_state = bs.state as i32;
-        (omega_R, bs.M_max)
+        omega_R
     }
 
     /// One controller sample at period `T`. Allocation-free. Non-finite speed/torque
