@@ -9,6 +9,12 @@ use std::f64::consts::PI;
 pub const G_STEEL: f64 = 79.3e9;
 /// Density of steel (kg/m^3), design §1.1.
 pub const RHO_STEEL: f64 = 7850.0;
+/// Top-drive inertia `J_1` of the default rig (kg.m^2), design §1.1: the default of the plant's
+/// and of the controller's `J_1`.
+pub const J_1_DEFAULT: f64 = 3000.0;
+/// Torque-loop lag `T_sigma` of the default rig (s), design §1.3: the default of the plant's
+/// and of the controller's `T_sigma`.
+pub const T_SIGMA_DEFAULT: f64 = 0.01;
 
 /// One uniform tubular section of the string.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -69,29 +75,34 @@ pub struct Geometry {
     pub rho: f64,
 }
 
-impl Default for Geometry {
+impl Geometry {
     /// The default rig of design §8: 3000 m of 5" pipe, 150 m HWDP, 150 m collars, J_tool 50.
+    /// The start values of the geometry parameters of both FMUs.
+    pub const DEFAULT: Geometry = Geometry {
+        drill_pipe: Section {
+            length: 3000.0,
+            d_o: 0.127,
+            d_i: 0.1086,
+        },
+        hwdp: Section {
+            length: 150.0,
+            d_o: 0.127,
+            d_i: 0.0762,
+        },
+        collars: Section {
+            length: 150.0,
+            d_o: 0.2032,
+            d_i: 0.0714,
+        },
+        J_tool: 50.0,
+        G: G_STEEL,
+        rho: RHO_STEEL,
+    };
+}
+
+impl Default for Geometry {
     fn default() -> Self {
-        Geometry {
-            drill_pipe: Section {
-                length: 3000.0,
-                d_o: 0.127,
-                d_i: 0.1086,
-            },
-            hwdp: Section {
-                length: 150.0,
-                d_o: 0.127,
-                d_i: 0.0762,
-            },
-            collars: Section {
-                length: 150.0,
-                d_o: 0.2032,
-                d_i: 0.0714,
-            },
-            J_tool: 50.0,
-            G: G_STEEL,
-            rho: RHO_STEEL,
-        }
+        Self::DEFAULT
     }
 }
 

@@ -79,21 +79,27 @@ pub struct AutotuneConfig {
     pub abort_speed_factor: f64,
 }
 
+impl AutotuneConfig {
+    /// The defaults documented on the fields: the `Default` and the start values of the
+    /// controller FMU's `autotune_*` parameters.
+    pub const DEFAULT: AutotuneConfig = AutotuneConfig {
+        delta_omega_a: 0.5,
+        delta_omega_b: 0.1,
+        omega_stop: 0.05,
+        min_periods: 3.0,
+        timeout_periods: 30.0,
+        settle_periods: 0.5,
+        wait_timeout: 900.0,
+        freq_range: 3.5,
+        max_zeta: 0.2,
+        max_hold_ratio: 0.5,
+        abort_speed_factor: 10.0,
+    };
+}
+
 impl Default for AutotuneConfig {
     fn default() -> Self {
-        AutotuneConfig {
-            delta_omega_a: 0.5,
-            delta_omega_b: 0.1,
-            omega_stop: 0.05,
-            min_periods: 3.0,
-            timeout_periods: 30.0,
-            settle_periods: 0.5,
-            wait_timeout: 900.0,
-            freq_range: 3.5,
-            max_zeta: 0.2,
-            max_hold_ratio: 0.5,
-            abort_speed_factor: 10.0,
-        }
+        Self::DEFAULT
     }
 }
 

@@ -25,7 +25,7 @@ use super::stuck_bit::{StuckBit, StuckBitInputs, HOLD_ACCEL_FRACTION};
 use super::tuning::{tune_pi_m, tune_soft_speed, tune_stiff_pi, DampingRatios, PiGains};
 use super::watchdog::Watchdog;
 use crate::codec::Field;
-use crate::geometry::Geometry;
+use crate::geometry::{Geometry, J_1_DEFAULT, T_SIGMA_DEFAULT};
 use crate::state_io::{StateReader, StateWriter};
 
 crate::int_enum! {
@@ -87,34 +87,40 @@ pub struct ControllerParams {
     pub stuck_bit_hold: bool,
 }
 
+impl ControllerParams {
+    /// The default controller for the default rig of design §8: the `Default` and the start
+    /// values of the controller FMU's parameters.
+    pub const DEFAULT: ControllerParams = ControllerParams {
+        T: 0.005,
+        J_1: J_1_DEFAULT,
+        T_sigma: T_SIGMA_DEFAULT,
+        geometry: Geometry::DEFAULT,
+        J_2: None,
+        c: None,
+        D_2: 0.5,
+        D_3: 0.5,
+        D_4: 0.5,
+        D_2o: 0.5,
+        D_3o: 0.5,
+        r_EM: 8.0,
+        mode: ControlMode::PiTorqueFeedback,
+        // 10 % of the default M_max_op = 50 kN.m
+        M_res: 5.0e3,
+        // 80 % of the default drive's 150 kW
+        P_brake_ctrl: 120.0e3,
+        backspin_prevention: true,
+        use_measured_torque: false,
+        autotune: AutotuneConfig::DEFAULT,
+        identify: IdentifyConfig::DEFAULT,
+        watchdog: true,
+        fallback_ratio: FALLBACK_RATIO,
+        stuck_bit_hold: true,
+    };
+}
+
 impl Default for ControllerParams {
     fn default() -> Self {
-        ControllerParams {
-            T: 0.005,
-            J_1: 3000.0,
-            T_sigma: 0.01,
-            geometry: Geometry::default(),
-            J_2: None,
-            c: None,
-            D_2: 0.5,
-            D_3: 0.5,
-            D_4: 0.5,
-            D_2o: 0.5,
-            D_3o: 0.5,
-            r_EM: 8.0,
-            mode: ControlMode::PiTorqueFeedback,
-            // 10 % of the default M_max_op = 50 kN.m
-            M_res: 5.0e3,
-            // 80 % of the default drive's 150 kW
-            P_brake_ctrl: 120.0e3,
-            backspin_prevention: true,
-            use_measured_torque: false,
-            autotune: AutotuneConfig::default(),
-            identify: IdentifyConfig::default(),
-            watchdog: true,
-            fallback_ratio: FALLBACK_RATIO,
-            stuck_bit_hold: true,
-        }
+        Self::DEFAULT
     }
 }
 
@@ -208,16 +214,22 @@ pub struct ControllerInputs {
     pub bit_on_bottom: bool,
 }
 
+impl ControllerInputs {
+    /// At rest with the operator's torque limit of the default rig: the `Default` and the
+    /// start values of the controller FMU's inputs.
+    pub const DEFAULT: ControllerInputs = ControllerInputs {
+        omega_R_op: 0.0,
+        omega_1: 0.0,
+        m_1: 0.0,
+        M_max_op: 50.0e3,
+        autotune: false,
+        bit_on_bottom: false,
+    };
+}
+
 impl Default for ControllerInputs {
     fn default() -> Self {
-        ControllerInputs {
-            omega_R_op: 0.0,
-            omega_1: 0.0,
-            m_1: 0.0,
-            M_max_op: 50.0e3,
-            autotune: false,
-            bit_on_bottom: false,
-        }
+        Self::DEFAULT
     }
 }
 

@@ -46,15 +46,20 @@ pub struct IdentifyConfig {
     pub max_residual: f64,
 }
 
+impl IdentifyConfig {
+    /// The `Default` and the start values of the controller FMU's `identify_*` parameters.
+    pub const DEFAULT: IdentifyConfig = IdentifyConfig {
+        enabled: true,
+        accel_fraction: 0.4,
+        bias: 0.03,
+        Z_tolerance: 0.25,
+        max_residual: 0.03,
+    };
+}
+
 impl Default for IdentifyConfig {
     fn default() -> Self {
-        IdentifyConfig {
-            enabled: true,
-            accel_fraction: 0.4,
-            bias: 0.03,
-            Z_tolerance: 0.25,
-            max_residual: 0.03,
-        }
+        Self::DEFAULT
     }
 }
 

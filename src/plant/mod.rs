@@ -23,7 +23,7 @@ mod tests;
 pub use analytic::analytic_frequencies;
 pub use model::Plant;
 
-use crate::geometry::Geometry;
+use crate::geometry::{Geometry, J_1_DEFAULT, T_SIGMA_DEFAULT};
 
 /// Largest total number of elements accepted: `Plant::new` runs dense O(N^3) eigen-solves.
 pub const MAX_ELEMENTS: usize = 1000;
@@ -76,27 +76,32 @@ pub struct PlantParams {
     pub h_max: f64,
 }
 
+impl PlantParams {
+    /// The default rig of design §8 with the default plant parameters of design §1: the
+    /// `Default` and the start values of the plant FMU's parameters.
+    pub const DEFAULT: PlantParams = PlantParams {
+        geometry: Geometry::DEFAULT,
+        J_1: J_1_DEFAULT,
+        T_sigma: T_SIGMA_DEFAULT,
+        M_max_drive: 50e3,
+        P_brake: 150e3,
+        k_T: 1.0,
+        n_dp: 40,
+        n_hw: 4,
+        n_c: 4,
+        zeta_s: 0.01,
+        mu_s: 0.8,
+        mu_c: 0.5,
+        r_bit: 0.108,
+        omega_str: 1.1,
+        omega_init: 0.0,
+        h_max: 1e-3,
+    };
+}
+
 impl Default for PlantParams {
-    /// The default rig of design §8 with the default plant parameters of design §1.
     fn default() -> Self {
-        PlantParams {
-            geometry: Geometry::default(),
-            J_1: 3000.0,
-            T_sigma: 0.01,
-            M_max_drive: 50e3,
-            P_brake: 150e3,
-            k_T: 1.0,
-            n_dp: 40,
-            n_hw: 4,
-            n_c: 4,
-            zeta_s: 0.01,
-            mu_s: 0.8,
-            mu_c: 0.5,
-            r_bit: 0.108,
-            omega_str: 1.1,
-            omega_init: 0.0,
-            h_max: 1e-3,
-        }
+        Self::DEFAULT
     }
 }
 
