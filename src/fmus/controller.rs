@@ -3,6 +3,7 @@
 //! runs at its own period `T` inside any communication step (inputs held, outputs held).
 
 use super::units::UNITS;
+use super::{INF, NM, RAD_S};
 use crate::control::controller::{
     ControlMode, Controller, ControllerInputs, ControllerOutputs, ControllerParams,
 };
@@ -30,407 +31,175 @@ pub struct ControllerFmu {
     log_len: usize,
 }
 
-const INF: f64 = f64::INFINITY;
 /// Sample indices stay below 2^53 (exact integers in f64), see `do_step`.
 const MAX_SAMPLE_INDEX: f64 = 9_007_199_254_740_992.0;
-const NO_DISPLAY: Option<&str> = None;
-const RAD_S: (&str, Option<&str>) = ("rad/s", Some("rpm"));
-const NM: (&str, Option<&str>) = ("N.m", Some("kN.m"));
 
+/// Row `input(name, field, min, max, unit, description)`: a continuous Real input at
+/// `m.u.<field>`, start value `ControllerInputs::DEFAULT.<field>`.
 macro_rules! input {
-    ($name:literal, $desc:literal, $field:ident, $start:expr, $lo:expr, $hi:expr, $unit:expr) => {
-        V::real($name, $desc, Input, Continuous, |m: &ControllerFmu| {
-            m.u.$field
-        })
-        .start_real($start, |m: &mut ControllerFmu, v| m.u.$field = v)
-        .range($lo, $hi)
-        .unit($unit.0, $unit.1)
+    ($M:ty, $D:expr; $name:literal, $f:ident, $lo:expr, $hi:expr, $unit:tt, $desc:literal) => {
+        V::real($name, $desc, Input, Continuous, |m: &$M| m.u.$f)
+            .start_real(ControllerInputs::DEFAULT.$f, |m: &mut $M, v| m.u.$f = v)
+            .range($lo, $hi)
+            .unit(unit!($unit).0, unit!($unit).1)
     };
 }
 
+/// Row `bool_input(name, field, description)`: a discrete Boolean input at `m.u.<field>`,
+/// start value `ControllerInputs::DEFAULT.<field>`.
+macro_rules! bool_input {
+    ($M:ty, $D:expr; $name:literal, $f:ident, $desc:literal) => {
+        V::boolean($name, $desc, Input, Discrete, |m: &$M| m.u.$f)
+            .start_boolean(ControllerInputs::DEFAULT.$f, |m: &mut $M, v| m.u.$f = v)
+    };
+}
+
+/// Row `output(name, field, unit, description)`: a discrete Real output at `m.out().<field>`.
 macro_rules! output {
-    ($name:literal, $desc:literal, $field:ident, $unit:expr) => {
-        V::real($name, $desc, Output, Discrete, |m: &ControllerFmu| {
-            m.out().$field
-        })
-        .unit($unit.0, $unit.1)
+    ($M:ty, $D:expr; $name:literal, $f:ident, $unit:tt, $desc:literal) => {
+        V::real($name, $desc, Output, Discrete, |m: &$M| m.out().$f)
+            .unit(unit!($unit).0, unit!($unit).1)
     };
 }
 
-static VARIABLES: &[V<ControllerFmu>] = variable_table!(ControllerFmu;
+/// Row `int_output(name, field [as i32], min, max, description)`: a discrete Integer output
+/// at `m.out().<field>`.
+macro_rules! int_output {
+    ($M:ty, $D:expr; $name:literal, $f:ident $(as $t:ty)?, $lo:expr, $hi:expr, $desc:literal) => {
+        V::integer($name, $desc, Output, Discrete, |m: &$M| m.out().$f $(as $t)?)
+            .integer_range($lo, $hi)
+    };
+}
+
+/// Row `calculated(name, field, unit, description)`: a calculated parameter, the design
+/// value `<field>` in use at start (0 before initialization).
+macro_rules! calculated {
+    ($M:ty, $D:expr; $name:literal, $f:ident, $unit:tt, $desc:literal) => {
+        V::real($name, $desc, CalculatedParameter, Fixed, |m: &$M| {
+            m.ctrl.as_ref().map_or(0.0, |c| c.design().$f)
+        })
+        .unit(unit!($unit).0, unit!($unit).1)
+    };
+}
+
+/// Row `design_override(name, field, default, unit, description)`: a fixed Real parameter
+/// at `m.<field>` that overrides the design value `m.p.<default>` when > 0; its start value
+/// is `$D.<default>`, 0 for none (computed from the geometry).
+macro_rules! design_override {
+    ($M:ty, $D:expr; $name:literal, $f:ident, $p:ident, $unit:tt, $desc:literal) => {
+        V::real($name, $desc, Parameter, Fixed, |m: &$M| m.$f)
+            .start_real(
+                match $D.$p {
+                    Some(v) => v,
+                    None => 0.0,
+                },
+                |m: &mut $M, v| m.$f = v,
+            )
+            .range(0.0, INF)
+            .unit(unit!($unit).0, unit!($unit).1)
+    };
+}
+
+/// Row `mode(name, field, min, max, description)`: the fixed Integer parameter of the
+/// [`ControlMode`] at `m.p.<field>`, start value `$D.<field>`.
+macro_rules! mode {
+    ($M:ty, $D:expr; $name:literal, $f:ident, $lo:expr, $hi:expr, $desc:literal) => {
+        V::integer($name, $desc, Parameter, Fixed, |m: &$M| m.p.$f.code()).start_integer(
+            $D.$f.code(),
+            $lo,
+            $hi,
+            |m: &mut $M, v| {
+                m.p.$f = ControlMode::from_code(v.into()).unwrap_or(ControlMode::SoftSpeed)
+            },
+        )
+    };
+}
+
+#[rustfmt::skip]
+static VARIABLES: &[V<ControllerFmu>] = variable_table!(ControllerFmu, ControllerParams::DEFAULT;
 [
-    // inputs (design §8)
-    input!(
-        "omega_R_op",
-        "Operator's speed reference",
-        omega_R_op,
-        0.0,
-        -100.0,
-        100.0,
-        RAD_S
-    ),
-    input!(
-        "omega_1",
-        "Measured motor speed",
-        omega_1,
-        0.0,
-        -1000.0,
-        1000.0,
-        RAD_S
-    ),
-    input!(
-        "m_1",
-        "Measured motor torque (used if use_measured_torque)",
-        m_1,
-        0.0,
-        -1e7,
-        1e7,
-        NM
-    ),
-    input!(
-        "M_max_op",
-        "Operator's torque limit",
-        M_max_op,
-        50e3,
-        0.0,
-        1e7,
-        NM
-    ),
-    V::boolean(
-        "autotune",
-        "Rising edge starts auto-tuning",
-        Input,
-        Discrete,
-        |m: &ControllerFmu| m.u.autotune,
-    )
-    .start_boolean(false, |m: &mut ControllerFmu, v| m.u.autotune = v),
-    V::boolean(
-        "bit_on_bottom",
-        "Driller's indication: bit on bottom",
-        Input,
-        Discrete,
-        |m: &ControllerFmu| m.u.bit_on_bottom,
-    )
-    .start_boolean(false, |m: &mut ControllerFmu, v| m.u.bit_on_bottom = v),
+    // inputs (design §8); the start values are those of ControllerInputs::DEFAULT
+    //               name                           field                        min      max     unit           description
+    input(           "omega_R_op",                  omega_R_op,                  -100.0,  100.0,  RAD_S,         "Operator's speed reference"),
+    input(           "omega_1",                     omega_1,                     -1000.0, 1000.0, RAD_S,         "Measured motor speed"),
+    input(           "m_1",                         m_1,                         -1e7,    1e7,    NM,            "Measured motor torque (used if use_measured_torque)"),
+    input(           "M_max_op",                    M_max_op,                    0.0,     1e7,    NM,            "Operator's torque limit"),
+    bool_input(      "autotune",                    autotune,                                                    "Rising edge starts auto-tuning"),
+    bool_input(      "bit_on_bottom",               bit_on_bottom,                                               "Driller's indication: bit on bottom"),
     // outputs (design §8)
-    output!("m_1R", "Motor torque command", m_1R, NM),
-    output!("m_hat", "Estimated drill-string torque", m_hat, NM),
-    output!(
-        "omega_R",
-        "Speed reference in use (after back-spin logic)",
-        omega_R,
-        RAD_S
-    ),
-    output!("M_max", "Torque limit in use", M_max, NM),
-    output!(
-        "Omega_01_hat",
-        "Motor-side natural frequency in use",
-        Omega_01_hat,
-        RAD_S
-    ),
-    output!(
-        "Omega_02_hat",
-        "Tool-side natural frequency in use",
-        Omega_02_hat,
-        RAD_S
-    ),
-    output!(
-        "J_2_hat",
-        "Tool-side inertia in use",
-        J_2_hat,
-        ("kg.m2", NO_DISPLAY)
-    ),
-    output!(
-        "c_hat",
-        "String stiffness in use",
-        c_hat,
-        ("N.m/rad", NO_DISPLAY)
-    ),
-    output!(
-        "K_R",
-        "Speed-controller proportional gain",
-        K_R,
-        ("N.m.s/rad", NO_DISPLAY)
-    ),
-    output!(
-        "T_I",
-        "Speed-controller integral time",
-        T_I,
-        ("s", NO_DISPLAY)
-    ),
-    output!("K_m", "Torque-feedback gain", K_m, ("1", NO_DISPLAY)),
-    output!("K_1e", "Estimator speed gain", K_1e, ("1/s", NO_DISPLAY)),
-    output!(
-        "K_2e",
-        "Estimator torque gain",
-        K_2e,
-        ("N.m/rad", NO_DISPLAY)
-    ),
-    output!(
-        "K_3e",
-        "Estimator torque-derivative gain",
-        K_3e,
-        ("N.m/(rad.s)", NO_DISPLAY)
-    ),
-    V::integer(
-        "backspin_state",
-        "0 normal, 1 torque-saturated/holding, 2 controlled release, 3 returning",
-        Output,
-        Discrete,
-        |m: &ControllerFmu| m.out().backspin_state,
-    )
-    .integer_range(0, 3),
-    V::integer(
-        "autotune_state",
-        "0 idle, 1 identifying Omega_02, 2 waiting for bit on bottom, 3 identifying Omega_01, \
-         4 done, 5 waiting for bit off bottom, -1 failed",
-        Output,
-        Discrete,
-        |m: &ControllerFmu| m.out().autotune_state,
-    )
-    .integer_range(-1, 5),
-    output!(
-        "J_1_hat",
-        "Top-drive inertia in use (identified, less the bias; fallback fraction of it while the watchdog holds the fallback)",
-        J_1_hat,
-        ("kg.m2", NO_DISPLAY)
-    ),
-    output!(
-        "J_1_id",
-        "Last accepted identification of J_1 / k_T (0 before the first)",
-        J_1_id,
-        ("kg.m2", NO_DISPLAY)
-    ),
-    output!(
-        "T_sigma_hat",
-        "Torque-lag time constant in use (identified from the reported torque m_1 on a start, or the parameter T_sigma)",
-        T_sigma_hat,
-        ("s", NO_DISPLAY)
-    ),
-    V::integer(
-        "J_1_ident",
-        "Last J_1 identification: 0 none, 1 accepted, 2 running, -1 bit on bottom, -2 string ringing, \
-         -3 window too short, -4 impedance off, -5 residual, -6 interrupted, -7 saturated, -8 implausible",
-        Output,
-        Discrete,
-        |m: &ControllerFmu| m.out().J_1_ident,
-    )
-    .integer_range(-8, 2),
-    V::integer(
-        "watchdog_state",
-        "0 full design, 1 fallback tuning for fallback_ratio J_1 (chattering command detected), 2 soft-speed PI (the fallback chattered too)",
-        Output,
-        Discrete,
-        |m: &ControllerFmu| m.out().watchdog_state,
-    )
-    .integer_range(0, 2),
+    //               name                           field                                         unit           description
+    output(          "m_1R",                        m_1R,                                         NM,            "Motor torque command"),
+    output(          "m_hat",                       m_hat,                                        NM,            "Estimated drill-string torque"),
+    output(          "omega_R",                     omega_R,                                      RAD_S,         "Speed reference in use (after back-spin logic)"),
+    output(          "M_max",                       M_max,                                        NM,            "Torque limit in use"),
+    output(          "Omega_01_hat",                Omega_01_hat,                                 RAD_S,         "Motor-side natural frequency in use"),
+    output(          "Omega_02_hat",                Omega_02_hat,                                 RAD_S,         "Tool-side natural frequency in use"),
+    output(          "J_2_hat",                     J_2_hat,                                      "kg.m2",       "Tool-side inertia in use"),
+    output(          "c_hat",                       c_hat,                                        "N.m/rad",     "String stiffness in use"),
+    output(          "K_R",                         K_R,                                          "N.m.s/rad",   "Speed-controller proportional gain"),
+    output(          "T_I",                         T_I,                                          "s",           "Speed-controller integral time"),
+    output(          "K_m",                         K_m,                                          "1",           "Torque-feedback gain"),
+    output(          "K_1e",                        K_1e,                                         "1/s",         "Estimator speed gain"),
+    output(          "K_2e",                        K_2e,                                         "N.m/rad",     "Estimator torque gain"),
+    output(          "K_3e",                        K_3e,                                         "N.m/(rad.s)", "Estimator torque-derivative gain"),
+    //               name                           field                        min      max     unit           description
+    int_output(      "backspin_state",              backspin_state,              0,       3,                     "0 normal, 1 torque-saturated/holding, 2 controlled release, 3 returning"),
+    int_output(      "autotune_state",              autotune_state,              -1,      5,                     "0 idle, 1 identifying Omega_02, 2 waiting for bit on bottom, 3 identifying Omega_01, 4 done, 5 waiting for bit off bottom, -1 failed"),
+    output(          "J_1_hat",                     J_1_hat,                                      "kg.m2",       "Top-drive inertia in use (identified, less the bias; fallback fraction of it while the watchdog holds the fallback)"),
+    output(          "J_1_id",                      J_1_id,                                       "kg.m2",       "Last accepted identification of J_1 / k_T (0 before the first)"),
+    output(          "T_sigma_hat",                 T_sigma_hat,                                  "s",           "Torque-lag time constant in use (identified from the reported torque m_1 on a start, or the parameter T_sigma)"),
+    int_output(      "J_1_ident",                   J_1_ident,                   -8,      2,                     "Last J_1 identification: 0 none, 1 accepted, 2 running, -1 bit on bottom, -2 string ringing, -3 window too short, -4 impedance off, -5 residual, -6 interrupted, -7 saturated, -8 implausible"),
+    int_output(      "watchdog_state",              watchdog_state,              0,       2,                     "0 full design, 1 fallback tuning for fallback_ratio J_1 (chattering command detected), 2 soft-speed PI (the fallback chattered too)"),
     // calculated parameters: the design values in use at start (design §2)
-    V::real(
-        "J_2",
-        "Design tool-side inertia",
-        CalculatedParameter,
-        Fixed,
-        |m: &ControllerFmu| m.ctrl.as_ref().map_or(0.0, |c| c.design().J_2),
-    )
-    .unit("kg.m2", NO_DISPLAY),
-    V::real(
-        "c",
-        "Design string stiffness",
-        CalculatedParameter,
-        Fixed,
-        |m: &ControllerFmu| m.ctrl.as_ref().map_or(0.0, |c| c.design().c),
-    )
-    .unit("N.m/rad", NO_DISPLAY),
-    // parameters
-    param!(ControllerFmu, "T", "Controller sample time", T, 0.005, 1e-4, 0.1, "s"),
+    //               name                           field                                         unit           description
+    calculated(      "J_2",                         J_2,                                          "kg.m2",       "Design tool-side inertia"),
+    calculated(      "c",                           c,                                            "N.m/rad",     "Design string stiffness"),
+    // parameters; the start values are those of ControllerParams::DEFAULT
+    //               name                           field                        min      max     unit           description
+    param(           "T",                           T,                           1e-4,    0.1,    "s",           "Controller sample time"),
 ];
-// the rig parameters shared with the other FMU (super::rig_parameters)
+// the rig parameters shared with the other FMU (super::variable_table)
 rig;
 [
-    V::real(
-        "J_2_override",
-        "Design J_2 if > 0 (0: computed from the geometry)",
-        Parameter,
-        Fixed,
-        |m: &ControllerFmu| m.J_2_override,
-    )
-    .start_real(0.0, |m: &mut ControllerFmu, v| m.J_2_override = v)
-    .range(0.0, INF)
-    .unit("kg.m2", NO_DISPLAY),
-    V::real(
-        "c_override",
-        "Design c if > 0 (0: computed from the geometry)",
-        Parameter,
-        Fixed,
-        |m: &ControllerFmu| m.c_override,
-    )
-    .start_real(0.0, |m: &mut ControllerFmu, v| m.c_override = v)
-    .range(0.0, INF)
-    .unit("N.m/rad", NO_DISPLAY),
-    param!(
-        ControllerFmu,
-        "D_2",
-        "Damping-optimum ratio D_2 of the speed loop",
-        D_2,
-        0.5,
-        0.05,
-        2.0,
-        "1"
-    ),
-    param!(
-        ControllerFmu,
-        "D_3",
-        "Damping-optimum ratio D_3 of the speed loop",
-        D_3,
-        0.5,
-        0.05,
-        2.0,
-        "1"
-    ),
-    param!(
-        ControllerFmu,
-        "D_4",
-        "Damping-optimum ratio D_4 of the speed loop",
-        D_4,
-        0.5,
-        0.05,
-        2.0,
-        "1"
-    ),
-    param!(
-        ControllerFmu,
-        "D_2o",
-        "Damping-optimum ratio D_2 of the estimator",
-        D_2o,
-        0.5,
-        0.05,
-        2.0,
-        "1"
-    ),
-    param!(
-        ControllerFmu,
-        "D_3o",
-        "Damping-optimum ratio D_3 of the estimator",
-        D_3o,
-        0.5,
-        0.05,
-        2.0,
-        "1"
-    ),
-    param!(
-        ControllerFmu,
-        "r_EM",
-        "Estimator-to-drive frequency ratio",
-        r_EM,
-        8.0,
-        0.5,
-        100.0,
-        "1"
-    ),
-    V::integer(
-        "mode",
-        "0 pure PI (stiff), 1 PI + torque feedback, 2 soft-speed baseline",
-        Parameter,
-        Fixed,
-        |m: &ControllerFmu| m.p.mode as i32,
-    )
-    .start_integer(1, 0, 2, |m: &mut ControllerFmu, v| {
-        m.p.mode = match v {
-            0 => ControlMode::StiffPi,
-            1 => ControlMode::PiTorqueFeedback,
-            _ => ControlMode::SoftSpeed,
-        }
-    }),
-    param!(
-        ControllerFmu,
-        "M_res",
-        "Safe torque reserve kept for holding the string",
-        M_res,
-        5e3,
-        0.0,
-        1e7,
-        "N.m"
-    ),
-    param!(
-        ControllerFmu,
-        "P_brake_ctrl",
-        "Braking power the controller may use: reverse-speed bound and braking-torque limit",
-        P_brake_ctrl,
-        120e3,
-        1e-3,
-        INF,
-        "W"
-    ),
-    V::boolean(
-        "backspin_prevention",
-        "Back-spin prevention on",
-        Parameter,
-        Fixed,
-        |m: &ControllerFmu| m.p.backspin_prevention,
-    )
-    .start_boolean(true, |m: &mut ControllerFmu, v| m.p.backspin_prevention = v),
-    V::boolean(
-        "use_measured_torque",
-        "Estimator uses the measured m_1 instead of the modelled command",
-        Parameter,
-        Fixed,
-        |m: &ControllerFmu| m.p.use_measured_torque,
-    )
-    .start_boolean(false, |m: &mut ControllerFmu, v| {
-        m.p.use_measured_torque = v
-    }),
+    //               name                           field                        default          unit           description
+    design_override( "J_2_override",                J_2_override,                J_2,             "kg.m2",       "Design J_2 if > 0 (0: computed from the geometry)"),
+    design_override( "c_override",                  c_override,                  c,               "N.m/rad",     "Design c if > 0 (0: computed from the geometry)"),
+    //               name                           field                        min      max     unit           description
+    param(           "D_2",                         D_2,                         0.05,    2.0,    "1",           "Damping-optimum ratio D_2 of the speed loop"),
+    param(           "D_3",                         D_3,                         0.05,    2.0,    "1",           "Damping-optimum ratio D_3 of the speed loop"),
+    param(           "D_4",                         D_4,                         0.05,    2.0,    "1",           "Damping-optimum ratio D_4 of the speed loop"),
+    param(           "D_2o",                        D_2o,                        0.05,    2.0,    "1",           "Damping-optimum ratio D_2 of the estimator"),
+    param(           "D_3o",                        D_3o,                        0.05,    2.0,    "1",           "Damping-optimum ratio D_3 of the estimator"),
+    param(           "r_EM",                        r_EM,                        0.5,     100.0,  "1",           "Estimator-to-drive frequency ratio"),
+    mode(            "mode",                        mode,                        0,       2,                     "0 pure PI (stiff), 1 PI + torque feedback, 2 soft-speed baseline"),
+    param(           "M_res",                       M_res,                       0.0,     1e7,    "N.m",         "Safe torque reserve kept for holding the string"),
+    param(           "P_brake_ctrl",                P_brake_ctrl,                1e-3,    INF,    "W",           "Braking power the controller may use: reverse-speed bound and braking-torque limit"),
+    flag(            "backspin_prevention",         backspin_prevention,                                         "Back-spin prevention on"),
+    flag(            "use_measured_torque",         use_measured_torque,                                         "Estimator uses the measured m_1 instead of the modelled command"),
     // J_1 identification, watchdog (design §10)
-    V::boolean(
-        "identify_J_1",
-        "Identify J_1 / k_T at each start of rotation from rest with the bit off bottom",
-        Parameter,
-        Fixed,
-        |m: &ControllerFmu| m.p.identify.enabled,
-    )
-    .start_boolean(true, |m: &mut ControllerFmu, v| m.p.identify.enabled = v),
-    param!(ControllerFmu, "identify_accel_fraction", "Inertia torque of the identification ramp over the torque limit", identify.accel_fraction, 0.4, 0.01, 1.0, "1"),
-    param!(ControllerFmu, "identify_bias", "The inertia put in use is (1 - identify_bias) times the identified one", identify.bias, 0.03, 0.0, 0.5, "1"),
-    param!(ControllerFmu, "identify_Z_tolerance", "Accepted relative deviation of the identified string impedance from the geometry's", identify.Z_tolerance, 0.25, 0.01, 1.0, "1"),
-    param!(ControllerFmu, "identify_max_residual", "Accepted identification fit residual over the peak torque", identify.max_residual, 0.03, 0.001, 1.0, "1"),
-    V::boolean(
-        "watchdog",
-        "Loop-health watchdog: a chattering command switches to the fallback tuning",
-        Parameter,
-        Fixed,
-        |m: &ControllerFmu| m.p.watchdog,
-    )
-    .start_boolean(true, |m: &mut ControllerFmu, v| m.p.watchdog = v),
-    param!(ControllerFmu, "fallback_ratio", "The fallback tuning assumes fallback_ratio times the inertia in use", fallback_ratio, 0.76, 0.3, 1.0, "1"),
+    flag(            "identify_J_1",                identify.enabled,                                            "Identify J_1 / k_T at each start of rotation from rest with the bit off bottom"),
+    param(           "identify_accel_fraction",     identify.accel_fraction,     0.01,    1.0,    "1",           "Inertia torque of the identification ramp over the torque limit"),
+    param(           "identify_bias",               identify.bias,               0.0,     0.5,    "1",           "The inertia put in use is (1 - identify_bias) times the identified one"),
+    param(           "identify_Z_tolerance",        identify.Z_tolerance,        0.01,    1.0,    "1",           "Accepted relative deviation of the identified string impedance from the geometry's"),
+    param(           "identify_max_residual",       identify.max_residual,       0.001,   1.0,    "1",           "Accepted identification fit residual over the peak torque"),
+    flag(            "watchdog",                    watchdog,                                                    "Loop-health watchdog: a chattering command switches to the fallback tuning"),
+    param(           "fallback_ratio",              fallback_ratio,              0.3,     1.0,    "1",           "The fallback tuning assumes fallback_ratio times the inertia in use"),
     // auto-tuner settings (docs/autotune.md)
-    param!(ControllerFmu, "autotune_delta_omega_a", "Auto-tune: speed step of experiment (a)", autotune.delta_omega_a, 0.5, 1e-3, 10.0, "rad/s"),
-    param!(ControllerFmu, "autotune_delta_omega_b", "Auto-tune: motor speed swing of the torque pulse of experiment (b)", autotune.delta_omega_b, 0.1, 1e-3, 10.0, "rad/s"),
-    param!(ControllerFmu, "autotune_omega_stop", "Auto-tune: speeds below this count as rotation stopped", autotune.omega_stop, 0.05, 1e-4, 10.0, "rad/s"),
-    param!(ControllerFmu, "autotune_min_periods", "Auto-tune: periods of the identified mode the estimator must have seen", autotune.min_periods, 3.0, 0.5, 100.0, "1"),
-    param!(ControllerFmu, "autotune_timeout_periods", "Auto-tune: experiment timeout in expected periods", autotune.timeout_periods, 30.0, 1.0, 1000.0, "1"),
-    param!(ControllerFmu, "autotune_settle_periods", "Auto-tune: expected periods a waiting condition must hold", autotune.settle_periods, 0.5, 0.0, 100.0, "1"),
-    param!(ControllerFmu, "autotune_wait_timeout", "Auto-tune: longest wait for the driller", autotune.wait_timeout, 900.0, 1.0, 1e6, "s"),
-    param!(ControllerFmu, "autotune_freq_range", "Auto-tune: accepted ratio of identified to expected frequency", autotune.freq_range, 3.5, 1.01, 100.0, "1"),
-    param!(ControllerFmu, "autotune_max_zeta", "Auto-tune: largest accepted damping ratio of an identified mode", autotune.max_zeta, 0.2, 1e-3, 1.0, "1"),
-    param!(ControllerFmu, "autotune_max_hold_ratio", "Auto-tune: held-bit test of (b), |mean omega_1| over rms", autotune.max_hold_ratio, 0.5, 1e-3, 10.0, "1"),
-    param!(ControllerFmu, "autotune_abort_speed_factor", "Auto-tune: motor speed aborting (b), in units of autotune_delta_omega_b", autotune.abort_speed_factor, 10.0, 1.0, 1000.0, "1"),
+    param(           "autotune_delta_omega_a",      autotune.delta_omega_a,      1e-3,    10.0,   "rad/s",       "Auto-tune: speed step of experiment (a)"),
+    param(           "autotune_delta_omega_b",      autotune.delta_omega_b,      1e-3,    10.0,   "rad/s",       "Auto-tune: motor speed swing of the torque pulse of experiment (b)"),
+    param(           "autotune_omega_stop",         autotune.omega_stop,         1e-4,    10.0,   "rad/s",       "Auto-tune: speeds below this count as rotation stopped"),
+    param(           "autotune_min_periods",        autotune.min_periods,        0.5,     100.0,  "1",           "Auto-tune: periods of the identified mode the estimator must have seen"),
+    param(           "autotune_timeout_periods",    autotune.timeout_periods,    1.0,     1000.0, "1",           "Auto-tune: experiment timeout in expected periods"),
+    param(           "autotune_settle_periods",     autotune.settle_periods,     0.0,     100.0,  "1",           "Auto-tune: expected periods a waiting condition must hold"),
+    param(           "autotune_wait_timeout",       autotune.wait_timeout,       1.0,     1e6,    "s",           "Auto-tune: longest wait for the driller"),
+    param(           "autotune_freq_range",         autotune.freq_range,         1.01,    100.0,  "1",           "Auto-tune: accepted ratio of identified to expected frequency"),
+    param(           "autotune_max_zeta",           autotune.max_zeta,           1e-3,    1.0,    "1",           "Auto-tune: largest accepted damping ratio of an identified mode"),
+    param(           "autotune_max_hold_ratio",     autotune.max_hold_ratio,     1e-3,    10.0,   "1",           "Auto-tune: held-bit test of (b), |mean omega_1| over rms"),
+    param(           "autotune_abort_speed_factor", autotune.abort_speed_factor, 1.0,     1000.0, "1",           "Auto-tune: motor speed aborting (b), in units of autotune_delta_omega_b"),
     // stuck-bit hold (design §11); last in the table, so that the value references above
     // keep the numbers they had before it existed
-    V::boolean(
-        "stuck_bit_hold",
-        "Stuck-bit hold: with the bit stuck on bottom the stiff speed PI winds the string at the reference (mode 1)",
-        Parameter,
-        Fixed,
-        |m: &ControllerFmu| m.p.stuck_bit_hold,
-    )
-    .start_boolean(true, |m: &mut ControllerFmu, v| m.p.stuck_bit_hold = v),
-    V::integer(
-        "bit_stuck",
-        "1 while the stuck-bit hold is on (bit speed estimate below 0.2 of the reference until it exceeds the reference), else 0",
-        Output,
-        Discrete,
-        |m: &ControllerFmu| m.out().bit_stuck as i32,
-    )
-    .integer_range(0, 1),
+    flag(            "stuck_bit_hold",              stuck_bit_hold,                                              "Stuck-bit hold: with the bit stuck on bottom the stiff speed PI winds the string at the reference (mode 1)"),
+    int_output(      "bit_stuck",                   bit_stuck as i32,            0,       1,                     "1 while the stuck-bit hold is on (bit speed estimate below 0.2 of the reference until it exceeds the reference), else 0"),
 ]);
 
 static ZERO_OUT: std::sync::OnceLock<ControllerOutputs> = std::sync::OnceLock::new();

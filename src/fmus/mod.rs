@@ -1,49 +1,92 @@
 //! The two FMUs: each is one variable table (the single source of truth for every variable's
-//! name, value reference, causality, unit, range and start value) binding the physics or the
-//! controller to the generic FMI layer. Nothing here implements physics or FMI mechanics.
+//! name, value reference, causality, unit and range) binding the physics or the controller to
+//! the generic FMI layer. Nothing here implements physics or FMI mechanics.
+//!
+//! A table has one row per variable, in value-reference order (the value reference is the
+//! row's index): `kind(name, field, ..., unit, description)`, the kinds being the row macros
+//! below and those of each model. A parameter's start value is not written in the table: it
+//! is its field in the model's const default (`PlantParams::DEFAULT`,
+//! `ControllerParams::DEFAULT`), which is also the parameters' `Default`.
 //!
 //! The rig parameters both FMUs take (the string geometry of design §1.1, `J_1`, `T_sigma`) are
 //! declared once, in `variable_table!`, and spliced into each table.
 
-/// A fixed Real parameter of model `$M`, stored at `m.p.<field path>`.
+/// Open side of a range.
+pub(crate) const INF: f64 = f64::INFINITY;
+/// Speeds: SI unit and display unit.
+pub(crate) const RAD_S: (&str, Option<&str>) = ("rad/s", Some("rpm"));
+/// Torques: SI unit and display unit.
+pub(crate) const NM: (&str, Option<&str>) = ("N.m", Some("kN.m"));
+
+/// The unit column of a row: a `(unit, display unit)` const such as [`NM`], or a unit literal
+/// without a display unit.
+macro_rules! unit {
+    ($u:literal) => {
+        ($u, None::<&str>)
+    };
+    ($u:ident) => {
+        $u
+    };
+}
+
+/// Row `param(name, field, min, max, unit, description)`: a fixed Real parameter of model
+/// `$M` at `m.p.<field>` (a field path), start value `$D.<field>` (`$D` the model's const
+/// default).
 macro_rules! param {
-    ($M:ty, $name:literal, $desc:literal, $($field:ident).+, $start:expr, $lo:expr, $hi:expr, $unit:literal) => {
+    ($M:ty, $D:expr; $name:literal, $($f:ident).+, $lo:expr, $hi:expr, $unit:tt, $desc:literal) => {
         $crate::fmi2::Variable::real(
             $name,
             $desc,
             $crate::fmi2::Causality::Parameter,
             $crate::fmi2::Variability::Fixed,
-            |m: &$M| m.p.$($field).+,
+            |m: &$M| m.p.$($f).+,
         )
-        .start_real($start, |m: &mut $M, v| m.p.$($field).+ = v)
+        .start_real($D.$($f).+, |m: &mut $M, v| m.p.$($f).+ = v)
         .range($lo, $hi)
-        .unit($unit, None)
+        .unit(unit!($unit).0, unit!($unit).1)
     };
 }
 
-/// The variable table of `$M`: `head` entries, then the rig parameters shared by both FMUs
-/// (declared only here), then `tail` entries. `$M` keeps its parameters in a field `p` with
-/// `geometry`, `J_1` and `T_sigma`.
+/// Row `flag(name, field, description)`: a fixed Boolean parameter of model `$M` at
+/// `m.p.<field>`, start value `$D.<field>`.
+macro_rules! flag {
+    ($M:ty, $D:expr; $name:literal, $($f:ident).+, $desc:literal) => {
+        $crate::fmi2::Variable::boolean(
+            $name,
+            $desc,
+            $crate::fmi2::Causality::Parameter,
+            $crate::fmi2::Variability::Fixed,
+            |m: &$M| m.p.$($f).+,
+        )
+        .start_boolean($D.$($f).+, |m: &mut $M, v| m.p.$($f).+ = v)
+    };
+}
+
+/// The variable table of `$M`, whose parameters `m.p` default to `$D`: the `head` rows, then
+/// the rig parameters shared by both FMUs (declared only here), then the `tail` rows. The
+/// parameters have `geometry`, `J_1` and `T_sigma` fields. Each row `kind(columns)` expands
+/// to `kind!($M, $D; columns)`.
 macro_rules! variable_table {
-    ($M:ty; [$($head:expr),* $(,)?]; rig; [$($tail:expr),* $(,)?]) => {
+    ($M:ty, $D:expr; [$($hk:ident($($h:tt)*)),* $(,)?]; rig; [$($tk:ident($($t:tt)*)),* $(,)?]) => {
         &[
-            $($head,)*
+            $($hk!($M, $D; $($h)*),)*
             // rig geometry (design §1.1) and top drive (design §1.3)
-            param!($M, "l_dp", "Drill-pipe length", geometry.drill_pipe.length, 3000.0, 0.0, 20000.0, "m"),
-            param!($M, "d_o_dp", "Drill-pipe outer diameter", geometry.drill_pipe.d_o, 0.127, 1e-3, 2.0, "m"),
-            param!($M, "d_i_dp", "Drill-pipe inner diameter", geometry.drill_pipe.d_i, 0.1086, 0.0, 2.0, "m"),
-            param!($M, "l_hw", "HWDP length", geometry.hwdp.length, 150.0, 0.0, 20000.0, "m"),
-            param!($M, "d_o_hw", "HWDP outer diameter", geometry.hwdp.d_o, 0.127, 1e-3, 2.0, "m"),
-            param!($M, "d_i_hw", "HWDP inner diameter", geometry.hwdp.d_i, 0.0762, 0.0, 2.0, "m"),
-            param!($M, "l_c", "Drill-collar length", geometry.collars.length, 150.0, 0.0, 20000.0, "m"),
-            param!($M, "d_o_c", "Drill-collar outer diameter", geometry.collars.d_o, 0.2032, 1e-3, 2.0, "m"),
-            param!($M, "d_i_c", "Drill-collar inner diameter", geometry.collars.d_i, 0.0714, 0.0, 2.0, "m"),
-            param!($M, "J_tool", "Tool (bit + BHA lumped) inertia", geometry.J_tool, 50.0, 1e-6, f64::INFINITY, "kg.m2"),
-            param!($M, "G", "Shear modulus of the string", geometry.G, 79.3e9, 1e6, f64::INFINITY, "Pa"),
-            param!($M, "rho", "Density of the string", geometry.rho, 7850.0, 1.0, f64::INFINITY, "kg/m3"),
-            param!($M, "J_1", "Top-drive inertia (drill-string side)", J_1, 3000.0, 1e-6, f64::INFINITY, "kg.m2"),
-            param!($M, "T_sigma", "Torque-loop lag time constant", T_sigma, 0.01, 0.0, 10.0, "s"),
-            $($tail,)*
+            //             name       field                        min   max            unit     description
+            param!($M, $D; "l_dp",    geometry.drill_pipe.length,  0.0,  20000.0,       "m",     "Drill-pipe length"),
+            param!($M, $D; "d_o_dp",  geometry.drill_pipe.d_o,     1e-3, 2.0,           "m",     "Drill-pipe outer diameter"),
+            param!($M, $D; "d_i_dp",  geometry.drill_pipe.d_i,     0.0,  2.0,           "m",     "Drill-pipe inner diameter"),
+            param!($M, $D; "l_hw",    geometry.hwdp.length,        0.0,  20000.0,       "m",     "HWDP length"),
+            param!($M, $D; "d_o_hw",  geometry.hwdp.d_o,           1e-3, 2.0,           "m",     "HWDP outer diameter"),
+            param!($M, $D; "d_i_hw",  geometry.hwdp.d_i,           0.0,  2.0,           "m",     "HWDP inner diameter"),
+            param!($M, $D; "l_c",     geometry.collars.length,     0.0,  20000.0,       "m",     "Drill-collar length"),
+            param!($M, $D; "d_o_c",   geometry.collars.d_o,        1e-3, 2.0,           "m",     "Drill-collar outer diameter"),
+            param!($M, $D; "d_i_c",   geometry.collars.d_i,        0.0,  2.0,           "m",     "Drill-collar inner diameter"),
+            param!($M, $D; "J_tool",  geometry.J_tool,             1e-6, f64::INFINITY, "kg.m2", "Tool (bit + BHA lumped) inertia"),
+            param!($M, $D; "G",       geometry.G,                  1e6,  f64::INFINITY, "Pa",    "Shear modulus of the string"),
+            param!($M, $D; "rho",     geometry.rho,                1.0,  f64::INFINITY, "kg/m3", "Density of the string"),
+            param!($M, $D; "J_1",     J_1,                         1e-6, f64::INFINITY, "kg.m2", "Top-drive inertia (drill-string side)"),
+            param!($M, $D; "T_sigma", T_sigma,                     0.0,  10.0,          "s",     "Torque-loop lag time constant"),
+            $($tk!($M, $D; $($t)*),)*
         ]
     };
 }

@@ -1,6 +1,7 @@
 //! DrillStringPlant FMU: the variable table of design §8 over [`crate::plant::Plant`].
 
 use super::units::UNITS;
+use super::{INF, NM, RAD_S};
 use crate::fmi2::{
     Causality::*, DefaultExperiment, Fmi2Model, Fmi2Result, UnitDef, Variability::*, Variable as V,
 };
@@ -26,216 +27,98 @@ impl PlantFmu {
     }
 }
 
-const INF: f64 = f64::INFINITY;
-const NO_DISPLAY: Option<&str> = None;
-const RAD_S: (&str, Option<&str>) = ("rad/s", Some("rpm"));
-const NM: (&str, Option<&str>) = ("N.m", Some("kN.m"));
-
-macro_rules! count {
-    ($name:literal, $desc:literal, $field:ident, $start:expr) => {
-        V::integer($name, $desc, Parameter, Fixed, |m: &PlantFmu| {
-            m.p.$field as i32
-        })
-        .start_integer($start, 1, 2000, |m: &mut PlantFmu, v| {
-            m.p.$field = v as usize
-        })
+/// Row `input(name, field, start, min, max, unit, description)`: a continuous Real input at
+/// `m.<field>` (the plant takes its inputs from the master; no default struct holds them).
+macro_rules! input {
+    ($M:ty, $D:expr; $name:literal, $f:ident, $start:expr, $lo:expr, $hi:expr, $unit:tt, $desc:literal) => {
+        V::real($name, $desc, Input, Continuous, |m: &$M| m.$f)
+            .start_real($start, |m: &mut $M, v| m.$f = v)
+            .range($lo, $hi)
+            .unit(unit!($unit).0, unit!($unit).1)
     };
 }
 
+/// Row `output(name, field, unit, description)`: a continuous Real output at `m.out.<field>`.
 macro_rules! output {
-    ($name:literal, $desc:literal, $field:ident, $unit:expr) => {
-        V::real($name, $desc, Output, Continuous, |m: &PlantFmu| {
-            m.out.$field
-        })
-        .unit($unit.0, $unit.1)
+    ($M:ty, $D:expr; $name:literal, $f:ident, $unit:tt, $desc:literal) => {
+        V::real($name, $desc, Output, Continuous, |m: &$M| m.out.$f)
+            .unit(unit!($unit).0, unit!($unit).1)
     };
 }
 
-static VARIABLES: &[V<PlantFmu>] = variable_table!(PlantFmu;
+/// Row `bool_output(name, field, description)`: a discrete Boolean output at `m.out.<field>`.
+macro_rules! bool_output {
+    ($M:ty, $D:expr; $name:literal, $f:ident, $desc:literal) => {
+        V::boolean($name, $desc, Output, Discrete, |m: &$M| m.out.$f)
+    };
+}
+
+/// Row `calculated(name, field, unit, description)`: a calculated parameter at `m.nf.<field>`.
+macro_rules! calculated {
+    ($M:ty, $D:expr; $name:literal, $f:ident, $unit:tt, $desc:literal) => {
+        V::real($name, $desc, CalculatedParameter, Fixed, |m: &$M| m.nf.$f)
+            .unit(unit!($unit).0, unit!($unit).1)
+    };
+}
+
+/// Row `count(name, field, min, max, description)`: a fixed Integer parameter at `m.p.<field>`
+/// (an element count), start value `$D.<field>`.
+macro_rules! count {
+    ($M:ty, $D:expr; $name:literal, $f:ident, $lo:expr, $hi:expr, $desc:literal) => {
+        V::integer($name, $desc, Parameter, Fixed, |m: &$M| m.p.$f as i32).start_integer(
+            $D.$f as i32,
+            $lo,
+            $hi,
+            |m: &mut $M, v| m.p.$f = v as usize,
+        )
+    };
+}
+
+#[rustfmt::skip]
+static VARIABLES: &[V<PlantFmu>] = variable_table!(PlantFmu, PlantParams::DEFAULT;
 [
     // inputs
-    V::real(
-        "m_1R",
-        "Motor torque command",
-        Input,
-        Continuous,
-        |m: &PlantFmu| m.m_1R,
-    )
-    .start_real(0.0, |m: &mut PlantFmu, v| m.m_1R = v)
-    .range(-1e7, 1e7)
-    .unit(NM.0, NM.1),
-    V::real("WoB", "Weight on bit", Input, Continuous, |m: &PlantFmu| {
-        m.WoB
-    })
-    .start_real(0.0, |m: &mut PlantFmu, v| m.WoB = v)
-    .range(0.0, 500.0)
-    .unit("t", NO_DISPLAY),
+    //           name           field        start min     max    unit     description
+    input(       "m_1R",        m_1R,        0.0,  -1e7,   1e7,   NM,      "Motor torque command"),
+    input(       "WoB",         WoB,         0.0,  0.0,    500.0, "t",     "Weight on bit"),
     // outputs
-    output!("omega_1", "Motor (top-drive) speed", omega_1, RAD_S),
-    output!("omega_2", "Bit (tool) speed", omega_2, RAD_S),
-    output!("m", "String torque at the top", m, NM),
-    output!(
-        "m_1",
-        "Motor torque the drive reports, after torque and braking-power limits (shaft torque k_T m_1)",
-        m_1,
-        NM
-    ),
-    output!("m_f2", "Bit friction torque", m_f2, NM),
-    output!(
-        "delta_alpha",
-        "Total twist theta_1 - theta_2",
-        delta_alpha,
-        ("rad", NO_DISPLAY)
-    ),
-    output!("theta_1", "Motor angle", theta_1, ("rad", NO_DISPLAY)),
-    output!("theta_2", "Bit angle", theta_2, ("rad", NO_DISPLAY)),
-    output!(
-        "P_1",
-        "Motor shaft power k_T m_1 omega_1 (negative when braking)",
-        P_1,
-        ("W", NO_DISPLAY)
-    ),
-    V::boolean(
-        "bit_stuck",
-        "Bit held by static friction",
-        Output,
-        Discrete,
-        |m: &PlantFmu| m.out.bit_stuck,
-    ),
+    //           name           field                             unit     description
+    output(      "omega_1",     omega_1,                          RAD_S,   "Motor (top-drive) speed"),
+    output(      "omega_2",     omega_2,                          RAD_S,   "Bit (tool) speed"),
+    output(      "m",           m,                                NM,      "String torque at the top"),
+    output(      "m_1",         m_1,                              NM,      "Motor torque the drive reports, after torque and braking-power limits (shaft torque k_T m_1)"),
+    output(      "m_f2",        m_f2,                             NM,      "Bit friction torque"),
+    output(      "delta_alpha", delta_alpha,                      "rad",   "Total twist theta_1 - theta_2"),
+    output(      "theta_1",     theta_1,                          "rad",   "Motor angle"),
+    output(      "theta_2",     theta_2,                          "rad",   "Bit angle"),
+    output(      "P_1",         P_1,                              "W",     "Motor shaft power k_T m_1 omega_1 (negative when braking)"),
+    bool_output( "bit_stuck",   bit_stuck,                                 "Bit held by static friction"),
     // calculated parameters: lumped-chain eigenfrequencies (design §1.6)
-    V::real(
-        "Omega_01",
-        "Motor-side natural frequency (bit fixed)",
-        CalculatedParameter,
-        Fixed,
-        |m: &PlantFmu| m.nf.Omega_01,
-    )
-    .unit(RAD_S.0, RAD_S.1),
-    V::real(
-        "Omega_02",
-        "Tool-side natural frequency (top fixed)",
-        CalculatedParameter,
-        Fixed,
-        |m: &PlantFmu| m.nf.Omega_02,
-    )
-    .unit(RAD_S.0, RAD_S.1),
-    V::real(
-        "Omega_0",
-        "Free-free natural frequency",
-        CalculatedParameter,
-        Fixed,
-        |m: &PlantFmu| m.nf.Omega_0,
-    )
-    .unit(RAD_S.0, RAD_S.1),
+    calculated(  "Omega_01",    Omega_01,                         RAD_S,   "Motor-side natural frequency (bit fixed)"),
+    calculated(  "Omega_02",    Omega_02,                         RAD_S,   "Tool-side natural frequency (top fixed)"),
+    calculated(  "Omega_0",     Omega_0,                          RAD_S,   "Free-free natural frequency"),
 ];
-// the rig parameters shared with the other FMU (super::rig_parameters)
+// the rig parameters shared with the other FMU (super::variable_table)
 rig;
 [
-    param!(
-        PlantFmu,
-        "M_max_drive",
-        "Drive torque limit",
-        M_max_drive,
-        50e3,
-        1e-3,
-        INF,
-        "N.m"
-    ),
-    param!(
-        PlantFmu,
-        "P_brake",
-        "Converter braking-power limit",
-        P_brake,
-        150e3,
-        1e-3,
-        INF,
-        "W"
-    ),
-    param!(
-        PlantFmu,
-        "k_T",
-        "Torque-constant ratio: shaft torque over the commanded and reported torque m_1",
-        k_T,
-        1.0,
-        0.1,
-        10.0,
-        "1"
-    ),
+    // top drive (design §1.3); the start values are those of PlantParams::DEFAULT
+    //           name           field              min     max    unit     description
+    param(       "M_max_drive", M_max_drive,       1e-3,   INF,   "N.m",   "Drive torque limit"),
+    param(       "P_brake",     P_brake,           1e-3,   INF,   "W",     "Converter braking-power limit"),
+    param(       "k_T",         k_T,               0.1,    10.0,  "1",     "Torque-constant ratio: shaft torque over the commanded and reported torque m_1"),
     // discretization and damping (design §1.2, 1.5)
-    count!("n_dp", "Number of drill-pipe elements", n_dp, 40),
-    count!("n_hw", "Number of HWDP elements", n_hw, 4),
-    count!("n_c", "Number of drill-collar elements", n_c, 4),
-    param!(
-        PlantFmu,
-        "zeta_s",
-        "Structural damping ratio of the first fixed-top mode",
-        zeta_s,
-        0.01,
-        0.0,
-        0.99,
-        "1"
-    ),
-    param!(
-        PlantFmu,
-        "h_max",
-        "Upper bound of the fixed internal integration step",
-        h_max,
-        1e-3,
-        1e-6,
-        0.1,
-        "s"
-    ),
+    count(       "n_dp",        n_dp,              1,      2000,           "Number of drill-pipe elements"),
+    count(       "n_hw",        n_hw,              1,      2000,           "Number of HWDP elements"),
+    count(       "n_c",         n_c,               1,      2000,           "Number of drill-collar elements"),
+    param(       "zeta_s",      zeta_s,            0.0,    0.99,  "1",     "Structural damping ratio of the first fixed-top mode"),
+    param(       "h_max",       h_max,             1e-6,   0.1,   "s",     "Upper bound of the fixed internal integration step"),
     // bit friction (design §1.4)
-    param!(
-        PlantFmu,
-        "mu_s",
-        "Static friction coefficient",
-        mu_s,
-        0.8,
-        0.0,
-        10.0,
-        "1"
-    ),
-    param!(
-        PlantFmu,
-        "mu_c",
-        "Coulomb friction coefficient",
-        mu_c,
-        0.5,
-        0.0,
-        10.0,
-        "1"
-    ),
-    param!(
-        PlantFmu,
-        "r_bit",
-        "Effective bit radius",
-        r_bit,
-        0.108,
-        1e-4,
-        10.0,
-        "m"
-    ),
-    param!(
-        PlantFmu,
-        "omega_str",
-        "Stribeck velocity",
-        omega_str,
-        1.1,
-        1e-6,
-        INF,
-        "rad/s"
-    ),
-    param!(
-        PlantFmu,
-        "omega_init",
-        "Initial speed of the whole string",
-        omega_init,
-        0.0,
-        -100.0,
-        100.0,
-        "rad/s"
-    ),]);
+    param(       "mu_s",        mu_s,              0.0,    10.0,  "1",     "Static friction coefficient"),
+    param(       "mu_c",        mu_c,              0.0,    10.0,  "1",     "Coulomb friction coefficient"),
+    param(       "r_bit",       r_bit,             1e-4,   10.0,  "m",     "Effective bit radius"),
+    param(       "omega_str",   omega_str,         1e-6,   INF,   "rad/s", "Stribeck velocity"),
+    param(       "omega_init",  omega_init,        -100.0, 100.0, "rad/s", "Initial speed of the whole string"),
+]);
 
 const ZERO_OUT: PlantOutputs = PlantOutputs {
     omega_1: 0.0,
