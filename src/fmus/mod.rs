@@ -6,7 +6,9 @@
 //! row's index): `kind(name, field, ..., unit, description)`, the kinds being the row macros
 //! below and those of each model. A parameter's start value is not written in the table: it
 //! is its field in the model's const default (`PlantParams::DEFAULT`,
-//! `ControllerParams::DEFAULT`), which is also the parameters' `Default`.
+//! `ControllerParams::DEFAULT`), which is also the parameters' `Default`; so are the
+//! controller's inputs (`ControllerInputs::DEFAULT`). Only the plant's inputs, which no
+//! default struct holds, have a start column.
 //!
 //! The rig parameters both FMUs take (the string geometry of design §1.1, `J_1`, `T_sigma`) are
 //! declared once, in `variable_table!`, and spliced into each table.
