@@ -101,7 +101,8 @@ macro_rules! design_override {
 }
 
 /// Row `mode(name, field, min, max, description)`: the fixed Integer parameter of the
-/// [`ControlMode`] at `m.p.<field>`, start value `$D.<field>`.
+/// [`ControlMode`] at `m.p.<field>`, start value `$D.<field>`. (The layer refuses a code
+/// outside `[min, max]` before the setter; the setter's fallback is never reached.)
 macro_rules! mode {
     ($M:ty, $D:expr; $name:literal, $f:ident, $lo:expr, $hi:expr, $desc:literal) => {
         V::integer($name, $desc, Parameter, Fixed, |m: &$M| m.p.$f.code()).start_integer(
