@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DrillStringController" guid="{272e363f-7349-8cba-5033-c2a16366dc9d}" description="Drill-string active damping: PI speed controller with estimator-based drill-string torque feedback, damping-optimum tuning, back-spin prevention and auto-tuning" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DrillStringController" guid="{9d51c4d2-d4bf-9daa-bef4-8cdaf71a3eab}" description="Drill-string active damping: PI speed controller with estimator-based drill-string torque feedback, damping-optimum tuning, back-spin prevention and auto-tuning" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DrillStringController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad/s">
@@ -364,7 +364,7 @@
       <Boolean start="true"/>
     </ScalarVariable>
     <!-- index 77 -->
-    <ScalarVariable name="bit_stuck" valueReference="76" description="1 while the stuck-bit hold is on (bit speed estimate below 0.2 of the reference until it exceeds the reference), else 0" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="bit_stuck" valueReference="76" description="1 while the stuck-bit hold is on (bit speed estimate below 0.35 of the reference until it exceeds the reference), else 0" causality="output" variability="discrete" initial="calculated">
       <Integer min="0" max="1"/>
     </ScalarVariable>
   </ModelVariables>

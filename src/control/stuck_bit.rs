@@ -19,7 +19,7 @@
 //! of it, when the reference reverses or stops, or when the bit leaves the bottom.
 
 /// Engage below this fraction of `|omega_R|` (bit speed estimate).
-pub const ENGAGE: f64 = 0.2;
+pub const ENGAGE: f64 = 0.35;
 /// Release above this fraction of `|omega_R|` (bit speed estimate).
 pub const RELEASE: f64 = 1.0;
 

@@ -200,7 +200,7 @@ rig;
     // stuck-bit hold (design §11); last in the table, so that the value references above
     // keep the numbers they had before it existed
     flag(            "stuck_bit_hold",              stuck_bit_hold,                                              "Stuck-bit hold: with the bit stuck on bottom the stiff speed PI winds the string at the reference (mode 1)"),
-    int_output(      "bit_stuck",                   bit_stuck as i32,            0,       1,                     "1 while the stuck-bit hold is on (bit speed estimate below 0.2 of the reference until it exceeds the reference), else 0"),
+    int_output(      "bit_stuck",                   bit_stuck as i32,            0,       1,                     "1 while the stuck-bit hold is on (bit speed estimate below 0.35 of the reference until it exceeds the reference), else 0"),
 ]);
 
 static ZERO_OUT: std::sync::OnceLock<ControllerOutputs> = std::sync::OnceLock::new();
