@@ -4,7 +4,7 @@
 use drillstring::control::controller::{ControlMode, ControllerParams};
 use drillstring::geometry::Geometry;
 use drillstring::plant::PlantParams;
-use drillstring::sim::{s2_drilling, s2_envelope};
+use harness::{s2_drilling, s2_envelope};
 
 fn main() {
     let mut kv = std::collections::HashMap::new();

@@ -4,7 +4,7 @@
 use drillstring::control::controller::{ControlMode, ControllerParams};
 use drillstring::geometry::Geometry;
 use drillstring::plant::PlantParams;
-use drillstring::sim::{ClosedLoop, Health, Operator, Scheme};
+use harness::{ClosedLoop, Health, Operator, Scheme};
 
 fn main() {
     let mut kv = std::collections::HashMap::new();

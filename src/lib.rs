@@ -13,6 +13,8 @@
 //!   the FMU state of [`fmi2`] carries them.
 //! - `fuzzing` (hidden) interprets the inputs of the cargo-fuzz targets of `fuzz/` for them and
 //!   for `tests/fuzz_regressions.rs`; nothing else uses it.
+//! - The closed loops of the tests, benches and examples (plant, controller, a master, a
+//!   scripted driller) are the dev-only workspace crate `harness/` (`drillstring-harness`).
 #![allow(non_snake_case)] // names follow the paper's symbols: J_1, K_R, Omega_02, ...
 
 pub mod codec;
@@ -24,5 +26,4 @@ pub mod fmus;
 pub mod fuzzing;
 pub mod geometry;
 pub mod plant;
-pub mod sim;
 pub use state_io;

@@ -7,7 +7,7 @@
 use drillstring::control::controller::{ControlMode, ControllerParams};
 use drillstring::geometry::Geometry;
 use drillstring::plant::PlantParams;
-use drillstring::sim::{s2_drilling, s2_envelope};
+use harness::{s2_drilling, s2_envelope};
 
 const RPM: [f64; 3] = [40.0, 60.0, 80.0];
 

@@ -1,13 +1,13 @@
 //! Robustness to drive-parameter errors (design §10): in-place `J_1` identification,
 //! its refusals, the watchdog's fallback, communication steps longer than `T`. Closed loops of
-//! the two FMU models in-process (`drillstring::sim`), Gauss-Seidel master as the scenarios.
+//! the two FMU models in-process (the harness crate `harness/`), Gauss-Seidel master as the scenarios.
 #![allow(non_snake_case)]
 
 use drillstring::control::controller::{ControlMode, ControllerParams};
 use drillstring::control::identify::IdentResult;
 use drillstring::geometry::Geometry;
 use drillstring::plant::PlantParams;
-use drillstring::sim::{startup_operator, ClosedLoop, Health, Scheme};
+use harness::{startup_operator, ClosedLoop, Health, Scheme};
 use std::f64::consts::PI;
 
 const OMEGA: f64 = 2.0 * PI;
@@ -166,7 +166,7 @@ fn refuses_an_implausible_identification_and_changes_nothing() {
         let mut cl = closed_loop(c);
         cl.run(t_end, 100, |t, _| {
             let (w, on) = op(t);
-            drillstring::sim::Operator {
+            harness::Operator {
                 omega_R_op: w,
                 bit_on_bottom: on,
                 WoB: if on { 5.0 } else { 0.0 },
@@ -190,7 +190,7 @@ fn refuses_an_implausible_identification_and_changes_nothing() {
     let (pp, mut cp) = rig(&Case { err: 0.0, ..c });
     cp.mode = ControlMode::StiffPi;
     let mut cl = ClosedLoop::new(&pp, &cp, cp.T, Scheme::GaussSeidel).unwrap();
-    let mut op = |t: f64, _: &_| drillstring::sim::Operator {
+    let mut op = |t: f64, _: &_| harness::Operator {
         omega_R_op: if !(8.0..10.2).contains(&t) {
             OMEGA
         } else {
@@ -313,7 +313,7 @@ fn communication_steps_up_to_4T_keep_the_damping() {
         pp.omega_init = OMEGA;
         let mut cl = ClosedLoop::new(&pp, &cp, h, Scheme::GaussSeidel).unwrap();
         let rec = cl
-            .run(70.0, 1, |t, _| drillstring::sim::Operator {
+            .run(70.0, 1, |t, _| harness::Operator {
                 omega_R_op: OMEGA,
                 WoB: 15.0 * ((t - 5.0) / 20.0).clamp(0.0, 1.0),
                 bit_on_bottom: true,
@@ -374,7 +374,7 @@ fn identification_and_watchdog_leave_the_nominal_loop_untouched() {
         });
         pp.omega_init = OMEGA;
         let mut cl = ClosedLoop::new(&pp, &cp, cp.T, Scheme::GaussSeidel).unwrap();
-        cl.run(70.0, 1, |t, _| drillstring::sim::Operator {
+        cl.run(70.0, 1, |t, _| harness::Operator {
             omega_R_op: OMEGA,
             WoB: 15.0 * ((t - 5.0) / 20.0).clamp(0.0, 1.0),
             bit_on_bottom: true,

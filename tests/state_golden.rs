@@ -12,7 +12,7 @@
 use drillstring::control::controller::{ControllerOutputs, ControllerParams};
 use drillstring::fmi2::Fmi2Model;
 use drillstring::plant::PlantParams;
-use drillstring::sim::{startup_operator, ClosedLoop, Operator, Scheme};
+use harness::{startup_operator, ClosedLoop, Operator, Scheme};
 use drillstring::state_io::{StateReader, StateWriter};
 use std::path::PathBuf;
 

@@ -1,14 +1,14 @@
 //! In-process closed loop of the two FMU models (no C API): the plant and controller models
-//! of [`crate::fmus`] stepped by a Gauss-Seidel or Jacobi master, as the Python masters
+//! of `drillstring::fmus` stepped by a Gauss-Seidel or Jacobi master, as the Python masters
 //! connect the packaged FMUs (controller `m_1R` -> plant; plant `omega_1`, `m_1` ->
 //! controller). Used by the robustness tests and experiments; records every communication
 //! point. The health metrics of a settled window are in [`Health`].
 
-use crate::control::controller::{ControllerInputs, ControllerOutputs, ControllerParams};
-use crate::fmi2::Fmi2Model;
-use crate::fmus::controller::ControllerFmu;
-use crate::fmus::plant::PlantFmu;
-use crate::plant::{PlantOutputs, PlantParams};
+use drillstring::control::controller::{ControllerInputs, ControllerOutputs, ControllerParams};
+use drillstring::fmi2::Fmi2Model;
+use drillstring::fmus::controller::ControllerFmu;
+use drillstring::fmus::plant::PlantFmu;
+use drillstring::plant::{PlantOutputs, PlantParams};
 
 /// The operator's inputs at one communication point.
 #[derive(Clone, Copy, Debug, PartialEq)]

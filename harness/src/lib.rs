@@ -1,0 +1,19 @@
+//! The closed-loop harness of the drill-string models, for tests, benches and examples (a
+//! dev-dependency of `drillstring`, never shipped in an FMU):
+//! - [`Rig`]: the plant and the controller blocks (`drillstring::plant::Plant`,
+//!   `drillstring::control::controller::Controller`) coupled sample by sample, as the
+//!   masters couple the FMUs, with the driller's inputs of every sample ([`Operator`]);
+//! - [`ClosedLoop`]: the two FMU models of `drillstring::fmus` stepped by a Gauss-Seidel or
+//!   Jacobi master, with measurement noise and a recorder;
+//! - [`Health`] of a settled window, and the scripted drillers of the design's scenarios
+//!   ([`startup_operator`], [`s2_drilling`], [`s2_envelope`]).
+#![allow(non_snake_case)] // names follow the paper's symbols: J_1, WoB, omega_R_op, ...
+
+mod fmu_loop;
+mod rig;
+
+pub use fmu_loop::{
+    s2_drilling, s2_envelope, startup_operator, ClosedLoop, Health, Operator, Point, Scheme,
+    HEALTHY_M_1R_P2P,
+};
+pub use rig::Rig;

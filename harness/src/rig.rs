@@ -1,0 +1,74 @@
+//! The plant and controller blocks in one loop, without the FMU wrappers.
+
+use crate::{Operator, Scheme};
+use drillstring::control::controller::{
+    Controller, ControllerInputs, ControllerOutputs, ControllerParams,
+};
+use drillstring::plant::{Plant, PlantOutputs, PlantParams};
+
+/// Plant and controller of one rig, stepped at the controller's sample time `h`.
+///
+/// With [`Scheme::Jacobi`] (the fmpy master's exchange): at every sample the plant takes the
+/// command `m_1R` of the previous sample and the operator's WoB, the controller samples the
+/// plant's outputs, then the plant advances by `h`. With [`Scheme::GaussSeidel`] the plant
+/// advances with the command of the same sample.
+#[derive(Clone)]
+pub struct Rig {
+    pub plant: Plant,
+    pub ctrl: Controller,
+    pub scheme: Scheme,
+    /// communication step = the controller's sample time (s)
+    pub h: f64,
+    /// the command the plant holds over the next step (N.m)
+    pub m_1R: f64,
+}
+
+impl Rig {
+    /// Both blocks built from their parameters, the plant at rest with no command.
+    pub fn new(pp: &PlantParams, cp: &ControllerParams, scheme: Scheme) -> Result<Self, String> {
+        Ok(Rig {
+            plant: Plant::new(pp)?,
+            ctrl: Controller::new(cp)?,
+            scheme,
+            h: cp.T,
+            m_1R: 0.0,
+        })
+    }
+
+    /// One sample with the operator's inputs: returns the plant's outputs the controller
+    /// sampled and the controller's outputs; the plant has advanced by `h` afterwards.
+    pub fn step(&mut self, op: &Operator) -> (PlantOutputs, ControllerOutputs) {
+        if self.scheme == Scheme::Jacobi {
+            self.plant.set_inputs(self.m_1R, op.WoB);
+        }
+        let y = self.plant.outputs();
+        let o = *self.ctrl.sample(&ControllerInputs {
+            omega_R_op: op.omega_R_op,
+            omega_1: y.omega_1,
+            m_1: y.m_1,
+            M_max_op: op.M_max_op,
+            bit_on_bottom: op.bit_on_bottom,
+            autotune: op.autotune,
+        });
+        self.m_1R = o.m_1R;
+        if self.scheme == Scheme::GaussSeidel {
+            self.plant.set_inputs(self.m_1R, op.WoB);
+        }
+        self.plant.advance(self.h);
+        (y, o)
+    }
+}
+
+impl Operator {
+    /// Drilling at `omega_R_op` with `WoB` (t) under the torque limit `M_max_op`: the bit on
+    /// bottom whenever it carries weight, no auto-tune.
+    pub fn drilling(omega_R_op: f64, WoB: f64, M_max_op: f64) -> Self {
+        Operator {
+            omega_R_op,
+            WoB,
+            M_max_op,
+            bit_on_bottom: WoB > 0.0,
+            autotune: false,
+        }
+    }
+}
