@@ -12,8 +12,8 @@
 use drillstring::control::controller::{ControllerOutputs, ControllerParams};
 use drillstring::fmi2::Fmi2Model;
 use drillstring::plant::PlantParams;
-use harness::{startup_operator, ClosedLoop, Operator, Scheme};
 use drillstring::state_io::{StateReader, StateWriter};
+use harness::{startup_operator, ClosedLoop, Operator, Scheme};
 use std::path::PathBuf;
 
 const H: f64 = 0.005;

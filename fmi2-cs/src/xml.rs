@@ -61,104 +61,116 @@ impl Doc {
             .write_event(Event::End(BytesEnd::new(tag)))
             .expect("write to Vec");
     }
-}
 
-fn write<M: Fmi2Model>(guid: &str) -> Vec<u8> {
-    let mut d = Doc {
-        w: Writer::new_with_indent(Vec::new(), b' ', 2),
-    };
-    d.w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))
-        .expect("write to Vec");
-    d.open(
-        "fmiModelDescription",
-        &[
-            ("fmiVersion", "2.0".into()),
-            ("modelName", M::MODEL_NAME.into()),
-            ("guid", guid.into()),
-            ("description", M::DESCRIPTION.into()),
-            ("version", M::VERSION.into()),
-            ("generationTool", M::GENERATION_TOOL.into()),
-            ("variableNamingConvention", "flat".into()),
-            ("numberOfEventIndicators", "0".into()),
-        ],
-    );
-    d.empty(
-        "CoSimulation",
-        &[
-            ("modelIdentifier", M::MODEL_IDENTIFIER.into()),
-            ("needsExecutionTool", "false".into()),
-            ("canHandleVariableCommunicationStepSize", "true".into()),
-            ("canInterpolateInputs", "false".into()),
-            ("maxOutputDerivativeOrder", "0".into()),
-            ("canRunAsynchronuously", "false".into()),
-            ("canBeInstantiatedOnlyOncePerProcess", "false".into()),
-            ("canNotUseMemoryManagementFunctions", "true".into()),
-            ("canGetAndSetFMUstate", "true".into()),
-            ("canSerializeFMUstate", "true".into()),
-            ("providesDirectionalDerivative", "false".into()),
-        ],
-    );
-    d.open("UnitDefinitions", &[]);
-    for u in M::units() {
-        d.open("Unit", &[("name", u.name.into())]);
-        let mut base = Vec::new();
-        for (k, e) in [("kg", u.kg), ("m", u.m), ("s", u.s), ("rad", u.rad)] {
-            if e != 0 {
-                base.push((k, e.to_string()));
-            }
-        }
-        if u.factor != 1.0 {
-            base.push(("factor", num(u.factor)));
-        }
-        d.empty("BaseUnit", &base);
-        for (name, factor) in u.display {
-            d.empty(
-                "DisplayUnit",
-                &[("name", (*name).into()), ("factor", num(*factor))],
-            );
-        }
-        d.close("Unit");
-    }
-    d.close("UnitDefinitions");
-    d.open("LogCategories", &[]);
-    for c in M::LOG_CATEGORIES {
-        d.empty(
-            "Category",
+    /// The root element opened and the co-simulation capabilities.
+    fn header<M: Fmi2Model>(&mut self, guid: &str) {
+        self.open(
+            "fmiModelDescription",
             &[
-                ("name", c.name().into()),
-                ("description", c.description().into()),
+                ("fmiVersion", "2.0".into()),
+                ("modelName", M::MODEL_NAME.into()),
+                ("guid", guid.into()),
+                ("description", M::DESCRIPTION.into()),
+                ("version", M::VERSION.into()),
+                ("generationTool", M::GENERATION_TOOL.into()),
+                ("variableNamingConvention", "flat".into()),
+                ("numberOfEventIndicators", "0".into()),
+            ],
+        );
+        self.empty(
+            "CoSimulation",
+            &[
+                ("modelIdentifier", M::MODEL_IDENTIFIER.into()),
+                ("needsExecutionTool", "false".into()),
+                ("canHandleVariableCommunicationStepSize", "true".into()),
+                ("canInterpolateInputs", "false".into()),
+                ("maxOutputDerivativeOrder", "0".into()),
+                ("canRunAsynchronuously", "false".into()),
+                ("canBeInstantiatedOnlyOncePerProcess", "false".into()),
+                ("canNotUseMemoryManagementFunctions", "true".into()),
+                ("canGetAndSetFMUstate", "true".into()),
+                ("canSerializeFMUstate", "true".into()),
+                ("providesDirectionalDerivative", "false".into()),
             ],
         );
     }
-    d.close("LogCategories");
-    let de = M::default_experiment();
-    d.empty(
-        "DefaultExperiment",
-        &[
-            ("startTime", num(de.start_time)),
-            ("stopTime", num(de.stop_time)),
-            ("stepSize", num(de.step_size)),
-        ],
-    );
-    d.open("ModelVariables", &[]);
-    for (vr, v) in M::variables().iter().enumerate() {
-        d.w.write_event(Event::Comment(quick_xml::events::BytesText::new(&format!(
-            " index {} ",
-            vr + 1
-        ))))
-        .expect("write to Vec");
-        let mut attrs = vec![
-            ("name", v.name.to_string()),
-            ("valueReference", vr.to_string()),
-            ("description", v.description.to_string()),
-            ("causality", causality(v.causality).into()),
-            ("variability", variability(v.variability).into()),
-        ];
-        if v.causality == Causality::Output || v.causality == Causality::CalculatedParameter {
-            attrs.push(("initial", "calculated".into()));
+    /// The units of the variables, with their display units.
+    fn unit_definitions<M: Fmi2Model>(&mut self) {
+        self.open("UnitDefinitions", &[]);
+        for u in M::units() {
+            self.open("Unit", &[("name", u.name.into())]);
+            let mut base = Vec::new();
+            for (k, e) in [("kg", u.kg), ("m", u.m), ("s", u.s), ("rad", u.rad)] {
+                if e != 0 {
+                    base.push((k, e.to_string()));
+                }
+            }
+            if u.factor != 1.0 {
+                base.push(("factor", num(u.factor)));
+            }
+            self.empty("BaseUnit", &base);
+            for (name, factor) in u.display {
+                self.empty(
+                    "DisplayUnit",
+                    &[("name", (*name).into()), ("factor", num(*factor))],
+                );
+            }
+            self.close("Unit");
         }
-        d.open("ScalarVariable", &attrs);
-        match v.kind {
+        self.close("UnitDefinitions");
+    }
+    /// The log categories and the default experiment.
+    fn log_categories_and_experiment<M: Fmi2Model>(&mut self) {
+        self.open("LogCategories", &[]);
+        for c in M::LOG_CATEGORIES {
+            self.empty(
+                "Category",
+                &[
+                    ("name", c.name().into()),
+                    ("description", c.description().into()),
+                ],
+            );
+        }
+        self.close("LogCategories");
+        let de = M::default_experiment();
+        self.empty(
+            "DefaultExperiment",
+            &[
+                ("startTime", num(de.start_time)),
+                ("stopTime", num(de.stop_time)),
+                ("stepSize", num(de.step_size)),
+            ],
+        );
+    }
+    /// One `ScalarVariable` per variable, value reference = index - 1.
+    fn model_variables<M: Fmi2Model>(&mut self) {
+        self.open("ModelVariables", &[]);
+        for (vr, v) in M::variables().iter().enumerate() {
+            self.w
+                .write_event(Event::Comment(quick_xml::events::BytesText::new(&format!(
+                    " index {} ",
+                    vr + 1
+                ))))
+                .expect("write to Vec");
+            let mut attrs = vec![
+                ("name", v.name.to_string()),
+                ("valueReference", vr.to_string()),
+                ("description", v.description.to_string()),
+                ("causality", causality(v.causality).into()),
+                ("variability", variability(v.variability).into()),
+            ];
+            if v.causality == Causality::Output || v.causality == Causality::CalculatedParameter {
+                attrs.push(("initial", "calculated".into()));
+            }
+            self.open("ScalarVariable", &attrs);
+            self.type_element(&v.kind);
+            self.close("ScalarVariable");
+        }
+        self.close("ModelVariables");
+    }
+    /// The type element of a variable (`Real`, `Integer`, `Boolean`) with its attributes.
+    fn type_element<M>(&mut self, kind: &Kind<M>) {
+        match *kind {
             Kind::Real {
                 start,
                 min,
@@ -183,7 +195,7 @@ fn write<M: Fmi2Model>(guid: &str) -> Vec<u8> {
                 if let Some(x) = max {
                     a.push(("max", num(x)));
                 }
-                d.empty("Real", &a);
+                self.empty("Real", &a);
             }
             Kind::Integer {
                 start, min, max, ..
@@ -198,58 +210,72 @@ fn write<M: Fmi2Model>(guid: &str) -> Vec<u8> {
                 if let Some(x) = max {
                     a.push(("max", x.to_string()));
                 }
-                d.empty("Integer", &a);
+                self.empty("Integer", &a);
             }
             Kind::Boolean { start, .. } => {
                 let a: Vec<(&str, String)> = start
                     .map(|b| ("start", b.to_string()))
                     .into_iter()
                     .collect();
-                d.empty("Boolean", &a);
+                self.empty("Boolean", &a);
             }
         }
-        d.close("ScalarVariable");
     }
-    d.close("ModelVariables");
-    d.open("ModelStructure", &[]);
-    let vars = M::variables();
-    let outputs: Vec<usize> = (0..vars.len())
-        .filter(|&i| vars[i].causality == Causality::Output)
-        .collect();
-    if !outputs.is_empty() {
-        d.open("Outputs", &[]);
-        // Outputs change only inside fmi2DoStep: no direct feedthrough from any input.
-        for i in &outputs {
-            d.empty(
-                "Unknown",
-                &[
-                    ("index", (i + 1).to_string()),
-                    ("dependencies", String::new()),
-                ],
-            );
+    /// The outputs and initial unknowns.
+    fn model_structure<M: Fmi2Model>(&mut self) {
+        self.open("ModelStructure", &[]);
+        let vars = M::variables();
+        let outputs: Vec<usize> = (0..vars.len())
+            .filter(|&i| vars[i].causality == Causality::Output)
+            .collect();
+        if !outputs.is_empty() {
+            self.open("Outputs", &[]);
+            // Outputs change only inside fmi2DoStep: no direct feedthrough from any input.
+            for i in &outputs {
+                self.empty(
+                    "Unknown",
+                    &[
+                        ("index", (i + 1).to_string()),
+                        ("dependencies", String::new()),
+                    ],
+                );
+            }
+            self.close("Outputs");
         }
-        d.close("Outputs");
-    }
-    let initial_unknowns: Vec<usize> = (0..vars.len())
-        .filter(|&i| {
-            let v = &vars[i];
-            v.causality == Causality::CalculatedParameter
-                || (v.causality == Causality::Output
-                    && matches!(
-                        v.initial(),
-                        Some(Initial::Calculated) | Some(Initial::Approx)
-                    ))
-        })
-        .collect();
-    if !initial_unknowns.is_empty() {
-        d.open("InitialUnknowns", &[]);
-        // dependencies omitted: each may depend on every parameter (conservative and valid)
-        for i in initial_unknowns {
-            d.empty("Unknown", &[("index", (i + 1).to_string())]);
+        let initial_unknowns: Vec<usize> = (0..vars.len())
+            .filter(|&i| {
+                let v = &vars[i];
+                v.causality == Causality::CalculatedParameter
+                    || (v.causality == Causality::Output
+                        && matches!(
+                            v.initial(),
+                            Some(Initial::Calculated) | Some(Initial::Approx)
+                        ))
+            })
+            .collect();
+        if !initial_unknowns.is_empty() {
+            self.open("InitialUnknowns", &[]);
+            // dependencies omitted: each may depend on every parameter (conservative and valid)
+            for i in initial_unknowns {
+                self.empty("Unknown", &[("index", (i + 1).to_string())]);
+            }
+            self.close("InitialUnknowns");
         }
-        d.close("InitialUnknowns");
+        self.close("ModelStructure");
     }
-    d.close("ModelStructure");
+}
+
+fn write<M: Fmi2Model>(guid: &str) -> Vec<u8> {
+    let mut d = Doc {
+        w: Writer::new_with_indent(Vec::new(), b' ', 2),
+    };
+    d.w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))
+        .expect("write to Vec");
+    d.header::<M>(guid);
+    d.unit_definitions::<M>();
+    d.log_categories_and_experiment::<M>();
+    d.model_variables::<M>();
+    d.model_structure::<M>();
     d.close("fmiModelDescription");
     let mut out = d.w.into_inner();
     out.push(b'\n');

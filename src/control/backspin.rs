@@ -150,6 +150,33 @@ const TAIL_MIN_RATE: f64 = 0.1;
 /// torque rate `c omega_R_op` that the motor's rotation at the reference explains.
 const SWING_RATE_FACTOR: f64 = 2.0;
 
+/// What one sample of [`Backspin::step`] reads: the string torque against the limits, and the
+/// operator's request.
+struct Conditions {
+    /// estimated string torque `m_hat` (N.m)
+    m: f64,
+    /// the operator's torque limit, finite and non-negative (N.m)
+    M_max_op: f64,
+    /// deceleration torque [`deceleration_torque`] (N.m)
+    M_acc: f64,
+    /// reference rate limit `a = M_acc / J_1` per sample (rad/s)
+    dw: f64,
+    /// torque limit while drilling, the reserve kept (N.m)
+    M_drill: f64,
+    /// the string torque fell below the drilling limit by `M_acc`: the bit turns again
+    freed: bool,
+    /// the operator asks for no forward rotation
+    stop: bool,
+    /// a stop with the string wound beyond `M_acc`
+    must_release: bool,
+    /// the string torque down to the end threshold of a release
+    released: bool,
+    /// the string takes the torque limit while the operator asks for rotation
+    latch: bool,
+    /// in a release, the bit turns and unwinds the string from below
+    slipping: bool,
+}
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct Backspin {
     /// sample time (s)
@@ -231,164 +258,205 @@ impl Backspin {
 
     /// One supervisor sample (module comment).
     pub fn step(&mut self, u: &BackspinInputs) -> BackspinOutput {
-        use BackspinState::*;
         let M_max_op = if u.M_max_op.is_finite() {
             u.M_max_op.max(0.0)
         } else {
             0.0
         };
         if !self.enabled {
-            self.state = Normal;
+            self.state = BackspinState::Normal;
             self.omega_R = u.omega_R_op;
             self.M_max = M_max_op;
             return BackspinOutput {
                 omega_R: u.omega_R_op,
                 M_max: M_max_op,
-                state: Normal,
+                state: BackspinState::Normal,
                 reinit: false,
             };
         }
+        let k = self.conditions(u, M_max_op);
+        let (next, reinit) = self.transition(u, &k);
+        let entered = next != self.state;
+        self.state = next;
+        self.update_stopping_deceleration(u, &k, entered);
+        let (omega_R, M_target) = match next {
+            BackspinState::Normal => (u.omega_R_op, k.M_drill),
+            BackspinState::Holding => (self.holding_reference(u, &k), M_max_op),
+            BackspinState::Release => (self.release_reference(u, &k), M_max_op),
+            BackspinState::Returning => (self.returning_reference(u, &k), k.M_drill),
+        };
+        self.limit(u, &k, omega_R, M_target, reinit)
+    }
+
+    /// The quantities of this sample the transitions and laws read; advances the torque
+    /// `m_stuck` a stuck bit would have (the motor's rotation winding the string).
+    fn conditions(&mut self, u: &BackspinInputs, M_max_op: f64) -> Conditions {
         let m = u.m_hat;
         let M_acc = deceleration_torque(self.M_res, M_max_op);
-        // reference rate limit a = M_acc / J_1, per sample
-        let dw = M_acc / self.J_1 * self.T;
         // design §6: torque limit while drilling keeps the reserve
         let M_drill = (M_max_op - self.M_res).max(0.0);
         // hysteresis of width M_acc/2 between latching and freeing (works for M_res = 0 too)
         let wound = m >= M_drill - WOUND_MARGIN * M_acc;
-        let freed = m < M_drill - M_acc;
         let stop = u.omega_R_op <= 0.0;
-        let must_release = stop && m > M_acc;
-        let released = m <= RELEASED_FRACTION * M_max_op;
-        // the string takes the torque limit: the output saturated with the string wound, or
-        // the string beyond the drilling limit while the output is not (a slow loop whose
-        // motor is still turning winds it further on its own inertia)
-        let latch = (u.saturated && wound || m >= M_drill) && u.omega_R_op > 0.0;
         // in a release: the torque fell by more than M_acc below what the motor's reverse
         // rotation explains, so the bit is turning and unwinds the string from below
         self.m_stuck += u.c * u.omega_1 * self.T;
-        let slipping = m < self.m_stuck - M_acc;
+        Conditions {
+            m,
+            M_max_op,
+            M_acc,
+            // reference rate limit a = M_acc / J_1, per sample
+            dw: M_acc / self.J_1 * self.T,
+            M_drill,
+            freed: m < M_drill - M_acc,
+            stop,
+            must_release: stop && m > M_acc,
+            released: m <= RELEASED_FRACTION * M_max_op,
+            // the string takes the torque limit: the output saturated with the string wound,
+            // or the string beyond the drilling limit while the output is not (a slow loop
+            // whose motor is still turning winds it further on its own inertia)
+            latch: (u.saturated && wound || m >= M_drill) && u.omega_R_op > 0.0,
+            slipping: m < self.m_stuck - M_acc,
+        }
+    }
 
-        // transitions
+    /// The next state, and whether the speed loop must be re-initialized to the new
+    /// reference (the transitions that take the reference over from the motor).
+    fn transition(&mut self, u: &BackspinInputs, k: &Conditions) -> (BackspinState, bool) {
+        use BackspinState::*;
+        let m = k.m;
         let mut reinit = false;
         let next = match self.state {
-            Normal if latch => {
+            Normal if k.latch => {
                 self.omega_1s = u.omega_1.max(0.0);
                 self.omega_R = self.omega_1s.min(u.omega_R_op);
                 reinit = true;
                 Holding
             }
-            Normal if must_release => {
+            Normal if k.must_release => {
                 self.omega_R = u.omega_1;
                 self.m_stuck = m;
                 reinit = true;
                 Release
             }
             Normal => Normal,
-            Holding if must_release => {
+            Holding if k.must_release => {
                 self.m_stuck = m;
                 Release
             }
-            Holding if stop || freed => Returning,
+            Holding if k.stop || k.freed => Returning,
             Holding => Holding,
-            Release if !stop || released || slipping => Returning,
+            Release if !k.stop || k.released || k.slipping => Returning,
             Release => Release,
-            Returning if latch => {
+            Returning if k.latch => {
                 self.omega_1s = u.omega_1.max(0.0).min(self.omega_R.max(0.0));
                 Holding
             }
-            Returning if must_release && !slipping => {
+            Returning if k.must_release && !k.slipping => {
                 self.m_stuck = m;
                 Release
             }
             Returning => Returning,
         };
-        let entered = next != self.state;
-        self.state = next;
+        (next, reinit)
+    }
 
-        // stopping a forward-turning motor in 1 or 2: the stop gets firmer as the string winds (its torque allows more deceleration),
-        // never softer, until the state is left
-        if matches!(next, Holding | Release) {
-            let a_now = self.stopping_deceleration(u, m, M_max_op, M_acc);
+    /// Stopping a forward-turning motor in 1 or 2: the stop gets firmer as the string winds
+    /// (its torque allows more deceleration), never softer, until the state is left.
+    fn update_stopping_deceleration(&mut self, u: &BackspinInputs, k: &Conditions, entered: bool) {
+        if matches!(self.state, BackspinState::Holding | BackspinState::Release) {
+            let a_now = self.stopping_deceleration(u, k.m, k.M_max_op, k.M_acc);
             self.a_stop = if entered {
                 a_now
             } else {
                 self.a_stop.max(a_now)
             };
         }
-        let dw_dec = self.a_stop * self.T;
+    }
 
-        // laws of the (new) state
-        let ramp = |from: f64, to: f64| from + (to - from).clamp(-dw, dw);
-        let (mut omega_R, M_target) = match next {
-            Normal => (u.omega_R_op, M_drill),
-            Holding => {
-                self.omega_1s = (self.omega_1s - dw_dec).max(0.0);
-                let target = u.omega_R_op.min(self.omega_1s).max(0.0);
-                // the stop ends in an exponential approach (time constant 2 T_e, down to a
-                // tenth of a) instead of a corner: the torque step at standstill made the
-                // stiff loop touch the limit (mode 0 in S4)
-                let tail =
-                    self.omega_R.max(0.0) * self.T / (TAIL_TIME_CONSTANT * u.T_e.max(self.T));
-                let down = dw_dec.min(tail.max(TAIL_MIN_RATE * dw));
-                let omega_R = self.omega_R + (target - self.omega_R).clamp(-down, dw);
-                (omega_R, M_max_op)
-            }
-            Release => {
-                let target = if m > 0.0 {
-                    let v_pow = braking_speed_bound(self.P_brake_ctrl, m, M_acc);
-                    // half the deceleration budget: the other half is the speed loop's
-                    // margin for following the taper
-                    let v_taper = (M_acc / self.J_1 * m / u.c).sqrt();
-                    -v_pow.min(v_taper)
-                } else {
-                    0.0
-                };
-                // a motor still turning forward (winding the string) stops at dw_dec;
-                // towards more reverse speed: first-order approach (time constant T_e, at
-                // most a), so that the speed loop follows without overshooting into the
-                // braking-power bound; back towards zero (the taper): at a
-                let d = target - self.omega_R;
-                let step = if d < 0.0 && self.omega_R > 0.0 {
-                    d.max(-dw_dec).max(-self.omega_R)
-                } else if d < 0.0 {
-                    (d * self.T / u.T_e.max(self.T)).max(-dw)
-                } else {
-                    d.min(dw)
-                };
-                (self.omega_R + step, M_max_op)
-            }
-            Returning => {
-                // while the string still swings from the released twist (its torque changing
-                // faster than twice what the motor's rotation at the reference explains,
-                // `|mdot_hat| > 2 c omega_R_op`), the reference waits: the swing past zero
-                // then meets a slow motor, which the braking budget can hold
-                // (only on the way up to a drilling speed; a reverse speed is never held)
-                let swinging = u.mdot_hat.abs() > SWING_RATE_FACTOR * u.c * u.omega_R_op;
-                let up = u.omega_R_op > 0.0 && self.omega_R >= 0.0 && self.omega_R < u.omega_R_op;
-                let omega_R = if swinging && up {
-                    self.omega_R
-                } else {
-                    ramp(self.omega_R, u.omega_R_op)
-                };
-                (omega_R, M_drill)
-            }
+    /// Holding: the motor brought to rest along `omega_1s`, at the stopping deceleration.
+    fn holding_reference(&mut self, u: &BackspinInputs, k: &Conditions) -> f64 {
+        let dw_dec = self.a_stop * self.T;
+        self.omega_1s = (self.omega_1s - dw_dec).max(0.0);
+        let target = u.omega_R_op.min(self.omega_1s).max(0.0);
+        // the stop ends in an exponential approach (time constant 2 T_e, down to a tenth of
+        // a) instead of a corner: the torque step at standstill made the stiff loop touch the
+        // limit (mode 0 in S4)
+        let tail = self.omega_R.max(0.0) * self.T / (TAIL_TIME_CONSTANT * u.T_e.max(self.T));
+        let down = dw_dec.min(tail.max(TAIL_MIN_RATE * k.dw));
+        self.omega_R + (target - self.omega_R).clamp(-down, k.dw)
+    }
+
+    /// Release: the string unwound by reverse rotation, within the braking-power bound and
+    /// the deceleration taper.
+    fn release_reference(&self, u: &BackspinInputs, k: &Conditions) -> f64 {
+        let (m, M_acc, dw) = (k.m, k.M_acc, k.dw);
+        let dw_dec = self.a_stop * self.T;
+        let target = if m > 0.0 {
+            let v_pow = braking_speed_bound(self.P_brake_ctrl, m, M_acc);
+            // half the deceleration budget: the other half is the speed loop's margin for
+            // following the taper
+            let v_taper = (M_acc / self.J_1 * m / u.c).sqrt();
+            -v_pow.min(v_taper)
+        } else {
+            0.0
         };
+        // a motor still turning forward (winding the string) stops at dw_dec; towards more
+        // reverse speed: first-order approach (time constant T_e, at most a), so that the
+        // speed loop follows without overshooting into the braking-power bound; back
+        // towards zero (the taper): at a
+        let d = target - self.omega_R;
+        let step = if d < 0.0 && self.omega_R > 0.0 {
+            d.max(-dw_dec).max(-self.omega_R)
+        } else if d < 0.0 {
+            (d * self.T / u.T_e.max(self.T)).max(-dw)
+        } else {
+            d.min(dw)
+        };
+        self.omega_R + step
+    }
+
+    /// Returning: the reference ramped at `a` to the operator's.
+    fn returning_reference(&self, u: &BackspinInputs, k: &Conditions) -> f64 {
+        // while the string still swings from the released twist (its torque changing faster
+        // than twice what the motor's rotation at the reference explains,
+        // `|mdot_hat| > 2 c omega_R_op`), the reference waits: the swing past zero then meets
+        // a slow motor, which the braking budget can hold (only on the way up to a drilling
+        // speed; a reverse speed is never held)
+        let swinging = u.mdot_hat.abs() > SWING_RATE_FACTOR * u.c * u.omega_R_op;
+        let up = u.omega_R_op > 0.0 && self.omega_R >= 0.0 && self.omega_R < u.omega_R_op;
+        if swinging && up {
+            self.omega_R
+        } else {
+            self.omega_R + (u.omega_R_op - self.omega_R).clamp(-k.dw, k.dw)
+        }
+    }
+
+    /// The braking-power bound on the reference and the torque limit's rate, applied to the
+    /// state's law; the return ends in normal once both reach the operator's values.
+    fn limit(
+        &mut self,
+        u: &BackspinInputs,
+        k: &Conditions,
+        mut omega_R: f64,
+        M_target: f64,
+        reinit: bool,
+    ) -> BackspinOutput {
         // braking-power bound (always): reverse speeds, and speeds opposing the torque
-        let B = braking_speed_bound(self.P_brake_ctrl, m, M_acc);
+        let B = braking_speed_bound(self.P_brake_ctrl, k.m, k.M_acc);
         omega_R = omega_R.max(-B);
-        if m < 0.0 {
+        if k.m < 0.0 {
             omega_R = omega_R.min(B);
         }
         // torque limit: increases at once, decreases at rate M_acc per second
-        let M_max = if next == Normal || M_target >= self.M_max {
+        let M_max = if self.state == BackspinState::Normal || M_target >= self.M_max {
             M_target
         } else {
             // the operator's limit is never exceeded; only the reserve is given back slowly
-            M_target.max(self.M_max - M_acc * self.T).min(M_max_op)
+            M_target.max(self.M_max - k.M_acc * self.T).min(k.M_max_op)
         };
-        if next == Returning && omega_R == u.omega_R_op && M_max == M_drill {
-            self.state = Normal;
+        if self.state == BackspinState::Returning && omega_R == u.omega_R_op && M_max == k.M_drill {
+            self.state = BackspinState::Normal;
         }
         self.omega_R = omega_R;
         self.M_max = M_max;
