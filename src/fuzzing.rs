@@ -318,34 +318,10 @@ pub fn api_sequence<M: Fmi2Model>(
                     }
                     (Func::DoStep, s)
                 }
-                12 => (Func::GetFMUstate, a::get_fmu_state::<M>(c, &mut snap)),
-                13 => {
-                    if snap.is_null() {
-                        continue;
-                    }
-                    let s = a::set_fmu_state::<M>(c, snap);
-                    if s == a::OK {
-                        t = inst::<M>(c).time;
-                    }
-                    (Func::SetFMUstate, s)
-                }
-                14 => (Func::FreeFMUstate, a::free_fmu_state::<M>(c, &mut snap)),
-                15 => {
-                    if snap.is_null() {
-                        continue;
-                    }
-                    let mut size = 0usize;
-                    let s = a::serialized_size::<M>(c, snap, &mut size);
-                    if s != a::OK {
-                        (Func::SerializedFMUstateSize, s)
-                    } else {
-                        let mut buf = vec![0i8; size];
-                        let s = a::serialize_state::<M>(c, snap, buf.as_mut_ptr(), size);
-                        assert_eq!(s, a::OK, "fmi2SerializeFMUstate after its size");
-                        let s = a::deserialize_state::<M>(c, buf.as_ptr(), size, &mut snap);
-                        (Func::DeSerializeFMUstate, s)
-                    }
-                }
+                12..=15 => match state_call::<M>(c, op, &mut snap, &mut t) {
+                    Some(call) => call,
+                    None => continue,
+                },
                 16 => {
                     let mut v = a::OK;
                     let kind = b::fmi2StatusKind_fmi2DoStepStatus;
@@ -360,38 +336,91 @@ pub fn api_sequence<M: Fmi2Model>(
             }
         };
         calls.push((func, status));
-        assert_ne!(status, a::FATAL, "a panic inside the FMU (op {op})");
-        if !is_allowed(func, before) {
-            assert_eq!(
-                status,
-                a::ERROR,
-                "{func:?} in state {before:?} was not refused"
-            );
-            assert_eq!(state(c), State::Error);
-        }
-        if status == a::OK && op & 0x1f == 5 {
-            for r in &reals[..n] {
-                assert!(r.is_finite(), "non-finite output {r}");
-            }
-        }
-        if status == a::OK && op & 0x1f == 8 {
-            // an accepted Real value is within its declared range and finite
-            for (&vr, &r) in vrs[..n].iter().zip(&reals) {
-                if let Kind::Real { min, max, .. } = M::variables()[vr as usize].kind {
-                    assert!(
-                        r.is_finite() && min.is_none_or(|m| r >= m) && max.is_none_or(|m| r <= m),
-                        "{} = {r} accepted",
-                        M::variables()[vr as usize].name
-                    );
-                }
-            }
-        }
+        check_call::<M>(op, (func, status), before, state(c), &vrs[..n], &reals[..n]);
     }
     unsafe {
         a::free_fmu_state::<M>(c, &mut snap);
         a::free_instance::<M>(c);
     }
     calls
+}
+
+/// The state-snapshot calls of [`api_sequence`] (ops 12-15: get, set, free, serialize and
+/// deserialize); `None` when the op needs a snapshot and there is none.
+unsafe fn state_call<M: Fmi2Model>(
+    c: b::fmi2Component,
+    op: u8,
+    snap: &mut b::fmi2FMUstate,
+    t: &mut f64,
+) -> Option<Call> {
+    Some(match op & 0x1f {
+        12 => (Func::GetFMUstate, a::get_fmu_state::<M>(c, snap)),
+        13 => {
+            if snap.is_null() {
+                return None;
+            }
+            let s = a::set_fmu_state::<M>(c, *snap);
+            if s == a::OK {
+                *t = inst::<M>(c).time;
+            }
+            (Func::SetFMUstate, s)
+        }
+        14 => (Func::FreeFMUstate, a::free_fmu_state::<M>(c, snap)),
+        _ => {
+            if snap.is_null() {
+                return None;
+            }
+            let mut size = 0usize;
+            let s = a::serialized_size::<M>(c, *snap, &mut size);
+            if s != a::OK {
+                (Func::SerializedFMUstateSize, s)
+            } else {
+                let mut buf = vec![0i8; size];
+                let s = a::serialize_state::<M>(c, *snap, buf.as_mut_ptr(), size);
+                assert_eq!(s, a::OK, "fmi2SerializeFMUstate after its size");
+                let s = a::deserialize_state::<M>(c, buf.as_ptr(), size, snap);
+                (Func::DeSerializeFMUstate, s)
+            }
+        }
+    })
+}
+
+/// The checks after one call `op` of [`api_sequence`] made in state `before` (the instance
+/// now in `after`), with the value references and Real values it passed.
+fn check_call<M: Fmi2Model>(
+    op: u8,
+    (func, status): Call,
+    before: State,
+    after: State,
+    vrs: &[u32],
+    reals: &[f64],
+) {
+    assert_ne!(status, a::FATAL, "a panic inside the FMU (op {op})");
+    if !is_allowed(func, before) {
+        assert_eq!(
+            status,
+            a::ERROR,
+            "{func:?} in state {before:?} was not refused"
+        );
+        assert_eq!(after, State::Error);
+    }
+    if status == a::OK && op & 0x1f == 5 {
+        for r in reals {
+            assert!(r.is_finite(), "non-finite output {r}");
+        }
+    }
+    if status == a::OK && op & 0x1f == 8 {
+        // an accepted Real value is within its declared range and finite
+        for (&vr, &r) in vrs.iter().zip(reals) {
+            if let Kind::Real { min, max, .. } = M::variables()[vr as usize].kind {
+                assert!(
+                    r.is_finite() && min.is_none_or(|m| r >= m) && max.is_none_or(|m| r <= m),
+                    "{} = {r} accepted",
+                    M::variables()[vr as usize].name
+                );
+            }
+        }
+    }
 }
 
 /// The `api_sequence` target: one input, both FMUs (plant, then controller).

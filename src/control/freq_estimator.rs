@@ -660,9 +660,39 @@ impl FreqEstimator {
             && self.n_sigma >= 3 * self.M
             && self.u_var > 10.0 * sigma2_v
             && sigma2_v > 0.0;
-        let mut done = false;
         self.bc_active = false;
-        if let Some(Ym) = inv_spd3(&Pm) {
+        let done = self.information_update(&Pm, phi, nu, R, want_bc, sigma2_v);
+        if !done {
+            // covariance-form fallback (standard Kalman update)
+            let K = [Pphi[0] / S, Pphi[1] / S, Pphi[2] / S];
+            if S > 0.0 && K.iter().all(|x| x.is_finite()) {
+                for i in 0..3 {
+                    self.theta[i] += K[i] * nu;
+                    for j in 0..3 {
+                        Pm[i][j] -= K[i] * Pphi[j];
+                    }
+                }
+                symmetrize(&mut Pm);
+            }
+            self.P = Pm;
+        }
+        self.update_measurement_noise(phi, u);
+    }
+
+    /// The information-form update of `theta` and `P` from the predicted covariance `Pm`,
+    /// with the bias compensation of the block average's noise `sigma2_v` first when
+    /// `want_bc` (dropped when its correction is too large or the update not finite).
+    /// Returns whether an update was applied.
+    fn information_update(
+        &mut self,
+        Pm: &[[f64; 3]; 3],
+        phi: &[f64; 3],
+        nu: f64,
+        R: f64,
+        want_bc: bool,
+        sigma2_v: f64,
+    ) -> bool {
+        if let Some(Ym) = inv_spd3(Pm) {
             for &bc in if want_bc {
                 &[true, false][..]
             } else {
@@ -702,26 +732,16 @@ impl FreqEstimator {
                         self.P = P;
                         symmetrize(&mut self.P);
                         self.bc_active = bc;
-                        done = true;
-                        break;
+                        return true;
                     }
                 }
             }
         }
-        if !done {
-            // covariance-form fallback (standard Kalman update)
-            let K = [Pphi[0] / S, Pphi[1] / S, Pphi[2] / S];
-            if S > 0.0 && K.iter().all(|x| x.is_finite()) {
-                for i in 0..3 {
-                    self.theta[i] += K[i] * nu;
-                    for j in 0..3 {
-                        Pm[i][j] -= K[i] * Pphi[j];
-                    }
-                }
-                symmetrize(&mut Pm);
-            }
-            self.P = Pm;
-        }
+        false
+    }
+
+    /// On-line measurement noise `R_hat` after the update.
+    fn update_measurement_noise(&mut self, phi: &[f64; 3], u: f64) {
         // on-line measurement noise (Sage-Husa): E[eps_post^2 + phi^T P phi] = R
         self.n_upd += 1;
         self.n_since += 1;
