@@ -1,15 +1,16 @@
-//! Shared pieces of the benches: the S2 scenario, an in-process closed loop that
-//! records the controller's and the plant's input traces, FMU loading through the `fmi`
+//! Shared pieces of the benches: the S2 scenario, its closed loop on the harness's [`Rig`]
+//! recording the controller's and the plant's input traces, FMU loading through the `fmi`
 //! crate (dlopen of the packaged binaries) and a small JSON side-file writer for the
 //! figures criterion does not know about (element counts, internal steps, SSS).
 #![allow(dead_code, non_snake_case)]
 
 use criterion::Criterion;
-use drillstring::control::controller::{Controller, ControllerInputs, ControllerParams};
-use drillstring::plant::{Plant, PlantParams};
+use drillstring::control::controller::{ControllerInputs, ControllerParams};
+use drillstring::plant::PlantParams;
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{Common, InstanceCS};
 use fmi::traits::FmiImport;
+use harness::{Operator, Rig, Scheme};
 use std::f64::consts::PI;
 use std::path::PathBuf;
 use std::time::Duration;
@@ -64,8 +65,7 @@ pub fn s2_trace() -> Trace {
         T: H,
         ..ControllerParams::default()
     };
-    let mut ctrl = Controller::new(&cp).expect("default controller");
-    let mut plant = Plant::new(&s2_plant_params()).expect("default plant");
+    let mut rig = Rig::new(&s2_plant_params(), &cp, Scheme::Jacobi).expect("default rig");
     let n = n_steps();
     let mut tr = Trace {
         ctrl: Vec::with_capacity(n),
@@ -73,23 +73,18 @@ pub fn s2_trace() -> Trace {
         omega_2: Vec::with_capacity(n),
     };
     for k in 0..n {
-        let t = k as f64 * H;
-        let y = plant.outputs();
-        let u = ControllerInputs {
+        let op = Operator {
             omega_R_op: OMEGA_OP,
-            omega_1: y.omega_1,
-            m_1: y.m_1,
+            WoB: wob(k as f64 * H),
             M_max_op: M_MAX_OP,
-            autotune: false,
             bit_on_bottom: true,
+            autotune: false,
         };
-        let m_1R = ctrl.outputs().m_1R;
-        plant.set_inputs(m_1R, wob(t));
-        tr.plant.push((m_1R, wob(t)));
-        tr.ctrl.push(u);
-        ctrl.sample(&u);
-        plant.advance(H);
-        tr.omega_2.push(plant.outputs().omega_2);
+        tr.plant.push((rig.m_1R, op.WoB));
+        tr.ctrl
+            .push(Rig::controller_inputs(&rig.plant.outputs(), &op));
+        rig.step(&op);
+        tr.omega_2.push(rig.plant.outputs().omega_2);
     }
     tr
 }

@@ -35,6 +35,19 @@ impl Rig {
         })
     }
 
+    /// What the controller samples: the plant's motor speed and drive torque, the operator's
+    /// values.
+    pub fn controller_inputs(y: &PlantOutputs, op: &Operator) -> ControllerInputs {
+        ControllerInputs {
+            omega_R_op: op.omega_R_op,
+            omega_1: y.omega_1,
+            m_1: y.m_1,
+            M_max_op: op.M_max_op,
+            bit_on_bottom: op.bit_on_bottom,
+            autotune: op.autotune,
+        }
+    }
+
     /// One sample with the operator's inputs: returns the plant's outputs the controller
     /// sampled and the controller's outputs; the plant has advanced by `h` afterwards.
     pub fn step(&mut self, op: &Operator) -> (PlantOutputs, ControllerOutputs) {
@@ -42,14 +55,7 @@ impl Rig {
             self.plant.set_inputs(self.m_1R, op.WoB);
         }
         let y = self.plant.outputs();
-        let o = *self.ctrl.sample(&ControllerInputs {
-            omega_R_op: op.omega_R_op,
-            omega_1: y.omega_1,
-            m_1: y.m_1,
-            M_max_op: op.M_max_op,
-            bit_on_bottom: op.bit_on_bottom,
-            autotune: op.autotune,
-        });
+        let o = *self.ctrl.sample(&Rig::controller_inputs(&y, op));
         self.m_1R = o.m_1R;
         if self.scheme == Scheme::GaussSeidel {
             self.plant.set_inputs(self.m_1R, op.WoB);

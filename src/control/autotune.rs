@@ -774,6 +774,3 @@ crate::state_codec! {
     s_n, durations,
     {Autotuner::put_estimator, Autotuner::take_estimator}
 }
-
-#[cfg(test)]
-mod tests;

@@ -1,26 +1,34 @@
-//! Tests of the auto-tuner (design §7.2) in closed loop with the distributed plant: the
+//! The auto-tuner (design §7.2) in closed loop with the distributed plant: the
 //! identification for several lengths, S3, failures, cancel and timeout, state round trip.
+//! The controller and the plant are coupled by the harness's [`Rig`](harness::Rig) as the
+//! exact ZOH loop (Gauss-Seidel: the command of a sample held over it).
+#![allow(non_snake_case)]
 
-use super::*;
-use crate::control::controller::{Controller, ControllerInputs, ControllerParams};
-use crate::geometry::Geometry;
-use crate::plant::{modal_two_mass, Plant, PlantParams};
+use drillstring::control::autotune::*;
+use drillstring::control::controller::{Controller, ControllerInputs, ControllerParams};
+use drillstring::control::design::TwoMass;
+use drillstring::geometry::Geometry;
+use drillstring::plant::{modal_two_mass, PlantParams};
+use drillstring::state_io::{StateReader, StateWriter};
+use harness::{Operator, Scheme};
+use std::f64::consts::PI;
 
-/// Closed loop of the controller and the distributed plant (design §1), sampled at `T`
-/// with the command held over the sample (the exact ZOH loop).
-pub(crate) struct Rig {
-    pub ctrl: Controller,
-    pub plant: Plant,
-    pub u: ControllerInputs,
-    pub WoB: f64,
-    pub t: f64,
+/// The harness's loop with the driller's inputs held between samples and the counts of
+/// experiment (b).
+struct Rig {
+    cl: harness::Rig,
+    /// the driller's inputs, held until changed
+    u: Operator,
+    /// what the controller sampled last
+    last_u: ControllerInputs,
+    t: f64,
     /// samples of experiment (b), and those with the plant's bit stuck
-    pub samples_b: u64,
-    pub stuck_b: u64,
+    samples_b: u64,
+    stuck_b: u64,
 }
 
 impl Rig {
-    pub fn new(l_plant: f64, l_ctrl: f64, omega_0: f64) -> Rig {
+    fn new(l_plant: f64, l_ctrl: f64, omega_0: f64) -> Rig {
         let pp = PlantParams {
             geometry: Geometry::with_drill_pipe_length(l_plant),
             omega_init: omega_0,
@@ -30,31 +38,32 @@ impl Rig {
             geometry: Geometry::with_drill_pipe_length(l_ctrl),
             ..Default::default()
         };
+        let u = Operator {
+            omega_R_op: omega_0,
+            ..Default::default()
+        };
         Rig {
-            ctrl: Controller::new(&cp).unwrap(),
-            plant: Plant::new(&pp).unwrap(),
-            u: ControllerInputs {
+            cl: harness::Rig::new(&pp, &cp, Scheme::GaussSeidel).unwrap(),
+            last_u: ControllerInputs {
                 omega_R_op: omega_0,
                 ..Default::default()
             },
-            WoB: 0.0,
+            u,
             t: 0.0,
             samples_b: 0,
             stuck_b: 0,
         }
     }
-    pub fn step(&mut self) {
-        let T = self.ctrl.params().T;
-        let y = self.plant.outputs();
-        self.u.omega_1 = y.omega_1;
-        self.u.m_1 = y.m_1;
-        let m_1R = self.ctrl.sample(&self.u).m_1R;
-        self.plant.set_inputs(m_1R, self.WoB);
-        self.plant.advance(T);
-        self.t += T;
-        if self.ctrl.autotuner().state() == AutotuneState::IdentifyingOmega01 {
+
+    fn step(&mut self) {
+        self.last_u = harness::Rig::controller_inputs(&self.cl.plant.outputs(), &self.u);
+        // the controller's sample time, as it runs now
+        self.cl.h = self.cl.ctrl.params().T;
+        self.cl.step(&self.u);
+        self.t += self.cl.h;
+        if self.cl.ctrl.autotuner().state() == AutotuneState::IdentifyingOmega01 {
             self.samples_b += 1;
-            self.stuck_b += u64::from(self.plant.outputs().bit_stuck);
+            self.stuck_b += u64::from(self.cl.plant.outputs().bit_stuck);
         }
     }
 }
@@ -62,49 +71,49 @@ impl Rig {
 /// The driller of docs/autotune.md: off bottom at `omega_0`, presses `autotune`; on
 /// state 2 stops rotation, waits until the string is at rest, puts the bit on bottom
 /// with `WoB_b`. Returns the final state and the time.
-pub(crate) fn drive_procedure(rig: &mut Rig, WoB_b: f64, t_max: f64) -> (AutotuneState, f64) {
+fn drive_procedure(rig: &mut Rig, WoB_b: f64, t_max: f64) -> (AutotuneState, f64) {
     let t_press = rig.t + 1.0;
     let mut t_stop: Option<f64> = None;
     while rig.t < t_max {
         rig.u.autotune = rig.t >= t_press;
-        let s = rig.ctrl.autotuner().state();
+        let s = rig.cl.ctrl.autotuner().state();
         match s {
             AutotuneState::Done | AutotuneState::Failed if rig.t > t_press => return (s, rig.t),
             AutotuneState::WaitingBitOnBottom => {
                 rig.u.omega_R_op = 0.0;
                 let ts = *t_stop.get_or_insert(rig.t);
-                let y = rig.plant.outputs();
+                let y = rig.cl.plant.outputs();
                 if rig.t - ts > 5.0 && y.omega_2.abs() < 0.02 && y.omega_1.abs() < 0.01 {
-                    rig.WoB = WoB_b;
+                    rig.u.WoB = WoB_b;
                     rig.u.bit_on_bottom = true;
                 }
             }
             AutotuneState::WaitingBitOffBottom => {
-                rig.WoB = 0.0;
+                rig.u.WoB = 0.0;
                 rig.u.bit_on_bottom = false;
             }
             _ => {}
         }
         rig.step();
     }
-    (rig.ctrl.autotuner().state(), rig.t)
+    (rig.cl.ctrl.autotuner().state(), rig.t)
 }
 
 /// design §9 S2/S3 drilling: off bottom at 60 rpm for 30 s, WoB ramped 0 -> 15 t over 20 s,
 /// held 40 s; stick-slip severity `(max - min) / (2 mean)` of `omega_2` over the last 20 s.
-pub(crate) fn drilling_sss_at(rig: &mut Rig, omega_R: f64, WoB_max: f64) -> f64 {
+fn drilling_sss_at(rig: &mut Rig, omega_R: f64, WoB_max: f64) -> f64 {
     rig.u.omega_R_op = omega_R;
     rig.u.bit_on_bottom = false;
-    rig.WoB = 0.0;
+    rig.u.WoB = 0.0;
     let t0 = rig.t;
     let (mut lo, mut hi, mut sum, mut n) = (f64::INFINITY, f64::NEG_INFINITY, 0.0, 0u64);
     while rig.t < t0 + 90.0 {
         let tr = rig.t - t0;
-        rig.WoB = WoB_max * ((tr - 30.0) / 20.0).clamp(0.0, 1.0);
+        rig.u.WoB = WoB_max * ((tr - 30.0) / 20.0).clamp(0.0, 1.0);
         rig.u.bit_on_bottom = tr >= 30.0;
         rig.step();
         if rig.t - t0 >= 70.0 {
-            let w = rig.plant.outputs().omega_2;
+            let w = rig.cl.plant.outputs().omega_2;
             lo = lo.min(w);
             hi = hi.max(w);
             sum += w;
@@ -117,9 +126,9 @@ pub(crate) fn drilling_sss_at(rig: &mut Rig, omega_R: f64, WoB_max: f64) -> f64 
 /// Off-bottom speed step +1 rad/s from 60 rpm (design §9 S1): first-mode damping ratio from
 /// the log decrement of the bit-speed error over up to 4 half periods after its largest
 /// extremum; 1.0 when there is no second extremum to measure (no overshoot).
-pub(crate) fn step_damping(rig: &mut Rig) -> f64 {
+fn step_damping(rig: &mut Rig) -> f64 {
     rig.u.bit_on_bottom = false;
-    rig.WoB = 0.0;
+    rig.u.WoB = 0.0;
     rig.u.omega_R_op = 2.0 * PI;
     let t0 = rig.t;
     while rig.t < t0 + 20.0 {
@@ -129,7 +138,7 @@ pub(crate) fn step_damping(rig: &mut Rig) -> f64 {
     let mut y = Vec::new();
     while rig.t < t0 + 80.0 {
         rig.step();
-        y.push(rig.plant.outputs().omega_2 - rig.u.omega_R_op);
+        y.push(rig.cl.plant.outputs().omega_2 - rig.u.omega_R_op);
     }
     let mut ext = Vec::new();
     for i in 1..y.len() - 1 {
@@ -163,18 +172,18 @@ fn identifies_the_plant_for_several_lengths() {
     ] {
         let mut rig = Rig::new(l_plant, l_ctrl, 2.0 * PI);
         let (s, t_end) = drive_procedure(&mut rig, 5.0, 900.0);
-        let at = rig.ctrl.autotuner();
+        let at = rig.cl.ctrl.autotuner();
         assert_eq!(
             s,
             AutotuneState::Done,
             "{l_plant}/{l_ctrl}: {:?}",
             at.failure()
         );
-        let nf = rig.plant.natural_frequencies();
-        let (c, J_2) = modal_two_mass(&nf, rig.plant.params().J_1);
+        let nf = rig.cl.plant.natural_frequencies();
+        let (c, J_2) = modal_two_mass(&nf, rig.cl.plant.params().J_1);
         let (w01, w02) = at.identified();
         let (w01, w02) = (w01.unwrap(), w02.unwrap());
-        let o = *rig.ctrl.outputs();
+        let o = *rig.cl.ctrl.outputs();
         let [d_a, d_b] = at.durations();
         let (p_a, p_b) = (2.0 * PI / nf.Omega_02, 2.0 * PI / nf.Omega_01);
         eprintln!(
@@ -202,7 +211,7 @@ fn identifies_the_plant_for_several_lengths() {
         assert!((o.J_2_hat / J_2 - 1.0).abs() < 0.10);
         // the new tuning is in use
         assert_eq!(
-            *rig.ctrl.design(),
+            *rig.cl.ctrl.design(),
             TwoMass::from_frequencies(3000.0, w01, w02)
         );
         assert!(d_a < 10.0 * p_a && d_b < 10.0 * p_b, "{d_a} {d_b}");
@@ -254,32 +263,32 @@ fn s3_autotuning_from_a_wrong_geometry() {
 fn bit_not_held_fails_and_keeps_the_old_tuning() {
     for WoB in [0.0, 0.02] {
         let mut rig = Rig::new(3000.0, 1000.0, 2.0 * PI);
-        let (design, gains) = (*rig.ctrl.design(), *rig.ctrl.gains());
+        let (design, gains) = (*rig.cl.ctrl.design(), *rig.cl.ctrl.gains());
         let (s, _) = drive_procedure(&mut rig, WoB, 900.0);
-        let f = rig.ctrl.autotune_failure();
+        let f = rig.cl.ctrl.autotune_failure();
         eprintln!(
             "WoB {WoB} t: {s:?} {f:?} ({}), bit stuck {}/{} samples, Omega_01 {:?}",
             f.map_or("", |f| f.reason()),
             rig.stuck_b,
             rig.samples_b,
-            rig.ctrl.autotuner().identified().0
+            rig.cl.ctrl.autotuner().identified().0
         );
         if WoB == 0.0 || s == AutotuneState::Failed {
             assert_eq!(s, AutotuneState::Failed);
             assert_eq!(f, Some(AutotuneFailure::BitNotHeld));
-            assert_eq!(rig.ctrl.outputs().autotune_state, -1);
-            assert_eq!(*rig.ctrl.design(), design);
-            assert_eq!(*rig.ctrl.gains(), gains);
-            assert_eq!(rig.ctrl.outputs().c_hat, design.c);
+            assert_eq!(rig.cl.ctrl.outputs().autotune_state, -1);
+            assert_eq!(*rig.cl.ctrl.design(), design);
+            assert_eq!(*rig.cl.ctrl.gains(), gains);
+            assert_eq!(rig.cl.ctrl.outputs().c_hat, design.c);
             // the speed loop is back: the string is stopped again
             for _ in 0..4000 {
                 rig.step();
             }
-            assert!(rig.plant.outputs().omega_1.abs() < 0.05);
+            assert!(rig.cl.plant.outputs().omega_1.abs() < 0.05);
         } else {
             assert_eq!(s, AutotuneState::Done);
-            let W01 = rig.plant.natural_frequencies().Omega_01;
-            let w01 = rig.ctrl.autotuner().identified().0.unwrap();
+            let W01 = rig.cl.plant.natural_frequencies().Omega_01;
+            let w01 = rig.cl.ctrl.autotuner().identified().0.unwrap();
             // the slipping start biases the estimate (+0.97 % measured): not the held-bit
             // accuracy of 1 % asserted above, but no gross error either
             assert!((w01 / W01 - 1.0).abs() < 0.02, "{w01} vs {W01}");
@@ -290,19 +299,19 @@ fn bit_not_held_fails_and_keeps_the_old_tuning() {
 #[test]
 fn second_press_cancels_and_no_oscillation_times_out() {
     let mut rig = Rig::new(3000.0, 3000.0, 2.0 * PI);
-    let gains = *rig.ctrl.gains();
+    let gains = *rig.cl.ctrl.gains();
     rig.u.autotune = true;
     for _ in 0..2000 {
         rig.step();
     }
-    assert_eq!(rig.ctrl.outputs().autotune_state, 1);
-    assert_ne!(*rig.ctrl.gains(), gains, "stiff PI during (a)");
+    assert_eq!(rig.cl.ctrl.outputs().autotune_state, 1);
+    assert_ne!(*rig.cl.ctrl.gains(), gains, "stiff PI during (a)");
     rig.u.autotune = false;
     rig.step();
     rig.u.autotune = true;
     rig.step();
-    assert_eq!(rig.ctrl.autotuner().state(), AutotuneState::Idle);
-    assert_eq!(*rig.ctrl.gains(), gains);
+    assert_eq!(rig.cl.ctrl.autotuner().state(), AutotuneState::Idle);
+    assert_eq!(*rig.cl.ctrl.gains(), gains);
     // a signal without oscillation: (a) times out after timeout_periods
     let model = TwoMass::from_geometry(&Geometry::default(), 3000.0);
     let mut at = Autotuner::new(&AutotuneConfig::default(), 0.005).unwrap();
@@ -340,7 +349,7 @@ fn state_round_trip_during_the_experiments() {
         // reach the middle of the experiment
         let mut k = 0;
         loop {
-            let s = rig.ctrl.autotuner().state();
+            let s = rig.cl.ctrl.autotuner().state();
             if s == at_state {
                 k += 1;
                 if k == 3000 {
@@ -349,25 +358,25 @@ fn state_round_trip_during_the_experiments() {
             }
             if s == AutotuneState::WaitingBitOnBottom {
                 rig.u.omega_R_op = 0.0;
-                if rig.plant.outputs().omega_1.abs() < 0.01 {
-                    rig.WoB = 5.0;
+                if rig.cl.plant.outputs().omega_1.abs() < 0.01 {
+                    rig.u.WoB = 5.0;
                     rig.u.bit_on_bottom = true;
                 }
             }
             rig.step();
         }
         let mut w = StateWriter::default();
-        rig.ctrl.write_state(&mut w);
-        let mut c2 = Controller::new(rig.ctrl.params()).unwrap();
+        rig.cl.ctrl.write_state(&mut w);
+        let mut c2 = Controller::new(rig.cl.ctrl.params()).unwrap();
         let mut r = StateReader::new(&w.bytes);
         c2.read_state(&mut r).unwrap();
         r.finish().unwrap();
-        assert_eq!(c2.gains(), rig.ctrl.gains());
-        let mut plant2 = rig.plant.clone();
-        let u = rig.u;
+        assert_eq!(c2.gains(), rig.cl.ctrl.gains());
+        let mut plant2 = rig.cl.plant.clone();
+        let u = rig.last_u;
         for _ in 0..20_000 {
-            let a = *rig.ctrl.sample(&ControllerInputs {
-                omega_1: rig.plant.outputs().omega_1,
+            let a = *rig.cl.ctrl.sample(&ControllerInputs {
+                omega_1: rig.cl.plant.outputs().omega_1,
                 ..u
             });
             let b = *c2.sample(&ControllerInputs {
@@ -376,11 +385,11 @@ fn state_round_trip_during_the_experiments() {
             });
             assert_eq!(a.m_1R.to_bits(), b.m_1R.to_bits());
             assert_eq!(a, b);
-            rig.plant.set_inputs(a.m_1R, rig.WoB);
-            rig.plant.advance(0.005);
-            plant2.set_inputs(b.m_1R, rig.WoB);
+            rig.cl.plant.set_inputs(a.m_1R, rig.u.WoB);
+            rig.cl.plant.advance(0.005);
+            plant2.set_inputs(b.m_1R, rig.u.WoB);
             plant2.advance(0.005);
         }
-        assert_eq!(rig.ctrl.autotuner().state(), c2.autotuner().state());
+        assert_eq!(rig.cl.ctrl.autotuner().state(), c2.autotuner().state());
     }
 }
