@@ -239,31 +239,18 @@ impl Fmus {
         self.var(Inst::parse(inst), var)
     }
 
-    /// Simulate one resolved case.
-    pub fn run(&self, case: &ResolvedCase) -> Result<Run, String> {
-        let mut op = Operator::new(&case.phases, case.input_step)?;
-        let fb_vars: Vec<Var> = op
-            .feedback
-            .iter()
-            .map(|s| self.signal(s))
-            .collect::<Result<_, _>>()?;
-        let in_vars: Vec<Var> = INPUTS
-            .iter()
-            .map(|(n, i)| self.var(Inst::parse(i), n))
-            .collect::<Result<_, _>>()?;
-        let conn: Vec<(Var, Var)> = CONNECTIONS
-            .iter()
-            .map(|((a, av), (b, bv))| Ok((self.var(*a, av)?, self.var(*b, bv)?)))
-            .collect::<Result<_, String>>()?;
-        let rec: Vec<Var> = case
-            .record
-            .iter()
-            .map(|s| self.signal(s))
-            .collect::<Result<_, _>>()?;
+    /// The variables of these signals (`instance.variable`).
+    fn signals(&self, names: &[String]) -> Result<Vec<Var>, String> {
+        names.iter().map(|s| self.signal(s)).collect()
+    }
 
-        let t_end = case.duration;
-        let h = case.h;
-        let stop = Some(t_end + 10.0 * h);
+    /// Both FMUs instantiated (plant, controller), their experiment set up to `stop`, the
+    /// case's parameters set, in initialization mode.
+    fn start_instances(
+        &self,
+        case: &ResolvedCase,
+        stop: Option<f64>,
+    ) -> Result<Vec<InstanceCS>, String> {
         let mut inst: Vec<InstanceCS> = Vec::with_capacity(2);
         for (f, params, name) in [
             (&self.fmus[0], &case.plant, "plant"),
@@ -293,6 +280,27 @@ impl Fmus {
                 0.0,
             )?;
         }
+        Ok(inst)
+    }
+
+    /// Simulate one resolved case.
+    pub fn run(&self, case: &ResolvedCase) -> Result<Run, String> {
+        let mut op = Operator::new(&case.phases, case.input_step)?;
+        let fb_vars = self.signals(&op.feedback)?;
+        let in_vars: Vec<Var> = INPUTS
+            .iter()
+            .map(|(n, i)| self.var(Inst::parse(i), n))
+            .collect::<Result<_, _>>()?;
+        let conn: Vec<(Var, Var)> = CONNECTIONS
+            .iter()
+            .map(|((a, av), (b, bv))| Ok((self.var(*a, av)?, self.var(*b, bv)?)))
+            .collect::<Result<_, String>>()?;
+        let rec = self.signals(&case.record)?;
+
+        let t_end = case.duration;
+        let h = case.h;
+        let stop = Some(t_end + 10.0 * h);
+        let mut inst = self.start_instances(case, stop)?;
         let mut fb = vec![0.0; fb_vars.len()];
         let mut fb_batch = Batch::new(&fb_vars);
         let mut inputs = Vec::with_capacity(INPUTS.len());
