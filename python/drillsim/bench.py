@@ -436,27 +436,8 @@ def fmt(v: Optional[float], spec: str) -> str:
     return "n/a" if v is None or (isinstance(v, float) and not math.isfinite(v)) else format(v, spec)
 
 
-def main(argv: Optional[List[str]] = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--out", default="out")
-    ap.add_argument("--repeat", type=int, default=3, help="runs per timed co-simulation")
-    ap.add_argument("--scipy-seconds", type=float, default=10.0,
-                    help="simulated seconds of the (slow) solve_ivp baseline")
-    ap.add_argument("--sweep-sample", type=int, default=300,
-                    help="cases of sweeps/default.json for the 1- and 2-worker throughput")
-    args = ap.parse_args(argv)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    crit_dir = target_dir() / "criterion"
-    res: dict = {"machine": machine(), "scenario": {
-        "name": "S2", "t_end": T_END, "h": H, "steps": N, "omega_R_op": OMEGA_OP,
-        "WoB": "0 -> 15 t over 0-20 s", "mode": 1, "plant_omega_init": OMEGA_OP,
-        "exchange": "Jacobi (master.simulate default)"}}
-    crit = criterion_results(crit_dir)
-    res["criterion"] = crit
-    errors: Dict[str, str] = {}
-    fig: dict = {}
-
+def block_figures(crit: Dict[str, dict], crit_dir: Path, fig: dict) -> None:
+    """The controller's and the plant's figures (criterion) into `fig`."""
     def c(name: str) -> Optional[float]:
         return crit.get(name, {}).get("median_ns")
 
@@ -488,6 +469,15 @@ def main(argv: Optional[List[str]] = None) -> int:
     fig["plant_rtf_default"] = plant.get("1x", {}).get("rtf")
     ns = c("plant_fmu/s2_60s/1x")
     fig["plant_fmu_rtf_default"] = sim_t / (ns * 1e-9) if ns else None
+
+
+def master_figures(args: argparse.Namespace, crit: Dict[str, dict], crit_dir: Path, fig: dict,
+                   errors: Dict[str, str]):
+    """The closed-loop masters' figures into `fig` (failures into `errors`); returns the fmpy
+    run (None when it failed), the reference of the runner and the baselines."""
+    def c(name: str) -> Optional[float]:
+        return crit.get(name, {}).get("median_ns")
+
     # closed loop: native Rust master (criterion)
     clm = meta(crit_dir, "closed_loop")
     ns = c("closed_loop/native_s2_60s")
@@ -560,6 +550,11 @@ def main(argv: Optional[List[str]] = None) -> int:
     fig["native_s_per_sim_s"] = nw / T_END if nw else None
     fig["runner_over_native"] = rw / nw if rw and nw else None
     fig["runner_serve_over_native"] = sw / nw if sw and nw else None
+    return ref
+
+
+def baseline_figures(args: argparse.Namespace, ref, fig: dict, errors: Dict[str, str]) -> None:
+    """The NumPy and solve_ivp plants replaying the fmpy run's plant inputs, into `fig`."""
     # baselines, replaying the plant inputs of the fmpy run (Jacobi: the m_1R read at t_k is
     # what the plant holds over [t_k, t_k+1))
     base = {}
@@ -584,7 +579,10 @@ def main(argv: Optional[List[str]] = None) -> int:
     for b in base.values():
         b["rust_over_this"] = rust_rtf / b["rtf"] if rust_rtf else None
     fig["baselines"] = base
-    res["figures"] = fig
+
+
+def target_checks(fig: dict) -> dict:
+    """Each target figure against its bound in TARGETS."""
     checks = {
         "controller_sample_ns": (fig.get("controller_sample_ns"), "<="),
         "controller_fmi2DoStep_ns": (fig.get("controller_fmi2DoStep_ns"), "<="),
@@ -592,10 +590,37 @@ def main(argv: Optional[List[str]] = None) -> int:
         "native_closed_loop_s": (fig.get("native_closed_loop_s"), "<="),
         "runner_over_native": (fig.get("runner_over_native"), "<="),
     }
-    res["targets"] = {
+    return {
         k: {"value": v, "target": TARGETS[k], "op": op,
             "met": None if v is None else (v <= TARGETS[k] if op == "<=" else v >= TARGETS[k])}
         for k, (v, op) in checks.items()}
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--out", default="out")
+    ap.add_argument("--repeat", type=int, default=3, help="runs per timed co-simulation")
+    ap.add_argument("--scipy-seconds", type=float, default=10.0,
+                    help="simulated seconds of the (slow) solve_ivp baseline")
+    ap.add_argument("--sweep-sample", type=int, default=300,
+                    help="cases of sweeps/default.json for the 1- and 2-worker throughput")
+    args = ap.parse_args(argv)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    crit_dir = target_dir() / "criterion"
+    res: dict = {"machine": machine(), "scenario": {
+        "name": "S2", "t_end": T_END, "h": H, "steps": N, "omega_R_op": OMEGA_OP,
+        "WoB": "0 -> 15 t over 0-20 s", "mode": 1, "plant_omega_init": OMEGA_OP,
+        "exchange": "Jacobi (master.simulate default)"}}
+    crit = criterion_results(crit_dir)
+    res["criterion"] = crit
+    errors: Dict[str, str] = {}
+    fig: dict = {}
+    block_figures(crit, crit_dir, fig)
+    ref = master_figures(args, crit, crit_dir, fig, errors)
+    baseline_figures(args, ref, fig, errors)
+    res["figures"] = fig
+    res["targets"] = target_checks(fig)
     res["errors"] = errors
     (out / "bench.json").write_text(json.dumps(res, indent=2))
     md = table(res)
