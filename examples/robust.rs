@@ -96,22 +96,12 @@ fn run_case(a: &Args, c: &Case) {
     } else {
         Scheme::GaussSeidel
     };
-    let Case {
-        l,
-        J1,
-        err,
-        kT,
-        rpm,
-        wob,
-        h,
-        mode,
-    } = *c;
-    let geometry = Geometry::with_drill_pipe_length(l);
-    let w = rpm * std::f64::consts::PI / 30.0;
+    let geometry = Geometry::with_drill_pipe_length(c.l);
+    let w = c.rpm * std::f64::consts::PI / 30.0;
     let pp = PlantParams {
         geometry,
-        J_1: J1,
-        k_T: kT,
+        J_1: c.J1,
+        k_T: c.kT,
         T_sigma: a.one("Ts", "0.01"),
         mu_c: 0.8 * a.one("fr", "0.625"),
         omega_init: if startup { 0.0 } else { w },
@@ -119,8 +109,8 @@ fn run_case(a: &Args, c: &Case) {
     };
     let mut cp = ControllerParams {
         geometry,
-        J_1: J1 * (1.0 + err),
-        mode: match mode as i32 {
+        J_1: c.J1 * (1.0 + c.err),
+        mode: match c.mode as i32 {
             0 => ControlMode::StiffPi,
             2 => ControlMode::SoftSpeed,
             _ => ControlMode::PiTorqueFeedback,
@@ -135,7 +125,7 @@ fn run_case(a: &Args, c: &Case) {
     cp.T = a.one("T", "0.005");
     cp.use_measured_torque = a.has("meas");
     let t_end = a.one("t", "70");
-    let mut cl = ClosedLoop::new(&pp, &cp, h, scheme).unwrap();
+    let mut cl = ClosedLoop::new(&pp, &cp, c.h, scheme).unwrap();
     cl.omega_noise = a.one("noise", "0");
     let rec = cl
         .run(t_end, 1, |t, _| {
@@ -143,9 +133,9 @@ fn run_case(a: &Args, c: &Case) {
             Operator {
                 omega_R_op: if startup && t < 1.0 { 0.0 } else { w },
                 WoB: if onbottom {
-                    wob
+                    c.wob
                 } else {
-                    wob * ((t - t0) / 20.0).clamp(0.0, 1.0)
+                    c.wob * ((t - t0) / 20.0).clamp(0.0, 1.0)
                 },
                 bit_on_bottom: onbottom || !startup || t >= 10.0,
                 ..Operator::default()
@@ -156,12 +146,13 @@ fn run_case(a: &Args, c: &Case) {
         write_csv(path, &rec);
     }
     let hl = Health::of(&rec, t_end - 20.0, t_end, w);
-    let iae: f64 = rec.iter().map(|p| (p.plant.omega_1 - w).abs() * h).sum();
+    let iae: f64 = rec.iter().map(|p| (p.plant.omega_1 - w).abs() * c.h).sum();
     let o = cl.ctrl_outputs();
     println!(
-        "l={l} J1={J1} err={err:+.2} kT={kT} rpm={rpm} wob={wob} h={h} mode={mode}: SSS={:.3} dw={:+.3} p2p={:.0} iae={iae:.1} ok={} | J_id={:.1} ({:+.2}%) res={} J_hat={:.0} wd={} Ts_hat={:.4}",
+        "l={} J1={} err={:+.2} kT={} rpm={} wob={} h={} mode={}: SSS={:.3} dw={:+.3} p2p={:.0} iae={iae:.1} ok={} | J_id={:.1} ({:+.2}%) res={} J_hat={:.0} wd={} Ts_hat={:.4}",
+        c.l, c.J1, c.err, c.kT, c.rpm, c.wob, c.h, c.mode,
         hl.SSS, hl.speed_error, hl.m_1R_p2p, hl.stick_slip_free(),
-        o.J_1_id, (o.J_1_id / (J1 / kT) - 1.0) * 100.0,
+        o.J_1_id, (o.J_1_id / (c.J1 / c.kT) - 1.0) * 100.0,
         o.J_1_ident, o.J_1_hat, o.watchdog_state, o.T_sigma_hat
     );
 }
