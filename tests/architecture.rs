@@ -130,3 +130,20 @@ fn physics_and_control_know_nothing_of_fmi() {
         }
     }
 }
+
+/// Control knows no plant, and its blocks (and their unit tests) not the composite controller
+/// built of them: the closed loops are in the harness crate and tests/.
+#[test]
+fn control_knows_no_plant_and_its_blocks_not_the_composite_controller() {
+    for (path, text) in sources("src/control") {
+        assert!(!text.contains("crate::plant"), "{path} imports the plant");
+        let composite = Path::new(&path)
+            .components()
+            .any(|c| c.as_os_str().to_string_lossy().starts_with("controller"));
+        if !composite {
+            for word in ["controller::", "Controller::new"] {
+                assert!(!text.contains(word), "{path} mentions '{word}'");
+            }
+        }
+    }
+}
