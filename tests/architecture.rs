@@ -141,7 +141,7 @@ fn control_knows_no_plant_and_its_blocks_not_the_composite_controller() {
             .components()
             .any(|c| c.as_os_str().to_string_lossy().starts_with("controller"));
         if !composite {
-            for word in ["controller::", "Controller::new"] {
+            for word in ["controller::", "super::controller"] {
                 assert!(!text.contains(word), "{path} mentions '{word}'");
             }
         }
