@@ -255,12 +255,7 @@ pub fn api_sequence<M: Fmi2Model>(
         let before = state(c);
         let x = inp.f64().unwrap_or(0.0);
         let vr_byte = inp.u8().unwrap_or(0);
-        // value references: mostly known, sometimes just past the table, sometimes huge
-        let vr = match vr_byte >> 6 {
-            0 | 1 => (vr_byte as u32) % nvars,
-            2 => nvars + (vr_byte as u32 & 7),
-            _ => u32::MAX - (vr_byte as u32 & 7),
-        };
+        let vr = value_reference(vr_byte, nvars);
         let n = (vr_byte as usize >> 3) & 3; // nvr 0..3
         let vrs = [vr, (vr + 1) % nvars, (vr + 2) % nvars];
         let mut reals = [x; 3];
@@ -308,16 +303,7 @@ pub fn api_sequence<M: Fmi2Model>(
                 8 => (Func::SetReal, a::set_real::<M>(c, pv, n, pr)),
                 9 => (Func::SetInteger, a::set_integer::<M>(c, pv, n, pi)),
                 10 => (Func::SetBoolean, a::set_boolean::<M>(c, pv, n, pi)),
-                11 => {
-                    // the communication point: mostly the FMU's own time, else fuzzed
-                    let tc = if op & 0x20 == 0 { t } else { x };
-                    let h = if op & 0x40 == 0 { 0.005 } else { x.min(10.0) };
-                    let s = a::do_step::<M>(c, tc, h, 1);
-                    if s == a::OK {
-                        t = tc + h;
-                    }
-                    (Func::DoStep, s)
-                }
+                11 => (Func::DoStep, do_step::<M>(c, op, x, &mut t)),
                 12..=15 => match state_call::<M>(c, op, &mut snap, &mut t) {
                     Some(call) => call,
                     None => continue,
@@ -343,6 +329,28 @@ pub fn api_sequence<M: Fmi2Model>(
         a::free_instance::<M>(c);
     }
     calls
+}
+
+/// The value reference of a call of [`api_sequence`] from its byte: mostly a known one,
+/// sometimes just past the table, sometimes huge.
+fn value_reference(vr_byte: u8, nvars: u32) -> u32 {
+    match vr_byte >> 6 {
+        0 | 1 => (vr_byte as u32) % nvars,
+        2 => nvars + (vr_byte as u32 & 7),
+        _ => u32::MAX - (vr_byte as u32 & 7),
+    }
+}
+
+/// `fmi2DoStep` of [`api_sequence`] at the communication point: mostly the FMU's own time
+/// `t` (advanced on success), else `x`; the step 5 ms, else `x` capped at 10 s.
+unsafe fn do_step<M: Fmi2Model>(c: b::fmi2Component, op: u8, x: f64, t: &mut f64) -> b::fmi2Status {
+    let tc = if op & 0x20 == 0 { *t } else { x };
+    let h = if op & 0x40 == 0 { 0.005 } else { x.min(10.0) };
+    let s = a::do_step::<M>(c, tc, h, 1);
+    if s == a::OK {
+        *t = tc + h;
+    }
+    s
 }
 
 /// The state-snapshot calls of [`api_sequence`] (ops 12-15: get, set, free, serialize and
