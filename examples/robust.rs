@@ -1,42 +1,22 @@
 #![allow(non_snake_case)]
 //! Experiment runner: S2-like drilling runs over a grid, printing health metrics.
 //! `cargo run --release --example robust -- key=value ...`
+mod common;
+
+use common::Args;
 use drillstring::control::controller::{ControlMode, ControllerParams};
 use drillstring::geometry::Geometry;
 use drillstring::plant::PlantParams;
 use harness::{ClosedLoop, Health, Operator, Point, Scheme};
-use std::collections::HashMap;
 
-/// The command line's `key=value` pairs.
-struct Args {
-    kv: HashMap<String, String>,
+/// The first number of `k`, else `d`.
+fn one(a: &Args, k: &str, d: &str) -> f64 {
+    a.list(k, d)[0]
 }
 
-impl Args {
-    /// The comma-separated values of `k`, else of `d`.
-    fn list(&self, k: &str, d: &str) -> Vec<f64> {
-        self.kv
-            .get(k)
-            .map(|s| s.as_str())
-            .unwrap_or(d)
-            .split(',')
-            .map(|x| x.parse().unwrap())
-            .collect()
-    }
-
-    /// The first value of `k`, else `d`.
-    fn one(&self, k: &str, d: &str) -> f64 {
-        self.list(k, d)[0]
-    }
-
-    /// A switch that is on unless given as 0.
-    fn on(&self, k: &str) -> bool {
-        self.kv.get(k).map(|s| s != "0").unwrap_or(true)
-    }
-
-    fn has(&self, k: &str) -> bool {
-        self.kv.contains_key(k)
-    }
+/// A switch that is on unless given as 0.
+fn on(a: &Args, k: &str) -> bool {
+    a.0.get(k).map(|s| s != "0").unwrap_or(true)
 }
 
 /// One point of the grid.
@@ -52,12 +32,7 @@ struct Case {
 }
 
 fn main() {
-    let mut kv = HashMap::new();
-    for a in std::env::args().skip(1) {
-        let (k, v) = a.split_once('=').expect("key=value");
-        kv.insert(k.to_string(), v.to_string());
-    }
-    let a = Args { kv };
+    let a = Args::parse();
     for &l in &a.list("l", "3000") {
         for &J1 in &a.list("J1", "3000") {
             for &err in &a.list("err", "0") {
@@ -89,9 +64,9 @@ fn main() {
 
 /// Runs one case and prints its health line (and writes its CSV with `csv=PATH`).
 fn run_case(a: &Args, c: &Case) {
-    let startup = a.has("startup") || a.has("onbottom");
-    let onbottom = a.has("onbottom");
-    let scheme = if a.kv.get("scheme").map(|s| s.as_str()) == Some("j") {
+    let startup = a.0.contains_key("startup") || a.0.contains_key("onbottom");
+    let onbottom = a.0.contains_key("onbottom");
+    let scheme = if a.0.get("scheme").map(|s| s.as_str()) == Some("j") {
         Scheme::Jacobi
     } else {
         Scheme::GaussSeidel
@@ -102,8 +77,8 @@ fn run_case(a: &Args, c: &Case) {
         geometry,
         J_1: c.J1,
         k_T: c.kT,
-        T_sigma: a.one("Ts", "0.01"),
-        mu_c: 0.8 * a.one("fr", "0.625"),
+        T_sigma: one(a, "Ts", "0.01"),
+        mu_c: 0.8 * one(a, "fr", "0.625"),
         omega_init: if startup { 0.0 } else { w },
         ..PlantParams::default()
     };
@@ -115,18 +90,18 @@ fn run_case(a: &Args, c: &Case) {
             2 => ControlMode::SoftSpeed,
             _ => ControlMode::PiTorqueFeedback,
         },
-        watchdog: a.on("wd"),
+        watchdog: on(a, "wd"),
         ..ControllerParams::default()
     };
-    cp.identify.enabled = a.on("ident");
-    cp.stuck_bit_hold = a.on("hold");
-    cp.backspin_prevention = a.on("bs");
-    cp.identify.accel_fraction = a.one("af", "0.4");
-    cp.T = a.one("T", "0.005");
-    cp.use_measured_torque = a.has("meas");
-    let t_end = a.one("t", "70");
+    cp.identify.enabled = on(a, "ident");
+    cp.stuck_bit_hold = on(a, "hold");
+    cp.backspin_prevention = on(a, "bs");
+    cp.identify.accel_fraction = one(a, "af", "0.4");
+    cp.T = one(a, "T", "0.005");
+    cp.use_measured_torque = a.0.contains_key("meas");
+    let t_end = one(a, "t", "70");
     let mut cl = ClosedLoop::new(&pp, &cp, c.h, scheme).unwrap();
-    cl.omega_noise = a.one("noise", "0");
+    cl.omega_noise = one(a, "noise", "0");
     let rec = cl
         .run(t_end, 1, |t, _| {
             let t0 = if startup { 12.0 } else { 5.0 };
@@ -142,7 +117,7 @@ fn run_case(a: &Args, c: &Case) {
             }
         })
         .unwrap();
-    if let Some(path) = a.kv.get("csv") {
+    if let Some(path) = a.0.get("csv") {
         write_csv(path, &rec);
     }
     let hl = Health::of(&rec, t_end - 20.0, t_end, w);

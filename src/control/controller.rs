@@ -25,7 +25,7 @@ use super::stuck_bit::{StuckBit, StuckBitInputs, HOLD_ACCEL_FRACTION};
 use super::tuning::{tune_pi_m, tune_soft_speed, tune_stiff_pi, DampingRatios, PiGains};
 use super::watchdog::Watchdog;
 use crate::codec::Field;
-use crate::geometry::Geometry;
+use crate::geometry::{Geometry, J_1_DEFAULT, T_SIGMA_DEFAULT};
 use crate::state_io::{StateReader, StateWriter};
 
 crate::int_enum! {
@@ -87,34 +87,40 @@ pub struct ControllerParams {
     pub stuck_bit_hold: bool,
 }
 
+impl ControllerParams {
+    /// The default controller for the default rig of design §8: the `Default` and the start
+    /// values of the controller FMU's parameters.
+    pub const DEFAULT: ControllerParams = ControllerParams {
+        T: 0.005,
+        J_1: J_1_DEFAULT,
+        T_sigma: T_SIGMA_DEFAULT,
+        geometry: Geometry::DEFAULT,
+        J_2: None,
+        c: None,
+        D_2: 0.5,
+        D_3: 0.5,
+        D_4: 0.5,
+        D_2o: 0.5,
+        D_3o: 0.5,
+        r_EM: 8.0,
+        mode: ControlMode::PiTorqueFeedback,
+        // 10 % of the default M_max_op = 50 kN.m
+        M_res: 5.0e3,
+        // 80 % of the default drive's 150 kW
+        P_brake_ctrl: 120.0e3,
+        backspin_prevention: true,
+        use_measured_torque: false,
+        autotune: AutotuneConfig::DEFAULT,
+        identify: IdentifyConfig::DEFAULT,
+        watchdog: true,
+        fallback_ratio: FALLBACK_RATIO,
+        stuck_bit_hold: true,
+    };
+}
+
 impl Default for ControllerParams {
     fn default() -> Self {
-        ControllerParams {
-            T: 0.005,
-            J_1: 3000.0,
-            T_sigma: 0.01,
-            geometry: Geometry::default(),
-            J_2: None,
-            c: None,
-            D_2: 0.5,
-            D_3: 0.5,
-            D_4: 0.5,
-            D_2o: 0.5,
-            D_3o: 0.5,
-            r_EM: 8.0,
-            mode: ControlMode::PiTorqueFeedback,
-            // 10 % of the default M_max_op = 50 kN.m
-            M_res: 5.0e3,
-            // 80 % of the default drive's 150 kW
-            P_brake_ctrl: 120.0e3,
-            backspin_prevention: true,
-            use_measured_torque: false,
-            autotune: AutotuneConfig::default(),
-            identify: IdentifyConfig::default(),
-            watchdog: true,
-            fallback_ratio: FALLBACK_RATIO,
-            stuck_bit_hold: true,
-        }
+        Self::DEFAULT
     }
 }
 
@@ -208,16 +214,22 @@ pub struct ControllerInputs {
     pub bit_on_bottom: bool,
 }
 
+impl ControllerInputs {
+    /// At rest with the operator's torque limit of the default rig: the `Default` and the
+    /// start values of the controller FMU's inputs.
+    pub const DEFAULT: ControllerInputs = ControllerInputs {
+        omega_R_op: 0.0,
+        omega_1: 0.0,
+        m_1: 0.0,
+        M_max_op: 50.0e3,
+        autotune: false,
+        bit_on_bottom: false,
+    };
+}
+
 impl Default for ControllerInputs {
     fn default() -> Self {
-        ControllerInputs {
-            omega_R_op: 0.0,
-            omega_1: 0.0,
-            m_1: 0.0,
-            M_max_op: 50.0e3,
-            autotune: false,
-            bit_on_bottom: false,
-        }
+        Self::DEFAULT
     }
 }
 
@@ -282,6 +294,10 @@ pub fn mode_gains(
 /// After the stuck-bit hold releases, PI_m's integral bound follows `m_hat` through a lag of
 /// `BOUND_LAG_PERIODS / Omega_02` (design §11.2).
 const BOUND_LAG_PERIODS: f64 = 3.0;
+/// Share of PI_m's answer to the string's unloading (`K_m` times the drop of `m_hat` since the
+/// hold released) that the speed reference gives back at the release, fading to none over a
+/// tool-side period (design §11.2).
+const BREAKAWAY_SHARE: f64 = 0.3;
 
 const STATE_TAG: u64 = 0x4453_4354_524c_0005; // "DSCTRL" v5: with the stuck-bit hold
 
@@ -316,6 +332,8 @@ pub struct Controller {
     stuck: StuckBit,
     /// slow component of m_hat, the reference of PI_m's integral bound (N.m)
     m_bound: f64,
+    /// `m_hat` when the hold released (N.m)
+    m_rel: f64,
     id_torque: bool,
     /// loop-health watchdog; `fallback` while the fallback tuning runs, `J_1_full` the
     /// inertia of the full design then
@@ -393,6 +411,7 @@ impl Controller {
             id_stiff: false,
             stuck: StuckBit::default(),
             m_bound: 0.0,
+            m_rel: 0.0,
             id_torque: false,
             wd: Watchdog::new(p.T),
             fallback: Fallback::Full,
@@ -470,11 +489,32 @@ impl Controller {
                 self.fallback = Fallback::Full;
             }
         }
+        let omega_R = self.stuck_bit_reference(u, &bs, m_hat);
+        let e = omega_R - u.omega_1;
+        let want = self.wanted_mode();
+        if want != self.active {
+            // design §6: the string is held by the stiff speed loop (bumpless gain switch)
+            self.switch_mode(want, self.out.m_1R, e, m_hat);
+        } else if bs.reinit {
+            self.pi.reinit(self.out.m_1R, e, m_hat);
+        }
+        self.out.backspin_state = bs.state as i32;
+        (omega_R, bs.M_max)
+    }
+
+    /// Stuck-bit hold (design §11.2): the reference of the stiff PI while the hold is on,
+    /// the supervisor's otherwise, less the breakaway share (11.2) after a release.
+    fn stuck_bit_reference(
+        &mut self,
+        u: &ControllerInputs,
+        bs: &super::backspin::BackspinOutput,
+        m_hat: f64,
+    ) -> f64 {
         // design §11: the stiff PI winds a stuck string (PI_m's tuning only)
         let hold = self.p.stuck_bit_hold
             && self.p.mode == ControlMode::PiTorqueFeedback
             && bs.state == super::backspin::BackspinState::Normal;
-        let omega_R = self
+        let mut omega_R = self
             .stuck
             .step(&StuckBitInputs {
                 omega_R: if hold { bs.omega_R } else { 0.0 },
@@ -489,17 +529,23 @@ impl Controller {
                 dwell: 2.0 * std::f64::consts::PI / self.model.Omega_02(),
             })
             .unwrap_or(bs.omega_R);
-        self.out.bit_stuck = self.stuck.stuck();
-        let e = omega_R - u.omega_1;
-        let want = self.wanted_mode();
-        if want != self.active {
-            // design §6: the string is held by the stiff speed loop (bumpless gain switch)
-            self.switch_mode(want, self.out.m_1R, e, m_hat);
-        } else if bs.reinit {
-            self.pi.reinit(self.out.m_1R, e, m_hat);
+        if self.out.bit_stuck && !self.stuck.stuck() {
+            self.m_rel = m_hat;
         }
-        self.out.backspin_state = bs.state as i32;
-        (omega_R, bs.M_max)
+        self.out.bit_stuck = self.stuck.stuck();
+        // design §11.2: after the breakaway the speed reference gives back a share of PI_m's
+        // answer to the string's unloading, fading over the tool-side period of the wait
+        // (never through zero: a stop or a reversal ends it)
+        if self.stuck.wait() > 0.0 && self.active == ControlMode::PiTorqueFeedback && omega_R != 0.0
+        {
+            let dwell = 2.0 * std::f64::consts::PI / self.model.Omega_02();
+            let share = BREAKAWAY_SHARE * self.stuck.wait() / dwell;
+            let PiGains { K_R, K_m, .. } = *self.pi.gains();
+            let s = omega_R.signum();
+            let unloaded = (s * (self.m_rel - m_hat)).max(0.0);
+            omega_R = s * (s * omega_R - share * K_m * unloaded / K_R).max(0.0);
+        }
+        omega_R
     }
 
     /// One controller sample at period `T`. Allocation-free. Non-finite speed/torque

@@ -57,6 +57,7 @@ impl Controller {
             self.last_m_hat,
             self.last_M_max,
             self.m_bound,
+            self.m_rel,
             self.stuck.omega_hold(),
         ];
         let implausible = |v: &f64| v.abs() > PLAUSIBLE;
@@ -161,5 +162,5 @@ crate::state_codec! {
     out.J_1_ident, out.watchdog_state,
     p.T, p.T_sigma,
     // design §11: the stuck-bit hold and PI_m's integral bound after its release
-    stuck, m_bound
+    stuck, m_bound, m_rel
 }
