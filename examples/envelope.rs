@@ -6,7 +6,7 @@ mod common;
 use drillstring::control::controller::{ControlMode, ControllerParams};
 use drillstring::geometry::Geometry;
 use drillstring::plant::PlantParams;
-use drillstring::sim::{s2_drilling, s2_envelope};
+use harness::{s2_drilling, s2_envelope};
 
 fn main() {
     let args = common::Args::parse();

@@ -255,12 +255,7 @@ pub fn api_sequence<M: Fmi2Model>(
         let before = state(c);
         let x = inp.f64().unwrap_or(0.0);
         let vr_byte = inp.u8().unwrap_or(0);
-        // value references: mostly known, sometimes just past the table, sometimes huge
-        let vr = match vr_byte >> 6 {
-            0 | 1 => (vr_byte as u32) % nvars,
-            2 => nvars + (vr_byte as u32 & 7),
-            _ => u32::MAX - (vr_byte as u32 & 7),
-        };
+        let vr = value_reference(vr_byte, nvars);
         let n = (vr_byte as usize >> 3) & 3; // nvr 0..3
         let vrs = [vr, (vr + 1) % nvars, (vr + 2) % nvars];
         let mut reals = [x; 3];
@@ -308,44 +303,11 @@ pub fn api_sequence<M: Fmi2Model>(
                 8 => (Func::SetReal, a::set_real::<M>(c, pv, n, pr)),
                 9 => (Func::SetInteger, a::set_integer::<M>(c, pv, n, pi)),
                 10 => (Func::SetBoolean, a::set_boolean::<M>(c, pv, n, pi)),
-                11 => {
-                    // the communication point: mostly the FMU's own time, else fuzzed
-                    let tc = if op & 0x20 == 0 { t } else { x };
-                    let h = if op & 0x40 == 0 { 0.005 } else { x.min(10.0) };
-                    let s = a::do_step::<M>(c, tc, h, 1);
-                    if s == a::OK {
-                        t = tc + h;
-                    }
-                    (Func::DoStep, s)
-                }
-                12 => (Func::GetFMUstate, a::get_fmu_state::<M>(c, &mut snap)),
-                13 => {
-                    if snap.is_null() {
-                        continue;
-                    }
-                    let s = a::set_fmu_state::<M>(c, snap);
-                    if s == a::OK {
-                        t = inst::<M>(c).time;
-                    }
-                    (Func::SetFMUstate, s)
-                }
-                14 => (Func::FreeFMUstate, a::free_fmu_state::<M>(c, &mut snap)),
-                15 => {
-                    if snap.is_null() {
-                        continue;
-                    }
-                    let mut size = 0usize;
-                    let s = a::serialized_size::<M>(c, snap, &mut size);
-                    if s != a::OK {
-                        (Func::SerializedFMUstateSize, s)
-                    } else {
-                        let mut buf = vec![0i8; size];
-                        let s = a::serialize_state::<M>(c, snap, buf.as_mut_ptr(), size);
-                        assert_eq!(s, a::OK, "fmi2SerializeFMUstate after its size");
-                        let s = a::deserialize_state::<M>(c, buf.as_ptr(), size, &mut snap);
-                        (Func::DeSerializeFMUstate, s)
-                    }
-                }
+                11 => (Func::DoStep, do_step::<M>(c, op, x, &mut t)),
+                12..=15 => match state_call::<M>(c, op, &mut snap, &mut t) {
+                    Some(call) => call,
+                    None => continue,
+                },
                 16 => {
                     let mut v = a::OK;
                     let kind = b::fmi2StatusKind_fmi2DoStepStatus;
@@ -360,38 +322,113 @@ pub fn api_sequence<M: Fmi2Model>(
             }
         };
         calls.push((func, status));
-        assert_ne!(status, a::FATAL, "a panic inside the FMU (op {op})");
-        if !is_allowed(func, before) {
-            assert_eq!(
-                status,
-                a::ERROR,
-                "{func:?} in state {before:?} was not refused"
-            );
-            assert_eq!(state(c), State::Error);
-        }
-        if status == a::OK && op & 0x1f == 5 {
-            for r in &reals[..n] {
-                assert!(r.is_finite(), "non-finite output {r}");
-            }
-        }
-        if status == a::OK && op & 0x1f == 8 {
-            // an accepted Real value is within its declared range and finite
-            for (&vr, &r) in vrs[..n].iter().zip(&reals) {
-                if let Kind::Real { min, max, .. } = M::variables()[vr as usize].kind {
-                    assert!(
-                        r.is_finite() && min.is_none_or(|m| r >= m) && max.is_none_or(|m| r <= m),
-                        "{} = {r} accepted",
-                        M::variables()[vr as usize].name
-                    );
-                }
-            }
-        }
+        check_call::<M>(op, (func, status), before, state(c), &vrs[..n], &reals[..n]);
     }
     unsafe {
         a::free_fmu_state::<M>(c, &mut snap);
         a::free_instance::<M>(c);
     }
     calls
+}
+
+/// The value reference of a call of [`api_sequence`] from its byte: mostly a known one,
+/// sometimes just past the table, sometimes huge.
+fn value_reference(vr_byte: u8, nvars: u32) -> u32 {
+    match vr_byte >> 6 {
+        0 | 1 => (vr_byte as u32) % nvars,
+        2 => nvars + (vr_byte as u32 & 7),
+        _ => u32::MAX - (vr_byte as u32 & 7),
+    }
+}
+
+/// `fmi2DoStep` of [`api_sequence`] at the communication point: mostly the FMU's own time
+/// `t` (advanced on success), else `x`; the step 5 ms, else `x` capped at 10 s.
+unsafe fn do_step<M: Fmi2Model>(c: b::fmi2Component, op: u8, x: f64, t: &mut f64) -> b::fmi2Status {
+    let tc = if op & 0x20 == 0 { *t } else { x };
+    let h = if op & 0x40 == 0 { 0.005 } else { x.min(10.0) };
+    let s = a::do_step::<M>(c, tc, h, 1);
+    if s == a::OK {
+        *t = tc + h;
+    }
+    s
+}
+
+/// The state-snapshot calls of [`api_sequence`] (ops 12-15: get, set, free, serialize and
+/// deserialize); `None` when the op needs a snapshot and there is none.
+unsafe fn state_call<M: Fmi2Model>(
+    c: b::fmi2Component,
+    op: u8,
+    snap: &mut b::fmi2FMUstate,
+    t: &mut f64,
+) -> Option<Call> {
+    Some(match op & 0x1f {
+        12 => (Func::GetFMUstate, a::get_fmu_state::<M>(c, snap)),
+        13 => {
+            if snap.is_null() {
+                return None;
+            }
+            let s = a::set_fmu_state::<M>(c, *snap);
+            if s == a::OK {
+                *t = inst::<M>(c).time;
+            }
+            (Func::SetFMUstate, s)
+        }
+        14 => (Func::FreeFMUstate, a::free_fmu_state::<M>(c, snap)),
+        _ => {
+            if snap.is_null() {
+                return None;
+            }
+            let mut size = 0usize;
+            let s = a::serialized_size::<M>(c, *snap, &mut size);
+            if s != a::OK {
+                (Func::SerializedFMUstateSize, s)
+            } else {
+                let mut buf = vec![0i8; size];
+                let s = a::serialize_state::<M>(c, *snap, buf.as_mut_ptr(), size);
+                assert_eq!(s, a::OK, "fmi2SerializeFMUstate after its size");
+                let s = a::deserialize_state::<M>(c, buf.as_ptr(), size, snap);
+                (Func::DeSerializeFMUstate, s)
+            }
+        }
+    })
+}
+
+/// The checks after one call `op` of [`api_sequence`] made in state `before` (the instance
+/// now in `after`), with the value references and Real values it passed.
+fn check_call<M: Fmi2Model>(
+    op: u8,
+    (func, status): Call,
+    before: State,
+    after: State,
+    vrs: &[u32],
+    reals: &[f64],
+) {
+    assert_ne!(status, a::FATAL, "a panic inside the FMU (op {op})");
+    if !is_allowed(func, before) {
+        assert_eq!(
+            status,
+            a::ERROR,
+            "{func:?} in state {before:?} was not refused"
+        );
+        assert_eq!(after, State::Error);
+    }
+    if status == a::OK && op & 0x1f == 5 {
+        for r in reals {
+            assert!(r.is_finite(), "non-finite output {r}");
+        }
+    }
+    if status == a::OK && op & 0x1f == 8 {
+        // an accepted Real value is within its declared range and finite
+        for (&vr, &r) in vrs.iter().zip(reals) {
+            if let Kind::Real { min, max, .. } = M::variables()[vr as usize].kind {
+                assert!(
+                    r.is_finite() && min.is_none_or(|m| r >= m) && max.is_none_or(|m| r <= m),
+                    "{} = {r} accepted",
+                    M::variables()[vr as usize].name
+                );
+            }
+        }
+    }
 }
 
 /// The `api_sequence` target: one input, both FMUs (plant, then controller).
