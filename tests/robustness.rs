@@ -7,7 +7,7 @@ use drillstring::control::controller::{ControlMode, ControllerParams};
 use drillstring::control::identify::IdentResult;
 use drillstring::geometry::Geometry;
 use drillstring::plant::PlantParams;
-use harness::{startup_operator, ClosedLoop, Health, Scheme};
+use harness::{largest_passing, startup_operator, ClosedLoop, Health, Scheme};
 use std::f64::consts::PI;
 
 const OMEGA: f64 = 2.0 * PI;
@@ -84,16 +84,10 @@ fn drill(c: &Case, WoB: f64) -> Health {
 
 /// Largest WoB (t) with a healthy settled window after a start-up, by bisection to 0.25 t.
 fn envelope(c: &Case) -> f64 {
-    let (mut lo, mut hi) = (0.0, 40.0);
-    while hi - lo > 0.25 {
-        let m = 0.5 * (lo + hi);
-        if drill(c, m).stick_slip_free() {
-            lo = m;
-        } else {
-            hi = m;
-        }
-    }
-    lo
+    largest_passing(0.0, 40.0, 0.25, |m| {
+        Ok::<_, std::convert::Infallible>(drill(c, m).stick_slip_free())
+    })
+    .unwrap()
 }
 
 #[test]

@@ -268,7 +268,17 @@ pub fn s2_envelope(
     if ok(WoB_max)? {
         return Ok(WoB_max);
     }
-    let (mut lo, mut hi) = (0.0, WoB_max);
+    largest_passing(0.0, WoB_max, tol, ok)
+}
+
+/// Bisection on `[lo, hi]` to `tol` for the largest value that passes `ok`, assuming `lo`
+/// passes and `hi` fails (an envelope search); returns the last passing probe, or `lo`.
+pub fn largest_passing<E>(
+    mut lo: f64,
+    mut hi: f64,
+    tol: f64,
+    mut ok: impl FnMut(f64) -> Result<bool, E>,
+) -> Result<f64, E> {
     while hi - lo > tol {
         let mid = 0.5 * (lo + hi);
         if ok(mid)? {

@@ -13,7 +13,7 @@ mod fmu_loop;
 mod rig;
 
 pub use fmu_loop::{
-    s2_drilling, s2_envelope, startup_operator, ClosedLoop, Health, Operator, Point, Scheme,
-    HEALTHY_M_1R_P2P,
+    largest_passing, s2_drilling, s2_envelope, startup_operator, ClosedLoop, Health, Operator,
+    Point, Scheme, HEALTHY_M_1R_P2P,
 };
 pub use rig::Rig;

@@ -510,6 +510,9 @@ impl Controller {
         bs: &super::backspin::BackspinOutput,
         m_hat: f64,
     ) -> f64 {
+        // the hold's wait after a release, and the fade of the breakaway share: one
+        // tool-side period
+        let dwell = 2.0 * std::f64::consts::PI / self.model.Omega_02();
         // design §11: the stiff PI winds a stuck string (PI_m's tuning only)
         let hold = self.p.stuck_bit_hold
             && self.p.mode == ControlMode::PiTorqueFeedback
@@ -526,7 +529,7 @@ impl Controller {
                 d_omega: HOLD_ACCEL_FRACTION * bs.M_max / self.J_1_full * self.p.T,
                 M_max: bs.M_max,
                 T: self.p.T,
-                dwell: 2.0 * std::f64::consts::PI / self.model.Omega_02(),
+                dwell,
             })
             .unwrap_or(bs.omega_R);
         if self.out.bit_stuck && !self.stuck.stuck() {
@@ -538,7 +541,6 @@ impl Controller {
         // (never through zero: a stop or a reversal ends it)
         if self.stuck.wait() > 0.0 && self.active == ControlMode::PiTorqueFeedback && omega_R != 0.0
         {
-            let dwell = 2.0 * std::f64::consts::PI / self.model.Omega_02();
             let share = BREAKAWAY_SHARE * self.stuck.wait() / dwell;
             let PiGains { K_R, K_m, .. } = *self.pi.gains();
             let s = omega_R.signum();
