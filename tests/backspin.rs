@@ -835,27 +835,21 @@ fn normal_drilling_unchanged() {
                 "S2 {name}, {mode:?}: SSS {sss0:.6} -> {sss1:.6}, IAE {iae0:.4} -> {iae1:.4} rad, max state {st}"
             );
             assert_eq!(st, 0, "{name} {mode:?}");
-            // (1 % of a settled SSS of 0.002 is below what the window resolves; in
-            // mode 1 the stuck phase of the ramp differs, see the IAE below, and the
-            // settled SSS of 0.015-0.018 by 0.002)
-            let sss_tol = if mode == ControlMode::PiTorqueFeedback {
-                5e-3
+            if mode == ControlMode::PiTorqueFeedback {
+                // mode 1 winds the bit that sticks during the ramp with the stiff PI (design
+                // §11.2); at the breakaway that loop brakes against the unloading wave, and
+                // the supervisor limits its braking side (design §6). The stuck phase then
+                // takes another course, so the contract is one-sided: the prevention makes
+                // normal drilling no worse (measured: IAE +1 % on the default rig, -29 % on
+                // the 4000 m string; SSS 0.0011 -> 0.0012 and 0.013 -> 0.006)
+                assert!(sss1 <= sss0 + 5e-3, "{name} {mode:?}");
+                assert!(iae1 <= 1.08 * iae0, "{name} {mode:?}");
             } else {
-                1e-3
-            };
-            assert!(
-                (sss1 - sss0).abs() <= 0.01 * sss0 + sss_tol,
-                "{name} {mode:?}"
-            );
-            // (mode 1 winds the bit that sticks during the ramp with the stiff PI, design
-            // §11.2, whose braking side the supervisor limits: up to 7 % of the IAE,
-            // measured 3 % on the default rig and 6 % on the 4000 m string)
-            let iae_tol = if mode == ControlMode::PiTorqueFeedback {
-                0.08
-            } else {
-                0.01
-            };
-            assert!((iae1 - iae0).abs() <= iae_tol * iae0, "{name} {mode:?}");
+                // bit-identical in practice (1 % of a settled SSS of 0.002 is below what
+                // the window resolves)
+                assert!((sss1 - sss0).abs() <= 0.01 * sss0 + 1e-3, "{name} {mode:?}");
+                assert!((iae1 - iae0).abs() <= 0.01 * iae0, "{name} {mode:?}");
+            }
         }
     }
 }

@@ -527,6 +527,7 @@ impl Controller {
                 c: self.model.c,
                 bit_on_bottom: u.bit_on_bottom,
                 d_omega: HOLD_ACCEL_FRACTION * bs.M_max / self.J_1_full * self.p.T,
+                tau_end: 1.0 / self.model.Omega_02(),
                 M_max: bs.M_max,
                 T: self.p.T,
                 dwell,

@@ -50,6 +50,9 @@ pub struct StuckBitInputs {
     pub bit_on_bottom: bool,
     /// the hold reference's rate of approach (rad/s per sample)
     pub d_omega: f64,
+    /// time constant of the approach's end (s): within `tau_end d_omega / T` of `omega_R`
+    /// the reference approaches it exponentially
+    pub tau_end: f64,
     /// the drive's torque limit in use (N.m)
     pub M_max: f64,
     /// sample time (s) and the time after a release during which the hold does not engage
@@ -105,8 +108,18 @@ impl StuckBit {
             }
             return None;
         }
+        // a ramp at `d_omega` that ends in an exponential approach: the drive's acceleration
+        // fades out instead of stopping at once. A step of acceleration puts the torque
+        // estimate's inertia error `(J_1 - J_1_hat) domega_1/dt` into `mdot_hat` as a spike,
+        // which reads as the bit breaking free (omega_2_hat above the reference) while it
+        // is still stuck.
         let d = u.omega_R - self.omega_hold;
-        self.omega_hold += d.clamp(-u.d_omega, u.d_omega);
+        let rate = if u.tau_end > 0.0 {
+            (d.abs() * u.T / u.tau_end).min(u.d_omega)
+        } else {
+            u.d_omega
+        };
+        self.omega_hold += d.clamp(-rate, rate);
         Some(self.omega_hold)
     }
 
@@ -147,6 +160,7 @@ mod tests {
             c: 300.0,
             bit_on_bottom: true,
             d_omega: 0.5,
+            tau_end: 0.0,
             M_max: 50e3,
             T: 0.01,
             dwell: 0.05,

@@ -60,7 +60,10 @@ def reference():
     # the drilling case: the bit sticks in the WoB ramp and slips later, so every importer
     # goes through the stick/slip switching (a discontinuity that would amplify differences)
     w2 = r["plant.omega_2"]
-    assert (w2[int(18 / H):int(24 / H)] == 0.0).all() and w2.max() > 2.0 * OMEGA_R_OP
+    turning = int(np.argmax(w2 > 0.5 * OMEGA_R_OP))
+    stuck = turning + np.flatnonzero(w2[turning:] == 0.0)
+    assert turning > 0 and len(stuck) * H >= 2.0, "the bit never sticks for 2 s once turning"
+    assert w2[stuck[-1]:].max() > 2.0 * OMEGA_R_OP
     return {s: r[s][1:] for s in SIGNALS}
 
 
