@@ -5,11 +5,14 @@
 //!   masters couple the FMUs, with the driller's inputs of every sample ([`Operator`]);
 //! - [`ClosedLoop`]: the two FMU models of `drillstring::fmus` stepped by a Gauss-Seidel or
 //!   Jacobi master, with measurement noise and a recorder;
+//! - [`linearize`]: eigenvalues of the sampled closed loop of a [`Rig`] around an operating
+//!   point (design §10.6);
 //! - [`Health`] of a settled window, and the scripted drillers of the design's scenarios
 //!   ([`startup_operator`], [`s2_drilling`], [`s2_envelope`]).
 #![allow(non_snake_case)] // names follow the paper's symbols: J_1, WoB, omega_R_op, ...
 
 mod fmu_loop;
+pub mod linearize;
 mod rig;
 
 pub use fmu_loop::{

@@ -712,6 +712,24 @@ impl Controller {
         }
     }
 
+    /// The continuous states of the sampled loop in normal operation, `[x_I, omega_1_hat,
+    /// m_hat, mdot_hat, m_1_model]`: the integral part (3.4), the estimator's state (5.10) and
+    /// the torque-lag model (5.12). For a linearization of the loop (the dev harness's
+    /// `linearize`): the supervisors', identification's and watchdog's states are discrete
+    /// logic or do not feed back while they are settled, and the integral bound's reference
+    /// follows `m_hat` without memory except for a tool-side period after a stuck-bit release.
+    pub fn loop_state(&self) -> [f64; 5] {
+        let [w, m, md] = self.est.state();
+        [self.pi.x_I(), w, m, md, self.m_1_model]
+    }
+
+    /// Sets the states [`loop_state`](Self::loop_state) returns.
+    pub fn set_loop_state(&mut self, x: [f64; 5]) {
+        self.pi.set_x_I(x[0]);
+        self.est.set_state([x[1], x[2], x[3]]);
+        self.m_1_model = x[4];
+    }
+
     /// The design model (`J_1`, `J_2`, `c` in use).
     pub fn design(&self) -> &TwoMass {
         &self.model

@@ -276,6 +276,35 @@ impl Plant {
         &self.theta
     }
 
+    /// The continuous state `[theta (nodes), omega (nodes), m_1]`: node angles and speeds,
+    /// top drive first, and the torque-loop output (design §1.3). For a linearization of the
+    /// loop (the dev harness's `linearize`); the held inputs and the last friction step are
+    /// not part of it.
+    pub fn continuous_state(&self) -> Vec<f64> {
+        let mut x = Vec::with_capacity(2 * self.J.len() + 1);
+        x.extend_from_slice(&self.theta);
+        x.extend_from_slice(&self.omega);
+        x.push(self.m_1);
+        x
+    }
+
+    /// Sets the state [`continuous_state`](Self::continuous_state) returns; refused, changing
+    /// nothing, for a vector of another length or with a non-finite value.
+    pub fn set_continuous_state(&mut self, x: &[f64]) -> Result<(), String> {
+        let n = self.J.len();
+        if x.len() != 2 * n + 1 || x.iter().any(|v| !v.is_finite()) {
+            return Err(format!(
+                "plant continuous state: {} finite values expected (got {})",
+                2 * n + 1,
+                x.len()
+            ));
+        }
+        self.theta.copy_from_slice(&x[..n]);
+        self.omega.copy_from_slice(&x[n..2 * n]);
+        self.m_1 = x[2 * n];
+        Ok(())
+    }
+
     /// Integrates over `h` (s) in `n = ceil(h / h_int)` equal internal steps (design §1.5).
     /// A non-positive or non-finite `h` does nothing. Does not allocate.
     pub fn advance(&mut self, h: f64) {
