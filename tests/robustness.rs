@@ -7,7 +7,8 @@ use drillstring::control::controller::{ControlMode, ControllerParams};
 use drillstring::control::identify::IdentResult;
 use drillstring::geometry::Geometry;
 use drillstring::plant::PlantParams;
-use harness::{largest_passing, startup_operator, ClosedLoop, Health, Scheme};
+use harness::linearize::{design_pairs, torsional_modes, Linearization, Mode};
+use harness::{largest_passing, startup_operator, ClosedLoop, Health, Operator, Rig, Scheme};
 use std::f64::consts::PI;
 
 const OMEGA: f64 = 2.0 * PI;
@@ -24,6 +25,8 @@ struct Case {
     noise: f64,
     ident: bool,
     watchdog: bool,
+    /// the identified inertia put in use without the 3 % bias
+    unbiased: bool,
 }
 
 impl Default for Case {
@@ -37,6 +40,7 @@ impl Default for Case {
             noise: 0.0,
             ident: true,
             watchdog: true,
+            unbiased: false,
         }
     }
 }
@@ -58,6 +62,9 @@ fn rig(c: &Case) -> (PlantParams, ControllerParams) {
         ..ControllerParams::default()
     };
     cp.identify.enabled = c.ident;
+    if c.unbiased {
+        cp.identify.bias = 0.0;
+    }
     (pp, cp)
 }
 
@@ -226,6 +233,110 @@ fn refuses_an_implausible_identification_and_changes_nothing() {
         "result {r}"
     );
     assert_eq!(cl.ctrl_outputs().J_1_hat, 3600.0);
+}
+
+/// The first and second modes of the sampled loop (eigenvalues, `harness::linearize`) after
+/// a start from rest off bottom to 60 rpm and 30 s of turning (the identification done, the
+/// discrete logic settled), the loop coupled directly (`Rig`, Gauss-Seidel); the `J_1` the
+/// identification left in use.
+fn modes_after_start(c: &Case) -> ([Mode; 2], f64) {
+    let (pp, cp) = rig(c);
+    let mut r = Rig::new(&pp, &cp, Scheme::GaussSeidel).unwrap();
+    let op = |t: f64| Operator {
+        omega_R_op: if t < 1.0 { 0.0 } else { OMEGA },
+        ..Operator::default()
+    };
+    let n = (30.0 / r.h).round() as usize;
+    for k in 0..n {
+        r.step(&op(k as f64 * r.h));
+    }
+    let o = *r.ctrl.outputs();
+    if c.ident {
+        assert_eq!(o.J_1_ident, IdentResult::Accepted as i32);
+        // the same identification as the FMU models' loop of the other tests
+        let cl = start(c, 6.0);
+        assert_eq!(cl.ctrl_outputs().J_1_hat, o.J_1_hat);
+    }
+    assert_eq!((o.watchdog_state, o.backspin_state), (0, 0));
+    let lin = Linearization::of_rig(&r, &op(30.0), 1e-3).unwrap();
+    assert!(lin.spectral_radius() < 1.0);
+    let d = design_pairs(&r.ctrl);
+    let [m1, m2] = torsional_modes(&lin).unwrap();
+    println!(
+        "    design pairs (two-mass, ideal estimate) {:.3} rad/s zeta {:.3}, {:.3} rad/s zeta \
+         {:.3}; spectral radius {:.6}",
+        d[0].norm(),
+        -d[0].re / d[0].norm(),
+        d[1].norm(),
+        -d[1].re / d[1].norm(),
+        lin.spectral_radius()
+    );
+    ([m1, m2], o.J_1_hat)
+}
+
+#[test]
+fn identification_restores_the_eigenvalue_damping_from_a_30_percent_error() {
+    // (drill-pipe length m, J_1 kg.m2, floor of the second mode's zeta): the default rig and a
+    // short string meet the issue's 0.3; on the long string with the heavier drive the 3 %
+    // bias of the inertia in use (design §10.3) takes the second mode to 0.26 (design §10.6)
+    let line = |what: &str, [m1, m2]: [Mode; 2]| {
+        println!(
+            "  {what}: first mode {:.3} rad/s zeta {:.3}, second {:.3} rad/s zeta {:.3}",
+            m1.omega_n(),
+            m1.zeta(),
+            m2.omega_n(),
+            m2.zeta()
+        )
+    };
+    for (l, J_1, zeta_2_min) in [
+        (3000.0, 3000.0, 0.3),
+        (1000.0, 3000.0, 0.3),
+        (5000.0, 4500.0, 0.25),
+    ] {
+        println!("{l} m, J_1 {J_1}:");
+        let base = Case {
+            l,
+            J_1,
+            ..Case::default()
+        };
+        let (exact, _) = modes_after_start(&Case {
+            ident: false,
+            ..base
+        });
+        line("exact J_1, no identification", exact);
+        let mut after = Vec::new();
+        for err in [-0.3, 0.0, 0.3] {
+            let (m, J_1_hat) = modes_after_start(&Case { err, ..base });
+            line(
+                &format!("J_1 error {err:+}, identified, J_1 in use {J_1_hat:.0}"),
+                m,
+            );
+            assert!(m[0].zeta() >= 0.5, "first-mode zeta {}", m[0].zeta());
+            assert!(
+                m[1].zeta() >= zeta_2_min,
+                "second-mode zeta {}",
+                m[1].zeta()
+            );
+            after.push(m);
+        }
+        // the identification leaves the same loop whatever the starting error
+        for m in &after {
+            for i in 0..2 {
+                assert!((m[i].zeta() - after[1][i].zeta()).abs() < 0.005);
+            }
+        }
+        // without the bias the identified loop is the exact-J_1 one
+        for err in [-0.3, 0.3] {
+            let mut c = Case { err, ..base };
+            c.unbiased = true;
+            let (m, _) = modes_after_start(&c);
+            line(&format!("J_1 error {err:+}, identified, no bias"), m);
+            for i in 0..2 {
+                assert!((m[i].zeta() - exact[i].zeta()).abs() < 0.02);
+            }
+            assert!(m[1].zeta() >= 0.35);
+        }
+    }
 }
 
 #[test]
