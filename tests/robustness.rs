@@ -277,8 +277,8 @@ fn modes_after_start(c: &Case) -> ([Mode; 2], f64) {
 #[test]
 fn identification_restores_the_eigenvalue_damping_from_a_30_percent_error() {
     // (drill-pipe length m, J_1 kg.m2, floor of the second mode's zeta): the default rig and a
-    // short string meet the 0.3; on the long string with the heavier drive the 3 %
-    // bias of the inertia in use (design §10.3) takes the second mode to 0.26 (design §10.6)
+    // short string meet the 0.3; on long strings and heavy drives the 3 % bias of the
+    // inertia in use (design §10.3) takes the second mode to 0.24-0.29 (design §10.6)
     let line = |what: &str, [m1, m2]: [Mode; 2]| {
         println!(
             "  {what}: first mode {:.3} rad/s zeta {:.3}, second {:.3} rad/s zeta {:.3}",
@@ -292,6 +292,8 @@ fn identification_restores_the_eigenvalue_damping_from_a_30_percent_error() {
         (3000.0, 3000.0, 0.3),
         (1000.0, 3000.0, 0.3),
         (5000.0, 4500.0, 0.25),
+        (6000.0, 3000.0, 0.28),
+        (3000.0, 6000.0, 0.22),
     ] {
         println!("{l} m, J_1 {J_1}:");
         let base = Case {
