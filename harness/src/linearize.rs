@@ -97,7 +97,7 @@ fn plant_scales(plant: &Plant, omega_s: f64) -> Vec<f64> {
     let W = plant.natural_frequencies().Omega_0;
     let J_1 = plant.params().J_1;
     let mut s = vec![omega_s / W; n];
-    s.extend(std::iter::repeat(omega_s).take(n));
+    s.extend(std::iter::repeat_n(omega_s, n));
     s.push(J_1 * W * omega_s);
     s
 }
