@@ -1,8 +1,9 @@
 //! Eigenvalues of the sampled closed loop around an operating point (design §10.6): the
 //! one-sample map `x(k+1) = F(x(k))` of a [`Rig`] (plant and controller coupled by the
 //! master), linearized by central differences over the continuous states of both blocks,
-//! its eigenvalues `z_i` mapped to `s_i = ln(z_i) / h`, and the torsional modes picked out by
-//! reference frequencies: the plant's natural frequencies, or the design's closed-loop poles.
+//! its eigenvalues `z_i` mapped to `s_i = ln(z_i) / h`, and the first and second torsional
+//! modes: the loop's two slowest complex pairs ([`torsional_modes`]; [`Linearization::nearest`]
+//! finds the pair of a given frequency, [`design_pairs`] the two-mass design's poles).
 //!
 //! The state is `[theta (nodes), omega (nodes), m_1]` of the plant
 //! (`Plant::continuous_state`), `[x_I, omega_1_hat, m_hat, mdot_hat, m_1_model]` of the
