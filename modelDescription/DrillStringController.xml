@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DrillStringController" guid="{9d51c4d2-d4bf-9daa-bef4-8cdaf71a3eab}" description="Drill-string active damping: PI speed controller with estimator-based drill-string torque feedback, damping-optimum tuning, back-spin prevention and auto-tuning" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DrillStringController" guid="{dc36b3bd-35b8-0eaa-3934-4ef7f463acdc}" description="Drill-string active damping: PI speed controller with estimator-based drill-string torque feedback, damping-optimum tuning, back-spin prevention and auto-tuning" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DrillStringController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad/s">
@@ -297,7 +297,7 @@
     </ScalarVariable>
     <!-- index 60 -->
     <ScalarVariable name="identify_bias" valueReference="59" description="The inertia put in use is (1 - identify_bias) times the identified one" causality="parameter" variability="fixed">
-      <Real unit="1" start="0.03" min="0.0" max="0.5"/>
+      <Real unit="1" start="0.015" min="0.0" max="0.5"/>
     </ScalarVariable>
     <!-- index 61 -->
     <ScalarVariable name="identify_Z_tolerance" valueReference="60" description="Accepted relative deviation of the identified string impedance from the geometry&apos;s" causality="parameter" variability="fixed">

@@ -156,8 +156,9 @@ fn identifies_J_1_over_k_T_within_one_percent() {
             o.J_1_ident
         );
         assert!(e.abs() < 0.01, "identification error {:.3} %", 100.0 * e);
-        // the inertia in use is the identified one less the 3 % bias
-        assert!((o.J_1_hat / o.J_1_id - 0.97).abs() < 1e-12);
+        // the inertia in use is the identified one less the bias (`identify_bias`)
+        let bias = ControllerParams::default().identify.bias;
+        assert!((o.J_1_hat / o.J_1_id - (1.0 - bias)).abs() < 1e-12);
     }
 }
 
@@ -276,9 +277,9 @@ fn modes_after_start(c: &Case) -> ([Mode; 2], f64) {
 
 #[test]
 fn identification_restores_the_eigenvalue_damping_from_a_30_percent_error() {
-    // (drill-pipe length m, J_1 kg.m2, floor of the second mode's zeta): the default rig and a
-    // short string meet the 0.3; on long strings and heavy drives the 3 % bias of the
-    // inertia in use (design §10.3) takes the second mode to 0.24-0.29 (design §10.6)
+    // (drill-pipe length m, J_1 kg.m2, floor of the second mode's zeta): with the 1.5 % bias
+    // of the inertia in use (design §10.3) every rig keeps 0.3 (measured 0.307-0.41); a 3 %
+    // bias took long strings and heavy drives to 0.24-0.29 (design §10.6)
     let line = |what: &str, [m1, m2]: [Mode; 2]| {
         println!(
             "  {what}: first mode {:.3} rad/s zeta {:.3}, second {:.3} rad/s zeta {:.3}",
@@ -291,9 +292,9 @@ fn identification_restores_the_eigenvalue_damping_from_a_30_percent_error() {
     for (l, J_1, zeta_2_min) in [
         (3000.0, 3000.0, 0.3),
         (1000.0, 3000.0, 0.3),
-        (5000.0, 4500.0, 0.25),
-        (6000.0, 3000.0, 0.28),
-        (3000.0, 6000.0, 0.22),
+        (5000.0, 4500.0, 0.3),
+        (6000.0, 3000.0, 0.3),
+        (3000.0, 6000.0, 0.3),
     ] {
         println!("{l} m, J_1 {J_1}:");
         let base = Case {

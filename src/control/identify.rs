@@ -51,7 +51,7 @@ impl IdentifyConfig {
     pub const DEFAULT: IdentifyConfig = IdentifyConfig {
         enabled: true,
         accel_fraction: 0.4,
-        bias: 0.03,
+        bias: 0.015,
         Z_tolerance: 0.25,
         max_residual: 0.03,
     };
