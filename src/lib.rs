@@ -11,10 +11,9 @@
 //! - [`state_io`] and [`codec`] are the portable state bytes: each block of [`plant`] and
 //!   [`control`] declares its serialized fields once ([`state_codec!`](crate::state_codec));
 //!   the FMU state of [`fmi2`] carries them.
-//! - `fuzzing` (hidden) interprets the inputs of the cargo-fuzz targets of `fuzz/` for them and
-//!   for `tests/fuzz_regressions.rs`; nothing else uses it.
 //! - The closed loops of the tests, benches and examples (plant, controller, a master, a
-//!   scripted driller) are the dev-only workspace crate `harness/` (`drillstring-harness`).
+//!   scripted driller) and the decoding of the fuzz inputs are the dev-only workspace crate
+//!   `harness/` (`drillstring-harness`): nothing of them is in a shipped FMU.
 #![allow(non_snake_case)] // names follow the paper's symbols: J_1, K_R, Omega_02, ...
 
 pub mod codec;
@@ -22,8 +21,6 @@ pub mod control;
 pub use fmi2_cs as fmi2;
 pub use fmi2_cs::export_fmi2;
 pub mod fmus;
-#[doc(hidden)]
-pub mod fuzzing;
 pub mod geometry;
 pub mod plant;
 pub use state_io;

@@ -5,21 +5,17 @@
 //! A counting `#[global_allocator]` sees every allocation of this test binary. It cannot see
 //! inside a dlopen'ed `.so` (that has its own allocator binding), so the FMUs are driven
 //! in-process through the same generic entry points the `.so` exports
-//! (`drillstring::fmi2::api::*` over the FMU model types): the code under test is the code
-//! `export_fmi2!` wraps. Counting is per thread (the test harness runs tests in parallel).
+//! (`drillstring::fmi2::api::*` over the FMU model types, the harness's `InProcess`): the code
+//! under test is the code `export_fmi2!` wraps. Counting is per thread (the test harness runs tests in parallel).
 #![allow(non_snake_case)]
 
 use drillstring::fmi2::api;
-use drillstring::fmi2::fmi_sys::fmi2 as sys;
-use drillstring::fmi2::instance::Instance;
-use drillstring::fmi2::state_machine::Func;
-use drillstring::fmi2::Fmi2Model;
 use drillstring::fmus::controller::ControllerFmu;
 use drillstring::fmus::plant::PlantFmu;
+use harness::{vr, CApiLoop, InProcess, Operator, Scheme, Slave};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::f64::consts::PI;
-use std::ffi::CString;
 
 struct Counting;
 
@@ -67,117 +63,12 @@ fn allocations(f: impl FnOnce()) -> u64 {
     COUNT.with(|c| c.get())
 }
 
-fn vr<M: Fmi2Model>(name: &str) -> u32 {
-    M::variables()
-        .iter()
-        .position(|v| v.name == name)
-        .unwrap_or_else(|| panic!("{}: no variable {name}", M::MODEL_IDENTIFIER)) as u32
-}
-
-/// One in-process instance driven through the generic C-API functions.
-struct Fmu<M: Fmi2Model> {
-    comp: sys::fmi2Component,
-    _cb: Box<sys::fmi2CallbackFunctions>,
-    _m: std::marker::PhantomData<M>,
-}
-
-impl<M: Fmi2Model> Fmu<M> {
-    fn new(reals: &[(&str, f64)], ints: &[(&str, i32)]) -> Self {
-        let cb = Box::new(sys::fmi2CallbackFunctions {
-            logger: Some(sys::logger::callback_logger_handler),
-            allocateMemory: None,
-            freeMemory: None,
-            stepFinished: None,
-            componentEnvironment: std::ptr::null_mut(),
-        });
-        let guid = CString::new(drillstring::fmi2::xml::guid::<M>()).unwrap();
-        // SAFETY: valid C strings and callbacks that outlive the instance (freed in drop)
-        let comp = unsafe {
-            api::instantiate::<M>(
-                c"alloc_free".as_ptr(),
-                sys::fmi2Type_fmi2CoSimulation,
-                guid.as_ptr(),
-                c"".as_ptr(),
-                &*cb,
-                0,
-                0, // loggingOn = false, as in production runs
-            )
-        };
-        assert!(!comp.is_null(), "instantiate {}", M::MODEL_IDENTIFIER);
-        let f = Fmu {
-            comp,
-            _cb: cb,
-            _m: std::marker::PhantomData,
-        };
-        // SAFETY: `comp` is a live instance of M
-        unsafe {
-            assert_eq!(
-                api::setup_experiment::<M>(comp, 0, 0.0, 0.0, 1, 120.0),
-                api::OK
-            );
-            for (n, v) in reals {
-                f.set(&[vr::<M>(n)], &[*v]);
-            }
-            for (n, v) in ints {
-                let r = vr::<M>(n);
-                assert_eq!(api::set_integer::<M>(comp, &r, 1, v), api::OK, "set {n}");
-            }
-            let s = api::simple::<M>(
-                comp,
-                Func::EnterInitializationMode,
-                Instance::<M>::enter_initialization_mode,
-            );
-            assert_eq!(s, api::OK);
-            let s = api::simple::<M>(
-                comp,
-                Func::ExitInitializationMode,
-                Instance::<M>::exit_initialization_mode,
-            );
-            assert_eq!(s, api::OK, "exit initialization of {}", M::MODEL_IDENTIFIER);
-        }
-        f
-    }
-    fn set(&self, vrs: &[u32], vals: &[f64]) {
-        // SAFETY: live instance, arrays of equal length
-        let s = unsafe { api::set_real::<M>(self.comp, vrs.as_ptr(), vrs.len(), vals.as_ptr()) };
-        assert_eq!(s, api::OK);
-    }
-    fn get(&self, vrs: &[u32], out: &mut [f64]) {
-        // SAFETY: live instance, arrays of equal length
-        let s = unsafe { api::get_real::<M>(self.comp, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
-        assert_eq!(s, api::OK);
-    }
-    fn get_int(&self, vrs: &[u32], out: &mut [i32]) {
-        // SAFETY: live instance, arrays of equal length
-        let s =
-            unsafe { api::get_integer::<M>(self.comp, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
-        assert_eq!(s, api::OK);
-    }
-    fn get_bool(&self, vrs: &[u32], out: &mut [i32]) {
-        // SAFETY: live instance, arrays of equal length
-        let s =
-            unsafe { api::get_boolean::<M>(self.comp, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
-        assert_eq!(s, api::OK);
-    }
-    fn step(&self, t: f64, h: f64) {
-        // SAFETY: live instance
-        let s = unsafe { api::do_step::<M>(self.comp, t, h, 1) };
-        assert_eq!(s, api::OK, "doStep of {} at {t}", M::MODEL_IDENTIFIER);
-    }
-}
-
-impl<M: Fmi2Model> Drop for Fmu<M> {
-    fn drop(&mut self) {
-        // SAFETY: created by api::instantiate, freed once
-        unsafe { api::free_instance::<M>(self.comp) }
-    }
-}
-
 /// Closed loop of S2 (60 rpm, WoB ramped to 15 t over 20 s) and, from `t_stop`, an
-/// operator stop (`omega_R_op = 0`: the back-spin path of design §6), through the api functions;
-/// the master's work between steps is included in the counted region. Returns the number of
-/// allocations during the `n` steps (after a short warm-up outside the counted region) and
-/// the bit speed at the end.
+/// operator stop (`omega_R_op = 0`: the back-spin path of design §6), on the harness's loop
+/// over the api functions ([`CApiLoop`] of two [`InProcess`] instances, Jacobi); the master's
+/// work between steps (the exchange and reading the recorded outputs of every type) is
+/// included in the counted region. Returns the number of allocations during the `n` steps
+/// (after a short warm-up outside the counted region) and the bit speed at the end.
 fn closed_loop(
     mode: i32,
     plant_reals: &[(&str, f64)],
@@ -189,54 +80,47 @@ fn closed_loop(
     let w = 2.0 * PI;
     let mut pr = vec![("omega_init", w)];
     pr.extend_from_slice(plant_reals);
-    let plant = Fmu::<PlantFmu>::new(&pr, &[]);
-    let ctrl = Fmu::<ControllerFmu>::new(ctrl_reals, &[("mode", mode)]);
-    let p_out = [
-        vr::<PlantFmu>("omega_1"),
-        vr::<PlantFmu>("m_1"),
-        vr::<PlantFmu>("omega_2"),
-        vr::<PlantFmu>("m"),
-    ];
-    let p_in = [vr::<PlantFmu>("m_1R"), vr::<PlantFmu>("WoB")];
+    let plant = InProcess::<PlantFmu>::initialized(&pr, &[], Some(120.0));
+    let ctrl = InProcess::<ControllerFmu>::initialized(ctrl_reals, &[("mode", mode)], Some(120.0));
+    let mut cl = CApiLoop::new(plant, ctrl, h, Scheme::Jacobi);
+    let p_rec = [vr::<PlantFmu>("omega_2"), vr::<PlantFmu>("m")];
     let p_stuck = [vr::<PlantFmu>("bit_stuck")];
-    let c_in = [
-        vr::<ControllerFmu>("omega_R_op"),
-        vr::<ControllerFmu>("omega_1"),
-        vr::<ControllerFmu>("m_1"),
-    ];
-    let c_out = [vr::<ControllerFmu>("m_1R"), vr::<ControllerFmu>("m_hat")];
+    let c_rec = [vr::<ControllerFmu>("m_hat")];
     let c_ints = [
         vr::<ControllerFmu>("backspin_state"),
         vr::<ControllerFmu>("autotune_state"),
     ];
     let n = (t_end / h).round() as usize;
-    let mut y = [0.0; 4];
-    let mut u = [0.0; 2];
+    let mut y = [0.0; 2];
+    let mut u = [0.0; 1];
     let mut ints = [0i32; 2];
     let mut stuck = [0i32];
-    let mut step = |k: usize| {
-        let t = k as f64 * h;
-        plant.get(&p_out, &mut y);
-        ctrl.get(&c_out, &mut u);
-        ctrl.get_int(&c_ints, &mut ints);
-        plant.get_bool(&p_stuck, &mut stuck);
-        let omega_R_op = if t >= t_stop { 0.0 } else { w };
-        plant.set(&p_in, &[u[0], (15.0 * t / 20.0).min(15.0)]);
-        ctrl.set(&c_in, &[omega_R_op, y[0], y[1]]);
-        plant.step(t, h);
-        ctrl.step(t, h);
+    let mut step = |cl: &mut CApiLoop<InProcess<PlantFmu>, InProcess<ControllerFmu>>| {
+        let t = cl.t;
+        assert_eq!(cl.plant.get_real(&p_rec, &mut y), api::OK);
+        assert_eq!(cl.plant.get_boolean(&p_stuck, &mut stuck), api::OK);
+        assert_eq!(cl.ctrl.get_real(&c_rec, &mut u), api::OK);
+        assert_eq!(cl.ctrl.get_integer(&c_ints, &mut ints), api::OK);
+        let op = Operator {
+            omega_R_op: if t >= t_stop { 0.0 } else { w },
+            WoB: (15.0 * t / 20.0).min(15.0),
+            ..Operator::default()
+        };
+        if let Err(e) = cl.step(&op) {
+            panic!("{e}");
+        }
     };
     let warm = 10;
-    for k in 0..warm {
-        step(k);
+    for _ in 0..warm {
+        step(&mut cl);
     }
     let count = allocations(|| {
-        for k in warm..n {
-            step(k);
+        for _ in warm..n {
+            step(&mut cl);
         }
     });
-    plant.get(&p_out, &mut y);
-    (count, y[2])
+    assert_eq!(cl.plant.get_real(&p_rec, &mut y), api::OK);
+    (count, y[0])
 }
 
 #[test]
@@ -248,7 +132,7 @@ fn the_counter_sees_allocations() {
     });
     assert!(n >= 1, "counter saw {n} allocations");
     // and a refused call (which formats and logs a message) is seen too
-    let plant = Fmu::<PlantFmu>::new(&[], &[]);
+    let plant = InProcess::<PlantFmu>::initialized(&[], &[], Some(120.0));
     let n = allocations(|| {
         // SAFETY: live instance; a wrong communication point is refused with a message
         let s = unsafe { api::do_step::<PlantFmu>(plant.comp, 5.0, 0.005, 1) };
@@ -296,7 +180,7 @@ fn other_rigs_and_steps_do_not_allocate() {
 #[test]
 fn autotune_state_changes_do_not_allocate() {
     // the auto-tuner's state changes queue a log event; with logging off nothing is formatted
-    let ctrl = Fmu::<ControllerFmu>::new(&[], &[("mode", 1)]);
+    let ctrl = InProcess::<ControllerFmu>::initialized(&[], &[("mode", 1)], Some(120.0));
     let c_in = [
         vr::<ControllerFmu>("omega_R_op"),
         vr::<ControllerFmu>("omega_1"),
@@ -309,13 +193,13 @@ fn autotune_state_changes_do_not_allocate() {
     let n = allocations(|| {
         for k in 0..4000 {
             let t = k as f64 * h;
-            ctrl.set(&c_in, &[2.0, 2.0]);
+            assert_eq!(ctrl.set_real(&c_in, &[2.0, 2.0]), api::OK);
             let on: i32 = (k >= 100) as i32;
             // SAFETY: live instance, one Boolean
             let st = unsafe { api::set_boolean::<ControllerFmu>(ctrl.comp, at.as_ptr(), 1, &on) };
             assert_eq!(st, api::OK);
-            ctrl.step(t, h);
-            ctrl.get_int(&state, &mut s);
+            assert_eq!(ctrl.do_step(t, h), api::OK, "doStep at {t}");
+            assert_eq!(ctrl.get_integer(&state, &mut s), api::OK);
             if seen.len() < seen.capacity() {
                 seen.push(s[0]);
             }

@@ -1,5 +1,5 @@
 //! Replays every reproducer checked in under `fuzz/regressions/<target>/` (crashes and
-//! timeouts found by `make fuzz`) with the stable toolchain, through `drillstring::fuzzing`:
+//! timeouts found by `make fuzz`) with the stable toolchain, through `harness::fuzzing`:
 //! the same interpretation of the bytes and the same checks as the cargo-fuzz targets of
 //! `fuzz/fuzz_targets/` (which are one call into it). Each file must:
 //!
@@ -10,7 +10,7 @@
 //! - finish within a wall-time bound (the timeout reproducers ran for ever before their fix).
 
 use drillstring::fmi2::fmi_sys::fmi2 as b;
-use drillstring::fuzzing::{self, Call};
+use harness::fuzzing::{self, Call};
 use std::ffi::{c_char, c_void, CStr};
 use std::path::PathBuf;
 use std::sync::{mpsc, Mutex};

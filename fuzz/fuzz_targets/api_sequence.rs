@@ -5,12 +5,12 @@
 //! or real arrays, any f64 bit pattern (NaN, inf, huge) for values, times and step sizes.
 //! Checked: no panic escapes (the guard would turn one into fmi2Fatal: asserted never to
 //! happen), every call the state table forbids returns fmi2Error, and no output read is ever
-//! non-finite. The decoding and the checks are `drillstring::fuzzing::api_sequence` (shared
+//! non-finite. The decoding and the checks are `harness::fuzzing::api_sequence` (shared
 //! with `tests/fuzz_regressions.rs`, which replays `fuzz/regressions/api_sequence/*` in
 //! `make test`).
 #![no_main]
 
-use drillstring::fuzzing;
+use harness::fuzzing;
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {

@@ -5,11 +5,11 @@
 //! that the fuzzer gets past the checksum and reaches the field and model-payload parsers.
 //! Whatever is accepted must be a state that the FMU can restore and step without a panic, a
 //! hang or a non-finite output. The interpretation of the bytes and the checks are
-//! `drillstring::fuzzing::deserialize_state` (shared with `tests/fuzz_regressions.rs`, which
+//! `harness::fuzzing::deserialize_state` (shared with `tests/fuzz_regressions.rs`, which
 //! replays `fuzz/regressions/deserialize_state/*` in `make test`).
 #![no_main]
 
-use drillstring::fuzzing;
+use harness::fuzzing;
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {

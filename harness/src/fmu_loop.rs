@@ -1,45 +1,15 @@
 //! In-process closed loop of the two FMU models (no C API): the plant and controller models
 //! of `drillstring::fmus` stepped by a Gauss-Seidel or Jacobi master, as the Python masters
 //! connect the packaged FMUs (controller `m_1R` -> plant; plant `omega_1`, `m_1` ->
-//! controller). Used by the robustness tests and experiments; records every communication
+//! controller; the exchange of `coupling`, shared with the loop over the C functions). Used by the robustness tests and experiments; records every communication
 //! point. The health metrics of a settled window are in [`Health`].
 
+use crate::coupling::{self, Operator, Pair, Scheme};
 use drillstring::control::controller::{ControllerInputs, ControllerOutputs, ControllerParams};
 use drillstring::fmi2::Fmi2Model;
 use drillstring::fmus::controller::ControllerFmu;
 use drillstring::fmus::plant::PlantFmu;
 use drillstring::plant::{PlantOutputs, PlantParams};
-
-/// The operator's inputs at one communication point.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Operator {
-    pub omega_R_op: f64,
-    pub WoB: f64,
-    pub M_max_op: f64,
-    pub bit_on_bottom: bool,
-    pub autotune: bool,
-}
-
-impl Default for Operator {
-    fn default() -> Self {
-        Operator {
-            omega_R_op: 0.0,
-            WoB: 0.0,
-            M_max_op: 50e3,
-            bit_on_bottom: false,
-            autotune: false,
-        }
-    }
-}
-
-/// Exchange order of the master.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Scheme {
-    /// the controller steps first, the plant then steps with its fresh `m_1R`
-    GaussSeidel,
-    /// both step from the values exchanged at `t` (the command arrives one step later)
-    Jacobi,
-}
 
 /// One recorded communication point.
 #[derive(Clone, Copy, Debug)]
@@ -114,33 +84,16 @@ impl ClosedLoop {
 
     /// One communication step with the operator's inputs at `t`.
     pub fn step(&mut self, op: &Operator) -> Result<(), String> {
-        let y = self.plant.outputs();
         let noise = if self.omega_noise > 0.0 {
             self.omega_noise * gauss(&mut self.rng)
         } else {
             0.0
         };
-        self.ctrl.u = ControllerInputs {
-            omega_R_op: op.omega_R_op,
-            omega_1: y.omega_1 + noise,
-            m_1: if self.disconnect_m_1 { 0.0 } else { y.m_1 },
-            M_max_op: op.M_max_op,
-            autotune: op.autotune,
-            bit_on_bottom: op.bit_on_bottom,
-        };
-        self.plant.WoB = op.WoB;
-        match self.scheme {
-            Scheme::GaussSeidel => {
-                self.ctrl.do_step(self.t, self.h)?;
-                self.plant.m_1R = self.ctrl.outputs().m_1R;
-                self.plant.do_step(self.t, self.h)?;
-            }
-            Scheme::Jacobi => {
-                self.plant.m_1R = self.ctrl.outputs().m_1R;
-                self.ctrl.do_step(self.t, self.h)?;
-                self.plant.do_step(self.t, self.h)?;
-            }
-        }
+        let disconnect_m_1 = self.disconnect_m_1;
+        let (scheme, t, h) = (self.scheme, self.t, self.h);
+        coupling::exchange(self, scheme, t, h, op, |omega_1, m_1| {
+            (omega_1 + noise, if disconnect_m_1 { 0.0 } else { m_1 })
+        })?;
         self.t += self.h;
         Ok(())
     }
@@ -167,6 +120,31 @@ impl ClosedLoop {
             self.step(&o)?;
         }
         Ok(rec)
+    }
+}
+
+impl Pair for ClosedLoop {
+    fn feedback(&mut self) -> Result<(f64, f64), String> {
+        let y = self.plant.outputs();
+        Ok((y.omega_1, y.m_1))
+    }
+    fn set_controller_inputs(&mut self, u: &ControllerInputs) -> Result<(), String> {
+        self.ctrl.u = *u;
+        Ok(())
+    }
+    fn command(&mut self) -> Result<f64, String> {
+        Ok(self.ctrl.outputs().m_1R)
+    }
+    fn set_plant_inputs(&mut self, m_1R: f64, WoB: f64) -> Result<(), String> {
+        self.plant.m_1R = m_1R;
+        self.plant.WoB = WoB;
+        Ok(())
+    }
+    fn step_controller(&mut self, t: f64, h: f64) -> Result<(), String> {
+        Ok(self.ctrl.do_step(t, h)?)
+    }
+    fn step_plant(&mut self, t: f64, h: f64) -> Result<(), String> {
+        Ok(self.plant.do_step(t, h)?)
     }
 }
 

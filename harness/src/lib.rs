@@ -5,15 +5,24 @@
 //!   masters couple the FMUs, with the driller's inputs of every sample ([`Operator`]);
 //! - [`ClosedLoop`]: the two FMU models of `drillstring::fmus` stepped by a Gauss-Seidel or
 //!   Jacobi master, with measurement noise and a recorder;
+//! - [`CApiLoop`]: the same exchange over the FMI 2.0 C functions of two [`Slave`]s, the
+//!   in-process entry points ([`InProcess`]) or a test's dlopen'ed library;
 //! - [`Health`] of a settled window, and the scripted drillers of the design's scenarios
-//!   ([`startup_operator`], [`s2_drilling`], [`s2_envelope`]).
+//!   ([`startup_operator`], [`s2_drilling`], [`s2_envelope`]);
+//! - [`fuzzing`]: the decoding of the inputs of the cargo-fuzz targets of `fuzz/`, shared with
+//!   `tests/fuzz_regressions.rs`.
 #![allow(non_snake_case)] // names follow the paper's symbols: J_1, WoB, omega_R_op, ...
 
+mod c_api;
+mod coupling;
 mod fmu_loop;
+pub mod fuzzing;
 mod rig;
 
+pub use c_api::{vr, CApiLoop, InProcess, Slave};
+pub use coupling::{Operator, Scheme};
 pub use fmu_loop::{
-    largest_passing, s2_drilling, s2_envelope, startup_operator, ClosedLoop, Health, Operator,
-    Point, Scheme, HEALTHY_M_1R_P2P,
+    largest_passing, s2_drilling, s2_envelope, startup_operator, ClosedLoop, Health, Point,
+    HEALTHY_M_1R_P2P,
 };
 pub use rig::Rig;

@@ -1,6 +1,6 @@
 //! The plant and controller blocks in one loop, without the FMU wrappers.
 
-use crate::{Operator, Scheme};
+use crate::coupling::{Operator, Scheme};
 use drillstring::control::controller::{
     Controller, ControllerInputs, ControllerOutputs, ControllerParams,
 };

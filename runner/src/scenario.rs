@@ -337,6 +337,78 @@ pub struct Overrides {
     pub record_step: Option<f64>,
 }
 
+pub fn is_boolean(input: &str) -> bool {
+    matches!(input, "bit_on_bottom" | "autotune")
+}
+
+/// Piecewise-linear (numbers) or piecewise-constant (booleans) table of one input.
+#[derive(Debug, Clone)]
+pub struct Table {
+    t: Vec<f64>,
+    v: Vec<f64>,
+    boolean: bool,
+}
+
+impl Table {
+    pub fn new(spec: &TableSpec, boolean: bool) -> Result<Table, String> {
+        let (unit, pts) = match spec {
+            TableSpec::WithUnit(u) => (u.unit, u.points.points()),
+            TableSpec::Plain(p) => (None, p.points()),
+        };
+        if pts.is_empty() {
+            return Err("a table needs at least one point".into());
+        }
+        let scale = if unit == Some(Unit::Rpm) && !boolean {
+            RPM
+        } else {
+            1.0
+        };
+        // `true` counts as 1 (then scaled like a number)
+        let t: Vec<f64> = pts.iter().map(|p| p.0).collect();
+        if t.windows(2).any(|w| w[1] < w[0]) {
+            return Err("table times must not decrease".into());
+        }
+        let v = pts.iter().map(|p| p.1.as_f64() * scale).collect();
+        Ok(Table { t, v, boolean })
+    }
+
+    /// The value at `x` (relative to the phase start): `numpy.interp` for numbers (held
+    /// before the first and after the last point; at a repeated time the last point's value),
+    /// the last point at or before `x` for booleans (the first point before it).
+    pub fn at(&self, x: f64) -> f64 {
+        let n = self.t.len();
+        // j: the last index with t[j] <= x (n when none)
+        let after = self.t.partition_point(|&ti| ti <= x);
+        if self.boolean {
+            let j = after.saturating_sub(1);
+            return if self.v[j] != 0.0 { 1.0 } else { 0.0 };
+        }
+        if x.is_nan() {
+            return x;
+        }
+        if after == 0 {
+            return self.v[0];
+        }
+        if x > self.t[n - 1] {
+            return self.v[n - 1];
+        }
+        let j = after - 1;
+        if j == n - 1 || self.t[j] == x {
+            return self.v[j];
+        }
+        let slope = (self.v[j + 1] - self.v[j]) / (self.t[j + 1] - self.t[j]);
+        let y = slope * (x - self.t[j]) + self.v[j];
+        if y.is_nan() {
+            let y2 = slope * (x - self.t[j + 1]) + self.v[j + 1];
+            if y2.is_nan() && self.v[j] == self.v[j + 1] {
+                return self.v[j];
+            }
+            return y2;
+        }
+        y
+    }
+}
+
 impl Scenario {
     fn validate(&self) -> Result<(), String> {
         for (i, ph) in self.operator.phases.iter().enumerate() {
@@ -352,8 +424,7 @@ impl Scenario {
                 }
             }
             for (k, t) in ph.tables() {
-                crate::operator::Table::new(t, crate::operator::is_boolean(k))
-                    .map_err(|e| format!("{what}, {k}: {e}"))?;
+                Table::new(t, is_boolean(k)).map_err(|e| format!("{what}, {k}: {e}"))?;
             }
         }
         if self.cases.is_empty() && self.variants.is_empty() {
@@ -521,5 +592,38 @@ mod tests {
                     \"controller.autotune_state\"}}]}, \"duration\": 1, \"cases\": [{\"label\": \"a\"}]}";
         let e = parse(text, "s.json").unwrap_err();
         assert!(e.contains("needs both `signal` and `in`"), "{e}");
+    }
+
+    fn table(p: &[(f64, f64)], boolean: bool) -> Table {
+        let pts = p.iter().map(|&(t, v)| (t, Num::Num(v))).collect();
+        Table::new(&TableSpec::Plain(Points::List(pts)), boolean).unwrap()
+    }
+
+    #[test]
+    fn interpolation_holds_the_ends_and_takes_the_later_of_repeated_times() {
+        let t = table(
+            &[(0.0, 60.0), (20.0, 60.0), (20.0, 70.0), (30.0, 80.0)],
+            false,
+        );
+        assert_eq!(t.at(-1.0), 60.0);
+        assert_eq!(t.at(19.999), 60.0);
+        assert_eq!(t.at(20.0), 70.0);
+        assert_eq!(t.at(25.0), 75.0);
+        assert_eq!(t.at(31.0), 80.0);
+        let b = table(&[(0.0, 0.0), (2.0, 1.0)], true);
+        assert_eq!(
+            (b.at(-1.0), b.at(1.99), b.at(2.0), b.at(9.0)),
+            (0.0, 0.0, 1.0, 1.0)
+        );
+    }
+
+    #[test]
+    fn rpm_tables_are_converted_to_rad_per_s() {
+        let spec = TableSpec::WithUnit(UnitTable {
+            unit: Some(Unit::Rpm),
+            points: Points::Single(Num::Num(60.0)),
+        });
+        let t = Table::new(&spec, false).unwrap();
+        assert_eq!(t.at(5.0), 60.0 * RPM);
     }
 }

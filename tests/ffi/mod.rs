@@ -776,8 +776,30 @@ impl Inst<'_> {
     }
 }
 
-/// One closed loop (plant + controller) over `n` steps, operating point from `k`; returns the
-/// bit patterns of the recorded outputs.
+/// The instance as a slave of the harness's loop over the C functions.
+impl harness::Slave for Inst<'_> {
+    fn vr(&self, name: &str) -> u32 {
+        self.lib.var(name).vr
+    }
+    fn set_real(&self, vrs: &[u32], values: &[f64]) -> b::fmi2Status {
+        assert_eq!(vrs.len(), values.len());
+        unsafe { (self.lib.api).fmi2SetReal(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
+    }
+    fn get_real(&self, vrs: &[u32], values: &mut [f64]) -> b::fmi2Status {
+        assert_eq!(vrs.len(), values.len());
+        unsafe { (self.lib.api).fmi2GetReal(self.c, vrs.as_ptr(), vrs.len(), values.as_mut_ptr()) }
+    }
+    fn set_boolean(&self, vrs: &[u32], values: &[i32]) -> b::fmi2Status {
+        assert_eq!(vrs.len(), values.len());
+        unsafe { (self.lib.api).fmi2SetBoolean(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
+    }
+    fn do_step(&self, t: f64, h: f64) -> b::fmi2Status {
+        self.step(t, h)
+    }
+}
+
+/// One closed loop (plant + controller, the harness's [`harness::CApiLoop`], Jacobi) over `n`
+/// steps, operating point from `k`; returns the bit patterns of the recorded outputs.
 pub fn closed_loop(
     plant: &Lib,
     ctrl: &Lib,
@@ -788,26 +810,27 @@ pub fn closed_loop(
     let p = Inst::stepping(plant);
     let c = Inst::new(ctrl, "c");
     assert_eq!(c.setup(None), OK);
-    c.set("omega_R_op", 2.0 + 0.05 * k as f64);
+    let omega_R_op = 2.0 + 0.05 * k as f64;
+    c.set("omega_R_op", omega_R_op);
     c.set("bit_on_bottom", 1.0);
     assert_eq!(c.enter(), OK);
     assert_eq!(c.exit(), OK);
     if let Some(b) = start {
         b.wait();
     }
-    let h = 0.005;
+    let mut cl = harness::CApiLoop::new(p, c, 0.005, harness::Scheme::Jacobi);
     let mut rec = Vec::with_capacity(2 * n);
-    for s in 0..n {
-        let t = s as f64 * h;
-        p.set("WoB", (2.0 + 0.2 * k as f64) * (t / 1.0).min(1.0));
-        let (m_1r, w1, m1) = (c.real("m_1R"), p.real("omega_1"), p.real("m_1"));
-        p.set("m_1R", m_1r);
-        c.set("omega_1", w1);
-        c.set("m_1", m1);
-        assert_eq!(p.step(t, h), OK);
-        assert_eq!(c.step(t, h), OK);
-        rec.push(p.real("omega_2").to_bits());
-        rec.push(c.real("m_hat").to_bits());
+    for _ in 0..n {
+        let op = harness::Operator {
+            omega_R_op,
+            WoB: (2.0 + 0.2 * k as f64) * cl.t.min(1.0),
+            bit_on_bottom: true,
+            ..harness::Operator::default()
+        };
+        cl.step(&op)
+            .unwrap_or_else(|e| panic!("{e}: {}", cl.plant.log.text()));
+        rec.push(cl.plant.real("omega_2").to_bits());
+        rec.push(cl.ctrl.real("m_hat").to_bits());
     }
     rec
 }

@@ -1,12 +1,12 @@
 """Python holds no copy of a default: every default the Python side uses (drillsim.rig, the
-bench's NumPy plant, the sweep's case keys) is the start value the packaged FMU declares in its
+sweep's case keys) is the start value the packaged FMU declares in its
 modelDescription. A copy typed into Python fails here as soon as the Rust default moves."""
 from __future__ import annotations
 
 import pytest
 from fmpy import read_model_description
 
-from drillsim import bench, rig, sweep
+from drillsim import rig, sweep
 from drillsim.master import CONTROLLER_FMU, PLANT_FMU
 
 pytestmark = pytest.mark.usefixtures("plant_path", "controller_path")
@@ -40,9 +40,6 @@ def test_python_defaults_are_the_modelDescription_start_values():
     assert set(rig.DEFAULT) <= set(PLANT)
     assert not agrees(rig.DEFAULT, PLANT)
     assert (rig.G, rig.RHO) == (PLANT["G"], PLANT["rho"])
-    assert set(bench.PLANT_DEFAULT) >= {"T_sigma", "M_max_drive", "P_brake", "n_dp", "zeta_s",
-                                        "mu_s", "mu_c", "r_bit", "omega_str", "h_max"}
-    assert not agrees(bench.PLANT_DEFAULT, PLANT)
     # (the case key WoB is the S2 drilling's weight on bit, not the input's start value)
     plant_keys = {k: v for k, v in sweep.CASE_KEYS.items() if k in PLANT and k != "WoB"}
     assert set(plant_keys) == {"l_dp", "mu_s", "J_1", "k_T", "T_sigma"}

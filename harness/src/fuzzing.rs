@@ -1,23 +1,23 @@
 //! The interpretation of the fuzz inputs of the cargo-fuzz targets in `fuzz/` (`make fuzz`),
-//! in the library so that `tests/fuzz_regressions.rs` replays the checked-in reproducers of
-//! `fuzz/regressions/<target>/` through exactly the same code with the stable toolchain
-//! (`make test`). Not an API: hidden from the documentation, used by nothing else.
+//! in the dev-only harness (never in a shipped FMU) so that `tests/fuzz_regressions.rs`
+//! replays the checked-in reproducers of `fuzz/regressions/<target>/` through exactly the
+//! same code with the stable toolchain (`make test`). Used by nothing else.
 //!
 //! Both targets call the generic entry points that the exported `fmi2*` symbols call
-//! ([`crate::fmi2::api`], each behind the guard that turns a panic into `fmi2Fatal`) and panic,
+//! ([`drillstring::fmi2::api`], each behind the guard that turns a panic into `fmi2Fatal`) and panic,
 //! which is the fuzzer's crash, when an invariant fails: a panic caught by the guard, a call
 //! the state table forbids not refused, a non-finite output, an out-of-range value accepted.
 //! A hang is the fuzzer's timeout (`make fuzz`) or the replay test's wall-time bound.
 
-use crate::fmi2::api as a;
-use crate::fmi2::fmi_sys::fmi2 as b;
-use crate::fmi2::instance::Instance;
-use crate::fmi2::logging::Logger;
-use crate::fmi2::model::{Causality, Fmi2Model, Kind};
-use crate::fmi2::serialization::fnv1a;
-use crate::fmi2::state_machine::{is_allowed, Func, State};
-use crate::fmi2::xml;
-use crate::fmus::{controller::ControllerFmu, plant::PlantFmu};
+use drillstring::fmi2::api as a;
+use drillstring::fmi2::fmi_sys::fmi2 as b;
+use drillstring::fmi2::instance::Instance;
+use drillstring::fmi2::logging::Logger;
+use drillstring::fmi2::model::{Causality, Fmi2Model, Kind};
+use drillstring::fmi2::serialization::fnv1a;
+use drillstring::fmi2::state_machine::{is_allowed, Func, State};
+use drillstring::fmi2::xml;
+use drillstring::fmus::{controller::ControllerFmu, plant::PlantFmu};
 use std::ffi::CString;
 use std::ptr::{null, null_mut};
 use std::sync::OnceLock;
