@@ -1,5 +1,5 @@
 """`make bench`: collects the criterion figures of `cargo bench` (benches/*.rs), runs
-the timed co-simulations and the Python baselines, and writes out/bench.json and out/bench.md.
+the timed co-simulations and the Python master's baseline, and writes out/bench.json and out/bench.md.
 
 Everything is measured in this one run on this machine (noted in the output):
 - from criterion (medians): controller ns per sample and per fmi2DoStep (dlopen'ed .so), plant
@@ -12,11 +12,9 @@ Everything is measured in this one run on this machine (noted in the output):
 - here: 60 s of S2 through the fmpy master (`drillsim.master.simulate`) and through libcosim
   (libcosimpy: stepped from Python with an override manipulator, and run by libcosim alone with
   a scenario file via `simulate_until`), wall time and steps/s, median of `--repeat` runs;
-- baselines: the same plant in NumPy (vectorized, the integrator of src/plant/model.rs:
-  leapfrog drift-kick-drift, exact torque lag, braking-power limit, step-wise Karnopp bit
-  friction) and as an ODE for `scipy.integrate.solve_ivp` (RK45, restarted every 5 ms
-  communication step, classical Karnopp stick band), both replaying the plant inputs of the
-  fmpy run; each is checked against the plant FMU's trajectory before its time is used.
+- the baseline: the fmpy master's wall time for the same 60 s of S2 over the same FMUs,
+  against which each native path (criterion's native master and runner loop, the runner
+  from Python, libcosim) is stated as "N x faster". Python has one plant, the FMU.
 
 S2 here: 60 rpm (string turning at 60 rpm at t = 0), WoB ramped 0 -> 15 t over 0-20 s,
 bit on bottom, controller mode 1, T = h = 5 ms, Jacobi exchange, 60 s (12 000 steps).
@@ -39,7 +37,7 @@ from typing import Callable, Dict, List, Optional
 
 import numpy as np
 
-from drillsim import master, rig
+from drillsim import master
 
 ROOT = Path(__file__).resolve().parents[2]
 H = 0.005
@@ -276,160 +274,6 @@ def write_scenario(path: Path) -> Path:
     return path
 
 
-# --- the plant in NumPy and as an ODE for solve_ivp --------------------------------------------
-
-class Chain:
-    """src/plant/chain.rs: lumped chain (half of each element's inertia to each end node),
-    eigenfrequencies and the internal step of src/plant/model.rs."""
-
-    def __init__(self, p: dict):
-        G, rho = rig.G, rig.RHO
-        J, k = [p["J_1"]], []
-        for s, n in (("dp", p["n_dp"]), ("hw", p["n_hw"]), ("c", p["n_c"])):
-            length = p[f"l_{s}"]
-            if length <= 0 or n == 0:
-                continue
-            Ip = rig.polar_moment(p[f"d_o_{s}"], p[f"d_i_{s}"])
-            le = length / n
-            ke, je = G * Ip / le, rho * Ip * le
-            for _ in range(n):
-                J[-1] += 0.5 * je
-                J.append(0.5 * je)
-                k.append(ke)
-        J[-1] += p["J_tool"]
-        self.J, self.k = np.array(J), np.array(k)
-        n = len(J)
-        K = np.zeros((n, n))
-        for e, ke in enumerate(k):
-            K[e, e] += ke
-            K[e + 1, e + 1] += ke
-            K[e, e + 1] -= ke
-            K[e + 1, e] -= ke
-        s = 1.0 / np.sqrt(self.J)
-        A = K * np.outer(s, s)
-        free = np.sort(np.linalg.eigvalsh(A))
-        fixed_top = np.sort(np.linalg.eigvalsh(A[1:, 1:]))
-        self.Omega_02 = math.sqrt(max(fixed_top[0], 0.0))
-        self.omega_max = math.sqrt(max(free[-1], 0.0))
-        self.beta = 2.0 * p["zeta_s"] / self.Omega_02
-        b = self.beta
-        limit = -b + math.sqrt(b * b + 4.0 / self.omega_max**2)
-        self.h_int = min(p["h_max"], 0.8 * limit)
-        self.d = b * self.k
-
-
-# the plant FMU's parameter start values
-PLANT_DEFAULT = dict(rig.PLANT)
-
-
-def friction_levels(WoB: float, p: dict) -> tuple[float, float]:
-    F_n = max(WoB, 0.0) * 1000.0 * 9.81
-    return p["mu_s"] * F_n * p["r_bit"], p["mu_c"] * F_n * p["r_bit"]
-
-
-def delivered(m_1: float, omega_1: float, p: dict) -> float:
-    lim = p["M_max_drive"]
-    if m_1 * omega_1 < 0.0:
-        lim = min(lim, p["P_brake"] / abs(omega_1))
-    return min(max(m_1, -lim), lim)
-
-
-def numpy_plant(inputs: np.ndarray, p: dict = PLANT_DEFAULT, omega_init: float = OMEGA_OP):
-    """The integrator of src/plant/model.rs, vectorized over the nodes: per internal step
-    drift h/2 (all nodes), element torques (elastic at mid-step angles, damping at the old
-    speeds), kick (bit node: Karnopp step of src/plant/friction.rs), drift h/2. Returns
-    omega_2 after every communication step."""
-    ch = Chain(p)
-    J, inv_J, k, d = ch.J, 1.0 / ch.J, ch.k, ch.d
-    theta = np.zeros_like(J)
-    omega = np.full_like(J, omega_init)
-    J_b = J[-1]
-    m_1 = 0.0
-    n = max(math.ceil(H / ch.h_int * (1.0 - 1e-12)), 1)
-    dt = H / n
-    hh = 0.5 * dt
-    Ts = p["T_sigma"]
-    e_half, e_full = math.exp(-0.5 * dt / Ts), math.exp(-dt / Ts)
-    net = np.empty_like(J)
-    out = np.empty(len(inputs))
-    for j, (m_1R, WoB) in enumerate(inputs):
-        M_S, M_C = friction_levels(WoB, p)
-        m_1R = min(max(m_1R, -p["M_max_drive"]), p["M_max_drive"])
-        for _ in range(n):
-            m_mid = m_1R + (m_1 - m_1R) * e_half
-            m_1 = m_1R + (m_1 - m_1R) * e_full
-            ext = delivered(m_mid, omega[0], p)
-            theta += hh * omega
-            tau = k * (theta[:-1] - theta[1:]) + d * (omega[:-1] - omega[1:])
-            net[0] = ext
-            net[1:] = tau
-            net[:-1] -= tau
-            m_net = net[-1]
-            w_b = omega[-1]
-            omega[:-1] += dt * inv_J[:-1] * net[:-1]
-            # bit node (design §1.4), the step-wise Karnopp test of friction.rs
-            if M_S <= 0.0:
-                omega[-1] = w_b + dt * m_net / J_b
-            else:
-                m_req = m_net + J_b * w_b / dt
-                if abs(m_req) <= M_S:
-                    omega[-1] = 0.0
-                else:
-                    s = math.copysign(1.0, m_req)
-                    F = (M_C + (M_S - M_C) * math.exp(-abs(w_b) / p["omega_str"])
-                         if w_b * s > 0.0 else M_S)
-                    omega[-1] = w_b + dt * (m_net - s * F) / J_b
-            theta += hh * omega
-        out[j] = omega[-1]
-    return out
-
-
-def scipy_plant(inputs: np.ndarray, p: dict = PLANT_DEFAULT, omega_init: float = OMEGA_OP,
-                rtol: float = 1e-6, atol: float = 1e-6, eps: float = 1e-3):
-    """The same chain, drive and friction as an ODE `[theta, omega, m_1]` for
-    `scipy.integrate.solve_ivp` (RK45), restarted at every communication step with the held
-    inputs. The bit friction is Karnopp's classical model: inside the band `|omega_2| < eps`
-    the bit is held (friction = net torque) while that is below `M_S`."""
-    from scipy.integrate import solve_ivp
-    ch = Chain(p)
-    J, inv_J, k, d = ch.J, 1.0 / ch.J, ch.k, ch.d
-    nn = len(J)
-    Ts = p["T_sigma"]
-
-    def rhs(_t, x, m_1R, M_S, M_C):
-        theta, omega, m_1 = x[:nn], x[nn:2 * nn], x[-1]
-        tau = k * (theta[:-1] - theta[1:]) + d * (omega[:-1] - omega[1:])
-        net = np.zeros(nn)
-        net[0] = delivered(m_1, omega[0], p)
-        net[1:] += tau
-        net[:-1] -= tau
-        w_b = omega[-1]
-        if M_S > 0.0:
-            if abs(w_b) < eps and abs(net[-1]) <= M_S:
-                net[-1] = 0.0
-            else:
-                s = math.copysign(1.0, w_b) if abs(w_b) >= eps else math.copysign(1.0, net[-1])
-                net[-1] -= s * (M_C + (M_S - M_C) * math.exp(-abs(w_b) / p["omega_str"]))
-        dx = np.empty_like(x)
-        dx[:nn] = omega
-        dx[nn:2 * nn] = net * inv_J
-        dx[-1] = (m_1R - m_1) / Ts
-        return dx
-
-    x = np.concatenate([np.zeros(nn), np.full(nn, omega_init), [0.0]])
-    out = np.empty(len(inputs))
-    nfev = 0
-    for j, (m_1R, WoB) in enumerate(inputs):
-        M_S, M_C = friction_levels(WoB, p)
-        m_1R = min(max(m_1R, -p["M_max_drive"]), p["M_max_drive"])
-        sol = solve_ivp(rhs, (j * H, (j + 1) * H), x, method="RK45", rtol=rtol, atol=atol,
-                        args=(m_1R, M_S, M_C))
-        x = sol.y[:, -1]
-        nfev += sol.nfev
-        out[j] = x[2 * nn - 1]
-    return out, nfev
-
-
 # --- report ------------------------------------------------------------------------------------
 
 def fmt(v: Optional[float], spec: str) -> str:
@@ -474,7 +318,7 @@ def block_figures(crit: Dict[str, dict], crit_dir: Path, fig: dict) -> None:
 def master_figures(args: argparse.Namespace, crit: Dict[str, dict], crit_dir: Path, fig: dict,
                    errors: Dict[str, str]):
     """The closed-loop masters' figures into `fig` (failures into `errors`); returns the fmpy
-    run (None when it failed), the reference of the runner and the baselines."""
+    run (None when it failed), the reference of the runner."""
     def c(name: str) -> Optional[float]:
         return crit.get(name, {}).get("median_ns")
 
@@ -553,32 +397,19 @@ def master_figures(args: argparse.Namespace, crit: Dict[str, dict], crit_dir: Pa
     return ref
 
 
-def baseline_figures(args: argparse.Namespace, ref, fig: dict, errors: Dict[str, str]) -> None:
-    """The NumPy and solve_ivp plants replaying the fmpy run's plant inputs, into `fig`."""
-    # baselines, replaying the plant inputs of the fmpy run (Jacobi: the m_1R read at t_k is
-    # what the plant holds over [t_k, t_k+1))
-    base = {}
-    if ref is not None:
-        inputs = np.column_stack([ref["controller.m_1R"][:-1], [wob(k * H) for k in range(N)]])
-        w2_fmu = ref["plant.omega_2"][1:]
-        try:
-            wall, times, w2 = median_time(lambda: numpy_plant(inputs), args.repeat)
-            base["numpy"] = {"sim_s": T_END, "wall_s": wall, "rtf": T_END / wall,
-                             "max_dev_omega_2": float(np.abs(w2 - w2_fmu).max())}
-        except Exception as e:  # noqa: BLE001
-            errors["numpy"] = repr(e)
-        try:
-            m = int(round(args.scipy_seconds / H))
-            wall, times, (w2, nfev) = median_time(lambda: scipy_plant(inputs[:m]), 1)
-            base["scipy_solve_ivp_RK45"] = {
-                "sim_s": m * H, "wall_s": wall, "rtf": m * H / wall, "nfev": nfev,
-                "max_dev_omega_2": float(np.abs(w2 - w2_fmu[:m]).max())}
-        except Exception as e:  # noqa: BLE001
-            errors["scipy"] = repr(e)
-    rust_rtf = fig.get("plant_rtf_default")
-    for b in base.values():
-        b["rust_over_this"] = rust_rtf / b["rtf"] if rust_rtf else None
-    fig["baselines"] = base
+def baseline_figures(fig: dict) -> None:
+    """The baseline, into `fig`: the fmpy master (Python stepping the same two FMUs, timed above
+    in this run) against each native path, as how many times faster the native path runs the
+    same 60 s of S2. Python has no plant of its own: every figure is of the packaged FMUs."""
+    masters = fig.get("closed_loop", {})
+    name = "fmpy (drillsim.master)"
+    base = masters.get(name, {}).get("wall_s")
+    if not base:
+        fig["baselines"] = {}
+        return
+    faster = {n: {"wall_s": r["wall_s"], "times_faster": base / r["wall_s"]}
+              for n, r in masters.items() if n != name and r.get("wall_s")}
+    fig["baselines"] = {name: {"wall_s": base, "native": faster}}
 
 
 def target_checks(fig: dict) -> dict:
@@ -600,8 +431,6 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", default="out")
     ap.add_argument("--repeat", type=int, default=3, help="runs per timed co-simulation")
-    ap.add_argument("--scipy-seconds", type=float, default=10.0,
-                    help="simulated seconds of the (slow) solve_ivp baseline")
     ap.add_argument("--sweep-sample", type=int, default=300,
                     help="cases of sweeps/default.json for the 1- and 2-worker throughput")
     args = ap.parse_args(argv)
@@ -617,8 +446,8 @@ def main(argv: Optional[List[str]] = None) -> int:
     errors: Dict[str, str] = {}
     fig: dict = {}
     block_figures(crit, crit_dir, fig)
-    ref = master_figures(args, crit, crit_dir, fig, errors)
-    baseline_figures(args, ref, fig, errors)
+    master_figures(args, crit, crit_dir, fig, errors)
+    baseline_figures(fig)
     res["figures"] = fig
     res["targets"] = target_checks(fig)
     res["errors"] = errors
@@ -677,10 +506,9 @@ def table(res: dict) -> str:
                  f"of sweeps/default.json, cluster start included) | "
                  f"{fmt(r['cases_per_s'], '.1f')} cases/s ({fmt(r['wall_s'], '.1f')} s) | | |")
     for name, b in f.get("baselines", {}).items():
-        L.append(f"| plant baseline {name} ({fmt(b['sim_s'], '.0f')} s simulated) | RTF "
-                 f"{fmt(b['rtf'], '.2f')}; Rust is {fmt(b['rust_over_this'], '.0f')}x faster "
-                 f"(max deviation of omega_2 from the FMU {fmt(b['max_dev_omega_2'], '.1e')} "
-                 f"rad/s) | | |")
+        for n, r in b["native"].items():
+            L.append(f"| {n} against the baseline {name} ({fmt(b['wall_s'], '.3f')} s) | "
+                     f"{fmt(r['times_faster'], '.0f')}x faster | | |")
     return "\n".join(L) + "\n"
 
 
