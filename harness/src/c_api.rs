@@ -14,7 +14,7 @@ use drillstring::fmi2::fmi_sys::fmi2 as b;
 use drillstring::fmi2::instance::Instance;
 use drillstring::fmi2::state_machine::Func;
 use drillstring::fmi2::{xml, Fmi2Model};
-use std::ffi::CString;
+use std::ffi::{CStr, CString};
 use std::marker::PhantomData;
 
 /// One co-simulation instance as a master sees it: the exported functions it calls every
@@ -34,6 +34,36 @@ pub fn vr<M: Fmi2Model>(name: &str) -> u32 {
         .iter()
         .position(|v| v.name == name)
         .unwrap_or_else(|| panic!("{}: no variable {name}", M::MODEL_IDENTIFIER)) as u32
+}
+
+/// A co-simulation instance of `M` through `fmi2Instantiate`'s generic entry point (GUID of
+/// `M`, no resource location); panics if it is refused.
+///
+/// # Safety
+/// `cb` must stay valid (with its `componentEnvironment`) until the instance is freed.
+pub unsafe fn instantiate<M: Fmi2Model>(
+    name: &CStr,
+    cb: &b::fmi2CallbackFunctions,
+    logging: bool,
+) -> b::fmi2Component {
+    let guid = CString::new(xml::guid::<M>()).expect("GUID without NUL");
+    let c = unsafe {
+        api::instantiate::<M>(
+            name.as_ptr(),
+            b::fmi2Type_fmi2CoSimulation,
+            guid.as_ptr(),
+            std::ptr::null(),
+            cb,
+            0,
+            logging as i32,
+        )
+    };
+    assert!(
+        !c.is_null(),
+        "fmi2Instantiate of {} refused",
+        M::MODEL_IDENTIFIER
+    );
+    c
 }
 
 /// An instance of the FMU model `M` of this process, created, driven and freed through the
@@ -56,20 +86,8 @@ impl<M: Fmi2Model> InProcess<M> {
             stepFinished: None,
             componentEnvironment: std::ptr::null_mut(),
         });
-        let guid = CString::new(xml::guid::<M>()).expect("GUID without NUL");
-        // SAFETY: valid C strings and callbacks that outlive the instance (freed in drop)
-        let comp = unsafe {
-            api::instantiate::<M>(
-                c"harness".as_ptr(),
-                b::fmi2Type_fmi2CoSimulation,
-                guid.as_ptr(),
-                c"".as_ptr(),
-                &*cb,
-                0,
-                0,
-            )
-        };
-        assert!(!comp.is_null(), "instantiate {}", M::MODEL_IDENTIFIER);
+        // SAFETY: the callbacks outlive the instance (freed in drop)
+        let comp = unsafe { instantiate::<M>(c"harness", &cb, false) };
         let f = InProcess {
             comp,
             _cb: cb,

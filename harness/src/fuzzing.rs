@@ -18,7 +18,6 @@ use drillstring::fmi2::serialization::fnv1a;
 use drillstring::fmi2::state_machine::{is_allowed, Func, State};
 use drillstring::fmi2::xml;
 use drillstring::fmus::{controller::ControllerFmu, plant::PlantFmu};
-use std::ffi::CString;
 use std::ptr::{null, null_mut};
 use std::sync::OnceLock;
 
@@ -37,7 +36,7 @@ pub fn quiet_callbacks() -> b::fmi2CallbackFunctions {
     }
 }
 
-/// A co-simulation instance through [`a::instantiate`]; panics if it is refused.
+/// A co-simulation instance of `M` named "fuzz" (the harness's [`instantiate`]).
 ///
 /// # Safety
 /// `cb` must stay valid (with its `componentEnvironment`) until the instance is freed.
@@ -45,20 +44,7 @@ unsafe fn instantiate<M: Fmi2Model>(
     cb: &b::fmi2CallbackFunctions,
     logging: bool,
 ) -> b::fmi2Component {
-    let guid = CString::new(xml::guid::<M>()).expect("GUID without NUL");
-    let c = unsafe {
-        a::instantiate::<M>(
-            c"fuzz".as_ptr(),
-            b::fmi2Type_fmi2CoSimulation,
-            guid.as_ptr(),
-            null(),
-            cb,
-            0,
-            logging as i32,
-        )
-    };
-    assert!(!c.is_null(), "fmi2Instantiate refused");
-    c
+    unsafe { crate::c_api::instantiate::<M>(c"fuzz", cb, logging) }
 }
 
 /// # Safety

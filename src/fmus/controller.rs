@@ -277,22 +277,9 @@ impl Fmi2Model for ControllerFmu {
     const DESCRIPTION: &'static str = "Drill-string active damping: PI speed controller with \
         estimator-based drill-string torque feedback, damping-optimum tuning, back-spin \
         prevention and auto-tuning";
-    const VERSION: &'static str = env!("CARGO_PKG_VERSION");
-    const GENERATION_TOOL: &'static str =
-        concat!(env!("CARGO_PKG_NAME"), " ", env!("CARGO_PKG_VERSION"));
     const STATE_VERSION: u32 = 2;
-    /// one hour of simulated time per communication step at most
-    const MAX_STEP_SIZE: f64 = 3600.0;
+    common_model_items!();
 
-    fn variables() -> &'static [V<Self>] {
-        VARIABLES
-    }
-    fn units() -> &'static [UnitDef] {
-        UNITS
-    }
-    fn default_experiment() -> DefaultExperiment {
-        super::DEFAULT_EXPERIMENT
-    }
     fn documentation() -> &'static str {
         include_str!("controller.html")
     }

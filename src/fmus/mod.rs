@@ -31,6 +31,29 @@ macro_rules! unit {
     };
 }
 
+/// The items both FMUs' `Fmi2Model` impls share: the version and generation tool of this
+/// crate, a step of one hour of simulated time at most, the variable table `VARIABLES` and
+/// units `UNITS` of the model's module, the default experiment of both FMUs.
+macro_rules! common_model_items {
+    () => {
+        const VERSION: &'static str = env!("CARGO_PKG_VERSION");
+        const GENERATION_TOOL: &'static str =
+            concat!(env!("CARGO_PKG_NAME"), " ", env!("CARGO_PKG_VERSION"));
+        /// one hour of simulated time per communication step at most
+        const MAX_STEP_SIZE: f64 = 3600.0;
+
+        fn variables() -> &'static [V<Self>] {
+            VARIABLES
+        }
+        fn units() -> &'static [UnitDef] {
+            UNITS
+        }
+        fn default_experiment() -> DefaultExperiment {
+            super::DEFAULT_EXPERIMENT
+        }
+    };
+}
+
 /// Row `param(name, field, min, max, unit, description)`: a fixed Real parameter of model
 /// `$M` at `m.p.<field>` (a field path), start value `$D.<field>` (`$D` the model's const
 /// default).

@@ -138,22 +138,9 @@ impl Fmi2Model for PlantFmu {
     const MODEL_NAME: &'static str = "DrillStringPlant";
     const DESCRIPTION: &'static str = "Distributed (lumped-chain) drill string with top drive, \
         torque and braking-power limits, and stick-slip bit friction";
-    const VERSION: &'static str = env!("CARGO_PKG_VERSION");
-    const GENERATION_TOOL: &'static str =
-        concat!(env!("CARGO_PKG_NAME"), " ", env!("CARGO_PKG_VERSION"));
     const STATE_VERSION: u32 = 1;
-    /// one hour of simulated time per communication step at most
-    const MAX_STEP_SIZE: f64 = 3600.0;
+    common_model_items!();
 
-    fn variables() -> &'static [V<Self>] {
-        VARIABLES
-    }
-    fn units() -> &'static [UnitDef] {
-        UNITS
-    }
-    fn default_experiment() -> DefaultExperiment {
-        super::DEFAULT_EXPERIMENT
-    }
     fn documentation() -> &'static str {
         include_str!("plant.html")
     }
