@@ -1,24 +1,23 @@
 //! The interpretation of the fuzz inputs of the cargo-fuzz targets in `fuzz/` (`make fuzz`),
-//! in the library so that `tests/fuzz_regressions.rs` replays the checked-in reproducers of
-//! `fuzz/regressions/<target>/` through exactly the same code with the stable toolchain
-//! (`make test`). Not an API: hidden from the documentation, used by nothing else.
+//! in the dev-only harness (never in a shipped FMU) so that `tests/fuzz_regressions.rs`
+//! replays the checked-in reproducers of `fuzz/regressions/<target>/` through exactly the
+//! same code with the stable toolchain (`make test`). Used by nothing else.
 //!
 //! Both targets call the generic entry points that the exported `fmi2*` symbols call
-//! ([`crate::fmi2::api`], each behind the guard that turns a panic into `fmi2Fatal`) and panic,
+//! ([`drillstring::fmi2::api`], each behind the guard that turns a panic into `fmi2Fatal`) and panic,
 //! which is the fuzzer's crash, when an invariant fails: a panic caught by the guard, a call
 //! the state table forbids not refused, a non-finite output, an out-of-range value accepted.
 //! A hang is the fuzzer's timeout (`make fuzz`) or the replay test's wall-time bound.
 
-use crate::fmi2::api as a;
-use crate::fmi2::fmi_sys::fmi2 as b;
-use crate::fmi2::instance::Instance;
-use crate::fmi2::logging::Logger;
-use crate::fmi2::model::{Causality, Fmi2Model, Kind};
-use crate::fmi2::serialization::fnv1a;
-use crate::fmi2::state_machine::{is_allowed, Func, State};
-use crate::fmi2::xml;
-use crate::fmus::{controller::ControllerFmu, plant::PlantFmu};
-use std::ffi::CString;
+use drillstring::fmi2::api as a;
+use drillstring::fmi2::fmi_sys::fmi2 as b;
+use drillstring::fmi2::instance::Instance;
+use drillstring::fmi2::logging::Logger;
+use drillstring::fmi2::model::{Causality, Fmi2Model, Kind};
+use drillstring::fmi2::serialization::fnv1a;
+use drillstring::fmi2::state_machine::{is_allowed, Func, State};
+use drillstring::fmi2::xml;
+use drillstring::fmus::{controller::ControllerFmu, plant::PlantFmu};
 use std::ptr::{null, null_mut};
 use std::sync::OnceLock;
 
@@ -37,7 +36,7 @@ pub fn quiet_callbacks() -> b::fmi2CallbackFunctions {
     }
 }
 
-/// A co-simulation instance through [`a::instantiate`]; panics if it is refused.
+/// A co-simulation instance of `M` named "fuzz" (the harness's [`instantiate`]).
 ///
 /// # Safety
 /// `cb` must stay valid (with its `componentEnvironment`) until the instance is freed.
@@ -45,20 +44,7 @@ unsafe fn instantiate<M: Fmi2Model>(
     cb: &b::fmi2CallbackFunctions,
     logging: bool,
 ) -> b::fmi2Component {
-    let guid = CString::new(xml::guid::<M>()).expect("GUID without NUL");
-    let c = unsafe {
-        a::instantiate::<M>(
-            c"fuzz".as_ptr(),
-            b::fmi2Type_fmi2CoSimulation,
-            guid.as_ptr(),
-            null(),
-            cb,
-            0,
-            logging as i32,
-        )
-    };
-    assert!(!c.is_null(), "fmi2Instantiate refused");
-    c
+    unsafe { crate::c_api::instantiate::<M>(c"fuzz", cb, logging) }
 }
 
 /// # Safety
