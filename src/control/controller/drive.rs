@@ -3,6 +3,11 @@
 //! (design §10), the bumpless switches between them.
 
 use super::*;
+use crate::control::identify::top_section_wave;
+
+/// An identified torque lag within this fraction of the lag the identification window's
+/// torque model used confirms that model, and with it the fitted impedance.
+const LAG_CONFIRMED: f64 = 0.1;
 
 impl Controller {
     /// design §7.2 hook: one auto-tuner sample; applies the drive it asks for with bumpless
@@ -90,12 +95,17 @@ impl Controller {
             IdentDrive::Torque { omega_R, m_1R } => (omega_R, false, Some(m_1R)),
         };
         if let Some(id) = id {
+            // the torque lag the window's torque model used, against the identified one
+            let lag_in_use = self.p.T_sigma;
+            let lag_confirmed = id
+                .T_sigma
+                .is_none_or(|T_sigma| (T_sigma / lag_in_use - 1.0).abs() <= LAG_CONFIRMED);
             if let Some(T_sigma) = id.T_sigma {
                 // the lag model and the tuning take the drive's identified torque lag
                 let _ = self.set_timing(self.p.T, T_sigma);
             }
             let J_1 = (1.0 - self.p.identify.bias) * id.J_1;
-            let model = TwoMass { J_1, ..self.model };
+            let model = self.identified_model(J_1, id.Z, lag_confirmed);
             if self.retune(model).is_ok() {
                 // the supervisor's stopping rates use the drive's inertia: the identified
                 // one (never the fallback's design value)
@@ -117,6 +127,32 @@ impl Controller {
         }
         self.id_torque = torque.is_some();
         (omega_R, torque)
+    }
+
+    /// The design model after an identification of `J_1 / k_T` (in use: `J_1`) and of the
+    /// string's impedance `Z` in the command's units (design §10.3): `Z / Z_geo` is the
+    /// command's scale of the string torque, `1 / k_T`, and the string's parameters of the
+    /// geometry's model (`c`, `J_2`, `d`) take the same scale, so that the whole model is in
+    /// the command's units (its frequencies are unchanged). The scale is 1 when `Z` could not
+    /// be fitted (it is the geometry's then) and when the torque lag identified in the same
+    /// window differs from the one the window's torque model used (`lag_confirmed` false):
+    /// the lag error biases the fitted `Z` (by 7 % for a 40 ms drive against a 10 ms model).
+    /// A model from the auto-tuner's identified frequencies (design §7.2) is in the
+    /// command's units already and keeps its string.
+    fn identified_model(&self, J_1: f64, Z: f64, lag_confirmed: bool) -> TwoMass {
+        let (w01, w02) = self.at.identified();
+        if w01.is_some() || w02.is_some() || !lag_confirmed {
+            return TwoMass { J_1, ..self.model };
+        }
+        let (Z_geo, _) = top_section_wave(&self.p.geometry);
+        let scale = Z / Z_geo;
+        let g = self.p.design_model();
+        TwoMass {
+            J_1,
+            c: scale * g.c,
+            J_2: scale * g.J_2,
+            d: scale * g.d,
+        }
     }
 
     /// Watchdog hook (design §10): while the full PI + torque-feedback design runs,
