@@ -353,7 +353,11 @@ fn identification_restores_the_eigenvalue_damping_from_a_30_percent_error() {
             });
             line(&format!("J_1 error +0.3, k_T {k_T}, identified"), m);
             assert!(m[0].zeta() >= 0.5, "first-mode zeta {}", m[0].zeta());
-            assert!(m[1].zeta() >= zeta_2_min, "second-mode zeta {}", m[1].zeta());
+            assert!(
+                m[1].zeta() >= zeta_2_min,
+                "second-mode zeta {}",
+                m[1].zeta()
+            );
         }
     }
 }
