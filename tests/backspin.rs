@@ -705,6 +705,34 @@ fn stiff_string_latched_at_full_speed() {
     .unwrap();
 }
 
+/// Found by the property test: the stiffest rig (1500 m, J_1 2000) with a 20 kW drive holds
+/// a stuck string at 51.5 kN.m; at the stop the release reference went to its reverse speed
+/// within the stiff loop's `T_I`, the speed overshot by a third, and at 0.31 rad/s the
+/// braking-torque limit `P_brake_ctrl / |omega_1|` fell below the string torque: the drive
+/// ran away backwards. The reference now approaches within `8 T_I` (design §6).
+#[test]
+fn stiff_string_released_within_the_power_bound() {
+    let M_max_drive = 57528.62769856329;
+    let d = Drill::on(
+        2000.0,
+        1500.0,
+        20.0e3,
+        M_max_drive,
+        0.9535834859242086 * M_max_drive,
+        ControlMode::StiffPi,
+        0.005,
+    );
+    closed_loop_case(
+        &d,
+        66.83120231455409,
+        55.683864335671025,
+        53.91153137404547,
+        f64::INFINITY,
+        0.0,
+    )
+    .unwrap();
+}
+
 /// Found by the property test (as above) against a first version of the fast stop: the
 /// soft-speed baseline latches late, with the string 0.2 kN.m beyond the margin, and
 /// stopping as fast as the string torque allowed (motor torque to zero) overshot into
