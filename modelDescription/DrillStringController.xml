@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DrillStringController" guid="{dc36b3bd-35b8-0eaa-3934-4ef7f463acdc}" description="Drill-string active damping: PI speed controller with estimator-based drill-string torque feedback, damping-optimum tuning, back-spin prevention and auto-tuning" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DrillStringController" guid="{033e4f79-5e79-f6a2-2734-25827fb2a901}" description="Drill-string active damping: PI speed controller with estimator-based drill-string torque feedback, damping-optimum tuning, back-spin prevention and auto-tuning" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DrillStringController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad/s">
@@ -144,8 +144,8 @@
       <Integer min="0" max="3"/>
     </ScalarVariable>
     <!-- index 22 -->
-    <ScalarVariable name="autotune_state" valueReference="21" description="0 idle, 1 identifying Omega_02, 2 waiting for bit on bottom, 3 identifying Omega_01, 4 done, 5 waiting for bit off bottom, -1 failed" causality="output" variability="discrete" initial="calculated">
-      <Integer min="-1" max="5"/>
+    <ScalarVariable name="autotune_state" valueReference="21" description="0 idle, 1 identifying Omega_02, 2 waiting for bit on bottom, 3 identifying Omega_01, 4 done, 5 waiting for bit off bottom, 6 identifying J_1 (start rotation), -1 failed" causality="output" variability="discrete" initial="calculated">
+      <Integer min="-1" max="6"/>
     </ScalarVariable>
     <!-- index 23 -->
     <ScalarVariable name="J_1_hat" valueReference="22" description="Top-drive inertia in use (identified, less the bias; fallback fraction of it while the watchdog holds the fallback)" causality="output" variability="discrete" initial="calculated">

@@ -92,6 +92,10 @@ fn drive_procedure(rig: &mut Rig, WoB_b: f64, t_max: f64) -> (AutotuneState, f64
                 rig.u.WoB = 0.0;
                 rig.u.bit_on_bottom = false;
             }
+            AutotuneState::IdentifyingJ1 if rig.t > t_press + 1.0 => {
+                // the J_1 step: start rotation (the reference the experiments run at)
+                rig.u.omega_R_op = 2.0 * PI;
+            }
             _ => {}
         }
         rig.step();
@@ -220,6 +224,99 @@ fn identifies_the_plant_for_several_lengths() {
     }
 }
 
+/// design §7.2: started off bottom at rest, the procedure begins with the J_1
+/// identification (state 6) at the driller's start of rotation, so the frequency
+/// experiments and `c = J_1 Omega_01^2` use the drive's inertia. The controller's `J_1` is
+/// 30 % low (a torque constant of 1.4 on the nameplate inertia has the same effect; 30 %
+/// high, PI_m without the identification cannot hold the motor still for (b)); without the
+/// step `c_hat` is 30 % low with it.
+#[test]
+fn the_procedure_begins_with_the_J_1_identification() {
+    let run = |identify: bool| {
+        let pp = PlantParams::default();
+        let mut cp = ControllerParams {
+            J_1: 0.7 * pp.J_1,
+            ..Default::default()
+        };
+        cp.identify.enabled = identify;
+        let mut rig = Rig {
+            cl: harness::Rig::new(&pp, &cp, Scheme::GaussSeidel).unwrap(),
+            u: Operator::default(),
+            last_u: ControllerInputs::default(),
+            t: 0.0,
+            samples_b: 0,
+            stuck_b: 0,
+        };
+        let mut states = vec![];
+        let t_press = 1.0;
+        let mut t_stop: Option<f64> = None;
+        while rig.t < 900.0 {
+            rig.u.autotune = rig.t >= t_press;
+            let s = rig.cl.ctrl.autotuner().state();
+            if states.last() != Some(&s) {
+                states.push(s);
+            }
+            match s {
+                AutotuneState::Done | AutotuneState::Failed if rig.t > t_press => break,
+                AutotuneState::IdentifyingJ1 if rig.t > t_press + 1.0 => {
+                    rig.u.omega_R_op = 2.0 * PI
+                }
+                // the procedure without the step: start rotation too, then (a)
+                AutotuneState::WaitingBitOffBottom if rig.t < 60.0 => rig.u.omega_R_op = 2.0 * PI,
+                AutotuneState::WaitingBitOnBottom => {
+                    rig.u.omega_R_op = 0.0;
+                    let ts = *t_stop.get_or_insert(rig.t);
+                    let y = rig.cl.plant.outputs();
+                    if rig.t - ts > 5.0 && y.omega_2.abs() < 0.02 && y.omega_1.abs() < 0.01 {
+                        rig.u.WoB = 5.0;
+                        rig.u.bit_on_bottom = true;
+                    }
+                }
+                _ => {}
+            }
+            rig.step();
+        }
+        let nf = rig.cl.plant.natural_frequencies();
+        let (c, _) = modal_two_mass(&nf, pp.J_1);
+        let o = *rig.cl.ctrl.outputs();
+        eprintln!(
+            "identify_J_1 {identify}: states {states:?}, J_1 in use {:.0} (plant {}), \
+             c_hat {:.1} vs modal {c:.1} ({:+.1} %), J_1_ident {}",
+            o.J_1_hat,
+            pp.J_1,
+            o.c_hat,
+            100.0 * (o.c_hat / c - 1.0),
+            o.J_1_ident
+        );
+        (states, o, c)
+    };
+    let (states, o, c) = run(true);
+    assert_eq!(
+        &states[..3],
+        &[
+            AutotuneState::Idle,
+            AutotuneState::IdentifyingJ1,
+            AutotuneState::WaitingBitOffBottom
+        ]
+    );
+    assert_eq!(*states.last().unwrap(), AutotuneState::Done);
+    assert!(
+        (o.J_1_hat / 3000.0 - 1.0).abs() < 0.02,
+        "J_1 in use {}",
+        o.J_1_hat
+    );
+    assert!(
+        (o.c_hat / c - 1.0).abs() < 0.05,
+        "c_hat {} against {c}",
+        o.c_hat
+    );
+    // without the step the procedure runs as before and c carries the inertia's error
+    let (states, o, c) = run(false);
+    assert!(!states.contains(&AutotuneState::IdentifyingJ1));
+    assert_eq!(*states.last().unwrap(), AutotuneState::Done);
+    assert!(o.c_hat / c - 1.0 < -0.25, "c_hat {} against {c}", o.c_hat);
+}
+
 /// design §9 S3: 1000 m assumed, 3000 m real. The geometry tuning damps the first mode
 /// poorly and leaves stick-slip at 40 rpm / 10 t; after auto-tuning the drilling scenario
 /// (60 rpm, WoB ramp to 15 t) has SSS < 0.05, the first mode is well damped and the
@@ -322,6 +419,8 @@ fn second_press_cancels_and_no_oscillation_times_out() {
         omega_1: 5.0,
         m_hat: 0.0,
         m_1R_last: 0.0,
+        identify_J_1: false,
+        J_1_running: false,
     };
     let mut n = 0u64;
     while at.state() != AutotuneState::Failed && n < 1_000_000 {

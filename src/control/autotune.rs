@@ -30,7 +30,9 @@
 //!
 //! # Operator sequence (see docs/autotune.md)
 //! Rising edge of `autotune` in state 0, 4 or -1 starts; a rising edge while running
-//! cancels (state 0, old tuning kept). Bit off bottom: (a) at once; bit on bottom with
+//! cancels (state 0, old tuning kept). Bit off bottom with rotation stopped and the
+//! controller's `J_1` identification on: state 6 first, the identification (design §10.3)
+//! on the driller's start of rotation, then (a). Bit off bottom otherwise: (a) at once; bit on bottom with
 //! rotation stopped (`|omega_R_op|`, `|omega_1| < omega_stop`): (b) at once; otherwise the
 //! state tells the driller what to do: 2 = put the bit on bottom with rotation stopped
 //! (or lift it off if (a) is still to do), 5 = lift the bit off bottom. A waiting condition
@@ -139,6 +141,9 @@ crate::int_enum! {
         IdentifyingOmega01 = 3,
         Done = 4,
         WaitingBitOffBottom = 5,
+        /// the J_1 identification (design §10.3) as the procedure's first step: bit off
+        /// bottom, rotation stopped, waiting for the driller's start of rotation
+        IdentifyingJ1 = 6,
         Failed = -1,
     }
 }
@@ -233,6 +238,11 @@ pub struct AutotuneInputs {
     pub m_hat: f64,
     /// torque command of the previous sample
     pub m_1R_last: f64,
+    /// the controller identifies `J_1` at a start from rest (`identify_J_1`): the
+    /// procedure begins with that step when started off bottom at rest
+    pub identify_J_1: bool,
+    /// the `J_1` identification is running
+    pub J_1_running: bool,
 }
 
 crate::int_enum! {
@@ -433,11 +443,17 @@ impl Autotuner {
                     self.Omega_01_id = None;
                     self.Omega_02_id = None;
                     self.durations = [0.0; 2];
-                    self.enter(WaitingBitOffBottom);
                     self.n_wait = 0;
-                    // no debounce for the start: the driller has just said where the bit is
-                    if let Err(f) = self.try_start(u, model, true) {
-                        self.fail(f);
+                    if u.identify_J_1 && !u.bit_on_bottom && self.stopped(u) {
+                        // design §7.2: J_1 first, at the driller's start of rotation
+                        self.enter(IdentifyingJ1);
+                    } else {
+                        self.enter(WaitingBitOffBottom);
+                        // no debounce for the start: the driller has just said where the
+                        // bit is
+                        if let Err(f) = self.try_start(u, model, true) {
+                            self.fail(f);
+                        }
                     }
                 }
                 _ => {
@@ -450,6 +466,7 @@ impl Autotuner {
         let r = match self.state {
             Idle | Done | Failed => Ok(()),
             WaitingBitOnBottom | WaitingBitOffBottom => self.wait(u, model),
+            IdentifyingJ1 => self.run_j(u, model),
             IdentifyingOmega02 => self.run_a(u, model, &mut cmd),
             IdentifyingOmega01 => self.run_b(u, model, &mut cmd),
         };
@@ -508,6 +525,24 @@ impl Autotuner {
             return Err(AutotuneFailure::WaitTimeout);
         }
         self.try_start(u, model, false)
+    }
+
+    /// The J_1 step (design §7.2): the controller's identification runs on the driller's
+    /// start of rotation from rest; once the motor turns and the identification no longer
+    /// runs (accepted, or refused: a refused one changes nothing), the frequency experiments
+    /// follow with the inertia then in use. A bit put on bottom skips the step.
+    fn run_j(&mut self, u: &AutotuneInputs, model: &TwoMass) -> Result<(), AutotuneFailure> {
+        self.n_wait += 1;
+        if self.t(self.n_wait) > self.cfg.wait_timeout {
+            return Err(AutotuneFailure::WaitTimeout);
+        }
+        let turning = u.omega_1.abs() >= self.cfg.omega_stop;
+        if u.bit_on_bottom || (turning && !u.J_1_running) {
+            self.enter(AutotuneState::WaitingBitOffBottom);
+            self.n_wait = 0;
+            return self.try_start(u, model, false);
+        }
+        Ok(())
     }
 
     /// Checks an estimate at the end of an experiment (design §7.2 plausibility).

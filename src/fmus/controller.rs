@@ -145,7 +145,7 @@ static VARIABLES: &[V<ControllerFmu>] = variable_table!(ControllerFmu, Controlle
     output(          "K_3e",                        K_3e,                                         "N.m/(rad.s)", "Estimator torque-derivative gain"),
     //               name                           field                        min      max     unit           description
     int_output(      "backspin_state",              backspin_state,              0,       3,                     "0 normal, 1 torque-saturated/holding, 2 controlled release, 3 returning"),
-    int_output(      "autotune_state",              autotune_state,              -1,      5,                     "0 idle, 1 identifying Omega_02, 2 waiting for bit on bottom, 3 identifying Omega_01, 4 done, 5 waiting for bit off bottom, -1 failed"),
+    int_output(      "autotune_state",              autotune_state,              -1,      6,                     "0 idle, 1 identifying Omega_02, 2 waiting for bit on bottom, 3 identifying Omega_01, 4 done, 5 waiting for bit off bottom, 6 identifying J_1 (start rotation), -1 failed"),
     output(          "J_1_hat",                     J_1_hat,                                      "kg.m2",       "Top-drive inertia in use (identified, less the bias; fallback fraction of it while the watchdog holds the fallback)"),
     output(          "J_1_id",                      J_1_id,                                       "kg.m2",       "Last accepted identification of J_1 / k_T (0 before the first)"),
     output(          "T_sigma_hat",                 T_sigma_hat,                                  "s",           "Torque-lag time constant in use (identified from the reported torque m_1 on a start, or the parameter T_sigma)"),
@@ -221,6 +221,7 @@ fn autotune_message(t: f64, o: &ControllerOutputs, failure: Option<&'static str>
             o.Omega_01_hat, o.Omega_02_hat, o.c_hat, o.J_2_hat, o.K_R, o.T_I, o.K_m
         ),
         5 => "waiting: lift the bit off bottom".to_string(),
+        6 => "identifying J_1: start rotation (bit off bottom)".to_string(),
         _ => format!("FAILED, old tuning kept: {}", failure.unwrap_or("unknown")),
     };
     format!("t = {t:.3} s: autotune_state {}: {what}", o.autotune_state)

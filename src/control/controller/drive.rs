@@ -3,6 +3,7 @@
 //! (design §10), the bumpless switches between them.
 
 use super::*;
+use crate::control::autotune::AutotuneState;
 use crate::control::identify::top_section_wave;
 
 /// An identified torque lag within this fraction of the lag the identification window's
@@ -29,6 +30,8 @@ impl Controller {
                 omega_1: u.omega_1,
                 m_hat,
                 m_1R_last: self.out.m_1R,
+                identify_J_1: self.p.identify.enabled,
+                J_1_running: self.id.result() == IdentResult::Running,
             },
             &self.model,
         );
@@ -71,7 +74,10 @@ impl Controller {
         M_max: f64,
     ) -> (f64, Option<f64>) {
         let allowed = self.drive == DRIVE_NORMAL
-            && self.at.state() == crate::control::autotune::AutotuneState::Idle
+            && matches!(
+                self.at.state(),
+                AutotuneState::Idle | AutotuneState::IdentifyingJ1
+            )
             && self.bs.state() == crate::control::backspin::BackspinState::Normal;
         let saturated = self.last_M_max > 0.0 && self.out.m_1R.abs() >= self.last_M_max;
         self.id.observe_drive(u.m_1, self.out.m_1R);
@@ -137,11 +143,22 @@ impl Controller {
     /// be fitted (it is the geometry's then) and when the torque lag identified in the same
     /// window differs from the one the window's torque model used (`lag_confirmed` false):
     /// the lag error biases the fitted `Z` (by 7 % for a 40 ms drive against a 10 ms model).
-    /// A model from the auto-tuner's identified frequencies (design §7.2) is in the
-    /// command's units already and keeps its string.
+    /// After the auto-tuner has identified the frequencies (design §7.2) the model is the
+    /// one they give with the new inertia, `c = J_1 Omega_01^2` (the frequencies are the
+    /// physical ones; `c` from the old inertia would not be).
     fn identified_model(&self, J_1: f64, Z: f64, lag_confirmed: bool) -> TwoMass {
         let (w01, w02) = self.at.identified();
-        if w01.is_some() || w02.is_some() || !lag_confirmed {
+        if w01.is_some() || w02.is_some() {
+            let m = TwoMass::from_frequencies(
+                J_1,
+                w01.unwrap_or_else(|| self.model.Omega_01()),
+                w02.unwrap_or_else(|| self.model.Omega_02()),
+            );
+            if m.validate().is_ok() {
+                return m;
+            }
+        }
+        if !lag_confirmed {
             return TwoMass { J_1, ..self.model };
         }
         let (Z_geo, _) = top_section_wave(&self.p.geometry);
