@@ -9,6 +9,7 @@
 //!   in-process entry points ([`InProcess`]) or a test's dlopen'ed library;
 //! - [`linearize`]: eigenvalues of the sampled closed loop of a [`Rig`] around an operating
 //!   point (design §10.6);
+//! - [`two_mass`]: the controller on the linear two-mass model of its design;
 //! - [`Health`] of a settled window, and the scripted drillers of the design's scenarios
 //!   ([`startup_operator`], [`s2_drilling`], [`s2_envelope`]);
 //! - [`fuzzing`]: the decoding of the inputs of the cargo-fuzz targets of `fuzz/`, shared with
@@ -21,6 +22,7 @@ mod fmu_loop;
 pub mod fuzzing;
 pub mod linearize;
 mod rig;
+pub mod two_mass;
 
 pub use c_api::{vr, CApiLoop, InProcess, Slave};
 pub use coupling::{Operator, Scheme};
