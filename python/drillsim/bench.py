@@ -507,8 +507,11 @@ def table(res: dict) -> str:
                  f"{fmt(r['cases_per_s'], '.1f')} cases/s ({fmt(r['wall_s'], '.1f')} s) | | |")
     for name, b in f.get("baselines", {}).items():
         for n, r in b["native"].items():
+            k = r["times_faster"]
+            rel = (f"{fmt(k, '.0f' if k >= 10 else '.1f')}x faster" if k >= 1
+                   else f"{fmt(1.0 / k, '.1f')}x slower")
             L.append(f"| {n} against the baseline {name} ({fmt(b['wall_s'], '.3f')} s) | "
-                     f"{fmt(r['times_faster'], '.0f')}x faster | | |")
+                     f"{rel} | | |")
     return "\n".join(L) + "\n"
 
 
