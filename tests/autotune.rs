@@ -317,6 +317,69 @@ fn the_procedure_begins_with_the_J_1_identification() {
     assert!(o.c_hat / c - 1.0 < -0.25, "c_hat {} against {c}", o.c_hat);
 }
 
+/// design §10.3 after §7.2: a procedure run while rotating (no J_1 step) with the
+/// controller's `J_1` 30 % low leaves `c = J_1 Omega_01^2` 30 % low; the identification at
+/// the driller's next start from rest then recomputes `c` and `J_2` from the identified
+/// frequencies with the drive's inertia.
+#[test]
+fn a_later_identification_corrects_the_auto_tuned_stiffness() {
+    let pp = PlantParams {
+        omega_init: 2.0 * PI,
+        ..Default::default()
+    };
+    let cp = ControllerParams {
+        J_1: 0.7 * pp.J_1,
+        ..Default::default()
+    };
+    let mut rig = Rig {
+        cl: harness::Rig::new(&pp, &cp, Scheme::GaussSeidel).unwrap(),
+        u: Operator {
+            omega_R_op: 2.0 * PI,
+            ..Default::default()
+        },
+        last_u: ControllerInputs::default(),
+        t: 0.0,
+        samples_b: 0,
+        stuck_b: 0,
+    };
+    let (s, _) = drive_procedure(&mut rig, 5.0, 900.0);
+    assert_eq!(s, AutotuneState::Done);
+    let nf = rig.cl.plant.natural_frequencies();
+    let (c, _) = modal_two_mass(&nf, pp.J_1);
+    let (w01, w02) = rig.cl.ctrl.autotuner().identified();
+    let c_tuned = rig.cl.ctrl.outputs().c_hat;
+    // lift off, release the autotune button, let the string come to rest, start again
+    rig.u.autotune = false;
+    rig.u.WoB = 0.0;
+    rig.u.bit_on_bottom = false;
+    rig.u.omega_R_op = 0.0;
+    let t0 = rig.t;
+    while rig.t < t0 + 40.0 {
+        rig.step();
+    }
+    rig.u.omega_R_op = 2.0 * PI;
+    while rig.t < t0 + 60.0 {
+        rig.step();
+    }
+    let o = *rig.cl.ctrl.outputs();
+    let d = *rig.cl.ctrl.design();
+    eprintln!(
+        "auto-tuned c_hat {c_tuned:.1} ({:+.1} %), after the identification (J_1_ident {}, \
+         J_1 in use {:.0}): c {:.1} ({:+.1} %) vs modal {c:.1}",
+        100.0 * (c_tuned / c - 1.0),
+        o.J_1_ident,
+        o.J_1_hat,
+        d.c,
+        100.0 * (d.c / c - 1.0)
+    );
+    assert!(c_tuned / c - 1.0 < -0.25);
+    assert_eq!(o.J_1_ident, 1);
+    assert!((d.c / c - 1.0).abs() < 0.05, "c {} against {c}", d.c);
+    // the identified frequencies stay
+    assert!((d.Omega_01() / w01.unwrap() - 1.0).abs() < 1e-9);
+    assert!((d.Omega_02() / w02.unwrap() - 1.0).abs() < 1e-9);
+}
+
 /// design §9 S3: 1000 m assumed, 3000 m real. The geometry tuning damps the first mode
 /// poorly and leaves stick-slip at 40 rpm / 10 t; after auto-tuning the drilling scenario
 /// (60 rpm, WoB ramp to 15 t) has SSS < 0.05, the first mode is well damped and the

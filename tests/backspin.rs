@@ -440,10 +440,18 @@ impl Default for Drill {
     }
 }
 
+/// How long the driller takes to lower WoB to `WoB_free` (s). A drop of tens of tonnes takes
+/// seconds at the hook; within 2 s, 84 t on a 4400 m string held at 43 kN.m with a 20 kW
+/// drive (found by the property below) releases `m^2/2c` = 4.5 MJ into a bit that turns
+/// almost freely, and the string's swing then drives the top at its braking limit whatever
+/// the controller does: 20 kW takes 225 s to absorb it. With 5 s the same case stays within
+/// the braking limit.
+const DROP_TIME: f64 = 5.0;
+
 /// Closed loop on the distributed plant (body of the property below): WoB ramped to
 /// `WoB` within 10 s (stuck or not), the operator stops at `t_stop` for `t_restart` s,
-/// WoB is lowered to `WoB_free` at `t_free`. Checks, at every sample, the command bound
-/// and that the drive never runs backwards at its braking limit.
+/// WoB is lowered to `WoB_free` from `t_free` within [`DROP_TIME`]. Checks, at every sample,
+/// the command bound and that the drive never runs backwards at its braking limit.
 fn closed_loop_case(
     d: &Drill,
     WoB: f64,
@@ -462,10 +470,11 @@ fn closed_loop_case(
     let M_acc = deceleration_torque(cp.M_res, d.M_max_op);
     for k in 0..(160.0 / cp.T) as usize {
         let t = k as f64 * cp.T;
+        let held = (t.min(t_free) / 10.0).min(1.0) * WoB;
         let w = if t < t_free {
-            (t / 10.0).min(1.0) * WoB
+            held
         } else {
-            WoB_free
+            held + (WoB_free - held) * ((t - t_free) / DROP_TIME).min(1.0)
         };
         let stopped = t >= t_stop && t < t_stop + t_restart;
         let omega_R_op = if stopped { 0.0 } else { 2.0 * PI };
@@ -729,6 +738,33 @@ fn stiff_string_released_within_the_power_bound() {
         53.91153137404547,
         f64::INFINITY,
         0.0,
+    )
+    .unwrap();
+}
+
+/// Found by the property test: 86 t held at 43 kN.m on a 4400 m string with a 20 kW drive,
+/// the bit freed during the release by lowering WoB to 2 t. With the drop within 2 s the
+/// released energy drove the top at its braking limit (see [`DROP_TIME`]); within 5 s the
+/// release stays within it.
+#[test]
+fn long_string_freed_during_the_release() {
+    let M_max_drive = 48376.52572740216;
+    let d = Drill::on(
+        2000.0,
+        4428.362674002261,
+        20.0e3,
+        M_max_drive,
+        0.9603897522323633 * M_max_drive,
+        ControlMode::StiffPi,
+        0.01,
+    );
+    closed_loop_case(
+        &d,
+        85.79704157201375,
+        81.25111411547633,
+        40.12430986583625,
+        85.06401677373692,
+        2.0,
     )
     .unwrap();
 }

@@ -74,10 +74,7 @@ impl Controller {
         M_max: f64,
     ) -> (f64, Option<f64>) {
         let allowed = self.drive == DRIVE_NORMAL
-            && matches!(
-                self.at.state(),
-                AutotuneState::Idle | AutotuneState::IdentifyingJ1
-            )
+            && (!self.at.running() || self.at.state() == AutotuneState::IdentifyingJ1)
             && self.bs.state() == crate::control::backspin::BackspinState::Normal;
         let saturated = self.last_M_max > 0.0 && self.out.m_1R.abs() >= self.last_M_max;
         self.id.observe_drive(u.m_1, self.out.m_1R);
@@ -181,7 +178,7 @@ impl Controller {
         let watched = self.p.watchdog
             && self.fallback != Fallback::SoftSpeed
             && (self.active == ControlMode::PiTorqueFeedback || self.stuck.stuck())
-            && self.at.state() == crate::control::autotune::AutotuneState::Idle;
+            && !self.at.running();
         if !watched {
             self.wd.reset(m_1R);
             return;
