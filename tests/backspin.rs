@@ -440,12 +440,10 @@ impl Default for Drill {
     }
 }
 
-/// How long the driller takes to lower WoB to `WoB_free` (s). A drop of tens of tonnes takes
-/// seconds at the hook; within 2 s, 84 t on a 4400 m string held at 43 kN.m with a 20 kW
-/// drive (found by the property below) releases `m^2/2c` = 4.5 MJ into a bit that turns
-/// almost freely, and the string's swing then drives the top at its braking limit whatever
-/// the controller does: 20 kW takes 225 s to absorb it. With 5 s the same case stays within
-/// the braking limit.
+/// How long the driller takes to lower WoB to `WoB_free` (s): seconds at the hook. Within
+/// 2 s, 84 t on a 4400 m string held at 43 kN.m with a 20 kW drive releases `m^2/2c` = 4.5 MJ
+/// into a nearly free bit, whose swing drives the top at its braking limit whatever the
+/// controller does (20 kW absorb it in 225 s); within 5 s it stays within the limit.
 const DROP_TIME: f64 = 5.0;
 
 /// Closed loop on the distributed plant (body of the property below): WoB ramped to
@@ -714,59 +712,41 @@ fn stiff_string_latched_at_full_speed() {
     .unwrap();
 }
 
-/// Found by the property test: the stiffest rig (1500 m, J_1 2000) with a 20 kW drive holds
-/// a stuck string at 51.5 kN.m; at the stop the release reference went to its reverse speed
-/// within the stiff loop's `T_I`, the speed overshot by a third, and at 0.31 rad/s the
-/// braking-torque limit `P_brake_ctrl / |omega_1|` fell below the string torque: the drive
-/// ran away backwards. The reference now approaches within `8 T_I` (design §6).
+/// Found by the property test with 20 kW drives (docs/backspin.md): (1) 1500 m, J_1 2000,
+/// 51.5 kN.m held: the release reference reached its reverse speed within `T_I`, the speed
+/// overshot by a third past `P_brake_ctrl / |m|`, where the braking-torque limit falls below
+/// the string torque, and the drive ran away backwards (the approach now takes `8 T_I`);
+/// (2) 4428 m, 86 t held at 43 kN.m, WoB lowered to 2 t during the release: within
+/// [`DROP_TIME`] the release stays within the braking limit.
 #[test]
-fn stiff_string_released_within_the_power_bound() {
-    let M_max_drive = 57528.62769856329;
-    let d = Drill::on(
-        2000.0,
-        1500.0,
-        20.0e3,
-        M_max_drive,
-        0.9535834859242086 * M_max_drive,
-        ControlMode::StiffPi,
-        0.005,
-    );
-    closed_loop_case(
-        &d,
-        66.83120231455409,
-        55.683864335671025,
-        53.91153137404547,
-        f64::INFINITY,
-        0.0,
-    )
-    .unwrap();
-}
-
-/// Found by the property test: 86 t held at 43 kN.m on a 4400 m string with a 20 kW drive,
-/// the bit freed during the release by lowering WoB to 2 t. With the drop within 2 s the
-/// released energy drove the top at its braking limit (see [`DROP_TIME`]); within 5 s the
-/// release stays within it.
-#[test]
-fn long_string_freed_during_the_release() {
-    let M_max_drive = 48376.52572740216;
-    let d = Drill::on(
-        2000.0,
-        4428.362674002261,
-        20.0e3,
-        M_max_drive,
-        0.9603897522323633 * M_max_drive,
-        ControlMode::StiffPi,
-        0.01,
-    );
-    closed_loop_case(
-        &d,
-        85.79704157201375,
-        81.25111411547633,
-        40.12430986583625,
-        85.06401677373692,
-        2.0,
-    )
-    .unwrap();
+fn weak_drives_release_within_the_braking_limit() {
+    let (inf, M_a, M_b) = (f64::INFINITY, 57528.62769856329, 48376.52572740216);
+    let cases = [
+        (
+            1500.0,
+            M_a,
+            0.9535834859242086 * M_a,
+            0.005,
+            [66.83120231455409, 55.68386433567103],
+        ),
+        (
+            4428.362674002261,
+            M_b,
+            0.9603897522323633 * M_b,
+            0.01,
+            [85.79704157201375, 81.25111411547633],
+        ),
+    ];
+    let frees = [
+        [53.91153137404547, inf, 0.0],
+        [40.12430986583625, 85.06401677373692, 2.0],
+    ];
+    for ((l, M, M_op, T_s, [WoB, t_stop]), [t_restart, t_free, WoB_free]) in
+        cases.into_iter().zip(frees)
+    {
+        let d = Drill::on(2000.0, l, 20.0e3, M, M_op, ControlMode::StiffPi, T_s);
+        closed_loop_case(&d, WoB, t_stop, t_restart, t_free, WoB_free).unwrap();
+    }
 }
 
 /// Found by the property test (as above) against a first version of the fast stop: the
