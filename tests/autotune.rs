@@ -25,6 +25,8 @@ struct Rig {
     /// samples of experiment (b), and those with the plant's bit stuck
     samples_b: u64,
     stuck_b: u64,
+    /// the auto-tuner's states in the order they were entered
+    states: Vec<AutotuneState>,
 }
 
 impl Rig {
@@ -38,20 +40,26 @@ impl Rig {
             geometry: Geometry::with_drill_pipe_length(l_ctrl),
             ..Default::default()
         };
+        Rig::with(&pp, &cp)
+    }
+
+    /// The loop of these parameters, the driller asking for the plant's initial speed.
+    fn with(pp: &PlantParams, cp: &ControllerParams) -> Rig {
         let u = Operator {
-            omega_R_op: omega_0,
+            omega_R_op: pp.omega_init,
             ..Default::default()
         };
         Rig {
-            cl: harness::Rig::new(&pp, &cp, Scheme::GaussSeidel).unwrap(),
+            cl: harness::Rig::new(pp, cp, Scheme::GaussSeidel).unwrap(),
             last_u: ControllerInputs {
-                omega_R_op: omega_0,
+                omega_R_op: pp.omega_init,
                 ..Default::default()
             },
             u,
             t: 0.0,
             samples_b: 0,
             stuck_b: 0,
+            states: vec![AutotuneState::Idle],
         }
     }
 
@@ -64,6 +72,10 @@ impl Rig {
         if self.cl.ctrl.autotuner().state() == AutotuneState::IdentifyingOmega01 {
             self.samples_b += 1;
             self.stuck_b += u64::from(self.cl.plant.outputs().bit_stuck);
+        }
+        let s = self.cl.ctrl.autotuner().state();
+        if self.states.last() != Some(&s) {
+            self.states.push(s);
         }
     }
 }
@@ -239,43 +251,9 @@ fn the_procedure_begins_with_the_J_1_identification() {
             ..Default::default()
         };
         cp.identify.enabled = identify;
-        let mut rig = Rig {
-            cl: harness::Rig::new(&pp, &cp, Scheme::GaussSeidel).unwrap(),
-            u: Operator::default(),
-            last_u: ControllerInputs::default(),
-            t: 0.0,
-            samples_b: 0,
-            stuck_b: 0,
-        };
-        let mut states = vec![];
-        let t_press = 1.0;
-        let mut t_stop: Option<f64> = None;
-        while rig.t < 900.0 {
-            rig.u.autotune = rig.t >= t_press;
-            let s = rig.cl.ctrl.autotuner().state();
-            if states.last() != Some(&s) {
-                states.push(s);
-            }
-            match s {
-                AutotuneState::Done | AutotuneState::Failed if rig.t > t_press => break,
-                AutotuneState::IdentifyingJ1 if rig.t > t_press + 1.0 => {
-                    rig.u.omega_R_op = 2.0 * PI
-                }
-                // the procedure without the step: start rotation too, then (a)
-                AutotuneState::WaitingBitOffBottom if rig.t < 60.0 => rig.u.omega_R_op = 2.0 * PI,
-                AutotuneState::WaitingBitOnBottom => {
-                    rig.u.omega_R_op = 0.0;
-                    let ts = *t_stop.get_or_insert(rig.t);
-                    let y = rig.cl.plant.outputs();
-                    if rig.t - ts > 5.0 && y.omega_2.abs() < 0.02 && y.omega_1.abs() < 0.01 {
-                        rig.u.WoB = 5.0;
-                        rig.u.bit_on_bottom = true;
-                    }
-                }
-                _ => {}
-            }
-            rig.step();
-        }
+        let mut rig = Rig::with(&pp, &cp);
+        drive_procedure(&mut rig, 5.0, 900.0);
+        let states = rig.states.clone();
         let nf = rig.cl.plant.natural_frequencies();
         let (c, _) = modal_two_mass(&nf, pp.J_1);
         let o = *rig.cl.ctrl.outputs();
@@ -331,17 +309,7 @@ fn a_later_identification_corrects_the_auto_tuned_stiffness() {
         J_1: 0.7 * pp.J_1,
         ..Default::default()
     };
-    let mut rig = Rig {
-        cl: harness::Rig::new(&pp, &cp, Scheme::GaussSeidel).unwrap(),
-        u: Operator {
-            omega_R_op: 2.0 * PI,
-            ..Default::default()
-        },
-        last_u: ControllerInputs::default(),
-        t: 0.0,
-        samples_b: 0,
-        stuck_b: 0,
-    };
+    let mut rig = Rig::with(&pp, &cp);
     let (s, _) = drive_procedure(&mut rig, 5.0, 900.0);
     assert_eq!(s, AutotuneState::Done);
     let nf = rig.cl.plant.natural_frequencies();

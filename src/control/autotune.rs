@@ -520,11 +520,17 @@ impl Autotuner {
     }
 
     fn wait(&mut self, u: &AutotuneInputs, model: &TwoMass) -> Result<(), AutotuneFailure> {
+        self.count_wait()?;
+        self.try_start(u, model, false)
+    }
+
+    /// One more sample of waiting for the driller; fails after `wait_timeout`.
+    fn count_wait(&mut self) -> Result<(), AutotuneFailure> {
         self.n_wait += 1;
         if self.t(self.n_wait) > self.cfg.wait_timeout {
             return Err(AutotuneFailure::WaitTimeout);
         }
-        self.try_start(u, model, false)
+        Ok(())
     }
 
     /// The J_1 step (design §7.2): the controller's identification runs on the driller's
@@ -532,10 +538,7 @@ impl Autotuner {
     /// runs (accepted, or refused: a refused one changes nothing), the frequency experiments
     /// follow with the inertia then in use. A bit put on bottom skips the step.
     fn run_j(&mut self, u: &AutotuneInputs, model: &TwoMass) -> Result<(), AutotuneFailure> {
-        self.n_wait += 1;
-        if self.t(self.n_wait) > self.cfg.wait_timeout {
-            return Err(AutotuneFailure::WaitTimeout);
-        }
+        self.count_wait()?;
         let turning = u.omega_1.abs() >= self.cfg.omega_stop;
         if u.bit_on_bottom || (turning && !u.J_1_running) {
             self.enter(AutotuneState::WaitingBitOffBottom);

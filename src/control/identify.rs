@@ -351,6 +351,12 @@ impl Identifier {
         self.result
     }
 
+    /// The top section's impedance from the geometry (N.m.s/rad), against which the fitted
+    /// `Z` is checked.
+    pub fn Z_geo(&self) -> f64 {
+        self.Z_geo
+    }
+
     pub fn last(&self) -> Option<Identified> {
         self.last
     }

@@ -4,7 +4,6 @@
 
 use super::*;
 use crate::control::autotune::AutotuneState;
-use crate::control::identify::top_section_wave;
 
 /// An identified torque lag within this fraction of the lag the identification window's
 /// torque model used confirms that model, and with it the fitted impedance.
@@ -158,8 +157,7 @@ impl Controller {
         if !lag_confirmed {
             return TwoMass { J_1, ..self.model };
         }
-        let (Z_geo, _) = top_section_wave(&self.p.geometry);
-        let scale = Z / Z_geo;
+        let scale = Z / self.id.Z_geo();
         let g = self.p.design_model();
         TwoMass {
             J_1,
