@@ -6,7 +6,8 @@
 //! inside a dlopen'ed `.so` (that has its own allocator binding), so the FMUs are driven
 //! in-process through the same generic entry points the `.so` exports
 //! (`drillstring::fmi2::api::*` over the FMU model types, the harness's `InProcess`): the code
-//! under test is the code `export_fmi2!` wraps. Counting is per thread (the test harness runs tests in parallel).
+//! under test is the code `export_fmi2!` wraps. Counting is per thread (the test harness
+//! runs tests in parallel).
 #![allow(non_snake_case)]
 
 use drillstring::fmi2::api;

@@ -1,8 +1,9 @@
-//! In-process closed loop of the two FMU models (no C API): the plant and controller models
-//! of `drillstring::fmus` stepped by a Gauss-Seidel or Jacobi master, as the Python masters
-//! connect the packaged FMUs (controller `m_1R` -> plant; plant `omega_1`, `m_1` ->
-//! controller; the exchange of `coupling`, shared with the loop over the C functions). Used by the robustness tests and experiments; records every communication
-//! point. The health metrics of a settled window are in [`Health`].
+//! In-process closed loop of the two FMU models (no C API): the plant and controller models of
+//! `drillstring::fmus` stepped by a Gauss-Seidel or Jacobi master, as the Python masters
+//! connect the packaged FMUs (controller `m_1R` -> plant; plant `omega_1`, `m_1` -> controller;
+//! the exchange of `coupling`, shared with the loop over the C functions). Used by the
+//! robustness tests and experiments; records every communication point. The health metrics of a
+//! settled window are in [`Health`].
 
 use crate::coupling::{self, Operator, Pair, Scheme};
 use drillstring::control::controller::{ControllerInputs, ControllerOutputs, ControllerParams};

@@ -4,10 +4,10 @@
 //! same code with the stable toolchain (`make test`). Used by nothing else.
 //!
 //! Both targets call the generic entry points that the exported `fmi2*` symbols call
-//! ([`drillstring::fmi2::api`], each behind the guard that turns a panic into `fmi2Fatal`) and panic,
-//! which is the fuzzer's crash, when an invariant fails: a panic caught by the guard, a call
-//! the state table forbids not refused, a non-finite output, an out-of-range value accepted.
-//! A hang is the fuzzer's timeout (`make fuzz`) or the replay test's wall-time bound.
+//! ([`drillstring::fmi2::api`], each behind the guard that turns a panic into `fmi2Fatal`) and
+//! panic, which is the fuzzer's crash, when an invariant fails: a panic caught by the guard, a
+//! call the state table forbids not refused, a non-finite output, an out-of-range value
+//! accepted. A hang is the fuzzer's timeout (`make fuzz`) or the replay test's wall-time bound.
 
 use drillstring::fmi2::api as a;
 use drillstring::fmi2::fmi_sys::fmi2 as b;

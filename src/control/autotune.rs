@@ -29,15 +29,15 @@
 //!     impulse carry the whole string along (a mean speed `~ J_1 delta_omega_b / J_total`).
 //!
 //! # Operator sequence (see docs/autotune.md)
-//! Rising edge of `autotune` in state 0, 4 or -1 starts; a rising edge while running
-//! cancels (state 0, old tuning kept). Bit off bottom with rotation stopped and the
-//! controller's `J_1` identification on: state 6 first, the identification (design §10.3)
-//! on the driller's start of rotation, then (a). Bit off bottom otherwise: (a) at once; bit on bottom with
-//! rotation stopped (`|omega_R_op|`, `|omega_1| < omega_stop`): (b) at once; otherwise the
-//! state tells the driller what to do: 2 = put the bit on bottom with rotation stopped
-//! (or lift it off if (a) is still to do), 5 = lift the bit off bottom. A waiting condition
-//! must hold for `settle_periods` expected periods (debounce, lets the transient of
-//! lifting/landing pass) before the experiment starts.
+//! Rising edge of `autotune` in state 0, 4 or -1 starts; a rising edge while running cancels
+//! (state 0, old tuning kept). Bit off bottom with rotation stopped and the controller's `J_1`
+//! identification on: state 6 first, the identification (design §10.3) on the driller's start
+//! of rotation, then (a). Bit off bottom otherwise: (a) at once; bit on bottom with rotation
+//! stopped (`|omega_R_op|`, `|omega_1| < omega_stop`): (b) at once; otherwise the state tells
+//! the driller what to do: 2 = put the bit on bottom with rotation stopped (or lift it off if
+//! (a) is still to do), 5 = lift the bit off bottom. A waiting condition must hold for
+//! `settle_periods` expected periods (debounce, lets the transient of lifting/landing pass)
+//! before the experiment starts.
 //!
 //! # Failures (state -1, old tuning kept, reason in [`AutotuneFailure`])
 //! No oscillation / no convergence within `timeout_periods`; identified frequency outside

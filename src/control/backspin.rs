@@ -138,9 +138,9 @@ const STATE_TAG: u64 = 0x4253_5049_4e00_0002; // "BSPIN" v2
 /// Smallest deceleration torque budget, as a fraction of the operator's torque limit.
 const MIN_DECELERATION_FRACTION: f64 = 0.05;
 /// The release reference approaches its reverse speed with this many times the speed loop's
-/// time constant `T_e`: the braking-power bound (design §6) leaves the speed loop `M_acc / |m|` (about 10 %) of
-/// overshoot before the braking-torque limit `P_brake_ctrl / |omega_1|` falls below the
-/// string torque, and past that point the drive cannot stop the reverse rotation.
+/// time constant `T_e`: the braking-power bound (design §6) leaves the speed loop `M_acc / |m|`
+/// (about 10 %) of overshoot before the braking-torque limit `P_brake_ctrl / |omega_1|` falls
+/// below the string torque, and past that point the drive cannot stop the reverse rotation.
 const RELEASE_APPROACH: f64 = 8.0;
 /// Hysteresis of the latch: the string counts as wound from `M_drill - WOUND_MARGIN M_acc`
 /// and as freed below `M_drill - M_acc`.
