@@ -7,7 +7,7 @@
 use drillstring::control::controller::{ControlMode, ControllerParams};
 use drillstring::geometry::Geometry;
 use drillstring::plant::PlantParams;
-use harness::{s2_drilling, s2_envelope};
+use harness::{s2_drilling, s2_envelope, Operator, Rig, Scheme};
 
 const RPM: [f64; 3] = [40.0, 60.0, 80.0];
 
@@ -84,4 +84,42 @@ fn the_stuck_bit_hold_frees_the_bit_that_pi_m_stalls() {
     eprintln!("25 t at 60 rpm: with the hold {h_on:?}, without {h_off:?}");
     assert!(h_on.stick_slip_free(), "{h_on:?}");
     assert!(!h_off.stick_slip_free(), "{h_off:?}");
+}
+
+/// A start from rest with the bit on bottom at 15 t (the bit stuck) ends in steady drilling
+/// on the default rig, on heavy top drives and on short and long strings: the bit within 5 %
+/// of the reference over 70-100 s, and the loop-health watchdog never leaves the full design.
+/// The stuck-bit hold engages as soon as the motor turns. The torque kick of the start sends
+/// the torque estimator through a transient whose `mdot_hat` reads, for tens of ms, as a bit
+/// far faster than the reference; had that released the hold, it could not engage again for
+/// a tool-side period, and on the heavy drives of short strings PI_m winding the stuck string
+/// chattered: the watchdog fell back to the soft-speed PI and the loop stick-slipped.
+#[test]
+fn a_start_up_on_bottom_settles_on_every_rig() {
+    let w = rpm(60.0);
+    for (length, J_1) in [
+        (3000.0, 3000.0),
+        (2000.0, 4000.0),
+        (2000.0, 5000.0),
+        (1000.0, 3000.0),
+        (1500.0, 2000.0),
+        (4000.0, 2400.0),
+        (5000.0, 6000.0),
+    ] {
+        let (pp, cp) = rig(length, J_1, ControlMode::PiTorqueFeedback);
+        let mut rig = Rig::new(&pp, &cp, Scheme::Jacobi).unwrap();
+        let op = Operator::drilling(w, 15.0, 50e3);
+        let (mut lo, mut hi, mut wd) = (f64::INFINITY, 0.0f64, 0);
+        for k in 0..(100.0 / rig.h) as usize {
+            let (y, o) = rig.step(&op);
+            wd = wd.max(o.watchdog_state);
+            if k as f64 * rig.h >= 70.0 {
+                lo = lo.min(y.omega_2 / w);
+                hi = hi.max(y.omega_2 / w);
+            }
+        }
+        eprintln!("{length} m, J_1 {J_1}: bit {lo:.3}-{hi:.3} of the reference, watchdog <= {wd}");
+        assert_eq!(wd, 0, "{length} m, J_1 {J_1}");
+        assert!(lo > 0.95 && hi < 1.05, "{length} m, J_1 {J_1}: {lo}-{hi}");
+    }
 }

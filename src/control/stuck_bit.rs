@@ -16,7 +16,10 @@
 //! `mdot_hat` from the torque estimator and `c` from the design model. The hold engages when,
 //! with the bit on bottom, the string loaded in the turning direction, `omega_2_hat` falls
 //! below [`ENGAGE`] of the reference, and it releases when `omega_2_hat` exceeds [`RELEASE`]
-//! of it, when the reference reverses or stops, or when the bit leaves the bottom.
+//! of it while the motor turns at [`ENGAGE`] of the reference or faster, when the reference
+//! reverses or stops, or when the bit leaves the bottom. A bit speed estimate above the
+//! reference with the motor nearly at rest is the estimator's transient after the torque
+//! kick of a start from rest, not a bit that turns.
 
 /// Engage below this fraction of `|omega_R|` (bit speed estimate).
 pub const ENGAGE: f64 = 0.35;
@@ -99,7 +102,8 @@ impl StuckBit {
             self.omega_hold = s * (s * u.omega_1).clamp(0.0, w_R);
         }
         let was = self.stuck;
-        self.stuck = turning && (engage || (self.stuck && w_2 <= RELEASE * w_R));
+        let overshoot = w_2 > RELEASE * w_R && s * u.omega_1 >= ENGAGE * w_R;
+        self.stuck = turning && (engage || (self.stuck && !overshoot));
         if !self.stuck {
             if was {
                 // a bit that sticks again within a tool-side period is PI_m's to damp:
@@ -190,6 +194,19 @@ mod tests {
             assert_eq!(d.step(&inputs(6.0, 300.0 * 6.0)), None);
         }
         assert_eq!(d.step(&inputs(6.0, 300.0 * 6.0)), Some(6.0));
+    }
+
+    #[test]
+    fn a_fast_bit_estimate_with_the_motor_at_rest_keeps_the_hold() {
+        let mut d = StuckBit::default();
+        // start from rest: the hold engages on the winding string
+        assert!(d.step(&inputs(0.1, 300.0 * 0.1)).is_some());
+        // the estimator's transient: mdot_hat far below zero reads as a bit at 5 times the
+        // reference while the motor barely turns
+        assert!(d.step(&inputs(0.1, -300.0 * 30.0)).is_some());
+        assert!(d.stuck());
+        // the same estimate with the motor at ENGAGE of the reference releases
+        assert_eq!(d.step(&inputs(ENGAGE * 6.0, -300.0 * 30.0)), None);
     }
 
     #[test]
