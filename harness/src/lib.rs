@@ -7,6 +7,8 @@
 //!   Jacobi master, with measurement noise and a recorder;
 //! - [`CApiLoop`]: the same exchange over the FMI 2.0 C functions of two [`Slave`]s, the
 //!   in-process entry points ([`InProcess`]) or a test's dlopen'ed library;
+//! - [`breakaway`]: the lowest motor peak any top could reach after a breakaway, a linear
+//!   programme over the top's speed history on the plant's string (design §11.5);
 //! - [`linearize`]: eigenvalues of the sampled closed loop of a [`Rig`] around an operating
 //!   point (design §10.6);
 //! - [`two_mass`]: the controller on the linear two-mass model of its design;
@@ -16,6 +18,7 @@
 //!   `tests/fuzz_regressions.rs`.
 #![allow(non_snake_case)] // names follow the paper's symbols: J_1, WoB, omega_R_op, ...
 
+pub mod breakaway;
 mod c_api;
 mod coupling;
 mod fmu_loop;

@@ -1,0 +1,144 @@
+//! The breakaway's whip against the lowest motor peak any top could reach (design §11.5):
+//! on the four rigs of the back-spin freeing test (tests/backspin.rs), for a start-up with
+//! the bit on bottom at 15 t and for the bit freeing after the back-spin hold, mode 1's
+//! motor peak, the bit's margin to sticking again, and the bound of the linear programme of
+//! `harness::breakaway` from the same state, for the same margin and settling time.
+#![allow(non_snake_case)]
+
+use drillstring::control::controller::{ControlMode, ControllerParams};
+use drillstring::plant::PlantParams;
+use harness::breakaway::{compare, CompareOptions, Comparison, TopDriven};
+use harness::{Operator, Rig, Scheme};
+use std::f64::consts::PI;
+
+const OMEGA_R: f64 = 2.0 * PI;
+
+/// The four rigs: top-drive inertia and drill-pipe length.
+const RIGS: [(f64, f64); 4] = [
+    (3000.0, 3000.0),
+    (4000.0, 2000.0),
+    (2000.0, 1500.0),
+    (2400.0, 4000.0),
+];
+
+fn rig(J_1: f64, length: f64) -> (PlantParams, Rig) {
+    let mut pp = PlantParams {
+        J_1,
+        ..Default::default()
+    };
+    pp.geometry.drill_pipe.length = length;
+    let cp = ControllerParams {
+        mode: ControlMode::PiTorqueFeedback,
+        J_1,
+        geometry: pp.geometry,
+        ..Default::default()
+    };
+    (pp, Rig::new(&pp, &cp, Scheme::Jacobi).unwrap())
+}
+
+/// Start-up at 60 rpm with the bit on bottom at 15 t.
+fn start_up(_t: f64) -> Operator {
+    Operator::drilling(OMEGA_R, 15.0, 50e3)
+}
+
+/// Stuck at 70 t (ramped in 10 s) under the back-spin hold; from 100 s the driller lowers
+/// WoB to 15 t within 5 s and the bit breaks free by itself.
+fn freeing(t: f64) -> Operator {
+    let wob = if t < 100.0 {
+        (t / 10.0).min(1.0) * 70.0
+    } else {
+        70.0 - 55.0 * ((t - 100.0) / 5.0).min(1.0)
+    };
+    Operator::drilling(OMEGA_R, wob, 50e3)
+}
+
+fn check(name: &str, c: &Comparison) {
+    eprintln!(
+        "{name}: motor peak {:.0} % (bit margin {:.0} %, settled {:.1} s after the breakaway); \
+         lowest peak of any top {:.0} % ({:.0} % with the exact braking limit); ours {:.2}x the \
+         bound; model error {:.3} rad/s",
+        100.0 * c.peak,
+        100.0 * c.margin,
+        c.settle,
+        100.0 * c.bound,
+        100.0 * c.achievable.unwrap_or(f64::NAN),
+        c.peak / c.bound,
+        c.model_error
+    );
+    // the programme's model is the plant's string: driven by the loop's own top speed and
+    // friction it gives the plant's bit speed
+    assert!(c.model_error < 0.01 * OMEGA_R, "{name}: {c:?}");
+    // the loop's history is one of the programme's candidates: its peak is at or above the
+    // bound (1 % for the modes left out and the held acceleration)
+    assert!(c.peak >= 0.99 * c.bound, "{name}: {c:?}");
+    assert!(
+        c.bound >= 1.0 - 0.01,
+        "{name}: the reference is reached in the window"
+    );
+}
+
+#[test]
+fn the_breakaway_whip_against_the_lowest_peak_of_any_top() {
+    for (J_1, length) in RIGS {
+        for (event, op, t_from) in [
+            ("start-up on bottom", start_up as fn(f64) -> Operator, 0.0),
+            ("freeing after the hold", freeing, 100.0),
+        ] {
+            let (_, r) = rig(J_1, length);
+            let o = CompareOptions {
+                achievable: true,
+                ..Default::default()
+            };
+            let c = compare(r, op, t_from, &o).unwrap();
+            check(&format!("{length} m, J_1 {J_1}, {event}"), &c);
+        }
+    }
+}
+
+/// The whip is the price of the bit's margin to sticking again: on the default rig's start-up,
+/// the lowest peak of any top rises with the margin it keeps, and it is lower for a top that
+/// may brake below the reference than for one that may not.
+#[test]
+fn the_lowest_peak_rises_with_the_margin() {
+    let (J_1, length) = RIGS[0];
+    let bound = |margin: f64, u_floor: f64| {
+        let o = CompareOptions {
+            margin: Some(margin),
+            u_floor,
+            ..Default::default()
+        };
+        let c = compare(rig(J_1, length).1, start_up, 0.0, &o).unwrap();
+        eprintln!(
+            "margin {:.0} %, top at or above {:.0} %: lowest peak {:.0} %",
+            100.0 * margin,
+            100.0 * u_floor,
+            100.0 * c.bound
+        );
+        c.bound
+    };
+    let b: Vec<f64> = [0.25, 0.5, 0.75].iter().map(|&m| bound(m, 0.0)).collect();
+    assert!(b[0] < b[1] && b[1] < b[2], "{b:?}");
+    let no_braking = bound(0.5, 0.95);
+    assert!(no_braking > b[1] + 0.03, "{no_braking} against {}", b[1]);
+}
+
+/// The programme's string: its first mode is the plant's fixed-top frequency `Omega_02`,
+/// and the modes kept up to a frequency are those of the full chain.
+#[test]
+fn the_top_driven_string_has_the_fixed_top_frequencies() {
+    for (J_1, length) in RIGS {
+        let (pp, r) = rig(J_1, length);
+        let full = TopDriven::new(&pp, f64::INFINITY).unwrap();
+        let kept = TopDriven::new(&pp, 30.0).unwrap();
+        let Omega_02 = r.plant.natural_frequencies().Omega_02;
+        let first = full.omega.iter().copied().fold(f64::INFINITY, f64::min);
+        assert!((first / Omega_02 - 1.0).abs() < 1e-9, "{first} {Omega_02}");
+        assert_eq!(full.n_modes(), r.plant.n_nodes() - 1);
+        assert!(kept.n_modes() < full.n_modes());
+        assert!(kept.omega.iter().all(|&w| w <= 30.0));
+        assert_eq!(
+            kept.n_modes(),
+            full.omega.iter().filter(|&&w| w <= 30.0).count()
+        );
+    }
+}
