@@ -503,6 +503,11 @@ pub struct Comparison {
     /// largest difference between the plant's bit speed and the programme's model driven
     /// by the controller's own top speed and friction (rad/s)
     pub model_error: f64,
+    /// the programme's step (s) and, at its steps from `t_1`, the controller's top and bit
+    /// speeds and the exact-braking history's (when asked for; rad/s)
+    pub dt: f64,
+    pub loop_history: (Vec<f64>, Vec<f64>),
+    pub achievable_history: Option<(Vec<f64>, Vec<f64>)>,
 }
 
 /// The breakaway starts, for the programme, when the bit turns at this share of the
@@ -642,8 +647,8 @@ pub fn compare(
     };
     let prefix = &u[..=k_arr];
     let bound = lowest_peak(&model, &x0, y0.omega_1, prefix, &spec, None)?.peak;
-    let achievable = if achievable {
-        Some(achievable_peak(&model, &x0, y0.omega_1, prefix, &spec, 12)?.peak / omega_R)
+    let exact = if achievable {
+        Some(achievable_peak(&model, &x0, y0.omega_1, prefix, &spec, 12)?)
     } else {
         None
     };
@@ -653,8 +658,11 @@ pub fn compare(
         margin: margin / omega_R,
         settle: K as f64 * dt,
         bound: bound / omega_R,
-        achievable,
+        achievable: exact.as_ref().map(|b| b.peak / omega_R),
         model_error,
+        dt,
+        loop_history: (u[..=K].to_vec(), w2[..=K].to_vec()),
+        achievable_history: exact.map(|b| (b.u, b.omega_2)),
     })
 }
 
