@@ -6,28 +6,15 @@
 //! reference).
 mod common;
 
-use drillstring::control::controller::{ControlMode, ControllerParams};
-use drillstring::geometry::Geometry;
-use drillstring::plant::PlantParams;
+use drillstring::control::controller::ControlMode;
 use harness::breakaway::{compare, CompareOptions};
-use harness::{Operator, Rig, Scheme};
+use harness::{known_rig, Operator, Rig, Scheme};
 
 fn main() {
     let args = common::Args::parse();
     let g = |k: &str, d: &str| args.list(k, d)[0];
     let (l, J_1, wob) = (g("l", "3000"), g("J1", "3000"), g("wob", "15"));
-    let geometry = Geometry::with_drill_pipe_length(l);
-    let pp = PlantParams {
-        geometry,
-        J_1,
-        ..PlantParams::default()
-    };
-    let cp = ControllerParams {
-        geometry,
-        J_1,
-        mode: ControlMode::PiTorqueFeedback,
-        ..ControllerParams::default()
-    };
+    let (pp, cp) = known_rig(l, J_1, ControlMode::PiTorqueFeedback);
     let w = 2.0 * std::f64::consts::PI;
     let o = CompareOptions {
         achievable: true,

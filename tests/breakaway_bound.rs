@@ -5,10 +5,10 @@
 //! `harness::breakaway` from the same state, for the same margin and settling time.
 #![allow(non_snake_case)]
 
-use drillstring::control::controller::{ControlMode, ControllerParams};
+use drillstring::control::controller::ControlMode;
 use drillstring::plant::PlantParams;
 use harness::breakaway::{compare, CompareOptions, Comparison, TopDriven};
-use harness::{Operator, Rig, Scheme};
+use harness::{known_rig, Operator, Rig, Scheme};
 use std::f64::consts::PI;
 
 const OMEGA_R: f64 = 2.0 * PI;
@@ -22,17 +22,7 @@ const RIGS: [(f64, f64); 4] = [
 ];
 
 fn rig(J_1: f64, length: f64) -> (PlantParams, Rig) {
-    let mut pp = PlantParams {
-        J_1,
-        ..Default::default()
-    };
-    pp.geometry.drill_pipe.length = length;
-    let cp = ControllerParams {
-        mode: ControlMode::PiTorqueFeedback,
-        J_1,
-        geometry: pp.geometry,
-        ..Default::default()
-    };
+    let (pp, cp) = known_rig(length, J_1, ControlMode::PiTorqueFeedback);
     (pp, Rig::new(&pp, &cp, Scheme::Jacobi).unwrap())
 }
 

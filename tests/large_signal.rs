@@ -5,31 +5,13 @@
 #![allow(non_snake_case)]
 
 use drillstring::control::controller::{ControlMode, ControllerParams};
-use drillstring::geometry::Geometry;
 use drillstring::plant::PlantParams;
-use harness::{s2_drilling, s2_envelope, Operator, Rig, Scheme};
+use harness::{known_rig, s2_drilling, s2_envelope, Operator, Rig, Scheme};
 
 const RPM: [f64; 3] = [40.0, 60.0, 80.0];
 
 fn rpm(v: f64) -> f64 {
     v * std::f64::consts::PI / 30.0
-}
-
-/// Plant and controller of a rig (the controller knows the plant's `J_1` and geometry).
-fn rig(length: f64, J_1: f64, mode: ControlMode) -> (PlantParams, ControllerParams) {
-    let geometry = Geometry::with_drill_pipe_length(length);
-    let pp = PlantParams {
-        geometry,
-        J_1,
-        ..PlantParams::default()
-    };
-    let cp = ControllerParams {
-        geometry,
-        J_1,
-        mode,
-        ..ControllerParams::default()
-    };
-    (pp, cp)
 }
 
 /// Envelope (t) at 40, 60, 80 rpm, bisection on [0, 40] t to 0.5 t.
@@ -49,8 +31,8 @@ fn envelope_is_at_least_one_and_a_half_times_the_stiff_pi() {
         (2000.0, 5000.0),
         (5000.0, 3000.0),
     ] {
-        let (pp, stiff) = rig(length, J_1, ControlMode::StiffPi);
-        let (_, pim) = rig(length, J_1, ControlMode::PiTorqueFeedback);
+        let (pp, stiff) = known_rig(length, J_1, ControlMode::StiffPi);
+        let (_, pim) = known_rig(length, J_1, ControlMode::PiTorqueFeedback);
         let e0 = envelopes(&pp, &stiff);
         let e1 = envelopes(&pp, &pim);
         eprintln!("{length} m, J_1 {J_1}: stiff PI {e0:?} t, PI_m {e1:?} t at {RPM:?} rpm");
@@ -74,7 +56,7 @@ fn envelope_is_at_least_one_and_a_half_times_the_stiff_pi() {
 /// ends in stick-slip at 25 t on the default rig; with it, the same run is healthy.
 #[test]
 fn the_stuck_bit_hold_frees_the_bit_that_pi_m_stalls() {
-    let (pp, cp) = rig(3000.0, 3000.0, ControlMode::PiTorqueFeedback);
+    let (pp, cp) = known_rig(3000.0, 3000.0, ControlMode::PiTorqueFeedback);
     let off = ControllerParams {
         stuck_bit_hold: false,
         ..cp.clone()
@@ -106,7 +88,7 @@ fn a_start_up_on_bottom_settles_on_every_rig() {
         (4000.0, 2400.0),
         (5000.0, 6000.0),
     ] {
-        let (pp, cp) = rig(length, J_1, ControlMode::PiTorqueFeedback);
+        let (pp, cp) = known_rig(length, J_1, ControlMode::PiTorqueFeedback);
         let mut rig = Rig::new(&pp, &cp, Scheme::Jacobi).unwrap();
         let op = Operator::drilling(w, 15.0, 50e3);
         let (mut lo, mut hi, mut wd) = (f64::INFINITY, 0.0f64, 0);

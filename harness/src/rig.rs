@@ -2,8 +2,9 @@
 
 use crate::coupling::{Operator, Scheme};
 use drillstring::control::controller::{
-    Controller, ControllerInputs, ControllerOutputs, ControllerParams,
+    ControlMode, Controller, ControllerInputs, ControllerOutputs, ControllerParams,
 };
+use drillstring::geometry::Geometry;
 use drillstring::plant::{Plant, PlantOutputs, PlantParams};
 
 /// Plant and controller of one rig, stepped at the controller's sample time `h`.
@@ -77,4 +78,22 @@ impl Operator {
             autotune: false,
         }
     }
+}
+
+/// Plant and controller parameters of a rig whose controller knows the drive: a drill pipe of
+/// `length` m, a top drive of inertia `J_1` (kg.m^2), drilling mode `mode`, the rest default.
+pub fn known_rig(length: f64, J_1: f64, mode: ControlMode) -> (PlantParams, ControllerParams) {
+    let geometry = Geometry::with_drill_pipe_length(length);
+    let pp = PlantParams {
+        geometry,
+        J_1,
+        ..PlantParams::default()
+    };
+    let cp = ControllerParams {
+        geometry,
+        J_1,
+        mode,
+        ..ControllerParams::default()
+    };
+    (pp, cp)
 }
