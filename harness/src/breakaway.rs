@@ -515,35 +515,35 @@ pub struct Comparison {
 /// bit's speed is above the Stribeck region's steep part.
 pub const START_SHARE: f64 = 0.3;
 
-/// The time of the last breakaway of `rig` under `op(t)` between `t_from` and `t_end` (s): a
-/// bit that sticks again after a breakaway breaks away again later, and the last one is the
-/// one drilling resumes from.
+/// The last breakaway of `rig` under `op(t)` between `t_from` and `t_end` (s): its time and
+/// the rig at the sample the bit first turned. A bit that sticks again after a breakaway
+/// breaks away again later, and the last one is the one drilling resumes from.
 pub fn last_breakaway(
     mut rig: Rig,
     op: impl Fn(f64) -> Operator,
     t_from: f64,
     t_end: f64,
-) -> Option<f64> {
+) -> Option<(f64, Rig)> {
     let (mut t, mut was_stuck, mut last) = (0.0, false, None);
     while t < t_end {
         let (y, _) = rig.step(&op(t));
         t += rig.h;
         if t > t_from && was_stuck && !y.bit_stuck {
-            last = Some(t);
+            last = Some((t, rig.clone()));
         }
         was_stuck = y.bit_stuck;
     }
     last
 }
 
-/// Runs `rig` under the driller `op(t)` (s) to the last breakaway after `t_from` (within
-/// `max_settle` s of the first, [`last_breakaway`]), then on until it settles (at most
+/// Runs `rig` under the driller `op(t)` (s) to its last breakaway between `t_from` and
+/// `t_from + max_settle` ([`last_breakaway`]), then on until it settles (at most
 /// `max_settle` s after it), and compares its motor peak with the
 /// lowest peak of any top that keeps the bit at least as far from sticking (the same
 /// margin), settles within the same time and acts only after the breakaway's wave reached
 /// the top. `dt` is the programme's step, `omega_modes` the highest mode it keeps.
 pub fn compare(
-    mut rig: Rig,
+    rig: Rig,
     op: impl Fn(f64) -> Operator,
     t_from: f64,
     o: &CompareOptions,
@@ -560,28 +560,16 @@ pub fn compare(
     let model = TopDriven::new(&pp, omega_modes)?;
     let Omega_02 = rig.plant.natural_frequencies().Omega_02;
     let period = 2.0 * std::f64::consts::PI / Omega_02;
-    let t_from = last_breakaway(rig.clone(), &op, t_from, t_from + max_settle)
-        .ok_or("no breakaway")?
-        - 2.0 * rig.h;
-    let mut t = 0.0;
-    let (mut was_stuck, mut freed) = (false, false);
-    let mut omega_R;
-    // to the breakaway, and on to the bit at START_SHARE of the reference
-    loop {
-        let o = op(t);
-        omega_R = o.omega_R_op;
-        let (y, _) = rig.step(&o);
+    let (mut t, mut rig) =
+        last_breakaway(rig, &op, t_from, t_from + max_settle).ok_or("no breakaway")?;
+    // from the breakaway on to the bit at START_SHARE of the reference
+    let omega_R = op(t).omega_R_op;
+    while rig.plant.outputs().omega_2 < START_SHARE * omega_R {
+        if t > t_from + 2.0 * max_settle {
+            return Err("the bit does not speed up after the breakaway".into());
+        }
+        rig.step(&op(t));
         t += rig.h;
-        if t > t_from && was_stuck && !y.bit_stuck {
-            freed = true;
-        }
-        was_stuck = y.bit_stuck;
-        if freed && rig.plant.outputs().omega_2 >= START_SHARE * omega_R {
-            break;
-        }
-        if t > t_from + 1000.0 {
-            return Err("no breakaway".into());
-        }
     }
     let t_1 = t;
     let x0 = model.modal_state(&rig.plant);
