@@ -3,10 +3,8 @@
 //! `cargo run --release --example envelope -- mode=0,1 rpm=40,60,80 l=3000 J1=3000 ...`
 mod common;
 
-use drillstring::control::controller::{ControlMode, ControllerParams};
-use drillstring::geometry::Geometry;
-use drillstring::plant::PlantParams;
-use harness::{s2_drilling, s2_envelope};
+use drillstring::control::controller::ControlMode;
+use harness::{known_rig, s2_drilling, s2_envelope};
 
 fn main() {
     let args = common::Args::parse();
@@ -14,23 +12,16 @@ fn main() {
     let g = |k: &str, d: &str| args.list(k, d);
     let l = g("l", "3000")[0];
     let J1 = g("J1", "3000")[0];
-    let geometry = Geometry::with_drill_pipe_length(l);
-    let pp = PlantParams {
-        geometry,
-        J_1: J1,
-        ..PlantParams::default()
-    };
     for &mode in &g("mode", "0,1") {
-        let mut cp = ControllerParams {
-            geometry,
-            J_1: J1,
-            mode: match mode as i32 {
+        let (pp, mut cp) = known_rig(
+            l,
+            J1,
+            match mode as i32 {
                 0 => ControlMode::StiffPi,
                 2 => ControlMode::SoftSpeed,
                 _ => ControlMode::PiTorqueFeedback,
             },
-            ..ControllerParams::default()
-        };
+        );
         cp.identify.enabled = false;
         let mut line = format!("l={l} J1={J1} mode={mode}:");
         for &rpm in &g("rpm", "40,60,80") {

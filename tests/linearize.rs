@@ -4,13 +4,12 @@
 #![allow(non_snake_case)]
 
 use drillstring::control::controller::{ControlMode, ControllerParams};
-use drillstring::geometry::Geometry;
 use drillstring::plant::chain::Boundary;
 use drillstring::plant::PlantParams;
 use harness::linearize::{
     chain_frequencies, design_pairs, perturbation_check, rig_state, torsional_modes, Linearization,
 };
-use harness::{Operator, Rig, Scheme};
+use harness::{known_rig, Operator, Rig, Scheme};
 use std::f64::consts::PI;
 
 const OMEGA: f64 = 2.0 * PI;
@@ -19,19 +18,8 @@ const OMEGA: f64 = 2.0 * PI;
 const RIGS: [(f64, f64); 2] = [(3000.0, 3000.0), (5000.0, 4500.0)];
 
 fn params(l: f64, J_1: f64, mode: ControlMode) -> (PlantParams, ControllerParams) {
-    let geometry = Geometry::with_drill_pipe_length(l);
-    let pp = PlantParams {
-        geometry,
-        J_1,
-        omega_init: OMEGA,
-        ..PlantParams::default()
-    };
-    let mut cp = ControllerParams {
-        geometry,
-        J_1,
-        mode,
-        ..ControllerParams::default()
-    };
+    let (mut pp, mut cp) = known_rig(l, J_1, mode);
+    pp.omega_init = OMEGA;
     cp.identify.enabled = false;
     (pp, cp)
 }
