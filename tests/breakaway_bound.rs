@@ -34,24 +34,30 @@ fn start_up(_t: f64) -> Operator {
 /// Stuck at 70 t (ramped in 10 s) under the back-spin hold; from 100 s the driller lowers
 /// WoB to 15 t within 5 s and the bit breaks free by itself.
 fn freeing(t: f64) -> Operator {
+    freeing_at(OMEGA_R, t)
+}
+
+fn freeing_at(omega_R: f64, t: f64) -> Operator {
     let wob = if t < 100.0 {
         (t / 10.0).min(1.0) * 70.0
     } else {
         70.0 - 55.0 * ((t - 100.0) / 5.0).min(1.0)
     };
-    Operator::drilling(OMEGA_R, wob, 50e3)
+    Operator::drilling(omega_R, wob, 50e3)
 }
 
 fn check(name: &str, c: &Comparison) {
     eprintln!(
         "{name}: motor peak {:.0} % (bit margin {:.0} %, settled {:.1} s after the breakaway); \
-         lowest peak of any top {:.0} % ({:.0} % with the exact braking limit); ours {:.2}x the \
-         bound; model error {:.3} rad/s",
+         lowest peak of any top {:.0} %{}; ours {:.2}x the bound; model error {:.3} rad/s",
         100.0 * c.peak,
         100.0 * c.margin,
         c.settle,
         100.0 * c.bound,
-        100.0 * c.achievable.unwrap_or(f64::NAN),
+        c.achievable.map_or(String::new(), |a| format!(
+            " ({:.0} % with the exact braking limit)",
+            100.0 * a
+        )),
         c.peak / c.bound,
         c.model_error
     );
@@ -130,5 +136,38 @@ fn the_top_driven_string_has_the_fixed_top_frequencies() {
             kept.n_modes(),
             full.omega.iter().filter(|&&w| w <= 30.0).count()
         );
+    }
+}
+
+/// The bound is the rig's, not that of the floating-point spelling of its reference: 60 rpm
+/// as `2 pi` and as `60 pi / 30` (one rounding apart) give the same bound within 0.1 % on
+/// every rig and event, and 80 rpm solves as well. (In N.m and raw modal coordinates the
+/// programme's interior-point iteration stalled on two of the sixteen 60 rpm cases of one
+/// spelling and on none of the other.)
+#[test]
+fn the_bound_does_not_depend_on_the_rounding_of_the_reference() {
+    let bound = |J_1: f64, length: f64, omega_R: f64, free: bool| {
+        let (_, r) = rig(J_1, length);
+        let o = CompareOptions::default();
+        let c = if free {
+            compare(r, |t| freeing_at(omega_R, t), 100.0, &o)
+        } else {
+            compare(r, |_| Operator::drilling(omega_R, 15.0, 50e3), 0.0, &o)
+        };
+        c.unwrap_or_else(|e| panic!("{length} m, J_1 {J_1}, {omega_R} rad/s, free {free}: {e}"))
+    };
+    let rounded = 60.0 * PI / 30.0;
+    assert_ne!(rounded, OMEGA_R);
+    for (J_1, length) in RIGS {
+        for free in [false, true] {
+            let a = bound(J_1, length, OMEGA_R, free).bound;
+            let b = bound(J_1, length, rounded, free).bound;
+            assert!(
+                (a - b).abs() < 1e-3 * a,
+                "{length} m, J_1 {J_1}, free {free}: {a} against {b}"
+            );
+            let c = bound(J_1, length, 80.0 * PI / 30.0, free);
+            check(&format!("{length} m, J_1 {J_1}, 80 rpm, free {free}"), &c);
+        }
     }
 }

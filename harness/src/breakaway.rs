@@ -304,8 +304,28 @@ pub fn lowest_peak(
     let (bit, tau) = (model.bit_row(), model.top_torque_row());
     let mut eq = Rows::default();
     let mut ineq = Rows::default();
+    // Per unit: the friction variable in units of M_S, the drive-torque rows in units of
+    // M_max, the modal state in units of the string turning at omega_R (velocities in
+    // V = omega_R sqrt(sum J), displacements in V / omega_i; x = sx x'). With N.m and raw
+    // modal coordinates the interior-point iteration stalled (NumericalError,
+    // InsufficientProgress) on some rigs and not on others one rounding of omega_R apart.
+    let (F, G) = (s.M_S.max(1.0), s.M_max.max(1.0));
+    let V = s.omega_R.abs().max(1e-3) * model.J.iter().sum::<f64>().sqrt();
+    let sx: Vec<f64> = (0..2 * n)
+        .map(|j| {
+            if j % 2 == 0 {
+                V / model.omega[j / 2]
+            } else {
+                V
+            }
+        })
+        .collect();
+    let (bit, tau): (Vec<_>, Vec<_>) = (
+        bit.iter().map(|&(j, v)| (j, v * sx[j])).collect(),
+        tau.iter().map(|&(j, v)| (j, v * sx[j])).collect(),
+    );
     for j in 0..2 * n {
-        eq.push(&[(L.x(0, j), 1.0)], x0[j]);
+        eq.push(&[(L.x(0, j), 1.0)], x0[j] / sx[j]);
     }
     eq.push(&[(L.u(0), 1.0)], u0);
     for (k, &uk) in prefix.iter().enumerate().skip(1).take(K) {
@@ -314,13 +334,14 @@ pub fn lowest_peak(
     for k in 0..K {
         for (i, (Ad, bd)) in modes.iter().enumerate() {
             for r in 0..2 {
+                let (q, v, row) = (sx[2 * i], sx[2 * i + 1], sx[2 * i + r]);
                 eq.push(
                     &[
                         (L.x(k + 1, 2 * i + r), 1.0),
-                        (L.x(k, 2 * i), -Ad[r][0]),
-                        (L.x(k, 2 * i + 1), -Ad[r][1]),
-                        (L.a(k), -bd[r] * model.g_a[i]),
-                        (L.f(k), -bd[r] * model.g_f[i]),
+                        (L.x(k, 2 * i), -Ad[r][0] * q / row),
+                        (L.x(k, 2 * i + 1), -Ad[r][1] * v / row),
+                        (L.a(k), -bd[r] * model.g_a[i] / row),
+                        (L.f(k), -bd[r] * model.g_f[i] * F / row),
                     ],
                     0.0,
                 );
@@ -328,16 +349,16 @@ pub fn lowest_peak(
         }
         eq.push(&[(L.u(k + 1), 1.0), (L.u(k), -1.0), (L.a(k), -s.dt)], 0.0);
         // drive torque J_top a + tau_0 within the limit
-        let mut drive: Vec<(usize, f64)> = tau.iter().map(|&(j, v)| (L.x(k, j), v)).collect();
-        drive.push((L.a(k), model.J_top));
-        ineq.push(&drive, s.M_max);
+        let mut drive: Vec<(usize, f64)> = tau.iter().map(|&(j, v)| (L.x(k, j), v / G)).collect();
+        drive.push((L.a(k), model.J_top / G));
+        ineq.push(&drive, s.M_max / G);
         let neg: Vec<_> = drive.iter().map(|&(j, v)| (j, -v)).collect();
-        ineq.push(&neg, s.M_max);
+        ineq.push(&neg, s.M_max / G);
         if let Some(&(u_j, M_j)) = braking.and_then(|b| b.get(k)) {
             // M u >= -P_brake linearized at (u_j, M_j): u_j M + M_j u >= M_j u_j - P_brake
             let mut lin: Vec<_> = drive.iter().map(|&(j, v)| (j, -u_j * v)).collect();
-            lin.push((L.u(k), -M_j));
-            ineq.push(&lin, s.P_brake - M_j * u_j);
+            lin.push((L.u(k), -M_j / G));
+            ineq.push(&lin, (s.P_brake - M_j * u_j) / G);
         }
         // braking power: M >= -P_brake / u, outer-bounded by its convex envelope on
         // [0, u_hi], the chord from the knee (P_brake / M_max, -M_max) to u_hi
@@ -345,12 +366,12 @@ pub fn lowest_peak(
         if u_hi > u_knee {
             let slope = (s.M_max - s.P_brake / u_hi) / (u_hi - u_knee);
             let mut chord = neg.clone();
-            chord.push((L.u(k), slope));
-            ineq.push(&chord, s.M_max + slope * u_knee);
+            chord.push((L.u(k), slope / G));
+            ineq.push(&chord, (s.M_max + slope * u_knee) / G);
         }
         let f_hi = s.M_C + (s.M_S - s.M_C) * (-s.floor(k as f64 * s.dt) / s.omega_str).exp();
-        ineq.push(&[(L.f(k), 1.0)], f_hi);
-        ineq.push(&[(L.f(k), -1.0)], -s.M_C);
+        ineq.push(&[(L.f(k), 1.0)], f_hi / F);
+        ineq.push(&[(L.f(k), -1.0)], -s.M_C / F);
     }
     let K_w = ((s.window / s.dt).round() as usize).min(K);
     for k in 0..=K {
