@@ -5,6 +5,7 @@
 #![allow(non_snake_case)]
 
 use drillstring::control::controller::{ControlMode, ControllerParams};
+use drillstring::control::stuck_bit::HOLD_ACCEL_FRACTION;
 use drillstring::plant::PlantParams;
 use harness::{known_rig, s2_drilling, s2_envelope, Operator, Rig, Scheme};
 
@@ -71,7 +72,10 @@ fn the_stuck_bit_hold_frees_the_bit_that_pi_m_stalls() {
 /// A start from rest with the bit on bottom at 15 t (the bit stuck) ends in steady drilling
 /// on the default rig, on heavy top drives and on short and long strings: the bit within 5 %
 /// of the reference over 70-100 s, and the loop-health watchdog never leaves the full design.
-/// The stuck-bit hold engages as soon as the motor turns. The torque kick of the start sends
+/// The stuck-bit hold engages in the first sample and takes the motor up its ramp: the
+/// command stays within -0.02 to 0.25 of the torque limit over the first second (PI_m alone
+/// answered the step with the full torque, and the hold, engaging a few samples later,
+/// braked that back to -0.5 of the limit). A torque kick at the start sends
 /// the torque estimator through a transient whose `mdot_hat` reads, for tens of ms, as a bit
 /// far faster than the reference; had that released the hold, it could not engage again for
 /// a tool-side period, and on the heavy drives of short strings PI_m winding the stuck string
@@ -92,16 +96,31 @@ fn a_start_up_on_bottom_settles_on_every_rig() {
         let mut rig = Rig::new(&pp, &cp, Scheme::Jacobi).unwrap();
         let op = Operator::drilling(w, 15.0, 50e3);
         let (mut lo, mut hi, mut wd) = (f64::INFINITY, 0.0f64, 0);
+        // the command over the first second, as a share of the torque limit in use
+        let (mut m_lo, mut m_hi) = (0.0f64, 0.0f64);
         for k in 0..(100.0 / rig.h) as usize {
             let (y, o) = rig.step(&op);
             wd = wd.max(o.watchdog_state);
+            if (k as f64) * rig.h < 1.0 {
+                m_lo = m_lo.min(o.m_1R / o.M_max);
+                m_hi = m_hi.max(o.m_1R / o.M_max);
+            }
             if k as f64 * rig.h >= 70.0 {
                 lo = lo.min(y.omega_2 / w);
                 hi = hi.max(y.omega_2 / w);
             }
         }
-        eprintln!("{length} m, J_1 {J_1}: bit {lo:.3}-{hi:.3} of the reference, watchdog <= {wd}");
+        eprintln!(
+            "{length} m, J_1 {J_1}: bit {lo:.3}-{hi:.3} of the reference, watchdog <= {wd}, \
+             command in the first second {m_lo:.3}-{m_hi:.3} of the limit"
+        );
         assert_eq!(wd, 0, "{length} m, J_1 {J_1}");
+        // the hold takes the motor up its ramp (HOLD_ACCEL_FRACTION of the drive's
+        // acceleration) from the first sample: no full-torque kick, no torque reversal
+        assert!(
+            m_hi < 2.5 * HOLD_ACCEL_FRACTION && m_lo > -0.02,
+            "{length} m, J_1 {J_1}: {m_lo}-{m_hi}"
+        );
         assert!(lo > 0.95 && hi < 1.05, "{length} m, J_1 {J_1}: {lo}-{hi}");
     }
 }

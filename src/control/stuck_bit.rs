@@ -15,16 +15,29 @@
 //! quasi-static bit speed `omega_2_hat = omega_1 - mdot_hat / c` (design §11.1), with
 //! `mdot_hat` from the torque estimator and `c` from the design model. The hold engages when,
 //! with the bit on bottom, the string loaded in the turning direction, `omega_2_hat` falls
-//! below [`ENGAGE`] of the reference, and it releases when `omega_2_hat` exceeds [`RELEASE`]
-//! of it while the motor turns at [`ENGAGE`] of the reference or faster, when the reference
-//! reverses or stops, or when the bit leaves the bottom. A bit speed estimate above the
-//! reference with the motor nearly at rest is the estimator's transient after the torque
-//! kick of a start from rest, not a bit that turns.
+//! below [`ENGAGE`] of the reference (or at once on a start from rest), and it releases when
+//! `omega_2_hat` exceeds [`RELEASE`] of it while the motor turns at [`ENGAGE`] of the
+//! reference or faster, when the reference reverses or stops, or when the bit leaves the
+//! bottom. A bit speed estimate above the
+//! reference with the motor nearly at rest is the estimator's transient of a start from
+//! rest, not a bit that turns.
+//!
+//! A start from rest with the bit on bottom engages the hold in its first sample: the bit is
+//! held by its static friction and the string is not yet wound, so `m_hat` is zero and the
+//! loaded-string condition cannot hold. Without it PI_m would answer the step of the
+//! reference with its proportional part, the drive's full torque for the first samples, and
+//! the hold engaging a few samples later would brake that back with a torque reversal. The
+//! hold's ramp takes the motor up at [`HOLD_ACCEL_FRACTION`] of the drive's acceleration
+//! instead.
 
 /// Engage below this fraction of `|omega_R|` (bit speed estimate).
 pub const ENGAGE: f64 = 0.35;
 /// Release above this fraction of `|omega_R|` (bit speed estimate).
 pub const RELEASE: f64 = 1.0;
+
+/// A motor slower than this fraction of `|omega_R|` is at rest: a start from rest with the bit
+/// on bottom engages the hold at once, whatever the string's torque estimate (design §11.2).
+pub const AT_REST: f64 = 0.02;
 
 /// The hold's reference approaches the speed reference at this fraction of the drive's
 /// torque limit over the inertia (rad/s^2 per N.m/kg.m^2): the stiff PI takes the motor from
@@ -95,7 +108,7 @@ impl StuckBit {
         let engage = !self.stuck
             && self.wait <= 0.0
             && w_2 < ENGAGE * w_R
-            && s * u.m_hat > 0.0
+            && (s * u.m_hat > 0.0 || u.omega_1.abs() < AT_REST * w_R)
             && s * u.m_hat < ENGAGE_TORQUE_FRACTION * u.M_max;
         if engage {
             // from the motor speed, within [0, omega_R] in the turning direction
@@ -207,6 +220,35 @@ mod tests {
         assert!(d.stuck());
         // the same estimate with the motor at ENGAGE of the reference releases
         assert_eq!(d.step(&inputs(ENGAGE * 6.0, -300.0 * 30.0)), None);
+    }
+
+    #[test]
+    fn a_start_from_rest_on_bottom_engages_at_once() {
+        // motor at rest, string not wound (m_hat zero): the hold starts at rest and ramps
+        let mut d = StuckBit::default();
+        let rest = StuckBitInputs {
+            m_hat: 0.0,
+            ..inputs(0.0, 0.0)
+        };
+        assert_eq!(d.step(&rest), Some(0.5));
+        // the same unloaded string with the motor turning is a bit that turns with it
+        let mut d = StuckBit::default();
+        assert_eq!(
+            d.step(&StuckBitInputs {
+                omega_1: 2.0 * AT_REST * 6.0,
+                ..rest
+            }),
+            None
+        );
+        // and off bottom a start from rest is PI_m's
+        let mut d = StuckBit::default();
+        assert_eq!(
+            d.step(&StuckBitInputs {
+                bit_on_bottom: false,
+                ..rest
+            }),
+            None
+        );
     }
 
     #[test]
