@@ -95,7 +95,7 @@ def machine() -> dict:
             return "unavailable"
 
     versions = {}
-    for mod in ("numpy", "scipy", "fmpy", "libcosimpy"):
+    for mod in ("numpy", "fmpy", "libcosimpy"):
         try:
             from importlib.metadata import version
             versions[mod] = version(mod if mod != "fmpy" else "FMPy")
