@@ -2,8 +2,8 @@
 //! Mode 1's breakaway against the lowest peak of any top (design §11.5), with the histories:
 //! `cargo run --release --example breakaway_bound -- l=3000 J1=3000 wob=15 [margin=0.5]
 //! [floor=0.95] [csv=1]`. Start-up at 60 rpm with the bit on bottom; `csv=1` prints, from the
-//! breakaway on, time, mode 1's top and bit speeds and the exact-braking history's (over the
-//! reference).
+//! breakaway on, time, mode 1's top and bit speeds and the exact-braking, exact-friction
+//! history's (over the reference).
 mod common;
 
 use drillstring::control::controller::ControlMode;
@@ -26,7 +26,7 @@ fn main() {
     let c = compare(rig, |_| Operator::drilling(w, wob, 50e3), 0.0, &o).unwrap();
     eprintln!(
         "l={l} J1={J_1} wob={wob}: mode 1 peak {:.3}, bit margin {:.3}, settled {:.1} s; \
-         bound {:.3}, exact braking {:.3}; model error {:.3} rad/s",
+         bound {:.3}, exact braking and friction {:.3}; model error {:.3} rad/s",
         c.peak,
         c.margin,
         c.settle,

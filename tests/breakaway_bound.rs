@@ -2,7 +2,9 @@
 //! on the four rigs of the back-spin freeing test (tests/backspin.rs), for a start-up with
 //! the bit on bottom at 15 t and for the bit freeing after the back-spin hold, mode 1's
 //! motor peak, the bit's margin to sticking again, and the bound of the linear programme of
-//! `harness::breakaway` from the same state, for the same margin and settling time.
+//! `harness::breakaway` from the same state, for the same margin and settling time; with the
+//! programme's exact-braking, exact-friction history played on the plant (it exists, and the
+//! lowest peak lies between the two).
 #![allow(non_snake_case)]
 
 use drillstring::control::controller::ControlMode;
@@ -55,12 +57,35 @@ fn check(name: &str, c: &Comparison) {
         c.settle,
         100.0 * c.bound,
         c.achievable.map_or(String::new(), |a| format!(
-            " ({:.0} % with the exact braking limit)",
+            " ({:.0} % with the exact braking limit and friction)",
             100.0 * a
         )),
         c.peak / c.bound,
         c.model_error
     );
+    if let Some(r) = &c.replayed {
+        eprintln!(
+            "  the exact history on the plant: motor peak {:.0} %, bit margin {:.0} %, bit within \
+             {:.0} % in the window; the plant's motor follows it within {:.2} rad/s, its bit the \
+             programme's within {:.2} rad/s",
+            100.0 * r.peak,
+            100.0 * r.margin,
+            100.0 * r.window_bit,
+            r.top_error,
+            r.bit_error
+        );
+        // it exists: the plant's motor, made to follow it, reaches its peak, and the plant's
+        // bit with the plant's own friction does what the programme says. (The plant's drive
+        // lags the history's corners by its T_sigma, which costs a few per cent of margin and
+        // of the window's band.)
+        let a = c.achievable.unwrap();
+        assert!((r.peak / a - 1.0).abs() < 0.02, "{name}: {r:?}");
+        assert!(r.bit_error < 0.05 * OMEGA_R, "{name}: {r:?}");
+        assert!(r.margin > 0.95 * c.margin, "{name}: {r:?}");
+        assert!(r.window_bit < 1.5 * 0.1, "{name}: {r:?}");
+        // and the bound is tight: the lowest peak lies between the two, within 3 %
+        assert!(a <= 1.03 * c.bound, "{name}: {a} against {}", c.bound);
+    }
     // the programme's model is the plant's string: driven by the loop's own top speed and
     // friction it gives the plant's bit speed
     assert!(c.model_error < 0.01 * OMEGA_R, "{name}: {c:?}");

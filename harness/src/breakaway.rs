@@ -10,10 +10,12 @@
 //! The string below the top is the plant's chain with the top node moving as prescribed: its
 //! fixed-top modes up to a frequency (design §1.2), with the plant's modal damping
 //! `zeta_i = beta omega_i / 2`, each discretized exactly for a held input. The bit carries
-//! the friction torque `f`, itself a decision: at a bit speed of at least `omega_min` the
-//! Stribeck curve of design §1.4 lies within `[M_C, M_C + (M_S - M_C) exp(-omega_min /
-//! omega_str)]`, and that interval is what the programme allows. It asks for the lowest `p`
-//! with `u <= p` throughout, under the conditions:
+//! the friction torque `f`. While the top follows the given history (below), the bit does
+//! too, and `f` is the friction that history met on the plant. After that `f` is a decision:
+//! at a bit speed of at least `omega_min` the Stribeck curve of design §1.4 lies within
+//! `[M_C, M_C + (M_S - M_C) exp(-omega_min / omega_str)]`, and that interval is what the
+//! programme allows. It asks for the lowest `p` with `u <= p` throughout, under the
+//! conditions:
 //! - the bit turns at a floor `omega_min` or faster (it does not stick again), the floor
 //!   given from a time on;
 //! - the top follows a given history for the first steps (the time the breakaway's wave
@@ -21,12 +23,21 @@
 //! - over the last `window` of the horizon the top is within `top_band` of the reference
 //!   and the bit within `bit_band` of it (drilling has resumed and settled).
 //!
-//! The programme knows the friction and the whole future after the wave's arrival. Any
-//! controller's motor history that meets the same conditions is one of its candidates (up
-//! to the hold of `a` over `dt` and the modes left out), so its peak is at least the
-//! programme's `p`: a lower bound. [`achievable_peak`] solves the same programme with the
-//! exact braking limit, which gives a motor history that exists: the lowest peak lies between
-//! the two.
+//! The programme knows the whole future after the wave's arrival, and it may pick the
+//! friction anywhere in the band. Any controller's motor history that meets the same
+//! conditions is one of its candidates (up to the hold of `a` over `dt` and the modes left
+//! out), so its peak is at least the programme's `p`: a lower bound. [`achievable_peak`]
+//! solves the same programme with the exact braking limit and the exact Stribeck curve,
+//! which gives a motor history that exists ([`replay`] plays it on the plant): the lowest
+//! peak lies between the two.
+//!
+//! The band is the loose part: it admits more friction than the curve gives at the bit's
+//! actual speed, and more friction slows the bit's overshoot, which is what lowers the peak.
+//! That is why the floor applies from the earlier of the wave's arrival and the bit's first
+//! maximum on, not from a fixed speed at the start, and why the friction before the arrival
+//! is the history's own: with the band from the start and a floor at the breakaway's start
+//! speed, the bound lay 10-14 % below the present one on the rigs of `tests/breakaway_bound.rs`, and
+//! its history, played on the plant, let the bit stick again.
 
 use crate::coupling::Operator;
 use crate::rig::Rig;
@@ -35,7 +46,7 @@ use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus, ZeroConeT,
 };
 use drillstring::plant::chain::{Boundary, Chain};
-use drillstring::plant::friction::friction_levels;
+use drillstring::plant::friction::{friction_levels, slip_magnitude};
 use drillstring::plant::{Plant, PlantParams};
 use nalgebra::{DMatrix, DVector, Matrix3};
 
@@ -235,8 +246,9 @@ pub struct Bound {
     pub u: Vec<f64>,
     /// bit speeds at the steps
     pub omega_2: Vec<f64>,
-    /// drive torques over the steps
+    /// drive torques and bit friction torques over the steps
     pub M: Vec<f64>,
+    pub f: Vec<f64>,
 }
 
 /// Variable layout of the programme: per step `k = 0..=K` the modal state and the top
@@ -288,14 +300,25 @@ impl Rows {
     }
 }
 
-/// Solves the programme from modal state `x0` with the top at speed `u0`.
+/// The history the top follows until the breakaway's wave reaches it: its speeds at the
+/// first steps and the bit friction over each of those steps.
+#[derive(Clone, Copy, Debug)]
+pub struct Prefix<'a> {
+    pub u: &'a [f64],
+    pub f: &'a [f64],
+}
+
+/// Solves the programme from modal state `x0` with the top at speed `u0`, following
+/// `prefix`; `braking` and `friction_at` are the linearization points of
+/// [`achievable_peak`] (none: the convex relaxation, a lower bound).
 pub fn lowest_peak(
     model: &TopDriven,
     x0: &DVector<f64>,
     u0: f64,
-    prefix: &[f64],
+    prefix: &Prefix,
     s: &BoundSpec,
     braking: Option<&[(f64, f64)]>,
+    friction_at: Option<&[f64]>,
 ) -> Result<Bound, String> {
     let n = model.n_modes();
     let K = (s.horizon / s.dt).round() as usize;
@@ -328,7 +351,7 @@ pub fn lowest_peak(
         eq.push(&[(L.x(0, j), 1.0)], x0[j] / sx[j]);
     }
     eq.push(&[(L.u(0), 1.0)], u0);
-    for (k, &uk) in prefix.iter().enumerate().skip(1).take(K) {
+    for (k, &uk) in prefix.u.iter().enumerate().skip(1).take(K) {
         eq.push(&[(L.u(k), 1.0)], uk);
     }
     for k in 0..K {
@@ -368,6 +391,26 @@ pub fn lowest_peak(
             let mut chord = neg.clone();
             chord.push((L.u(k), slope / G));
             ineq.push(&chord, (s.M_max + slope * u_knee) / G);
+        }
+        if let Some(&f_k) = prefix.f.get(k) {
+            // before the wave's arrival the top, and with it the bit, follow the given
+            // history: the friction is the one that history met
+            eq.push(&[(L.f(k), 1.0)], f_k / F);
+            continue;
+        }
+        if let Some(&w_j) = friction_at.and_then(|w| w.get(k)) {
+            // the Stribeck curve phi(w) = M_C + (M_S - M_C) exp(-w / omega_str) at the bit's
+            // mean speed over the step, linearized at w_j:
+            // f = phi(w_j) + phi'(w_j) ((w_k + w_(k+1)) / 2 - w_j)
+            let w_j = w_j.max(0.0);
+            let e = (s.M_S - s.M_C) * (-w_j / s.omega_str).exp();
+            let (phi, slope) = (s.M_C + e, -e / s.omega_str);
+            let mut row: Vec<(usize, f64)> = vec![(L.f(k), 1.0)];
+            for kk in [k, k + 1] {
+                row.extend(bit.iter().map(|&(j, v)| (L.x(kk, j), -0.5 * slope * v / F)));
+                row.push((L.u(kk), -0.5 * slope / F));
+            }
+            eq.push(&row, (phi - slope * w_j) / F);
         }
         let f_hi = s.M_C + (s.M_S - s.M_C) * (-s.floor(k as f64 * s.dt) / s.omega_str).exp();
         ineq.push(&[(L.f(k), 1.0)], f_hi / F);
@@ -438,8 +481,10 @@ pub fn lowest_peak(
     let M = (0..K)
         .map(|k| model.J_top * z[L.a(k)] + tau.iter().map(|&(j, v)| v * z[L.x(k, j)]).sum::<f64>())
         .collect();
+    let f = (0..K).map(|k| z[L.f(k)] * F).collect();
     Ok(Bound {
         M,
+        f,
         // weak duality: the dual objective is below the programme's optimum
         peak: solver.solution.obj_val.min(solver.solution.obj_val_dual),
         u,
@@ -448,32 +493,47 @@ pub fn lowest_peak(
 }
 
 /// The same programme with the braking power bounded exactly (`M u >= -P_brake` at every
-/// step) instead of by its convex envelope: the constraint is linearized at the previous
-/// solution, up to `iterations` times, until no step brakes more than 1 % above the limit.
-/// Not a bound: a top history that meets every condition with the real braking limit (up
-/// to 1 %), so its peak is at or above the lowest such peak.
+/// step) instead of by its convex envelope, and the friction on the Stribeck curve at the
+/// bit's mean speed over each step instead of in the band: both are linearized at the
+/// previous solution (the friction's point moving half way to it each time), up to
+/// `iterations` times, until no step brakes more than 1 % above the limit and the friction
+/// is within 1 % of `M_S - M_C` of the curve. Not a bound: a top history that meets every
+/// condition with the real braking limit and friction, so its peak is at or above the
+/// lowest such peak.
 pub fn achievable_peak(
     model: &TopDriven,
     x0: &DVector<f64>,
     u0: f64,
-    prefix: &[f64],
+    prefix: &Prefix,
     s: &BoundSpec,
     iterations: usize,
 ) -> Result<Bound, String> {
-    let mut b = lowest_peak(model, x0, u0, prefix, s, None)?;
+    let mut b = lowest_peak(model, x0, u0, prefix, s, None, None)?;
+    let mean = |w: &[f64]| -> Vec<f64> { w.windows(2).map(|p| 0.5 * (p[0] + p[1])).collect() };
+    let mut w_lin = mean(&b.omega_2);
     for _ in 0..iterations {
         let worst =
             b.M.iter()
                 .zip(&b.u)
                 .map(|(M, u)| -M * u)
                 .fold(f64::NEG_INFINITY, f64::max);
-        if worst <= 1.01 * s.P_brake {
+        let w_now = mean(&b.omega_2);
+        let f_err =
+            b.f.iter()
+                .zip(&w_now)
+                .map(|(&f, &w)| (f - slip_magnitude(w.max(0.0), s.M_S, s.M_C, s.omega_str)).abs())
+                .fold(0.0, f64::max);
+        if worst <= 1.01 * s.P_brake && f_err <= 0.01 * (s.M_S - s.M_C) {
             return Ok(b);
         }
         let lin: Vec<(f64, f64)> = b.u.iter().zip(&b.M).map(|(&u, &M)| (u, M)).collect();
-        b = lowest_peak(model, x0, u0, prefix, s, Some(&lin))?;
+        // the friction's linearization point moves half way to the last bit speeds
+        for (l, w) in w_lin.iter_mut().zip(&w_now) {
+            *l = 0.5 * (*l + w);
+        }
+        b = lowest_peak(model, x0, u0, prefix, s, Some(&lin), Some(&w_lin))?;
     }
-    Err("achievable peak: braking power not met after the iterations".into())
+    Err("achievable peak: braking power or friction not met after the iterations".into())
 }
 
 /// How [`compare`] runs.
@@ -529,6 +589,69 @@ pub struct Comparison {
     pub dt: f64,
     pub loop_history: (Vec<f64>, Vec<f64>),
     pub achievable_history: Option<(Vec<f64>, Vec<f64>)>,
+    /// the exact-braking history replayed on the plant itself ([`replay`])
+    pub replayed: Option<Replay>,
+}
+
+/// A programme's top history replayed on the plant: the plant's motor made to follow it by
+/// a computed-torque loop, with the plant's own friction, all its modes and its drive.
+#[derive(Clone, Debug)]
+pub struct Replay {
+    /// the plant's motor peak, its bit's slowest speed after the bit's first maximum and the
+    /// largest bit speed deviation from the reference over the settled window (over the
+    /// reference)
+    pub peak: f64,
+    pub margin: f64,
+    pub window_bit: f64,
+    /// the largest difference between the plant's motor speed and the history (rad/s)
+    pub top_error: f64,
+    /// the largest difference between the plant's bit speed and the programme's (rad/s)
+    pub bit_error: f64,
+}
+
+/// Replays the top history `b` (the programme's steps of `s.dt`) on `plant` from its
+/// present state under `WoB` (t), at the plant's step `h`: the command is the torque that
+/// gives the history's acceleration against the string's torque at the top, plus a speed
+/// feedback with a time constant of 4 `T_sigma` (at least two steps), over `k_T`.
+pub fn replay(mut plant: Plant, WoB: f64, h: f64, b: &Bound, s: &BoundSpec) -> Replay {
+    let p = *plant.params();
+    let tau = (4.0 * p.T_sigma).max(2.0 * h);
+    let K = b.u.len() - 1;
+    let per = ((s.dt / h).round() as usize).max(1);
+    let (mut top_error, mut w2) = (0.0f64, vec![plant.outputs().omega_2]);
+    let mut peak = plant.outputs().omega_1;
+    for k in 0..K {
+        let a = (b.u[k + 1] - b.u[k]) / s.dt;
+        for j in 0..per {
+            let y = plant.outputs();
+            let u_ref = b.u[k] + a * (j as f64 * h);
+            top_error = top_error.max((y.omega_1 - u_ref).abs());
+            let M = p.J_1 * (a + (u_ref - y.omega_1) / tau) + y.m;
+            plant.set_inputs(M / p.k_T, WoB);
+            plant.advance(h);
+            peak = peak.max(plant.outputs().omega_1);
+        }
+        w2.push(plant.outputs().omega_2);
+    }
+    let k_max = (1..=K).find(|&k| w2[k] < w2[k - 1]).unwrap_or(K);
+    let margin = w2[k_max..].iter().copied().fold(f64::INFINITY, f64::min);
+    let K_w = ((s.window / s.dt).round() as usize).min(K);
+    let window_bit = w2[K - K_w..]
+        .iter()
+        .map(|w| (w / s.omega_R - 1.0).abs())
+        .fold(0.0, f64::max);
+    let bit_error = w2
+        .iter()
+        .zip(&b.omega_2)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    Replay {
+        peak: peak / s.omega_R,
+        margin: margin / s.omega_R,
+        window_bit,
+        top_error,
+        bit_error,
+    }
 }
 
 /// The breakaway starts, for the programme, when the bit turns at this share of the
@@ -593,6 +716,7 @@ pub fn compare(
         t += rig.h;
     }
     let t_1 = t;
+    let plant_1 = rig.plant.clone();
     let x0 = model.modal_state(&rig.plant);
     let y0 = rig.plant.outputs();
     let every = ((dt / rig.h).round() as usize).max(1);
@@ -620,15 +744,20 @@ pub fn compare(
         }
     }
     let K = settled.ok_or("the controller does not settle after the breakaway")?;
-    // the bit's first maximum, the margin after it, the wave's arrival at the top
-    let k_max = (1..=K).find(|&k| w2[k] < w2[k - 1]).unwrap_or(K);
-    let margin = w2[k_max..=K].iter().copied().fold(f64::INFINITY, f64::min);
-    let floor = margin_asked.map_or(margin, |m| m * omega_R);
-    let rise = w2[..k_max].iter().copied().fold(f64::INFINITY, f64::min);
+    // the wave's arrival at the top, the bit's first maximum, and the margin from the
+    // earlier of the two on
     let (M_S, M_C) = friction_levels(op(t_1).WoB, pp.mu_s, pp.mu_c, pp.r_bit);
     let k_arr = (0..=K)
         .find(|&k| m[k] < m[0] - ARRIVAL_SHARE * (M_S - M_C))
         .unwrap_or(0);
+    let k_max = (1..=K).find(|&k| w2[k] < w2[k - 1]).unwrap_or(K);
+    let k_from = k_arr.min(k_max);
+    let margin = w2[k_from..=K].iter().copied().fold(f64::INFINITY, f64::min);
+    let floor = margin_asked.map_or(margin, |m| m * omega_R);
+    let rise = w2[..k_from.max(1)]
+        .iter()
+        .copied()
+        .fold(f64::INFINITY, f64::min);
     let a: Vec<f64> = u.windows(2).map(|p| (p[1] - p[0]) / dt).collect();
     let rel = model.relative_bit_speeds(&x0, &a, &f, dt);
     let model_error = (0..=K)
@@ -640,7 +769,7 @@ pub fn compare(
         // a top that keeps the bit turning forward
         floors: [
             (0.0, rise.min(floor).max(0.0)),
-            (k_max as f64 * dt, floor.max(0.0)),
+            (k_from as f64 * dt, floor.max(0.0)),
         ],
         M_S,
         M_C,
@@ -654,14 +783,23 @@ pub fn compare(
         u_floor: u_floor * omega_R,
         dt,
     };
-    let prefix = &u[..=k_arr];
-    let bound = lowest_peak(&model, &x0, y0.omega_1, prefix, &spec, None)?.peak;
+    let prefix = Prefix {
+        u: &u[..=k_arr],
+        f: &f[..k_arr],
+    };
+    let bound = lowest_peak(&model, &x0, y0.omega_1, &prefix, &spec, None, None)?.peak;
     let exact = if achievable {
-        Some(achievable_peak(&model, &x0, y0.omega_1, prefix, &spec, 12)?)
+        Some(achievable_peak(
+            &model, &x0, y0.omega_1, &prefix, &spec, 40,
+        )?)
     } else {
         None
     };
+    let replayed = exact
+        .as_ref()
+        .map(|b| replay(plant_1, op(t_1).WoB, rig.h, b, &spec));
     Ok(Comparison {
+        replayed,
         t_1,
         peak: u[..=K].iter().copied().fold(0.0, f64::max) / omega_R,
         margin: margin / omega_R,
