@@ -489,11 +489,22 @@ fn closed_loop_case(
     Ok(())
 }
 
+/// What [`freeing`] measures, speeds over `omega_R_op`.
+struct Freeing {
+    /// the motor's peak after the freeing and its mean over the last 15 s
+    peak: f64,
+    fin: f64,
+    /// the supervisor's state sequence and the largest reference
+    seq: Vec<i32>,
+    omega_R_max: f64,
+    /// the slowest motor while the bit is stuck with the supervisor back in its normal
+    /// state (1 if it never is; printed: the known stall of design §11.4)
+    stall: f64,
+}
+
 /// Stuck as in S4 with the operator asking for 60 rpm throughout; from `t_free` the
-/// driller lowers WoB to 15 t within 5 s and the bit breaks free by itself. Returns the
-/// motor's peak speed after the freeing over `omega_R_op`, its mean over the last 15 s
-/// over `omega_R_op`, the supervisor's state sequence and the largest reference.
-fn freeing(mode: ControlMode, prevention: bool, pp: PlantParams) -> (f64, f64, Vec<i32>, f64) {
+/// driller lowers WoB to 15 t within 5 s and the bit breaks free by itself.
+fn freeing(mode: ControlMode, prevention: bool, pp: PlantParams) -> Freeing {
     freeing_to(mode, prevention, pp, 15.0, 5.0)
 }
 
@@ -504,12 +515,12 @@ fn freeing_to(
     pp: PlantParams,
     WoB_free: f64,
     t_drop: f64,
-) -> (f64, f64, Vec<i32>, f64) {
+) -> Freeing {
     let default_budget = ControllerParams::default().P_brake_ctrl;
     let mut rig = rig(mode, prevention, default_budget, &pp);
     let (t_free, t_end, w) = (100.0, 200.0, 2.0 * PI);
     let (mut peak, mut sum, mut n_end, mut omega_R_max) = (0.0f64, 0.0, 0, 0.0f64);
-    let mut seq = vec![0];
+    let (mut seq, mut stall) = (vec![0], f64::INFINITY);
     for k in 0..(t_end / rig.h) as usize {
         let t = k as f64 * rig.h;
         let wob = if t < t_free {
@@ -529,8 +540,17 @@ fn freeing_to(
             seq.push(o.backspin_state);
         }
         omega_R_max = omega_R_max.max(o.omega_R);
+        if seq.len() > 1 && o.backspin_state == 0 && y.bit_stuck {
+            stall = stall.min(y.omega_1);
+        }
     }
-    (peak / w, sum / n_end as f64 / w, seq, omega_R_max / w)
+    Freeing {
+        peak: peak / w,
+        fin: sum / n_end as f64 / w,
+        seq,
+        omega_R_max: omega_R_max / w,
+        stall: (stall / w).min(1.0),
+    }
 }
 
 /// The operator starts rotation at 60 rpm with the bit on bottom at `WoB` t (the bit
@@ -577,13 +597,20 @@ fn bit_freeing_by_itself_resumes_without_overshoot() {
             ControlMode::PiTorqueFeedback,
             ControlMode::SoftSpeed,
         ] {
-            let (peak_off, ..) = freeing(mode, false, pp);
-            let (peak, fin, seq, omega_R_max) = freeing(mode, true, pp);
+            let peak_off = freeing(mode, false, pp).peak;
+            let Freeing {
+                peak,
+                fin,
+                seq,
+                omega_R_max,
+                stall,
+            } = freeing(mode, true, pp);
             eprintln!(
-                "bit frees, {name}, {mode:?}: peak omega_1 {:.1} % with prevention ({:.1} % without), final {:.2} %, states {seq:?}",
+                "bit frees, {name}, {mode:?}: peak omega_1 {:.1} % with prevention ({:.1} % without), final {:.2} %, states {seq:?}, slowest motor with the bit stuck after the return {:.0} %",
                 100.0 * peak,
                 100.0 * peak_off,
-                100.0 * fin
+                100.0 * fin,
+                100.0 * stall
             );
             assert_eq!(seq, vec![0, 1, 3, 0], "{name} {mode:?}");
             assert!(omega_R_max <= 1.0 + 1e-12);
@@ -820,8 +847,12 @@ proptest! {
         t_drop in 1.0f64..10.0,
     ) {
         let pp = rig_with(J_1_plant, length);
-        let (peak, fin, _, omega_R_max) =
-            freeing_to(ControlMode::StiffPi, true, pp, WoB_free, t_drop);
+        let Freeing {
+            peak,
+            fin,
+            omega_R_max,
+            ..
+        } = freeing_to(ControlMode::StiffPi, true, pp, WoB_free, t_drop);
         prop_assert!(peak <= 1.10, "peak {}", peak);
         prop_assert!((fin - 1.0).abs() < 0.02, "final {}", fin);
         prop_assert!(omega_R_max <= 1.0 + 1e-12);
