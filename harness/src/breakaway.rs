@@ -36,8 +36,8 @@
 //! That is why the floor applies from the earlier of the wave's arrival and the bit's first
 //! maximum on, not from a fixed speed at the start, and why the friction before the arrival
 //! is the history's own: with the band from the start and a floor at the breakaway's start
-//! speed, the bound lay 10-14 % below the present one on the rigs of `tests/breakaway_bound.rs`, and
-//! its history, played on the plant, let the bit stick again.
+//! speed, the bound lay 10-14 % below the present one on the rigs of
+//! `tests/breakaway_bound.rs`, and its history, played on the plant, let the bit stick again.
 
 use crate::coupling::Operator;
 use crate::rig::Rig;
