@@ -9,7 +9,7 @@
 
 use drillstring::control::controller::ControlMode;
 use drillstring::plant::PlantParams;
-use harness::breakaway::{compare, CompareOptions, Comparison, TopDriven};
+use harness::breakaway::{compare, CompareOptions, Comparison, TopDriven, BIT_BAND};
 use harness::{known_rig, Operator, Rig, Scheme};
 use std::f64::consts::PI;
 
@@ -82,7 +82,7 @@ fn check(name: &str, c: &Comparison) {
         assert!((r.peak / a - 1.0).abs() < 0.02, "{name}: {r:?}");
         assert!(r.bit_error < 0.05 * OMEGA_R, "{name}: {r:?}");
         assert!(r.margin > 0.95 * c.margin, "{name}: {r:?}");
-        assert!(r.window_bit < 1.5 * 0.1, "{name}: {r:?}");
+        assert!(r.window_bit < 1.5 * BIT_BAND, "{name}: {r:?}");
         // and the bound is tight: the lowest peak lies between the two, within 3 %
         assert!(a <= 1.03 * c.bound, "{name}: {a} against {}", c.bound);
     }

@@ -403,8 +403,8 @@ pub fn lowest_peak(
             // mean speed over the step, linearized at w_j:
             // f = phi(w_j) + phi'(w_j) ((w_k + w_(k+1)) / 2 - w_j)
             let w_j = w_j.max(0.0);
-            let e = (s.M_S - s.M_C) * (-w_j / s.omega_str).exp();
-            let (phi, slope) = (s.M_C + e, -e / s.omega_str);
+            let phi = slip_magnitude(w_j, s.M_S, s.M_C, s.omega_str);
+            let slope = -(phi - s.M_C) / s.omega_str;
             let mut row: Vec<(usize, f64)> = vec![(L.f(k), 1.0)];
             for kk in [k, k + 1] {
                 row.extend(bit.iter().map(|&(j, v)| (L.x(kk, j), -0.5 * slope * v / F)));
@@ -412,7 +412,7 @@ pub fn lowest_peak(
             }
             eq.push(&row, (phi - slope * w_j) / F);
         }
-        let f_hi = s.M_C + (s.M_S - s.M_C) * (-s.floor(k as f64 * s.dt) / s.omega_str).exp();
+        let f_hi = slip_magnitude(s.floor(k as f64 * s.dt), s.M_S, s.M_C, s.omega_str);
         ineq.push(&[(L.f(k), 1.0)], f_hi / F);
         ineq.push(&[(L.f(k), -1.0)], -s.M_C / F);
     }
@@ -544,7 +544,8 @@ pub struct CompareOptions {
     /// the programme's step (s) and the highest mode it keeps (rad/s)
     pub dt: f64,
     pub omega_modes: f64,
-    /// solve for the exact-braking history too ([`achievable_peak`])
+    /// solve for the history with the exact braking limit and friction too
+    /// ([`achievable_peak`]), and replay it on the plant ([`replay`])
     pub achievable: bool,
     /// the bit's margin the bound asks for (over the reference); the controller's own when
     /// `None`
@@ -572,24 +573,25 @@ impl Default for CompareOptions {
 pub struct Comparison {
     /// the breakaway's start time: the bit at `START_SHARE` of the reference (s)
     pub t_1: f64,
-    /// the controller's motor peak, the slowest bit speed after the bit's first maximum and
-    /// the time it needs to settle (over the reference; s)
+    /// the controller's motor peak, the slowest bit speed from the earlier of the wave's
+    /// arrival and the bit's first maximum on, and the time it needs to settle (over the
+    /// reference; s)
     pub peak: f64,
     pub margin: f64,
     pub settle: f64,
-    /// the programme's lower bound and, when asked for, the exact-braking history's peak
-    /// (over the reference)
+    /// the programme's lower bound and, when asked for, the peak of the history with the exact
+    /// braking limit and friction (over the reference)
     pub bound: f64,
     pub achievable: Option<f64>,
     /// largest difference between the plant's bit speed and the programme's model driven
     /// by the controller's own top speed and friction (rad/s)
     pub model_error: f64,
     /// the programme's step (s) and, at its steps from `t_1`, the controller's top and bit
-    /// speeds and the exact-braking history's (when asked for; rad/s)
+    /// speeds and the exact history's (when asked for; rad/s)
     pub dt: f64,
     pub loop_history: (Vec<f64>, Vec<f64>),
     pub achievable_history: Option<(Vec<f64>, Vec<f64>)>,
-    /// the exact-braking history replayed on the plant itself ([`replay`])
+    /// the exact history replayed on the plant itself ([`replay`])
     pub replayed: Option<Replay>,
 }
 
@@ -597,9 +599,9 @@ pub struct Comparison {
 /// a computed-torque loop, with the plant's own friction, all its modes and its drive.
 #[derive(Clone, Debug)]
 pub struct Replay {
-    /// the plant's motor peak, its bit's slowest speed after the bit's first maximum and the
-    /// largest bit speed deviation from the reference over the settled window (over the
-    /// reference)
+    /// the plant's motor peak, its bit's slowest speed from the instant the programme's
+    /// floor applies on (`s.floors[1]`) and the largest bit speed deviation from the
+    /// reference over the settled window (over the reference)
     pub peak: f64,
     pub margin: f64,
     pub window_bit: f64,
@@ -633,8 +635,8 @@ pub fn replay(mut plant: Plant, WoB: f64, h: f64, b: &Bound, s: &BoundSpec) -> R
         }
         w2.push(plant.outputs().omega_2);
     }
-    let k_max = (1..=K).find(|&k| w2[k] < w2[k - 1]).unwrap_or(K);
-    let margin = w2[k_max..].iter().copied().fold(f64::INFINITY, f64::min);
+    let k_from = ((s.floors[1].0 / s.dt).round() as usize).min(K);
+    let margin = w2[k_from..].iter().copied().fold(f64::INFINITY, f64::min);
     let K_w = ((s.window / s.dt).round() as usize).min(K);
     let window_bit = w2[K - K_w..]
         .iter()
@@ -814,8 +816,8 @@ pub fn compare(
 }
 
 /// The settled window's bands (relative to the reference): the top and the bit.
-const TOP_BAND: f64 = 0.05;
-const BIT_BAND: f64 = 0.1;
+pub const TOP_BAND: f64 = 0.05;
+pub const BIT_BAND: f64 = 0.1;
 
 /// The breakaway's wave has reached the top when the string torque there has fallen by this
 /// share of `M_S - M_C`.
