@@ -6,7 +6,7 @@
 mod common;
 
 use drillstring::control::controller::ControlMode;
-use harness::{known_rig, ClosedLoop, Operator, Scheme};
+use harness::{known_rig, s2_record};
 
 fn main() {
     let args = common::Args::parse();
@@ -18,18 +18,8 @@ fn main() {
         g("wob", "15"),
     );
     let w = rpm * std::f64::consts::PI / 30.0;
-    let (mut pp, cp) = known_rig(l, J_1, ControlMode::PiTorqueFeedback);
-    pp.omega_init = w;
-    // the S2 protocol of harness::s2_drilling: WoB ramped from 5 s over 20 s, 70 s
-    let mut cl = ClosedLoop::new(&pp, &cp, cp.T, Scheme::GaussSeidel).unwrap();
-    let rec = cl
-        .run(70.0, 1, |t, _| Operator {
-            omega_R_op: w,
-            WoB: wob * ((t - 5.0) / 20.0).clamp(0.0, 1.0),
-            bit_on_bottom: true,
-            ..Operator::default()
-        })
-        .unwrap();
+    let (pp, cp) = known_rig(l, J_1, ControlMode::PiTorqueFeedback);
+    let rec = s2_record(&pp, &cp, w, wob).unwrap();
     let iae: Vec<f64> = rec
         .iter()
         .scan(0.0, |a, p| {

@@ -204,8 +204,28 @@ pub fn startup_operator(omega: f64, WoB: f64) -> impl FnMut(f64, &ControllerOutp
 }
 
 /// The S2 drilling protocol on a rig: the string turning at `omega` with the bit on bottom
-/// from `t = 0`, the weight ramped from 0 to `WoB` (t) over `t = 5..25 s`, the settled window
-/// `50..70 s`. Returns the health of the settled window and the IAE of the motor speed
+/// from `t = 0`, the weight ramped from 0 to `WoB` (t) over `t = 5..25 s`, 70 s recorded at
+/// every controller sample.
+pub fn s2_record(
+    plant: &PlantParams,
+    ctrl: &ControllerParams,
+    omega: f64,
+    WoB: f64,
+) -> Result<Vec<Point>, String> {
+    let p = PlantParams {
+        omega_init: omega,
+        ..*plant
+    };
+    let mut cl = ClosedLoop::new(&p, ctrl, ctrl.T, Scheme::GaussSeidel)?;
+    cl.run(70.0, 1, |t, _| Operator {
+        omega_R_op: omega,
+        WoB: WoB * ((t - 5.0) / 20.0).clamp(0.0, 1.0),
+        bit_on_bottom: true,
+        ..Operator::default()
+    })
+}
+
+/// [`s2_record`]'s health over the settled window `50..70 s` and the IAE of the motor speed
 /// against `omega` (rad) over the whole run.
 pub fn s2_drilling(
     plant: &PlantParams,
@@ -213,21 +233,10 @@ pub fn s2_drilling(
     omega: f64,
     WoB: f64,
 ) -> Result<(Health, f64), String> {
-    let p = PlantParams {
-        omega_init: omega,
-        ..*plant
-    };
-    let h = ctrl.T;
-    let mut cl = ClosedLoop::new(&p, ctrl, h, Scheme::GaussSeidel)?;
-    let rec = cl.run(70.0, 1, |t, _| Operator {
-        omega_R_op: omega,
-        WoB: WoB * ((t - 5.0) / 20.0).clamp(0.0, 1.0),
-        bit_on_bottom: true,
-        ..Operator::default()
-    })?;
+    let rec = s2_record(plant, ctrl, omega, WoB)?;
     let iae = rec
         .iter()
-        .map(|p| (p.plant.omega_1 - omega).abs() * h)
+        .map(|p| (p.plant.omega_1 - omega).abs() * ctrl.T)
         .sum();
     Ok((Health::of(&rec, 50.0, 70.0, omega), iae))
 }
