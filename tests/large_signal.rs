@@ -99,13 +99,14 @@ fn a_start_up_on_bottom_settles_on_every_rig() {
         // the command over the first second, as a share of the torque limit in use
         let (mut m_lo, mut m_hi) = (0.0f64, 0.0f64);
         for k in 0..(100.0 / rig.h) as usize {
+            let t = k as f64 * rig.h;
             let (y, o) = rig.step(&op);
             wd = wd.max(o.watchdog_state);
-            if (k as f64) * rig.h < 1.0 {
+            if t < 1.0 {
                 m_lo = m_lo.min(o.m_1R / o.M_max);
                 m_hi = m_hi.max(o.m_1R / o.M_max);
             }
-            if k as f64 * rig.h >= 70.0 {
+            if t >= 70.0 {
                 lo = lo.min(y.omega_2 / w);
                 hi = hi.max(y.omega_2 / w);
             }

@@ -18,9 +18,8 @@
 //! below [`ENGAGE`] of the reference (or at once on a start from rest), and it releases when
 //! `omega_2_hat` exceeds [`RELEASE`] of it while the motor turns at [`ENGAGE`] of the
 //! reference or faster, when the reference reverses or stops, or when the bit leaves the
-//! bottom. A bit speed estimate above the
-//! reference with the motor nearly at rest is the estimator's transient of a start from
-//! rest, not a bit that turns.
+//! bottom. A bit speed estimate above the reference with the motor nearly at rest is the
+//! estimator's transient of a start from rest, not a bit that turns.
 //!
 //! A start from rest with the bit on bottom engages the hold in its first sample: the bit is
 //! held by its static friction and the string is not yet wound, so `m_hat` is zero and the
