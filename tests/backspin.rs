@@ -498,7 +498,7 @@ struct Freeing {
     seq: Vec<i32>,
     omega_R_max: f64,
     /// the slowest motor while the bit is stuck with the supervisor back in its normal
-    /// state (1 if it never is; printed: the known stall of design §11.4)
+    /// state (1 if it never is)
     stall: f64,
 }
 
@@ -628,6 +628,13 @@ fn bit_freeing_by_itself_resumes_without_overshoot() {
                 // bit on bottom at the same WoB (15 t, breakaway below the drilling
                 // limit: the supervisor stays in state 0). The breakaways differ by up to
                 // 10 % with the string's state when the bit frees (measured 203-293 %).
+                // design §11.2: the stuck-bit hold winds the string the supervisor hands
+                // back; PI_m alone would stall on it (to 17-25 % of the reference or to rest
+                // before the hold's two rules against its own transients)
+                assert!(
+                    stall > 0.9,
+                    "{name}: the motor stalls to {stall} with the bit stuck"
+                );
                 let (peak_0, st) = start_on_bottom(mode, pp, 15.0);
                 eprintln!(
                     "  start-up on bottom, {name}, {mode:?}: motor peak {:.1} % (supervisor state <= {st})",

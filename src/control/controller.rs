@@ -299,7 +299,7 @@ const BOUND_LAG_PERIODS: f64 = 3.0;
 /// tool-side period (design §11.2).
 const BREAKAWAY_SHARE: f64 = 0.3;
 
-const STATE_TAG: u64 = 0x4453_4354_524c_0005; // "DSCTRL" v5: with the stuck-bit hold
+const STATE_TAG: u64 = 0x4453_4354_524c_0006; // "DSCTRL" v6: the stuck-bit hold's age
 
 #[derive(Clone, Debug)]
 pub struct Controller {
@@ -531,6 +531,7 @@ impl Controller {
                 M_max: bs.M_max,
                 T: self.p.T,
                 dwell,
+                T_eo: self.est.gains().T_eo,
             })
             .unwrap_or(bs.omega_R);
         if self.out.bit_stuck && !self.stuck.stuck() {

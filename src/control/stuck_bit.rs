@@ -21,6 +21,15 @@
 //! bottom. A bit speed estimate above the reference with the motor nearly at rest is the
 //! estimator's transient of a start from rest, not a bit that turns.
 //!
+//! Two rules keep the hold from ending on a transient it caused itself (design §11.2). It
+//! engages only with the motor at or below the reference: above it (PI_m's overshoot, as
+//! when the back-spin supervisor hands the string back) the stiff PI would brake the motor
+//! to the reference with a torque step. And it does not release before it has lasted
+//! [`MIN_HOLD_ESTIMATOR_TIMES`] estimator time constants `T_eo`: the torque step with which
+//! the stiff PI takes over disturbs `mdot_hat` for about that long, and (11.1) reads the
+//! swing as the bit turning faster than the reference. A release on such a reading, one
+//! tool-side period of wait after it, would leave the stuck string to PI_m, which stalls.
+//!
 //! A start from rest with the bit on bottom engages the hold in its first sample: the bit is
 //! held by its static friction and the string is not yet wound, so `m_hat` is zero and the
 //! loaded-string condition cannot hold. Without it PI_m would answer the step of the
@@ -33,6 +42,10 @@
 pub const ENGAGE: f64 = 0.35;
 /// Release above this fraction of `|omega_R|` (bit speed estimate).
 pub const RELEASE: f64 = 1.0;
+
+/// The hold does not release before it has lasted this many estimator time constants
+/// `T_eo` (design §11.2): the estimator's transient of the hold's own torque step.
+pub const MIN_HOLD_ESTIMATOR_TIMES: f64 = 3.0;
 
 /// A motor slower than this fraction of `|omega_R|` is at rest: a start from rest with the bit
 /// on bottom engages the hold at once, whatever the string's torque estimate (design §11.2).
@@ -74,6 +87,8 @@ pub struct StuckBitInputs {
     /// again (s)
     pub T: f64,
     pub dwell: f64,
+    /// the torque estimator's time constant `T_eo` (s)
+    pub T_eo: f64,
 }
 
 /// The detector: one flag with hysteresis.
@@ -84,6 +99,8 @@ pub struct StuckBit {
     omega_hold: f64,
     /// time left before the hold may engage again (s)
     wait: f64,
+    /// time since the hold engaged (s)
+    held: f64,
 }
 
 impl StuckBit {
@@ -107,14 +124,20 @@ impl StuckBit {
         let engage = !self.stuck
             && self.wait <= 0.0
             && w_2 < ENGAGE * w_R
+            && s * u.omega_1 <= w_R
             && (s * u.m_hat > 0.0 || u.omega_1.abs() < AT_REST * w_R)
             && s * u.m_hat < ENGAGE_TORQUE_FRACTION * u.M_max;
         if engage {
             // from the motor speed, within [0, omega_R] in the turning direction
             self.omega_hold = s * (s * u.omega_1).clamp(0.0, w_R);
+            self.held = 0.0;
+        } else if self.stuck {
+            self.held += u.T;
         }
         let was = self.stuck;
-        let overshoot = w_2 > RELEASE * w_R && s * u.omega_1 >= ENGAGE * w_R;
+        let overshoot = w_2 > RELEASE * w_R
+            && s * u.omega_1 >= ENGAGE * w_R
+            && self.held >= MIN_HOLD_ESTIMATOR_TIMES * u.T_eo;
         self.stuck = turning && (engage || (self.stuck && !overshoot));
         if !self.stuck {
             if was {
@@ -151,16 +174,14 @@ impl StuckBit {
         self.wait
     }
 
-    pub fn restore(&mut self, stuck: bool, omega_hold: f64, wait: f64) {
-        self.stuck = stuck;
-        self.omega_hold = omega_hold;
-        self.wait = wait;
+    pub fn held(&self) -> f64 {
+        self.held
     }
 }
 
 crate::state_codec! {
     StuckBit;
-    [stuck, omega_hold, wait]
+    [stuck, omega_hold, wait, held]
 }
 
 #[cfg(test)]
@@ -180,6 +201,7 @@ mod tests {
             M_max: 50e3,
             T: 0.01,
             dwell: 0.05,
+            T_eo: 0.0,
         }
     }
 
@@ -219,6 +241,43 @@ mod tests {
         assert!(d.stuck());
         // the same estimate with the motor at ENGAGE of the reference releases
         assert_eq!(d.step(&inputs(ENGAGE * 6.0, -300.0 * 30.0)), None);
+    }
+
+    #[test]
+    fn a_motor_above_the_reference_does_not_engage_the_hold() {
+        // the string winds (bit stuck) while the motor overshoots the reference (6 rad/s):
+        // the hold waits until PI_m has brought the motor back to the reference
+        let mut d = StuckBit::default();
+        assert_eq!(d.step(&inputs(6.5, 300.0 * 6.5)), None);
+        assert_eq!(d.step(&inputs(6.0, 300.0 * 6.0)), Some(6.0));
+        // the same in the reverse direction
+        let mut d = StuckBit::default();
+        let reverse = |omega_1: f64| StuckBitInputs {
+            omega_R: -6.0,
+            m_hat: -10e3,
+            ..inputs(omega_1, 300.0 * omega_1)
+        };
+        assert_eq!(d.step(&reverse(-6.5)), None);
+        assert_eq!(d.step(&reverse(-5.0)), Some(-5.5));
+    }
+
+    #[test]
+    fn the_hold_outlasts_the_estimator_transient_of_its_own_torque_step() {
+        // T_eo 0.1 s: no release within 3 T_eo (30 samples) of the engagement
+        let u = |omega_1: f64, mdot_hat: f64| StuckBitInputs {
+            T_eo: 0.1,
+            ..inputs(omega_1, mdot_hat)
+        };
+        let mut d = StuckBit::default();
+        assert!(d.step(&u(6.0, 300.0 * 6.0)).is_some());
+        // mdot_hat swings below zero: (11.1) reads the bit at 2 times the reference
+        for k in 1..=29 {
+            assert!(d.step(&u(6.0, -300.0 * 6.0)).is_some(), "sample {k}");
+        }
+        assert!((d.held() - 0.29).abs() < 1e-9, "{}", d.held());
+        // from 3 T_eo on the same reading releases (within the sample's rounding)
+        let released = (0..2).any(|_| d.step(&u(6.0, -300.0 * 6.0)).is_none());
+        assert!(released && !d.stuck());
     }
 
     #[test]

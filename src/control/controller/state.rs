@@ -59,6 +59,8 @@ impl Controller {
             self.m_bound,
             self.m_rel,
             self.stuck.omega_hold(),
+            self.stuck.wait(),
+            self.stuck.held(),
         ];
         let implausible = |v: &f64| v.abs() > PLAUSIBLE;
         if internal
@@ -78,6 +80,9 @@ impl Controller {
                 "controller state: J_1 in use {} kg.m2 is implausible for the parameter {} kg.m2",
                 model.J_1, self.p.J_1
             ));
+        }
+        if self.stuck.wait() < 0.0 || self.stuck.held() < 0.0 {
+            return Err("controller state: negative stuck-bit hold time".into());
         }
         if [self.J_1_full, self.m_1_last, o.J_1_hat, o.J_1_id]
             .iter()
