@@ -629,8 +629,8 @@ fn bit_freeing_by_itself_resumes_without_overshoot() {
                 // limit: the supervisor stays in state 0). The breakaways differ by up to
                 // 10 % with the string's state when the bit frees (measured 203-293 %).
                 // design §11.2: the stuck-bit hold winds the string the supervisor hands
-                // back; PI_m alone would stall on it (to 17-25 % of the reference or to rest
-                // before the hold's two rules against its own transients)
+                // back with the bit still stuck; a hold ended by the estimator's transient
+                // of its own torque step would leave it to PI_m, which stalls on it (§11.1)
                 assert!(
                     stall > 0.9,
                     "{name}: the motor stalls to {stall} with the bit stuck"

@@ -1,6 +1,6 @@
 //! Unit tests of the composite controller: sample-time changes, bumpless start, parameter
-//! validation, non-finite inputs. Its closed loop on the two-mass model is in
-//! `tests/controller_two_mass.rs`.
+//! validation, non-finite inputs, a state with a negative stuck-bit hold time. Its closed
+//! loop on the two-mass model is in `tests/controller_two_mass.rs`.
 
 use super::*;
 
@@ -184,4 +184,21 @@ fn non_finite_inputs_hold_the_outputs() {
     });
     assert_eq!(a, b);
     assert!(c.sample(&u).m_1R.is_finite());
+}
+
+#[test]
+fn a_state_with_a_negative_stuck_bit_hold_time_is_refused() {
+    let mut c = Controller::new(&ControllerParams::default()).unwrap();
+    let mut w = StateWriter::default();
+    c.write_state(&mut w);
+    // the layout ends with the hold's [stuck, omega_hold, wait, held], m_bound, m_rel
+    let n = w.bytes.len();
+    for at in [n - 32, n - 24] {
+        let mut bad = w.bytes.clone();
+        bad[at..at + 8].copy_from_slice(&(-1.0f64).to_le_bytes());
+        let e = c.read_state(&mut StateReader::new(&bad)).unwrap_err();
+        assert!(e.contains("negative stuck-bit hold time"), "{e}");
+    }
+    // the untouched bytes read back (the offsets above are the hold's)
+    c.read_state(&mut StateReader::new(&w.bytes)).unwrap();
 }
