@@ -1,0 +1,41 @@
+#![allow(non_snake_case)]
+//! The torque estimate under the two coupling schemes (design §10.6): on a rig turning off
+//! bottom, the operator steps the reference from 60 to 66 rpm, and the program prints the
+//! largest command change per sample and the largest error of `m_hat` against the plant's
+//! string torque in the second after the step, for the stiff PI and PI_m, with the command
+//! reaching the plant in the same step (Gauss-Seidel) or one step later (Jacobi):
+//! `cargo run --release --example jacobi_estimate -- l=3000 J1=3000`.
+mod common;
+
+use drillstring::control::controller::ControlMode;
+use harness::{known_rig, Operator, Rig, Scheme};
+use std::f64::consts::PI;
+
+fn main() {
+    let args = common::Args::parse();
+    let g = |k: &str, d: &str| args.list(k, d)[0];
+    let (l, J_1) = (g("l", "3000"), g("J1", "3000"));
+    let (t_step, w) = (30.0, 2.0 * PI);
+    for mode in [ControlMode::StiffPi, ControlMode::PiTorqueFeedback] {
+        for scheme in [Scheme::GaussSeidel, Scheme::Jacobi] {
+            let (pp, cp) = known_rig(l, J_1, mode);
+            let mut rig = Rig::new(&pp, &cp, scheme).unwrap();
+            let (mut err, mut step, mut last) = (0.0f64, 0.0f64, 0.0);
+            for k in 0..((t_step + 1.0) / rig.h) as usize {
+                let t = k as f64 * rig.h;
+                let omega_R = if t < t_step { w } else { 1.1 * w };
+                let (y, o) = rig.step(&Operator::drilling(omega_R, 0.0, 50e3));
+                if t >= t_step {
+                    err = err.max((o.m_hat - y.m).abs());
+                    step = step.max((o.m_1R - last).abs());
+                }
+                last = o.m_1R;
+            }
+            println!(
+                "l={l} J1={J_1} {mode:?}, {scheme:?}: command change per sample up to {:.1} kN.m, |m_hat - m| up to {:.2} kN.m",
+                step / 1e3,
+                err / 1e3
+            );
+        }
+    }
+}
