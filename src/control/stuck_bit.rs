@@ -128,8 +128,9 @@ impl StuckBit {
             && (s * u.m_hat > 0.0 || u.omega_1.abs() < AT_REST * w_R)
             && s * u.m_hat < ENGAGE_TORQUE_FRACTION * u.M_max;
         if engage {
-            // from the motor speed, within [0, omega_R] in the turning direction
-            self.omega_hold = s * (s * u.omega_1).clamp(0.0, w_R);
+            // from the motor speed in the turning direction, not below 0 (the engagement
+            // condition keeps it at or below omega_R)
+            self.omega_hold = s * (s * u.omega_1).max(0.0);
             self.held = 0.0;
         } else if self.stuck {
             self.held += u.T;
