@@ -3,11 +3,12 @@
 //! bottom, the operator steps the reference from 60 to 66 rpm, and the program prints the
 //! largest command change per sample and the largest error of `m_hat` against the plant's
 //! string torque in the second after the step, for the stiff PI and PI_m, with the command
-//! reaching the plant in the same step (Gauss-Seidel) or one step later (Jacobi):
+//! reaching the plant in the same step (Gauss-Seidel) or one step later (Jacobi, without and
+//! with the delay modelled by `command_delayed`):
 //! `cargo run --release --example jacobi_estimate -- l=3000 J1=3000`.
 mod common;
 
-use drillstring::control::controller::ControlMode;
+use drillstring::control::controller::{ControlMode, ControllerParams};
 use harness::{known_rig, Operator, Rig, Scheme};
 use std::f64::consts::PI;
 
@@ -17,8 +18,16 @@ fn main() {
     let (l, J_1) = (g("l", "3000"), g("J1", "3000"));
     let (t_step, w) = (30.0, 2.0 * PI);
     for mode in [ControlMode::StiffPi, ControlMode::PiTorqueFeedback] {
-        for scheme in [Scheme::GaussSeidel, Scheme::Jacobi] {
+        for (scheme, delayed) in [
+            (Scheme::GaussSeidel, false),
+            (Scheme::Jacobi, false),
+            (Scheme::Jacobi, true),
+        ] {
             let (pp, cp) = known_rig(l, J_1, mode);
+            let cp = ControllerParams {
+                command_delayed: delayed,
+                ..cp
+            };
             let mut rig = Rig::new(&pp, &cp, scheme).unwrap();
             let (mut err, mut step, mut last) = (0.0f64, 0.0f64, 0.0);
             for k in 0..((t_step + 1.0) / rig.h) as usize {
@@ -32,7 +41,7 @@ fn main() {
                 last = o.m_1R;
             }
             println!(
-                "l={l} J1={J_1} {mode:?}, {scheme:?}: command change per sample up to {:.1} kN.m, |m_hat - m| up to {:.2} kN.m",
+                "l={l} J1={J_1} {mode:?}, {scheme:?}, command_delayed {delayed}: command change per sample up to {:.1} kN.m, |m_hat - m| up to {:.2} kN.m",
                 step / 1e3,
                 err / 1e3
             );

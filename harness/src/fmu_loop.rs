@@ -212,11 +212,24 @@ pub fn s2_record(
     omega: f64,
     WoB: f64,
 ) -> Result<Vec<Point>, String> {
+    s2_record_coupled(plant, ctrl, omega, WoB, ctrl.T, Scheme::GaussSeidel)
+}
+
+/// [`s2_record`] under a master of communication step `h` and exchange `scheme`, recorded at
+/// every communication point.
+pub fn s2_record_coupled(
+    plant: &PlantParams,
+    ctrl: &ControllerParams,
+    omega: f64,
+    WoB: f64,
+    h: f64,
+    scheme: Scheme,
+) -> Result<Vec<Point>, String> {
     let p = PlantParams {
         omega_init: omega,
         ..*plant
     };
-    let mut cl = ClosedLoop::new(&p, ctrl, ctrl.T, Scheme::GaussSeidel)?;
+    let mut cl = ClosedLoop::new(&p, ctrl, h, scheme)?;
     cl.run(70.0, 1, |t, _| Operator {
         omega_R_op: omega,
         WoB: WoB * ((t - 5.0) / 20.0).clamp(0.0, 1.0),

@@ -13,7 +13,9 @@
 //!    what keeps the `K_m ~ 20` loop stable up to `T = 20 ms` (see the estimator tests).
 //!
 //! Sampling is accounted for in the tuning by the sum of small time constants
-//! `T_Sigma = T_sigma + T/2` (the ZOH's half-sample delay), in every mode.
+//! `T_Sigma = T_sigma + T/2` (the ZOH's half-sample delay), in every mode; with
+//! `command_delayed` (a Jacobi master, design §10.5) the drive gets `m_1R(k)` one sample
+//! late: step 4 feeds the estimator the command of sample `k-1`, and `T_Sigma` adds `T`.
 
 use super::autotune::{AutotuneConfig, AutotuneFailure, AutotuneInputs, Autotuner, Drive};
 use super::backspin::{torque_range, Backspin, BackspinInputs};
@@ -85,6 +87,9 @@ pub struct ControllerParams {
     pub fallback_ratio: f64,
     /// stuck-bit hold: the stiff PI winds a stuck string at the reference (design §11)
     pub stuck_bit_hold: bool,
+    /// the master passes each command to the drive one sample late (Jacobi coupling): the
+    /// estimator's torque input and the tuning's `T_Sigma` contain that delay (design §10.5)
+    pub command_delayed: bool,
 }
 
 impl ControllerParams {
@@ -115,6 +120,7 @@ impl ControllerParams {
         watchdog: true,
         fallback_ratio: FALLBACK_RATIO,
         stuck_bit_hold: true,
+        command_delayed: false,
     };
 }
 
@@ -197,9 +203,12 @@ impl ControllerParams {
         m
     }
 
-    /// Sum of small time constants used by the tuning: `T_Sigma = T_sigma + T/2`.
+    /// Sum of small time constants used by the tuning: `T_Sigma = T_sigma + T/2`, plus `T`
+    /// when the command reaches the drive a sample late.
     pub fn T_Sigma(&self) -> f64 {
-        self.T_sigma + 0.5 * self.T
+        // (10.8): a command applied one sample late adds the dead time T
+        let delay = if self.command_delayed { self.T } else { 0.0 };
+        self.T_sigma + 0.5 * self.T + delay
     }
 }
 
@@ -299,7 +308,7 @@ const BOUND_LAG_PERIODS: f64 = 3.0;
 /// tool-side period (design §11.2).
 const BREAKAWAY_SHARE: f64 = 0.3;
 
-const STATE_TAG: u64 = 0x4453_4354_524c_0006; // "DSCTRL" v6: the stuck-bit hold's age
+const STATE_TAG: u64 = 0x4453_4354_524c_0007; // "DSCTRL" v7: the command not yet applied
 
 #[derive(Clone, Debug)]
 pub struct Controller {
@@ -313,6 +322,9 @@ pub struct Controller {
     a_avg: f64,
     /// state of the discrete `T_sigma` model driven by the clipped `m_1R`
     m_1_model: f64,
+    /// the command of the last sample: with `command_delayed`, the one the drive gets over
+    /// the coming sample
+    m_1R_late: f64,
     initialized: bool,
     /// PI inputs and limit of the last sample (for bumpless gain switches)
     last_e: f64,
@@ -399,6 +411,7 @@ impl Controller {
             a_lag,
             a_avg,
             m_1_model: 0.0,
+            m_1R_late: 0.0,
             initialized: false,
             last_e: 0.0,
             last_m_hat: 0.0,
@@ -457,6 +470,7 @@ impl Controller {
         };
         self.est.reset(u.omega_1, m_0);
         self.m_1_model = m_0;
+        self.m_1R_late = m_0;
         self.pi.reinit(m_0, 0.0, m_0);
         self.initialized = true;
     }
@@ -593,14 +607,21 @@ impl Controller {
                     .step_bounded(e, m_hat, lo, hi, M_max.max(u.M_max_op), self.m_bound)
             }
         };
-        // torque over [kT, (k+1)T): T_sigma lag from its present value towards m_1R
+        // torque over [kT, (k+1)T): T_sigma lag from its present value towards the command
+        // the drive gets over it, m_1R or, one sample late (design §10.5), the last one
         let m_1_now = if self.p.use_measured_torque {
             u.m_1
         } else {
             self.m_1_model
         };
-        let m_1_avg = self.a_avg * m_1_now + (1.0 - self.a_avg) * m_1R;
-        self.m_1_model = self.a_lag * m_1_now + (1.0 - self.a_lag) * m_1R;
+        let m_1R_applied = if self.p.command_delayed {
+            self.m_1R_late
+        } else {
+            m_1R
+        };
+        self.m_1R_late = m_1R;
+        let m_1_avg = self.a_avg * m_1_now + (1.0 - self.a_avg) * m_1R_applied;
+        self.m_1_model = self.a_lag * m_1_now + (1.0 - self.a_lag) * m_1R_applied;
         self.est.step(u.omega_1, m_1_avg);
         self.m_1_last = m_1_avg;
         self.last_e = e;
@@ -627,7 +648,8 @@ impl Controller {
     /// `T/2`), the estimator's gains and discretization, the torque-lag model and the
     /// supervisors' rates are those of `T`; the switch is bumpless (the next `m_1R` equals
     /// what the old gains would give, the estimator state is kept). Refused, changing
-    /// nothing, while an auto-tuning experiment runs or when the tuning fails for `T`.
+    /// nothing, when `T` changes while an auto-tuning experiment runs, or when the tuning
+    /// fails for `T`.
     pub fn set_sample_time(&mut self, T: f64) -> Result<(), String> {
         self.set_timing(T, self.p.T_sigma)
     }
@@ -637,7 +659,27 @@ impl Controller {
     /// use counts as the same: an importer that computes the step as `t_(k+1) - t_k` varies it
     /// by rounding, and each change re-discretizes and re-tunes.
     pub fn set_timing(&mut self, T: f64, T_sigma: f64) -> Result<(), String> {
-        if (T - self.p.T).abs() <= 1e-9 * self.p.T && T_sigma == self.p.T_sigma {
+        self.retime(T, T_sigma, self.p.command_delayed)
+    }
+
+    /// Whether the drive gets each command one sample late (design §10.5): the estimator's
+    /// torque input and the tuning (`T_Sigma`) follow from the next sample on, bumplessly as
+    /// in [`set_sample_time`](Self::set_sample_time). The FMU sets it for each communication
+    /// step from the parameter `command_delayed` and the step's length.
+    pub fn set_command_delayed(&mut self, delayed: bool) -> Result<(), String> {
+        self.retime(self.p.T, self.p.T_sigma, delayed)
+    }
+
+    /// The drive is assumed to get each command one sample late.
+    pub fn command_delayed(&self) -> bool {
+        self.p.command_delayed
+    }
+
+    fn retime(&mut self, T: f64, T_sigma: f64, delayed: bool) -> Result<(), String> {
+        if (T - self.p.T).abs() <= 1e-9 * self.p.T
+            && T_sigma == self.p.T_sigma
+            && delayed == self.p.command_delayed
+        {
             return Ok(());
         }
         if !(T.is_finite() && (1e-4..=0.1).contains(&T)) {
@@ -646,15 +688,22 @@ impl Controller {
         if !(T_sigma.is_finite() && (0.0..=1.0).contains(&T_sigma)) {
             return Err(format!("torque lag {T_sigma} s is outside [0, 1] s"));
         }
+        // within the tolerance the sample time stays as it is (only the lag or the delay
+        // changed)
+        let retimed = (T - self.p.T).abs() > 1e-9 * self.p.T;
+        let T = if retimed { T } else { self.p.T };
         let mut p = self.p.clone();
         p.T = T;
         p.T_sigma = T_sigma;
+        p.command_delayed = delayed;
         let gains = mode_gains(&p, &self.model, self.active)?;
         let mut est =
             TorqueEstimator::new(self.model.J_1, Self::estimator_gains(&p, &self.model)?, T)?;
         est.set_state(self.est.state());
         let mut at = self.at.clone();
-        at.set_sample_time(T)?;
+        if retimed {
+            at.set_sample_time(T)?;
+        }
         let mut pi = PiController::new(*self.pi.gains(), T)?;
         pi.set_x_I(self.pi.x_I());
         if self.initialized {
@@ -672,9 +721,11 @@ impl Controller {
         self.at = at;
         self.a_lag = a_lag;
         self.a_avg = a_avg;
-        self.bs.set_sample_time(T);
-        self.id.set_sample_time(T);
-        self.wd.set_sample_time(T);
+        if retimed {
+            self.bs.set_sample_time(T);
+            self.id.set_sample_time(T);
+            self.wd.set_sample_time(T);
+        }
         self.report_design();
         Ok(())
     }

@@ -201,6 +201,8 @@ rig;
     // keep the numbers they had before it existed
     flag(            "stuck_bit_hold",              stuck_bit_hold,                                              "Stuck-bit hold: with the bit stuck on bottom the stiff speed PI winds the string at the reference (mode 1)"),
     int_output(      "bit_stuck",                   bit_stuck as i32,            0,       1,                     "1 while the stuck-bit hold is on (bit speed estimate below 0.35 of the reference until it exceeds the reference), else 0"),
+    // coupling (design §10.5)
+    flag(            "command_delayed",             command_delayed,                                             "The master passes m_1R to the drive one communication step late (Jacobi: both FMUs step from the values exchanged at the step's start); the estimator and the tuning then contain that delay"),
 ]);
 
 static ZERO_OUT: std::sync::OnceLock<ControllerOutputs> = std::sync::OnceLock::new();
@@ -322,6 +324,12 @@ impl Fmi2Model for ControllerFmu {
         // sample instants are k T; tolerance so that a communication grid of multiples of T
         // hits every sample exactly once despite rounding
         let eps = 1e-6 * T;
+        // design §10.5: a master that passes the command one step late delays it by a whole
+        // sample when a step holds one sample (T <= h <= MAX_STRETCH T); on shorter steps
+        // the delay is a fraction of a sample, and on longer ones the samples run on held
+        // inputs: the controller then runs without the delay model
+        let delayed = self.p.command_delayed && h >= T - eps && h <= MAX_STRETCH * T + eps;
+        ctrl.set_command_delayed(delayed)?;
         // a communication step longer than T (up to MAX_STRETCH T) brings one new measurement:
         // the controller runs one sample on it, designed for the period h it actually gets
         if h > T + eps && h <= MAX_STRETCH * T + eps && ctrl.set_sample_time(h).is_ok() {

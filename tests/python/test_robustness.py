@@ -70,3 +70,17 @@ def test_longer_communication_steps_keep_the_damping(h):
     print(f"h = {h} s: S1 zeta {z_h:.3f} (h = T: {z_T:.3f}), S2 SSS {m['SSS']:.4f}")
     assert abs(z_h / z_T - 1.0) < 0.1
     assert m["SSS"] < 0.1 and m["stick_slip_free"] == 1.0
+
+
+@pytest.mark.parametrize("delayed", [True, False])
+def test_a_jacobi_master_at_four_samples_needs_the_delay_modelled(delayed):
+    """fmpy as a Jacobi master with h = 4T (design §10.5): S2 mode 1 at 60 rpm is healthy
+    with command_delayed and chatters without it."""
+    sc = S.load("S2")
+    case = next(c for c in S.cases(sc) if c["label"] == "mode 1, 60 rpm")
+    case = {**case, "controller": {**case.get("controller", {}), "command_delayed": delayed}}
+    m = S.run_case(sc, case, h=0.02, scheme="jacobi", backend="fmpy").metrics
+    print(f"command_delayed {delayed}: S2 SSS {m['SSS']:.4f}, IAE {m['IAE_omega_1']:.1f} rad")
+    assert (m["stick_slip_free"] == 1.0) == delayed
+    if delayed:
+        assert m["SSS"] < 0.1

@@ -61,6 +61,7 @@ impl Controller {
             self.stuck.omega_hold(),
             self.stuck.wait(),
             self.stuck.held(),
+            self.m_1R_late,
         ];
         let implausible = |v: &f64| v.abs() > PLAUSIBLE;
         if internal
@@ -117,7 +118,7 @@ impl Controller {
     fn rebuild_restored(&mut self, old: &Controller) -> Result<(), String> {
         let (model, x_I, x, out) = (self.model, self.pi.x_I(), self.est.state(), self.out);
         let mut timed = old.clone();
-        timed.set_timing(self.p.T, self.p.T_sigma)?;
+        timed.retime(self.p.T, self.p.T_sigma, self.p.command_delayed)?;
         self.p = timed.p;
         self.model = timed.model;
         self.pi = timed.pi;
@@ -167,5 +168,8 @@ crate::state_codec! {
     out.J_1_ident, out.watchdog_state,
     p.T, p.T_sigma,
     // design §11: the stuck-bit hold and PI_m's integral bound after its release
-    stuck, m_bound, m_rel
+    stuck, m_bound, m_rel,
+    // design §10.5: the command a master with one step of delay applies next, and whether
+    // the drive gets it so
+    m_1R_late, p.command_delayed
 }

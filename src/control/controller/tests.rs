@@ -202,3 +202,59 @@ fn a_state_with_a_negative_stuck_bit_hold_time_is_refused() {
     // the untouched bytes read back (the offsets above are the hold's)
     c.read_state(&mut StateReader::new(&w.bytes)).unwrap();
 }
+
+/// (10.8): with `command_delayed` the estimator's torque over a sample comes from the command
+/// of the sample before (here with no torque lag, so it is that command itself) and the
+/// tuning's `T_Sigma` holds one sample more; switching it is bumpless, and off it feeds the
+/// present command.
+#[test]
+fn a_delayed_command_feeds_the_estimator_one_sample_late() {
+    let p = ControllerParams {
+        T_sigma: 0.0,
+        mode: ControlMode::StiffPi,
+        identify: IdentifyConfig {
+            enabled: false,
+            ..IdentifyConfig::DEFAULT
+        },
+        ..Default::default()
+    };
+    let delayed = ControllerParams {
+        command_delayed: true,
+        ..p.clone()
+    };
+    assert!((delayed.T_Sigma() - p.T_Sigma() - p.T).abs() < 1e-15);
+    for (params, late) in [(&p, false), (&delayed, true)] {
+        let mut c = Controller::new(params).unwrap();
+        let mut last = 0.0;
+        for k in 0..5 {
+            let u = ControllerInputs {
+                omega_R_op: 1.0,
+                omega_1: 0.1 * k as f64,
+                ..Default::default()
+            };
+            let m_1R = c.sample(&u).m_1R;
+            let fed = if late { last } else { m_1R };
+            assert_eq!(c.m_1_last, fed, "sample {k}, delayed {late}");
+            last = m_1R;
+        }
+    }
+    // switching the delay model re-tunes for the next sample without a bump
+    let mut c = Controller::new(&p).unwrap();
+    let u = ControllerInputs {
+        omega_R_op: 1.0,
+        omega_1: 0.99,
+        ..Default::default()
+    };
+    c.sample(&u);
+    let next = c.pi.output(c.last_e, c.last_m_hat);
+    assert!(next.abs() < 0.5 * c.last_M_max, "{next}: within the limit");
+    let g = *c.gains();
+    c.set_command_delayed(true).unwrap();
+    assert!(c.command_delayed());
+    assert_ne!(*c.gains(), g);
+    let bumpless = c.pi.output(c.last_e, c.last_m_hat);
+    assert!(
+        (bumpless - next).abs() < 1e-9 * next.abs().max(1.0),
+        "{bumpless} {next}"
+    );
+}

@@ -1,0 +1,153 @@
+//! A master that passes the command one communication step late (Jacobi) and the parameter
+//! `command_delayed` that models it (design §10.5): the S2 drilling protocol stays healthy at
+//! communication steps of one, two and four samples on five rigs, the torque estimate follows
+//! the string torque after a command step, and the controller FMU applies the delay model on
+//! exactly the steps that hold one sample.
+#![allow(non_snake_case)]
+
+use drillstring::control::controller::{ControlMode, ControllerParams};
+use drillstring::fmi2::model::Fmi2Model;
+use drillstring::fmus::controller::ControllerFmu;
+use harness::{known_rig, s2_record_coupled, Health, Operator, Rig, Scheme};
+use std::f64::consts::PI;
+
+const OMEGA_R: f64 = 2.0 * PI;
+
+/// Pipe length (m) and top-drive inertia (kg.m^2) of the rigs.
+const RIGS: [(f64, f64); 5] = [
+    (3000.0, 3000.0),
+    (1500.0, 2000.0),
+    (2000.0, 4000.0),
+    (1000.0, 3000.0),
+    (4000.0, 2400.0),
+];
+
+/// S2 at 60 rpm and 15 t under a Jacobi master of step `h`: the health of the settled window
+/// and the motor-speed IAE (rad).
+fn s2_jacobi(length: f64, J_1: f64, h: f64, delayed: bool) -> (Health, f64) {
+    let (pp, cp) = known_rig(length, J_1, ControlMode::PiTorqueFeedback);
+    let cp = ControllerParams {
+        command_delayed: delayed,
+        ..cp
+    };
+    let rec = s2_record_coupled(&pp, &cp, OMEGA_R, 15.0, h, Scheme::Jacobi).unwrap();
+    let iae = rec
+        .iter()
+        .map(|p| (p.plant.omega_1 - OMEGA_R).abs() * h)
+        .sum();
+    (Health::of(&rec, 50.0, 70.0, OMEGA_R), iae)
+}
+
+/// With the delay modelled, S2 is healthy at `h` = T, 2T and 4T on every rig, with the IAE
+/// of the Jacobi step of one sample within 3 %. Without it, the default rig at 4T and the
+/// 2000 m / 4000 kg.m^2 rig at 2T chatter.
+#[test]
+fn s2_stays_healthy_under_a_jacobi_master_with_the_delay_modelled() {
+    let T = ControllerParams::DEFAULT.T;
+    for (length, J_1) in RIGS {
+        let (_, iae_T) = s2_jacobi(length, J_1, T, true);
+        for n in [1.0, 2.0, 4.0] {
+            let (health, iae) = s2_jacobi(length, J_1, n * T, true);
+            eprintln!(
+                "{length} m, J_1 {J_1}, h = {n} T: SSS {:.3}, bit speed {:+.3}, command p2p \
+                 {:.1} kN.m, IAE {iae:.1} rad",
+                health.SSS,
+                health.speed_error,
+                health.m_1R_p2p / 1e3
+            );
+            assert!(
+                health.stick_slip_free(),
+                "{length} m, J_1 {J_1}, h = {n} T: {health:?}"
+            );
+            assert!(
+                (iae - iae_T).abs() < 0.03 * iae_T,
+                "{length} m, J_1 {J_1}, h = {n} T: IAE {iae} against {iae_T}"
+            );
+        }
+    }
+    for (length, J_1, n) in [(3000.0, 3000.0, 4.0), (2000.0, 4000.0, 2.0)] {
+        let (health, _) = s2_jacobi(length, J_1, n * T, false);
+        eprintln!("without the delay model, {length} m, J_1 {J_1}, h = {n} T: {health:?}");
+        assert!(
+            !health.stick_slip_free(),
+            "{length} m, h = {n} T: {health:?}"
+        );
+    }
+}
+
+/// Off bottom, a speed step of 10 %: the largest error of `m_hat` against the plant's string
+/// torque over the next second, with the command reaching the drive a step late.
+fn estimate_error(length: f64, J_1: f64, mode: ControlMode, delayed: bool) -> f64 {
+    let (pp, cp) = known_rig(length, J_1, mode);
+    let cp = ControllerParams {
+        command_delayed: delayed,
+        ..cp
+    };
+    let mut rig = Rig::new(&pp, &cp, Scheme::Jacobi).unwrap();
+    let t_step = 30.0;
+    let mut err = 0.0f64;
+    for k in 0..((t_step + 1.0) / rig.h) as usize {
+        let t = k as f64 * rig.h;
+        let omega_R = if t < t_step { OMEGA_R } else { 1.1 * OMEGA_R };
+        let (y, o) = rig.step(&Operator::drilling(omega_R, 0.0, 50e3));
+        if t >= t_step {
+            err = err.max((o.m_hat - y.m).abs());
+        }
+    }
+    err
+}
+
+/// A fast command step reads as string torque when the estimator is fed a command the drive
+/// gets a sample later: with the stiff PI's step 2-4 kN.m of error without the delay model,
+/// within 0.2 kN.m with it (the Gauss-Seidel figure, design §10.6); with PI_m's within
+/// 0.05 kN.m.
+#[test]
+fn the_torque_estimate_follows_a_command_step_with_the_delay_modelled() {
+    for (length, J_1) in [(3000.0, 3000.0), (1500.0, 2000.0)] {
+        let stiff = estimate_error(length, J_1, ControlMode::StiffPi, true);
+        let stiff_plain = estimate_error(length, J_1, ControlMode::StiffPi, false);
+        let pim = estimate_error(length, J_1, ControlMode::PiTorqueFeedback, true);
+        eprintln!(
+            "{length} m, J_1 {J_1}: |m_hat - m| stiff PI {:.2} kN.m ({:.2} without the delay \
+             model), PI_m {:.3} kN.m",
+            stiff / 1e3,
+            stiff_plain / 1e3,
+            pim / 1e3
+        );
+        assert!(
+            stiff < 200.0 && stiff_plain > 1.5e3,
+            "{length} m: {stiff}, {stiff_plain}"
+        );
+        assert!(pim < 50.0, "{length} m: {pim}");
+    }
+}
+
+/// The FMU models the delay on steps of one to four samples, and not on shorter steps (the
+/// delay is then a fraction of a sample) or longer ones (samples on held inputs); with the
+/// parameter off, never.
+#[test]
+fn the_fmu_models_the_delay_on_steps_of_one_to_four_samples() {
+    let T = ControllerParams::DEFAULT.T;
+    for (param, n, expected) in [
+        (true, 0.5, false),
+        (true, 1.0, true),
+        (true, 3.0, true),
+        (true, 4.0, true),
+        (true, 8.0, false),
+        (false, 2.0, false),
+    ] {
+        let mut fmu = ControllerFmu::blank();
+        fmu.p.command_delayed = param;
+        fmu.initialize().unwrap();
+        let mut t = 0.0;
+        for _ in 0..3 {
+            fmu.do_step(t, n * T).unwrap();
+            t += n * T;
+        }
+        assert_eq!(
+            fmu.controller().unwrap().command_delayed(),
+            expected,
+            "parameter {param}, h = {n} T"
+        );
+    }
+}
