@@ -191,9 +191,10 @@ fn a_state_with_a_negative_stuck_bit_hold_time_is_refused() {
     let mut c = Controller::new(&ControllerParams::default()).unwrap();
     let mut w = StateWriter::default();
     c.write_state(&mut w);
-    // the layout ends with the hold's [stuck, omega_hold, wait, held], m_bound, m_rel
+    // the layout ends with the hold's [stuck, omega_hold, wait, held], m_bound, m_rel,
+    // m_1R_late (f64s) and command_delayed (one byte)
     let n = w.bytes.len();
-    for at in [n - 32, n - 24] {
+    for at in [n - 41, n - 33] {
         let mut bad = w.bytes.clone();
         bad[at..at + 8].copy_from_slice(&(-1.0f64).to_le_bytes());
         let e = c.read_state(&mut StateReader::new(&bad)).unwrap_err();
