@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DrillStringController" guid="{c29ae5f8-9be3-ca7b-fb8c-de3356e2c105}" description="Drill-string active damping: PI speed controller with estimator-based drill-string torque feedback, damping-optimum tuning, back-spin prevention and auto-tuning" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DrillStringController" guid="{d1a0034b-9780-cf16-dfee-4151d9bd7000}" description="Drill-string active damping: PI speed controller with estimator-based drill-string torque feedback, damping-optimum tuning, back-spin prevention and auto-tuning" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DrillStringController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad/s">
@@ -368,8 +368,12 @@
       <Integer min="0" max="1"/>
     </ScalarVariable>
     <!-- index 78 -->
-    <ScalarVariable name="command_delayed" valueReference="77" description="The master passes m_1R to the drive one communication step late (Jacobi: both FMUs step from the values exchanged at the step&apos;s start); the estimator and the tuning then contain that delay" causality="parameter" variability="fixed">
+    <ScalarVariable name="command_delayed" valueReference="77" description="The master passes m_1R to the drive one communication step late (Jacobi: both FMUs step from the values exchanged at the step&apos;s start); the estimator and the tuning then contain that delay. A start from rest with m_1 connected identifies it" causality="parameter" variability="fixed">
       <Boolean start="false"/>
+    </ScalarVariable>
+    <!-- index 79 -->
+    <ScalarVariable name="command_delay" valueReference="78" description="1 while the estimator and the tuning assume the drive gets each command one sample late (command_delayed, or identified from m_1 on a start; communication steps of T to 4 T), else 0" causality="output" variability="discrete" initial="calculated">
+      <Integer min="0" max="1"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
@@ -396,6 +400,7 @@
       <Unknown index="26" dependencies=""/>
       <Unknown index="27" dependencies=""/>
       <Unknown index="77" dependencies=""/>
+      <Unknown index="79" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="7"/>
@@ -422,6 +427,7 @@
       <Unknown index="28"/>
       <Unknown index="29"/>
       <Unknown index="77"/>
+      <Unknown index="79"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -1,14 +1,17 @@
 //! A master that passes the command one communication step late (Jacobi) and the parameter
 //! `command_delayed` that models it (design §10.5): the S2 drilling protocol stays healthy at
 //! communication steps of one, two and four samples on five rigs, the torque estimate follows
-//! the string torque after a command step, and the controller FMU applies the delay model on
-//! exactly the steps that hold one sample.
+//! the string torque after a command step, the controller FMU applies the delay model on
+//! exactly the steps that hold one sample, and a start from rest with the drive's torque
+//! connected finds out whether the master delays the command.
 #![allow(non_snake_case)]
 
 use drillstring::control::controller::{ControlMode, ControllerParams};
 use drillstring::fmi2::model::Fmi2Model;
 use drillstring::fmus::controller::ControllerFmu;
-use harness::{known_rig, s2_record_coupled, Health, Operator, Rig, Scheme};
+use harness::{
+    known_rig, s2_record_coupled, startup_operator, ClosedLoop, Health, Operator, Rig, Scheme,
+};
 use std::f64::consts::PI;
 
 const OMEGA_R: f64 = 2.0 * PI;
@@ -149,5 +152,75 @@ fn the_fmu_models_the_delay_on_steps_of_one_to_four_samples() {
             expected,
             "parameter {param}, h = {n} T"
         );
+    }
+}
+
+/// A start from rest off bottom with the drive's reported torque connected (the
+/// identification of design §10.3), then the bit on bottom and 15 t over 20 s: whatever the
+/// parameter said, the controller ends with the delay model the master needs (on under
+/// Jacobi at `h` = T, 2T and 4T, off under Gauss-Seidel), the drive's inertia identified
+/// within 1 % and its torque lag within 2 %, and healthy drilling.
+#[test]
+fn a_start_from_rest_identifies_the_masters_delay() {
+    let T = ControllerParams::DEFAULT.T;
+    for (length, J_1) in [(3000.0, 3000.0), (1500.0, 2000.0), (2000.0, 4000.0)] {
+        for (scheme, n, param) in [
+            (Scheme::Jacobi, 1.0, false),
+            (Scheme::Jacobi, 2.0, false),
+            (Scheme::Jacobi, 4.0, false),
+            (Scheme::Jacobi, 4.0, true),
+            (Scheme::Jacobi, 2.0, true),
+            (Scheme::GaussSeidel, 1.0, true),
+            (Scheme::GaussSeidel, 4.0, true),
+        ] {
+            let (pp, cp) = known_rig(length, J_1, ControlMode::PiTorqueFeedback);
+            let cp = ControllerParams {
+                command_delayed: param,
+                ..cp
+            };
+            let mut cl = ClosedLoop::new(&pp, &cp, n * T, scheme).unwrap();
+            let rec = cl.run(70.0, 1, startup_operator(OMEGA_R, 15.0)).unwrap();
+            let last = rec.last().unwrap().ctrl;
+            let health = Health::of(&rec, 50.0, 70.0, OMEGA_R);
+            let what = format!("{length} m, J_1 {J_1}, {scheme:?}, h = {n} T, parameter {param}");
+            eprintln!(
+                "{what}: delay model {}, J_1_ident {}, T_sigma_hat {:.4} s, {health:?}",
+                last.command_delayed, last.J_1_ident, last.T_sigma_hat
+            );
+            assert_eq!(last.J_1_ident, 1, "{what}");
+            assert!(
+                (last.J_1_id / J_1 - 1.0).abs() < 0.01,
+                "{what}: J_1_id {}",
+                last.J_1_id
+            );
+            assert_eq!(last.command_delayed, scheme == Scheme::Jacobi, "{what}");
+            assert!(
+                (last.T_sigma_hat / pp.T_sigma - 1.0).abs() < 0.02,
+                "{what}: {}",
+                last.T_sigma_hat
+            );
+            assert!(health.stick_slip_free(), "{what}: {health:?}");
+        }
+    }
+}
+
+/// Without the drive's reported torque nothing tells the two masters apart: the
+/// identification is accepted and the parameter stays in use (with the torque lag).
+#[test]
+fn without_the_reported_torque_the_parameter_stays() {
+    let T = ControllerParams::DEFAULT.T;
+    for param in [false, true] {
+        let (pp, cp) = known_rig(3000.0, 3000.0, ControlMode::PiTorqueFeedback);
+        let cp = ControllerParams {
+            command_delayed: param,
+            ..cp
+        };
+        let mut cl = ClosedLoop::new(&pp, &cp, 2.0 * T, Scheme::Jacobi).unwrap();
+        cl.disconnect_m_1 = true;
+        let rec = cl.run(30.0, 1, startup_operator(OMEGA_R, 0.0)).unwrap();
+        let last = rec.last().unwrap().ctrl;
+        assert_eq!(last.J_1_ident, 1, "parameter {param}");
+        assert_eq!(last.command_delayed, param);
+        assert_eq!(last.T_sigma_hat, cp.T_sigma);
     }
 }

@@ -88,7 +88,9 @@ pub struct ControllerParams {
     /// stuck-bit hold: the stiff PI winds a stuck string at the reference (design §11)
     pub stuck_bit_hold: bool,
     /// the master passes each command to the drive one sample late (Jacobi coupling): the
-    /// estimator's torque input and the tuning's `T_Sigma` contain that delay (design §10.5)
+    /// estimator's torque input and the tuning's `T_Sigma` contain that delay (design §10.5).
+    /// The start value of what the controller assumes; an identification (design §10.3)
+    /// with the drive's reported torque connected replaces it.
     pub command_delayed: bool,
 }
 
@@ -271,6 +273,9 @@ pub struct ControllerOutputs {
     pub watchdog_state: i32,
     /// the stuck-bit hold is on (design §11)
     pub bit_stuck: bool,
+    /// the estimator and the tuning assume the drive gets each command a sample late
+    /// (design §10.5)
+    pub command_delayed: bool,
     /// torque-lag time constant in use (s): the parameter or the identified one
     pub T_sigma_hat: f64,
 }
@@ -320,11 +325,19 @@ pub struct Controller {
     a_lag: f64,
     /// interval-average weight `(T_sigma/T)(1 - exp(-T/T_sigma))` of the lag's initial value
     a_avg: f64,
-    /// state of the discrete `T_sigma` model driven by the clipped `m_1R`
+    /// state of the discrete `T_sigma` model driven by the clipped `m_1R`, and by the command
+    /// of the sample before (design §10.5)
     m_1_model: f64,
+    m_1_model_late: f64,
     /// the command of the last sample: with `command_delayed`, the one the drive gets over
     /// the coming sample
     m_1R_late: f64,
+    /// the master passes the command a sample late (the parameter, or identified), and the
+    /// communication steps are such that this is a delay of one sample; `p.command_delayed`
+    /// (the delay model in use) is both
+    master_delays: bool,
+    delay_applies: bool,
+
     initialized: bool,
     /// PI inputs and limit of the last sample (for bumpless gain switches)
     last_e: f64,
@@ -335,9 +348,11 @@ pub struct Controller {
     /// auto-tuner (design §7.2) and the drive it asked for in the last sample
     at: Autotuner,
     drive: DriveKind,
-    /// `J_1` identification and the torque over the sample that ended now (its input)
+    /// `J_1` identification and the torque over the sample that ended now (its input), with
+    /// the command reaching the drive in the same sample and one sample late
     id: Identifier,
     m_1_last: f64,
+    m_1_last_late: f64,
     /// the identifier holds the stiff loop at rest / commands the torque of its window
     id_stiff: bool,
     /// stuck-bit detector (design §11)
@@ -411,7 +426,11 @@ impl Controller {
             a_lag,
             a_avg,
             m_1_model: 0.0,
+            m_1_model_late: 0.0,
             m_1R_late: 0.0,
+            master_delays: p.command_delayed,
+            delay_applies: true,
+
             initialized: false,
             last_e: 0.0,
             last_m_hat: 0.0,
@@ -421,6 +440,7 @@ impl Controller {
             drive: DRIVE_NORMAL,
             id: Identifier::new(&p.identify, &p.geometry, p.T),
             m_1_last: 0.0,
+            m_1_last_late: 0.0,
             id_stiff: false,
             stuck: StuckBit::default(),
             m_bound: 0.0,
@@ -456,6 +476,7 @@ impl Controller {
         o.K_3e = e.K_3e;
         o.J_1_hat = m.J_1;
         o.T_sigma_hat = self.p.T_sigma;
+        o.command_delayed = self.p.command_delayed;
     }
 
     /// Bumpless start (step 6 of the brief): estimator at the measured speed, torque
@@ -470,6 +491,7 @@ impl Controller {
         };
         self.est.reset(u.omega_1, m_0);
         self.m_1_model = m_0;
+        self.m_1_model_late = m_0;
         self.m_1R_late = m_0;
         self.pi.reinit(m_0, 0.0, m_0);
         self.initialized = true;
@@ -608,22 +630,29 @@ impl Controller {
             }
         };
         // torque over [kT, (k+1)T): T_sigma lag from its present value towards the command
-        // the drive gets over it, m_1R or, one sample late (design §10.5), the last one
-        let m_1_now = if self.p.use_measured_torque {
-            u.m_1
-        } else {
-            self.m_1_model
-        };
-        let m_1R_applied = if self.p.command_delayed {
-            self.m_1R_late
-        } else {
-            m_1R
-        };
+        // the drive gets over it, m_1R or, one sample late (design §10.5), the last one;
+        // both are kept (the identification tells them apart), the estimator gets the one
+        // in use
+        let [same, late] = [
+            (self.m_1_model, m_1R),
+            (self.m_1_model_late, self.m_1R_late),
+        ]
+        .map(|(model, command)| {
+            let now = if self.p.use_measured_torque {
+                u.m_1
+            } else {
+                model
+            };
+            (
+                self.a_avg * now + (1.0 - self.a_avg) * command,
+                self.a_lag * now + (1.0 - self.a_lag) * command,
+            )
+        });
+        (self.m_1_last, self.m_1_model) = same;
+        (self.m_1_last_late, self.m_1_model_late) = late;
         self.m_1R_late = m_1R;
-        let m_1_avg = self.a_avg * m_1_now + (1.0 - self.a_avg) * m_1R_applied;
-        self.m_1_model = self.a_lag * m_1_now + (1.0 - self.a_lag) * m_1R_applied;
-        self.est.step(u.omega_1, m_1_avg);
-        self.m_1_last = m_1_avg;
+        self.est.step(u.omega_1, self.m_1_avg());
+
         self.last_e = e;
         self.last_m_hat = m_hat;
         self.last_M_max = M_max;
@@ -662,17 +691,38 @@ impl Controller {
         self.retime(T, T_sigma, self.p.command_delayed)
     }
 
-    /// Whether the drive gets each command one sample late (design §10.5): the estimator's
-    /// torque input and the tuning (`T_Sigma`) follow from the next sample on, bumplessly as
-    /// in [`set_sample_time`](Self::set_sample_time). The FMU sets it for each communication
-    /// step from the parameter `command_delayed` and the step's length.
-    pub fn set_command_delayed(&mut self, delayed: bool) -> Result<(), String> {
-        self.retime(self.p.T, self.p.T_sigma, delayed)
+    /// Whether a master's delay of the command by a communication step is one sample
+    /// (design §10.5: steps of one to four samples, each holding one sample) or not (shorter
+    /// steps: a fraction of a sample; longer ones: samples on held inputs). The delay model
+    /// (10.8) is in use when the master delays the command (the parameter
+    /// `command_delayed`, or what an identification found) and this holds; a change takes
+    /// effect from the next sample on, bumplessly as in
+    /// [`set_sample_time`](Self::set_sample_time). The FMU sets it for each communication
+    /// step from the step's length.
+    pub fn set_delay_of_one_sample(&mut self, one_sample: bool) -> Result<(), String> {
+        self.delay_applies = one_sample;
+        self.retime(self.p.T, self.p.T_sigma, self.master_delays && one_sample)
     }
 
-    /// The drive is assumed to get each command one sample late.
+    /// The drive is assumed to get each command one sample late (the delay model is in use).
     pub fn command_delayed(&self) -> bool {
         self.p.command_delayed
+    }
+
+    /// The modelled torque over the sample that ended now, under the delay model in use.
+    fn m_1_avg(&self) -> f64 {
+        if self.p.command_delayed {
+            self.m_1_last_late
+        } else {
+            self.m_1_last
+        }
+    }
+
+    /// An identification found whether the master delays the command (design §10.3, §10.5):
+    /// the delay model follows it, with the identified torque lag.
+    fn set_master_delays(&mut self, delays: bool, T_sigma: f64) -> Result<(), String> {
+        self.master_delays = delays;
+        self.retime(self.p.T, T_sigma, delays && self.delay_applies)
     }
 
     fn retime(&mut self, T: f64, T_sigma: f64, delayed: bool) -> Result<(), String> {

@@ -226,9 +226,13 @@ pub struct Identified {
     /// torque that held the string at rest before the start (N.m)
     pub m_0: f64,
     /// the drive's torque-lag time constant, identified from its reported torque (s); None
-    /// when the reported torque does not follow the command as a first-order lag (not
-    /// connected, or a master that delays the command)
+    /// when the reported torque follows the command as a first-order lag neither in the
+    /// same sample nor one sample late (not connected, or a delay of a fraction of a sample)
     pub T_sigma: Option<f64>,
+    /// whether the drive gets each command one sample late (a master that steps both FMUs
+    /// from the values exchanged at the step's start): the lag of the delayed command fits
+    /// the reported torque better than that of the command itself; None with `T_sigma`
+    pub delayed: Option<bool>,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -261,18 +265,25 @@ pub struct Identifier {
     /// normal equations of [Delta omega, int Delta omega, 1] -> int (m_1 - m_0)
     A: Matrix3<f64>,
     b: Vector3<f64>,
-    /// residual grid: (t, int m, Delta omega, int Delta omega)
-    grid: [[f64; 4]; GRID],
+    /// the same integrated torque and right side with the torque of the command one sample
+    /// late (design §10.5): the fit takes the one the reported torque confirms
+    I_m_late: f64,
+    b_late: Vector3<f64>,
+    /// residual grid: (t, int m, Delta omega, int Delta omega, int m one sample late)
+    grid: [[f64; 5]; GRID],
     n_grid: usize,
     result: IdentResult,
     last: Option<Identified>,
     /// lag fit of the reported torque: sums of x^2, x y, y^2 with x = m_1(k) - m_1R(k),
-    /// y = m_1(k+1) - m_1R(k); the reported torque of the last and of this sample, the
-    /// last command
+    /// y = m_1(k+1) - m_1R(k); the same with the command one sample late, m_1R(k-1), in
+    /// `lag_late`; the reported torque of the last and of this sample, the last command and
+    /// the one before
     lag: [f64; 3],
+    lag_late: [f64; 3],
     meas_prev: f64,
     meas: f64,
     cmd_last: f64,
+    cmd_prev: f64,
 }
 
 /// The top section (first with a length) of the geometry: its impedance and the round trip
@@ -311,14 +322,18 @@ impl Identifier {
             t_skip: 0.0,
             A: Matrix3::zeros(),
             b: Vector3::zeros(),
-            grid: [[0.0; 4]; GRID],
+            I_m_late: 0.0,
+            b_late: Vector3::zeros(),
+            grid: [[0.0; 5]; GRID],
             n_grid: 0,
             result: IdentResult::None,
             last: None,
             lag: [0.0; 3],
+            lag_late: [0.0; 3],
             meas_prev: 0.0,
             meas: 0.0,
             cmd_last: 0.0,
+            cmd_prev: 0.0,
         }
     }
 
@@ -344,6 +359,7 @@ impl Identifier {
     /// [`step`](Self::step).
     pub fn observe_drive(&mut self, m_1_reported: f64, m_1R_last: f64) {
         self.meas = m_1_reported;
+        self.cmd_prev = self.cmd_last;
         self.cmd_last = m_1R_last;
     }
 
@@ -378,8 +394,9 @@ impl Identifier {
         self.T = T;
     }
 
-    /// One sample. `m_1` is the torque over the sample that ended now (command units),
-    /// `J_1` the nameplate inertia (ramp rate, feedforward, plausibility), `T_sigma` the
+    /// One sample. `m_1` is the torque over the sample that ended now (command units), with
+    /// the command reaching the drive in the same sample, `m_1_late` the same one sample late,
+    /// `delayed` which of the two the controller uses, `J_1` the nameplate inertia (ramp rate, feedforward, plausibility), `T_sigma` the
     /// torque lag in use, `M_max` the limit in use, `saturated` whether the last
     /// command was clipped. `allowed`: the supervisor and auto-tuner are idle. Returns the
     /// drive it wants and, at the end of an accepted window, the identification.
@@ -390,7 +407,7 @@ impl Identifier {
         omega_1: f64,
         m_hat: f64,
         mdot_hat: f64,
-        m_1: f64,
+        (m_1, m_1_late, delayed): (f64, f64, bool),
         bit_on_bottom: bool,
         J_1: f64,
         T_sigma: f64,
@@ -405,7 +422,7 @@ impl Identifier {
             return self.run(
                 omega_R_op,
                 omega_1,
-                m_1,
+                (m_1, m_1_late, delayed),
                 bit_on_bottom,
                 saturated,
                 allowed,
@@ -502,9 +519,12 @@ impl Identifier {
         self.peak = 0.0;
         self.A = Matrix3::zeros();
         self.b = Vector3::zeros();
-        self.grid = [[0.0; 4]; GRID];
+        self.I_m_late = 0.0;
+        self.b_late = Vector3::zeros();
+        self.grid = [[0.0; 5]; GRID];
         self.n_grid = 0;
         self.lag = [0.0; 3];
+        self.lag_late = [0.0; 3];
         self.meas_prev = self.meas;
     }
 
@@ -533,7 +553,7 @@ impl Identifier {
         &mut self,
         omega_R_op: f64,
         omega_1: f64,
-        m_1: f64,
+        (m_1, m_1_late, delayed): (f64, f64, bool),
         bit_on_bottom: bool,
         saturated: bool,
         allowed: bool,
@@ -554,15 +574,22 @@ impl Identifier {
         let t = self.k as f64 * self.T;
         let dw = omega_1 - self.omega_0;
         self.I_m += (m_1 - self.m_0) * self.T;
+        self.I_m_late += (m_1_late - self.m_0) * self.T;
         self.I_w += 0.5 * (self.dw_last + dw) * self.T;
         self.dw_last = dw;
         self.peak = self.peak.max((m_1 - self.m_0).abs());
-        // first-order lag of the reported torque over the sample that ended now
-        let (x, y) = (self.meas_prev - self.cmd_last, self.meas - self.cmd_last);
-        if x.is_finite() && y.is_finite() {
-            self.lag[0] += x * x;
-            self.lag[1] += x * y;
-            self.lag[2] += y * y;
+        // first-order lag of the reported torque over the sample that ended now, towards the
+        // command of that sample and towards the one before (design §10.5)
+        for (sums, cmd) in [
+            (&mut self.lag, self.cmd_last),
+            (&mut self.lag_late, self.cmd_prev),
+        ] {
+            let (x, y) = (self.meas_prev - cmd, self.meas - cmd);
+            if x.is_finite() && y.is_finite() {
+                sums[0] += x * x;
+                sums[1] += x * y;
+                sums[2] += y * y;
+            }
         }
         self.meas_prev = self.meas;
         let w = self.window();
@@ -570,11 +597,12 @@ impl Identifier {
             let phi = Vector3::new(dw, self.I_w, 1.0);
             self.A += phi * phi.transpose();
             self.b += phi * self.I_m;
+            self.b_late += phi * self.I_m_late;
         }
         let next_grid =
             self.t_skip + self.n_grid as f64 * (w - self.t_skip) / self.intervals() as f64;
         if self.n_grid <= self.intervals() && t >= next_grid - 0.5 * self.T {
-            self.grid[self.n_grid] = [t, self.I_m, dw, self.I_w];
+            self.grid[self.n_grid] = [t, self.I_m, dw, self.I_w, self.I_m_late];
             self.n_grid += 1;
         }
         if t + 0.5 * self.T < w {
@@ -589,7 +617,7 @@ impl Identifier {
         }
         self.running = false;
         self.tail = true;
-        let (result, id) = self.fit(J_1);
+        let (result, id) = self.fit(J_1, delayed);
         self.result = result;
         if let Some(id) = id {
             self.last = Some(id);
@@ -597,8 +625,15 @@ impl Identifier {
         (IdentDrive::Idle, id)
     }
 
-    /// Least squares over the window and the plausibility checks.
-    fn fit(&self, J_1: f64) -> (IdentResult, Option<Identified>) {
+    /// Least squares over the window and the plausibility checks, with the torque of the
+    /// command's delay the reported torque shows, or without it the one in use (`delayed`).
+    fn fit(&self, J_1: f64, delayed: bool) -> (IdentResult, Option<Identified>) {
+        let lag = self.lag_model();
+        let (b, I_m, col) = if lag.map_or(delayed, |(_, late)| late) {
+            (self.b_late, self.I_m_late, 4)
+        } else {
+            (self.b, self.I_m, 1)
+        };
         // scale the columns to O(1) before inverting
         let s = Vector3::new(
             1.0 / self.A[(0, 0)].sqrt().max(1e-300),
@@ -610,11 +645,11 @@ impl Identifier {
         let Some(inv) = As.try_inverse() else {
             return (IdentResult::Implausible, None);
         };
-        let x = S * (inv * (S * self.b));
+        let x = S * (inv * (S * b));
         // the string's share of the impulse: on a short window (a short top section) it is
         // a few percent, too little to identify Z under speed noise, and a free Z then
         // spoils J: Z is taken from the geometry and J refitted (without the Z check)
-        let share = self.Z_geo * self.I_w / self.I_m.abs().max(1e-300);
+        let share = self.Z_geo * self.I_w / I_m.abs().max(1e-300);
         let (J, Z) = if share >= MIN_Z_SHARE {
             (x[0], x[1])
         } else {
@@ -625,8 +660,8 @@ impl Identifier {
                 self.A[(2, 2)],
             );
             let br = Vector2::new(
-                self.b[0] - self.Z_geo * self.A[(0, 1)],
-                self.b[2] - self.Z_geo * self.A[(2, 1)],
+                b[0] - self.Z_geo * self.A[(0, 1)],
+                b[2] - self.Z_geo * self.A[(2, 1)],
             );
             let s = Vector2::new(s[0], s[2]);
             let S = Matrix2::from_diagonal(&s);
@@ -643,7 +678,7 @@ impl Identifier {
             return (IdentResult::ImpedanceOff, None);
         }
         // residual as a torque: change of the integrated residual over each tenth
-        let res = |g: &[f64; 4]| g[1] - (J * g[2] + Z * g[3]);
+        let res = |g: &[f64; 5]| g[col] - (J * g[2] + Z * g[3]);
         let mut worst: f64 = 0.0;
         for i in 1..self.n_grid {
             let (a, b) = (&self.grid[i - 1], &self.grid[i]);
@@ -661,17 +696,33 @@ impl Identifier {
                 J_1: J,
                 Z,
                 m_0,
-                T_sigma: self.lag_fit(),
+                T_sigma: lag.map(|(T_sigma, _)| T_sigma),
+                delayed: lag.map(|(_, delayed)| delayed),
             }),
         )
     }
 
-    /// The torque-lag time constant from the reported torque: `y = exp(-T/T_sigma) x` by
+    /// The torque lag of the reported torque and whether it follows the command one sample
+    /// late: the better of the two fits of [`lag_fit`](Self::lag_fit), if either is accepted.
+    fn lag_model(&self) -> Option<(f64, bool)> {
+        match (self.lag_fit(&self.lag), self.lag_fit(&self.lag_late)) {
+            (Some((T_sigma, r2)), Some((late, r2_late))) => Some(if r2_late > r2 {
+                (late, true)
+            } else {
+                (T_sigma, false)
+            }),
+            (Some((T_sigma, _)), None) => Some((T_sigma, false)),
+            (None, Some((late, _))) => Some((late, true)),
+            (None, None) => None,
+        }
+    }
+
+    /// The torque-lag time constant from the sums of a lag fit: `y = exp(-T/T_sigma) x` by
     /// least squares, accepted when it explains at least 98 % of `y` and gives a lag of at
     /// most `MAX_T_SIGMA` (a reported torque that does not move gives `y = x`, an infinite
-    /// lag).
-    fn lag_fit(&self) -> Option<f64> {
-        let [xx, xy, yy] = self.lag;
+    /// lag); with the share of `y` it explains.
+    fn lag_fit(&self, sums: &[f64; 3]) -> Option<(f64, f64)> {
+        let [xx, xy, yy] = *sums;
         if !(xx > 0.0 && yy > 0.0) {
             return None;
         }
@@ -680,7 +731,7 @@ impl Identifier {
         if !(r2 >= 0.98 && a >= 0.0 && a <= (-self.T / MAX_T_SIGMA).exp()) {
             return None;
         }
-        Some(if a < 1e-12 { 0.0 } else { -self.T / a.ln() })
+        Some((if a < 1e-12 { 0.0 } else { -self.T / a.ln() }, r2))
     }
 
     /// The last identification's inertia, impedance and offset, and whether there is one.
@@ -695,6 +746,7 @@ impl Identifier {
             Z: v[1],
             m_0: v[2],
             T_sigma: None,
+            delayed: None,
         });
         Ok(())
     }
@@ -709,6 +761,22 @@ impl Identifier {
         }
         if let Some(l) = &mut self.last {
             l.T_sigma = (v >= 0.0).then_some(v);
+        }
+        Ok(())
+    }
+
+    /// The last identification's command delay: -1 for none, 0 or 1 sample.
+    fn last_delayed(&self) -> f64 {
+        self.last
+            .and_then(|l| l.delayed)
+            .map_or(-1.0, |d| f64::from(u8::from(d)))
+    }
+    fn set_last_delayed(&mut self, v: f64) -> Result<(), String> {
+        if ![-1.0, 0.0, 1.0].contains(&v) {
+            return Err(format!("identifier state: identified command delay {v}"));
+        }
+        if let Some(l) = &mut self.last {
+            l.delayed = (v >= 0.0).then_some(v == 1.0);
         }
         Ok(())
     }
@@ -750,7 +818,9 @@ crate::state_codec! {
         _, _, _, running, k, omega_0, a, omega_target, I_m, I_w, dw_last, peak, A, b, n_grid,
         result, (Identifier::last_head, Identifier::set_last_head), T, tail, m_0, t_skip,
         blocks, holding, lag, meas_prev, meas, cmd_last,
-        (Identifier::last_T_sigma, Identifier::set_last_T_sigma)
+        (Identifier::last_T_sigma, Identifier::set_last_T_sigma),
+        lag_late, cmd_prev, (Identifier::last_delayed, Identifier::set_last_delayed),
+        I_m_late, b_late
     ],
     grid
 }
@@ -768,7 +838,7 @@ mod tests {
     }
 
     #[test]
-    fn state_layout_is_52_values_and_the_grid() {
+    fn state_layout_is_61_values_and_the_grid() {
         let mut id = Identifier::new(&IdentifyConfig::default(), &Geometry::default(), 0.01);
         id.k = 7;
         id.result = IdentResult::Residual;
@@ -777,13 +847,24 @@ mod tests {
             Z: 2.0,
             m_0: 1.0,
             T_sigma: Some(0.02),
+            delayed: Some(true),
         });
+        id.cmd_prev = 4.0;
         let b = bytes(&id);
-        assert_eq!(b.len(), 8 + 52 * 8 + GRID * (8 + 4 * 8));
+        assert_eq!(b.len(), 8 + 61 * 8 + GRID * (8 + 5 * 8));
         let at = |i: usize| f64::from_le_bytes(b[8 + 8 * i..16 + 8 * i].try_into().unwrap());
         assert_eq!(
-            (at(4), at(25), at(26), at(29), at(30), at(51)),
-            (7.0, -5.0, 3000.0, 1.0, 0.01, 0.02)
+            (
+                at(4),
+                at(25),
+                at(26),
+                at(29),
+                at(30),
+                at(51),
+                at(55),
+                at(56)
+            ),
+            (7.0, -5.0, 3000.0, 1.0, 0.01, 0.02, 4.0, 1.0)
         );
         let mut back = Identifier::new(&IdentifyConfig::default(), &Geometry::default(), 0.01);
         back.take(&mut StateReader::new(&b)).unwrap();
@@ -794,5 +875,10 @@ mod tests {
         bad[8 + 8 * 51..16 + 8 * 51].copy_from_slice(&0.9f64.to_le_bytes());
         let e = back.take(&mut StateReader::new(&bad)).unwrap_err();
         assert!(e.contains("T_sigma"), "{e}");
+        // so is a command delay other than none, 0 or 1 sample
+        let mut bad = b.clone();
+        bad[8 + 8 * 56..16 + 8 * 56].copy_from_slice(&0.5f64.to_le_bytes());
+        let e = back.take(&mut StateReader::new(&bad)).unwrap_err();
+        assert!(e.contains("command delay"), "{e}");
     }
 }

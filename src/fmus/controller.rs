@@ -202,7 +202,8 @@ rig;
     flag(            "stuck_bit_hold",              stuck_bit_hold,                                              "Stuck-bit hold: with the bit stuck on bottom the stiff speed PI winds the string at the reference (mode 1)"),
     int_output(      "bit_stuck",                   bit_stuck as i32,            0,       1,                     "1 while the stuck-bit hold is on (bit speed estimate below 0.35 of the reference until it exceeds the reference), else 0"),
     // coupling (design §10.5)
-    flag(            "command_delayed",             command_delayed,                                             "The master passes m_1R to the drive one communication step late (Jacobi: both FMUs step from the values exchanged at the step's start); the estimator and the tuning then contain that delay"),
+    flag(            "command_delayed",             command_delayed,                                             "The master passes m_1R to the drive one communication step late (Jacobi: both FMUs step from the values exchanged at the step's start); the estimator and the tuning then contain that delay. A start from rest with m_1 connected identifies it"),
+    int_output(      "command_delay",               command_delayed as i32,      0,       1,                     "1 while the estimator and the tuning assume the drive gets each command one sample late (command_delayed, or identified from m_1 on a start; communication steps of T to 4 T), else 0"),
 ]);
 
 static ZERO_OUT: std::sync::OnceLock<ControllerOutputs> = std::sync::OnceLock::new();
@@ -328,8 +329,7 @@ impl Fmi2Model for ControllerFmu {
         // sample when a step holds one sample (T <= h <= MAX_STRETCH T); on shorter steps
         // the delay is a fraction of a sample, and on longer ones the samples run on held
         // inputs: the controller then runs without the delay model
-        let delayed = self.p.command_delayed && h >= T - eps && h <= MAX_STRETCH * T + eps;
-        ctrl.set_command_delayed(delayed)?;
+        ctrl.set_delay_of_one_sample(h >= T - eps && h <= MAX_STRETCH * T + eps)?;
         // a communication step longer than T (up to MAX_STRETCH T) brings one new measurement:
         // the controller runs one sample on it, designed for the period h it actually gets
         if h > T + eps && h <= MAX_STRETCH * T + eps && ctrl.set_sample_time(h).is_ok() {

@@ -82,7 +82,7 @@ impl Controller {
             u.omega_1,
             m_hat,
             self.est.mdot_hat(),
-            self.m_1_last,
+            (self.m_1_last, self.m_1_last_late, self.p.command_delayed),
             u.bit_on_bottom,
             self.p.J_1,
             self.p.T_sigma,
@@ -102,9 +102,10 @@ impl Controller {
             let lag_confirmed = id
                 .T_sigma
                 .is_none_or(|T_sigma| (T_sigma / lag_in_use - 1.0).abs() <= LAG_CONFIRMED);
-            if let Some(T_sigma) = id.T_sigma {
-                // the lag model and the tuning take the drive's identified torque lag
-                let _ = self.set_timing(self.p.T, T_sigma);
+            if let (Some(T_sigma), Some(delayed)) = (id.T_sigma, id.delayed) {
+                // the lag model and the tuning take the drive's identified torque lag, and
+                // the delay of the command the reported torque showed (design §10.5)
+                let _ = self.set_master_delays(delayed, T_sigma);
             }
             let J_1 = (1.0 - self.p.identify.bias) * id.J_1;
             let model = self.identified_model(J_1, id.Z, lag_confirmed);

@@ -62,6 +62,8 @@ impl Controller {
             self.stuck.wait(),
             self.stuck.held(),
             self.m_1R_late,
+            self.m_1_model_late,
+            self.m_1_last_late,
         ];
         let implausible = |v: &f64| v.abs() > PLAUSIBLE;
         if internal
@@ -143,6 +145,7 @@ impl Controller {
         self.est.set_state(x);
         self.out = ControllerOutputs {
             T_sigma_hat: self.p.T_sigma,
+            command_delayed: self.p.command_delayed,
             bit_stuck: self.stuck.stuck(),
             ..out
         };
@@ -169,7 +172,8 @@ crate::state_codec! {
     p.T, p.T_sigma,
     // design §11: the stuck-bit hold and PI_m's integral bound after its release
     stuck, m_bound, m_rel,
-    // design §10.5: the command a master with one step of delay applies next, and whether
-    // the drive gets it so
-    m_1R_late, p.command_delayed
+    // design §10.5: the command a master with one step of delay applies next, the torque
+    // model of that delay, whether the master delays it, whether that is one sample, and
+    // the delay model in use
+    [m_1R_late, m_1_model_late, m_1_last_late], master_delays, delay_applies, p.command_delayed
 }

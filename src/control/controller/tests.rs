@@ -191,10 +191,12 @@ fn a_state_with_a_negative_stuck_bit_hold_time_is_refused() {
     let mut c = Controller::new(&ControllerParams::default()).unwrap();
     let mut w = StateWriter::default();
     c.write_state(&mut w);
-    // the layout ends with the hold's [stuck, omega_hold, wait, held], m_bound, m_rel,
-    // m_1R_late (f64s) and command_delayed (one byte)
+    // the layout ends with the hold's [stuck, omega_hold, wait, held], m_bound, m_rel (f64s),
+    // the group [m_1R_late, m_1_model_late, m_1_last_late] (its length, then the values) and
+    // three flags (a byte each)
     let n = w.bytes.len();
-    for at in [n - 41, n - 33] {
+    let tail = 8 + 8 + (8 + 3 * 8) + 3;
+    for at in [n - tail - 16, n - tail - 8] {
         let mut bad = w.bytes.clone();
         bad[at..at + 8].copy_from_slice(&(-1.0f64).to_le_bytes());
         let e = c.read_state(&mut StateReader::new(&bad)).unwrap_err();
@@ -235,7 +237,7 @@ fn a_delayed_command_feeds_the_estimator_one_sample_late() {
             };
             let m_1R = c.sample(&u).m_1R;
             let fed = if late { last } else { m_1R };
-            assert_eq!(c.m_1_last, fed, "sample {k}, delayed {late}");
+            assert_eq!(c.m_1_avg(), fed, "sample {k}, delayed {late}");
             last = m_1R;
         }
     }
@@ -250,7 +252,7 @@ fn a_delayed_command_feeds_the_estimator_one_sample_late() {
     let next = c.pi.output(c.last_e, c.last_m_hat);
     assert!(next.abs() < 0.5 * c.last_M_max, "{next}: within the limit");
     let g = *c.gains();
-    c.set_command_delayed(true).unwrap();
+    c.set_master_delays(true, c.p.T_sigma).unwrap();
     assert!(c.command_delayed());
     assert_ne!(*c.gains(), g);
     let bumpless = c.pi.output(c.last_e, c.last_m_hat);
