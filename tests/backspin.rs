@@ -10,7 +10,7 @@ use drillstring::control::controller::{ControlMode, ControllerParams};
 use drillstring::geometry::Geometry;
 use drillstring::plant::PlantParams;
 use drillstring::state_io::{StateReader, StateWriter};
-use harness::{Operator, Rig, Scheme};
+use harness::{known_plant, Operator, Rig, Scheme};
 use proptest::prelude::*;
 use proptest::test_runner::FileFailurePersistence;
 use std::f64::consts::PI;
@@ -417,7 +417,7 @@ impl Drill {
         mode: ControlMode,
         T_s: f64,
     ) -> Self {
-        let mut pp = rig_with(J_1_plant, length);
+        let mut pp = known_plant(length, J_1_plant);
         pp.P_brake = P_brake;
         pp.M_max_drive = M_max_drive;
         Drill {
@@ -569,16 +569,6 @@ fn start_on_bottom(mode: ControlMode, pp: PlantParams, WoB: f64) -> (f64, i32) {
     (peak / w, st)
 }
 
-/// A rig with top-drive inertia `J_1` and a drill pipe of `length` m.
-fn rig_with(J_1_plant: f64, length: f64) -> PlantParams {
-    let mut pp = PlantParams {
-        J_1: J_1_plant,
-        ..Default::default()
-    };
-    pp.geometry.drill_pipe.length = length;
-    pp
-}
-
 /// When the bit frees by itself, drilling resumes at `omega_R_op`; the motor stays
 /// within 110 % in mode 0, and in modes 1 and 2 no worse than without prevention (the
 /// known limit, docs/backspin.md). On the default rig and three other top drives and
@@ -587,9 +577,9 @@ fn rig_with(J_1_plant: f64, length: f64) -> PlantParams {
 fn bit_freeing_by_itself_resumes_without_overshoot() {
     let rigs = [
         ("default rig", PlantParams::default()),
-        ("J_1 4000, 2000 m", rig_with(4000.0, 2000.0)),
-        ("J_1 2000, 1500 m", rig_with(2000.0, 1500.0)),
-        ("J_1 2400, 4000 m", rig_with(2400.0, 4000.0)),
+        ("J_1 4000, 2000 m", known_plant(2000.0, 4000.0)),
+        ("J_1 2000, 1500 m", known_plant(1500.0, 2000.0)),
+        ("J_1 2400, 4000 m", known_plant(4000.0, 2400.0)),
     ];
     for (name, pp) in rigs {
         for mode in [
@@ -853,7 +843,7 @@ proptest! {
         WoB_free in 5.0f64..25.0,
         t_drop in 1.0f64..10.0,
     ) {
-        let pp = rig_with(J_1_plant, length);
+        let pp = known_plant(length, J_1_plant);
         let Freeing {
             peak,
             fin,
@@ -904,7 +894,7 @@ fn s2(mode: ControlMode, prevention: bool, pp: PlantParams) -> (f64, f64, i32, f
 fn normal_drilling_unchanged() {
     for (name, pp) in [
         ("default rig", PlantParams::default()),
-        ("J_1 2400, 4000 m", rig_with(2400.0, 4000.0)),
+        ("J_1 2400, 4000 m", known_plant(4000.0, 2400.0)),
     ] {
         for mode in [
             ControlMode::StiffPi,

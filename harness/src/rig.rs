@@ -80,15 +80,21 @@ impl Operator {
     }
 }
 
-/// Plant and controller parameters of a rig whose controller knows the drive: a drill pipe of
-/// `length` m, a top drive of inertia `J_1` (kg.m^2), drilling mode `mode`, the rest default.
-pub fn known_rig(length: f64, J_1: f64, mode: ControlMode) -> (PlantParams, ControllerParams) {
-    let geometry = Geometry::with_drill_pipe_length(length);
-    let pp = PlantParams {
-        geometry,
+/// The plant of a rig: a drill pipe of `length` m, a top drive of inertia `J_1` (kg.m^2), the
+/// rest default.
+pub fn known_plant(length: f64, J_1: f64) -> PlantParams {
+    PlantParams {
+        geometry: Geometry::with_drill_pipe_length(length),
         J_1,
         ..PlantParams::default()
-    };
+    }
+}
+
+/// Plant and controller parameters of a rig whose controller knows the drive: the plant of
+/// [`known_plant`], drilling mode `mode`, the rest default.
+pub fn known_rig(length: f64, J_1: f64, mode: ControlMode) -> (PlantParams, ControllerParams) {
+    let pp = known_plant(length, J_1);
+    let geometry = pp.geometry;
     let cp = ControllerParams {
         geometry,
         J_1,
