@@ -156,23 +156,32 @@ def comm_step_check(pool) -> List[dict]:
     for c in base:
         if c["label"].startswith("mode 1"):
             for h in (0.005, 0.0025, 0.00125):
-                variants.append((c, h, "gauss-seidel", 0.000625))
+                variants.append((c, h, "gauss-seidel", 0.000625, False))
             for h in (0.005, 0.0025):
-                variants.append((c, h, "gauss-seidel", None))
-                variants.append((c, h, "jacobi", None))
+                variants.append((c, h, "gauss-seidel", None, False))
+                variants.append((c, h, "jacobi", None, False))
         else:
-            variants.append((c, 0.005, "gauss-seidel", 0.000625))
+            variants.append((c, 0.005, "gauss-seidel", 0.000625, False))
         for h in (0.01, 0.02):
-            variants.append((c, h, "gauss-seidel", 0.000625))
+            variants.append((c, h, "gauss-seidel", 0.000625, False))
+        if c["label"].startswith("mode 1"):
+            # a Jacobi master delays the command by a step: without and with the controller's
+            # model of that delay (docs/design.md §10.5)
+            for delayed in (False, True):
+                for h in (0.01, 0.02):
+                    variants.append((c, h, "jacobi", 0.000625, delayed))
     jobs = []
-    for c, h, scheme, hmax in variants:
+    for c, h, scheme, hmax, delayed in variants:
         cc = dict(c)
         if hmax is not None:
             cc["plant"] = {**c.get("plant", {}), "h_max": hmax}
-        jobs.append((c, h, scheme, hmax, cc))
-    runs = list(pool.map(_run_comm, [(sc["_path"], cc, h, scheme) for _, h, scheme, _, cc in jobs]))
-    return [{"label": c["label"], "h": h, "scheme": scheme, "h_max": hmax or 1e-3, **m}
-            for (c, h, scheme, hmax, _), m in zip(jobs, runs)]
+        if delayed:
+            cc["controller"] = {**c.get("controller", {}), "command_delayed": True}
+        jobs.append((c, h, scheme + (", command_delayed" if delayed else ""), hmax, cc, scheme))
+    runs = list(pool.map(_run_comm, [(sc["_path"], cc, h, scheme)
+                                     for _, h, _, _, cc, scheme in jobs]))
+    return [{"label": c["label"], "h": h, "scheme": label, "h_max": hmax or 1e-3, **m}
+            for (c, h, label, hmax, _, _), m in zip(jobs, runs)]
 
 
 def _run_comm(args):
