@@ -337,7 +337,6 @@ pub struct Controller {
     /// (the delay model in use) is both
     master_delays: bool,
     delay_applies: bool,
-
     initialized: bool,
     /// PI inputs and limit of the last sample (for bumpless gain switches)
     last_e: f64,
@@ -430,7 +429,6 @@ impl Controller {
             m_1R_late: 0.0,
             master_delays: p.command_delayed,
             delay_applies: true,
-
             initialized: false,
             last_e: 0.0,
             last_m_hat: 0.0,
@@ -652,7 +650,6 @@ impl Controller {
         (self.m_1_last_late, self.m_1_model_late) = late;
         self.m_1R_late = m_1R;
         self.est.step(u.omega_1, self.m_1_avg());
-
         self.last_e = e;
         self.last_m_hat = m_hat;
         self.last_M_max = M_max;
