@@ -126,8 +126,8 @@ fn the_torque_estimate_follows_a_command_step_with_the_delay_modelled() {
 }
 
 /// The FMU models the delay on steps of one to four samples, and not on shorter steps (the
-/// delay is then a fraction of a sample) or longer ones (samples on held inputs); with the
-/// parameter off, never.
+/// delay is then a fraction of a sample) or longer ones (samples on held inputs, which the
+/// log says once); with the parameter off, never.
 #[test]
 fn the_fmu_models_the_delay_on_steps_of_one_to_four_samples() {
     let T = ControllerParams::DEFAULT.T;
@@ -152,6 +152,14 @@ fn the_fmu_models_the_delay_on_steps_of_one_to_four_samples() {
             expected,
             "parameter {param}, h = {n} T"
         );
+        // a step beyond four samples is logged, once
+        let told = fmu.take_log();
+        assert_eq!(told.is_some(), n > 4.0, "h = {n} T: {told:?}");
+        if let Some(line) = told {
+            assert!(line.contains("longer than 4 T = 0.02 s"), "{line}");
+            fmu.do_step(t, n * T).unwrap();
+            assert_eq!(fmu.take_log(), None);
+        }
     }
 }
 

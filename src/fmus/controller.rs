@@ -29,6 +29,10 @@ pub struct ControllerFmu {
     /// host has logEvents on
     log: [(f64, ControllerOutputs, Option<&'static str>); LOG_CAPACITY],
     log_len: usize,
+    /// the first communication step longer than `MAX_STRETCH T` (its start and length), to
+    /// be logged; whether it has been seen since initialization
+    long_step: Option<(f64, f64)>,
+    long_step_seen: bool,
 }
 
 /// Sample indices stay below 2^53 (exact integers in f64), see `do_step`.
@@ -298,6 +302,8 @@ impl Fmi2Model for ControllerFmu {
             autotune_state: 0,
             log: [(0.0, ControllerOutputs::default(), None); LOG_CAPACITY],
             log_len: 0,
+            long_step: None,
+            long_step_seen: false,
         }
     }
     fn initialize(&mut self) -> Fmi2Result {
@@ -307,6 +313,8 @@ impl Fmi2Model for ControllerFmu {
         self.next_sample = None;
         self.autotune_state = 0;
         self.log_len = 0;
+        self.long_step = None;
+        self.long_step_seen = false;
         Ok(())
     }
     fn do_step(&mut self, t: f64, h: f64) -> Fmi2Result {
@@ -330,6 +338,10 @@ impl Fmi2Model for ControllerFmu {
         // the delay is a fraction of a sample, and on longer ones the samples run on held
         // inputs: the controller then runs without the delay model
         ctrl.set_delay_of_one_sample(h >= T - eps && h <= MAX_STRETCH * T + eps)?;
+        if h > MAX_STRETCH * T + eps && !self.long_step_seen {
+            self.long_step_seen = true;
+            self.long_step = Some((t, h));
+        }
         // a communication step longer than T (up to MAX_STRETCH T) brings one new measurement:
         // the controller runs one sample on it, designed for the period h it actually gets
         if h > T + eps && h <= MAX_STRETCH * T + eps && ctrl.set_sample_time(h).is_ok() {
@@ -356,6 +368,16 @@ impl Fmi2Model for ControllerFmu {
         Ok(())
     }
     fn take_log(&mut self) -> Option<String> {
+        if let Some((t, h)) = self.long_step.take() {
+            let T = self.p.T;
+            return Some(format!(
+                "t = {t:.3} s: communication step {h} s is longer than {MAX_STRETCH} T = {} s: \
+                 the controller runs its samples at T = {T} s on inputs held over the step, \
+                 which its design does not assume (a step of up to {MAX_STRETCH} T gets one \
+                 sample designed for it)",
+                MAX_STRETCH * T
+            ));
+        }
         if self.log_len == 0 {
             return None;
         }
@@ -365,6 +387,7 @@ impl Fmi2Model for ControllerFmu {
         Some(autotune_message(t, &o, failure))
     }
     fn clear_log(&mut self) {
+        self.long_step = None;
         self.log_len = 0;
     }
     fn check_restored_time(&self, time: f64) -> Result<(), String> {
