@@ -178,6 +178,13 @@ impl StuckBit {
     pub fn held(&self) -> f64 {
         self.held
     }
+
+    /// Forges the wait and the hold's age (a test of the state checks).
+    #[cfg(test)]
+    pub(crate) fn forge_times(&mut self, wait: f64, held: f64) {
+        self.wait = wait;
+        self.held = held;
+    }
 }
 
 crate::state_codec! {

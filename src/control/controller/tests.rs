@@ -1,5 +1,6 @@
 //! Unit tests of the composite controller: sample-time changes, bumpless start, parameter
-//! validation, non-finite inputs, a state with a negative stuck-bit hold time. Its closed
+//! validation, non-finite inputs, a state with a negative stuck-bit hold time, the delayed
+//! command of a Jacobi master. Its closed
 //! loop on the two-mass model is in `tests/controller_two_mass.rs`.
 
 use super::*;
@@ -189,20 +190,17 @@ fn non_finite_inputs_hold_the_outputs() {
 #[test]
 fn a_state_with_a_negative_stuck_bit_hold_time_is_refused() {
     let mut c = Controller::new(&ControllerParams::default()).unwrap();
-    let mut w = StateWriter::default();
-    c.write_state(&mut w);
-    // the layout ends with the hold's [stuck, omega_hold, wait, held], m_bound, m_rel (f64s),
-    // the group [m_1R_late, m_1_model_late, m_1_last_late] (its length, then the values) and
-    // three flags (a byte each)
-    let n = w.bytes.len();
-    let tail = 8 + 8 + (8 + 3 * 8) + 3;
-    for at in [n - tail - 16, n - tail - 8] {
-        let mut bad = w.bytes.clone();
-        bad[at..at + 8].copy_from_slice(&(-1.0f64).to_le_bytes());
-        let e = c.read_state(&mut StateReader::new(&bad)).unwrap_err();
+    for (wait, held) in [(-1.0, 0.0), (0.0, -1.0)] {
+        let mut forged = c.clone();
+        forged.stuck.forge_times(wait, held);
+        let mut w = StateWriter::default();
+        forged.write_state(&mut w);
+        let e = c.read_state(&mut StateReader::new(&w.bytes)).unwrap_err();
         assert!(e.contains("negative stuck-bit hold time"), "{e}");
     }
-    // the untouched bytes read back (the offsets above are the hold's)
+    // the same state with the times as they are reads back
+    let mut w = StateWriter::default();
+    c.write_state(&mut w);
     c.read_state(&mut StateReader::new(&w.bytes)).unwrap();
 }
 
