@@ -9,7 +9,7 @@
 mod common;
 
 use drillstring::control::controller::{ControlMode, ControllerParams};
-use harness::{known_rig, Operator, Rig, Scheme};
+use harness::{known_rig, Rig, Scheme};
 use std::f64::consts::PI;
 
 fn main() {
@@ -28,22 +28,13 @@ fn main() {
                 command_delayed: delayed,
                 ..cp
             };
-            let mut rig = Rig::new(&pp, &cp, scheme).unwrap();
-            let (mut err, mut step, mut last) = (0.0f64, 0.0f64, 0.0);
-            for k in 0..((t_step + 1.0) / rig.h) as usize {
-                let t = k as f64 * rig.h;
-                let omega_R = if t < t_step { w } else { 1.1 * w };
-                let (y, o) = rig.step(&Operator::drilling(omega_R, 0.0, 50e3));
-                if t >= t_step {
-                    err = err.max((o.m_hat - y.m).abs());
-                    step = step.max((o.m_1R - last).abs());
-                }
-                last = o.m_1R;
-            }
+            let e = Rig::new(&pp, &cp, scheme)
+                .unwrap()
+                .speed_step_estimate(w, t_step);
             println!(
                 "l={l} J1={J_1} {mode:?}, {scheme:?}, command_delayed {delayed}: command change per sample up to {:.1} kN.m, |m_hat - m| up to {:.2} kN.m",
-                step / 1e3,
-                err / 1e3
+                e.command_step / 1e3,
+                e.m_hat_error / 1e3
             );
         }
     }

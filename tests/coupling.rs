@@ -9,9 +9,7 @@
 use drillstring::control::controller::{ControlMode, ControllerParams};
 use drillstring::fmi2::model::Fmi2Model;
 use drillstring::fmus::controller::ControllerFmu;
-use harness::{
-    known_rig, s2_record_coupled, startup_operator, ClosedLoop, Health, Operator, Rig, Scheme,
-};
+use harness::{known_rig, s2_record_coupled, startup_operator, ClosedLoop, Health, Rig, Scheme};
 use std::f64::consts::PI;
 
 const OMEGA_R: f64 = 2.0 * PI;
@@ -86,18 +84,10 @@ fn estimate_error(length: f64, J_1: f64, mode: ControlMode, delayed: bool) -> f6
         command_delayed: delayed,
         ..cp
     };
-    let mut rig = Rig::new(&pp, &cp, Scheme::Jacobi).unwrap();
-    let t_step = 30.0;
-    let mut err = 0.0f64;
-    for k in 0..((t_step + 1.0) / rig.h) as usize {
-        let t = k as f64 * rig.h;
-        let omega_R = if t < t_step { OMEGA_R } else { 1.1 * OMEGA_R };
-        let (y, o) = rig.step(&Operator::drilling(omega_R, 0.0, 50e3));
-        if t >= t_step {
-            err = err.max((o.m_hat - y.m).abs());
-        }
-    }
-    err
+    Rig::new(&pp, &cp, Scheme::Jacobi)
+        .unwrap()
+        .speed_step_estimate(OMEGA_R, 30.0)
+        .m_hat_error
 }
 
 /// A fast command step reads as string torque when the estimator is fed a command the drive

@@ -66,6 +66,37 @@ impl Rig {
     }
 }
 
+/// What a speed step off bottom does to the torque estimate: the largest command change per
+/// sample and the largest error of `m_hat` against the plant's string torque (N.m).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepEstimate {
+    pub command_step: f64,
+    pub m_hat_error: f64,
+}
+
+impl Rig {
+    /// Turning off bottom at `omega_R` until `t_step`, then at `1.1 omega_R` for one second:
+    /// the [`StepEstimate`] over that second.
+    pub fn speed_step_estimate(&mut self, omega_R: f64, t_step: f64) -> StepEstimate {
+        let mut e = StepEstimate {
+            command_step: 0.0,
+            m_hat_error: 0.0,
+        };
+        let mut last = 0.0;
+        for k in 0..((t_step + 1.0) / self.h) as usize {
+            let t = k as f64 * self.h;
+            let w = if t < t_step { omega_R } else { 1.1 * omega_R };
+            let (y, o) = self.step(&Operator::drilling(w, 0.0, 50e3));
+            if t >= t_step {
+                e.m_hat_error = e.m_hat_error.max((o.m_hat - y.m).abs());
+                e.command_step = e.command_step.max((o.m_1R - last).abs());
+            }
+            last = o.m_1R;
+        }
+        e
+    }
+}
+
 impl Operator {
     /// Drilling at `omega_R_op` with `WoB` (t) under the torque limit `M_max_op`: the bit on
     /// bottom whenever it carries weight, no auto-tune.
