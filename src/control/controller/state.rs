@@ -120,7 +120,9 @@ impl Controller {
     fn rebuild_restored(&mut self, old: &Controller) -> Result<(), String> {
         let (model, x_I, x, out) = (self.model, self.pi.x_I(), self.est.state(), self.out);
         let mut timed = old.clone();
-        timed.retime(self.p.T, self.p.T_sigma, self.p.command_delayed)?;
+        // the delay model in use follows from the master's delay and the steps (design §10.5)
+        let delayed = self.master_delays && self.delay_applies;
+        timed.retime(self.p.T, self.p.T_sigma, delayed)?;
         self.p = timed.p;
         self.model = timed.model;
         self.pi = timed.pi;
@@ -173,7 +175,7 @@ crate::state_codec! {
     // design §11: the stuck-bit hold and PI_m's integral bound after its release
     stuck, m_bound, m_rel,
     // design §10.5: the command a master with one step of delay applies next, the torque
-    // model of that delay, whether the master delays it, whether that is one sample, and
-    // the delay model in use
-    [m_1R_late, m_1_model_late, m_1_last_late], master_delays, delay_applies, p.command_delayed
+    // model of that delay, whether the master delays it and whether that is one sample (the
+    // delay model in use is both)
+    [m_1R_late, m_1_model_late, m_1_last_late], master_delays, delay_applies
 }
