@@ -9,6 +9,7 @@
 use drillstring::control::controller::{ControlMode, ControllerParams};
 use drillstring::fmi2::model::Fmi2Model;
 use drillstring::fmus::controller::ControllerFmu;
+use drillstring::plant::PlantParams;
 use harness::{known_rig, s2_record_coupled, startup_operator, ClosedLoop, Health, Rig, Scheme};
 use std::f64::consts::PI;
 
@@ -23,14 +24,25 @@ const RIGS: [(f64, f64); 5] = [
     (4000.0, 2400.0),
 ];
 
-/// S2 at 60 rpm and 15 t under a Jacobi master of step `h`: the health of the settled window
-/// and the motor-speed IAE (rad).
-fn s2_jacobi(length: f64, J_1: f64, h: f64, delayed: bool) -> (Health, f64) {
-    let (pp, cp) = known_rig(length, J_1, ControlMode::PiTorqueFeedback);
+/// [`known_rig`] with the parameter `command_delayed` set to `delayed`.
+fn delayed_rig(
+    length: f64,
+    J_1: f64,
+    mode: ControlMode,
+    delayed: bool,
+) -> (PlantParams, ControllerParams) {
+    let (pp, cp) = known_rig(length, J_1, mode);
     let cp = ControllerParams {
         command_delayed: delayed,
         ..cp
     };
+    (pp, cp)
+}
+
+/// S2 at 60 rpm and 15 t under a Jacobi master of step `h`: the health of the settled window
+/// and the motor-speed IAE (rad).
+fn s2_jacobi(length: f64, J_1: f64, h: f64, delayed: bool) -> (Health, f64) {
+    let (pp, cp) = delayed_rig(length, J_1, ControlMode::PiTorqueFeedback, delayed);
     let rec = s2_record_coupled(&pp, &cp, OMEGA_R, 15.0, h, Scheme::Jacobi).unwrap();
     let iae = rec
         .iter()
@@ -79,11 +91,7 @@ fn s2_stays_healthy_under_a_jacobi_master_with_the_delay_modelled() {
 /// Off bottom, a speed step of 10 %: the largest error of `m_hat` against the plant's string
 /// torque over the next second, with the command reaching the drive a step late.
 fn estimate_error(length: f64, J_1: f64, mode: ControlMode, delayed: bool) -> f64 {
-    let (pp, cp) = known_rig(length, J_1, mode);
-    let cp = ControllerParams {
-        command_delayed: delayed,
-        ..cp
-    };
+    let (pp, cp) = delayed_rig(length, J_1, mode, delayed);
     Rig::new(&pp, &cp, Scheme::Jacobi)
         .unwrap()
         .speed_step_estimate(OMEGA_R, 30.0)
@@ -171,11 +179,7 @@ fn a_start_from_rest_identifies_the_masters_delay() {
             (Scheme::GaussSeidel, 1.0, true),
             (Scheme::GaussSeidel, 4.0, true),
         ] {
-            let (pp, cp) = known_rig(length, J_1, ControlMode::PiTorqueFeedback);
-            let cp = ControllerParams {
-                command_delayed: param,
-                ..cp
-            };
+            let (pp, cp) = delayed_rig(length, J_1, ControlMode::PiTorqueFeedback, param);
             let mut cl = ClosedLoop::new(&pp, &cp, n * T, scheme).unwrap();
             let rec = cl.run(70.0, 1, startup_operator(OMEGA_R, 15.0)).unwrap();
             let last = rec.last().unwrap().ctrl;
@@ -208,11 +212,7 @@ fn a_start_from_rest_identifies_the_masters_delay() {
 fn without_the_reported_torque_the_parameter_stays() {
     let T = ControllerParams::DEFAULT.T;
     for param in [false, true] {
-        let (pp, cp) = known_rig(3000.0, 3000.0, ControlMode::PiTorqueFeedback);
-        let cp = ControllerParams {
-            command_delayed: param,
-            ..cp
-        };
+        let (pp, cp) = delayed_rig(3000.0, 3000.0, ControlMode::PiTorqueFeedback, param);
         let mut cl = ClosedLoop::new(&pp, &cp, 2.0 * T, Scheme::Jacobi).unwrap();
         cl.disconnect_m_1 = true;
         let rec = cl.run(30.0, 1, startup_operator(OMEGA_R, 0.0)).unwrap();
