@@ -337,14 +337,15 @@ impl Fmi2Model for ControllerFmu {
         // sample when a step holds one sample (T <= h <= MAX_STRETCH T); on shorter steps
         // the delay is a fraction of a sample, and on longer ones the samples run on held
         // inputs: the controller then runs without the delay model
-        ctrl.set_delay_of_one_sample(h >= T - eps && h <= MAX_STRETCH * T + eps)?;
-        if h > MAX_STRETCH * T + eps && !self.long_step_seen {
+        let within_stretch = h <= MAX_STRETCH * T + eps;
+        ctrl.set_delay_of_one_sample(h >= T - eps && within_stretch)?;
+        if !within_stretch && !self.long_step_seen {
             self.long_step_seen = true;
             self.long_step = Some((t, h));
         }
         // a communication step longer than T (up to MAX_STRETCH T) brings one new measurement:
         // the controller runs one sample on it, designed for the period h it actually gets
-        if h > T + eps && h <= MAX_STRETCH * T + eps && ctrl.set_sample_time(h).is_ok() {
+        if h > T + eps && within_stretch && ctrl.set_sample_time(h).is_ok() {
             let s = ctrl.sample(&self.u).autotune_state;
             self.note_autotune(s, t);
             self.next_sample = Some(((t + h - eps) / T).ceil() as i64);
