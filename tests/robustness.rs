@@ -430,6 +430,89 @@ fn watchdog_stays_quiet_on_healthy_and_stick_slipping_loops() {
     }
 }
 
+/// A drive whose inertia is below the model's falls back (watchdog), then the bit sticks
+/// beyond the drive's limit (70 t, the back-spin supervisor holds the string, design §6)
+/// and frees when the weight comes off: the supervisor hands the string back to the tuning
+/// the watchdog chose, not to the full design that chattered (design §10.4).
+#[test]
+fn the_watchdog_level_survives_the_back_spin_supervisor() {
+    for (l, J_1, err) in [
+        (3000.0, 3000.0, 0.1),
+        (1500.0, 2000.0, 0.1),
+        (2000.0, 4000.0, 0.1),
+        (5000.0, 3000.0, 0.2),
+    ] {
+        let c = Case {
+            l,
+            J_1,
+            err,
+            ident: false,
+            ..Case::default()
+        };
+        let mut cl = closed_loop(&c);
+        let rec = cl
+            .run(200.0, 1, |t, _| {
+                let WoB = if t < 60.0 {
+                    12.0 * ((t - 12.0) / 20.0).clamp(0.0, 1.0)
+                } else if t < 120.0 {
+                    12.0 + 58.0 * ((t - 60.0) / 10.0).min(1.0)
+                } else {
+                    70.0 - 58.0 * ((t - 120.0) / 5.0).min(1.0)
+                };
+                harness::Operator {
+                    WoB,
+                    ..startup_operator(OMEGA, 0.0)(t, &Default::default())
+                }
+            })
+            .unwrap();
+        let engaged = rec
+            .iter()
+            .position(|p| p.ctrl.backspin_state != 0)
+            .expect("the supervisor takes the stuck string");
+        let level = rec[engaged - 1].ctrl.watchdog_state;
+        let back = engaged
+            + rec[engaged..]
+                .iter()
+                .position(|p| p.ctrl.backspin_state == 0)
+                .expect("the supervisor hands the string back");
+        let after = &rec[back..];
+        let jump = after
+            .windows(2)
+            .map(|w| (w[1].ctrl.m_1R - w[0].ctrl.m_1R).abs())
+            .fold(0.0, f64::max);
+        let h = Health::of(&rec, 180.0, 200.0, OMEGA);
+        println!(
+            "{l} m, J_1 {J_1}, error {err:+}: level {level} before the supervisor (t {:.1} s), \
+             back at t {:.1} s; levels after {:?}; largest command step after {:.0} N.m; {h:?}",
+            rec[engaged].t,
+            rec[back].t,
+            (
+                after.iter().map(|p| p.ctrl.watchdog_state).min(),
+                after.iter().map(|p| p.ctrl.watchdog_state).max()
+            ),
+            jump
+        );
+        assert!(
+            level >= 1,
+            "{l} m: the watchdog fell back before the stuck bit"
+        );
+        assert!(
+            after.iter().all(|p| p.ctrl.watchdog_state == level),
+            "{l} m: the watchdog's level {level} is lost after the supervisor"
+        );
+        // the full design's chatter steps the command by 10-30 kN.m from sample to sample
+        assert!(
+            jump < 5e3,
+            "{l} m: command step {jump} N.m after the return"
+        );
+        if level == 1 {
+            // (the soft-speed PI of level 2 stick-slips at 12 t on 2000 m / J_1 4000, before
+            // the supervisor as after it)
+            assert!(h.stick_slip_free(), "{l} m: {h:?}");
+        }
+    }
+}
+
 #[test]
 fn communication_steps_up_to_4T_keep_the_damping() {
     let (pp, cp) = rig(&Case {

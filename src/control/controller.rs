@@ -313,7 +313,7 @@ const BOUND_LAG_PERIODS: f64 = 3.0;
 /// tool-side period (design §11.2).
 const BREAKAWAY_SHARE: f64 = 0.3;
 
-const STATE_TAG: u64 = 0x4453_4354_524c_0007; // "DSCTRL" v7: the command not yet applied
+const STATE_TAG: u64 = 0x4453_4354_524c_0008; // "DSCTRL" v8: the watchdog level suspended
 
 #[derive(Clone, Debug)]
 pub struct Controller {
@@ -366,6 +366,10 @@ pub struct Controller {
     wd: Watchdog,
     fallback: Fallback,
     J_1_full: f64,
+    /// the watchdog's level while the back-spin supervisor holds the string with the
+    /// estimator at `J_1_full` (`fallback` reads `Full` then); it applies again when the
+    /// supervisor hands the string back
+    suspended: Fallback,
     /// the tuning the PI runs now: `p.mode`, or the stiff PI while the auto-tuner's
     /// experiment (a) or the back-spin supervisor holds the string (derived from `drive` and
     /// the supervisor state, see [`Controller::wanted_mode`])
@@ -446,6 +450,7 @@ impl Controller {
             id_torque: false,
             wd: Watchdog::new(p.T),
             fallback: Fallback::Full,
+            suspended: Fallback::Full,
             J_1_full: p.J_1,
             active: p.mode,
             out: ControllerOutputs::default(),
@@ -512,15 +517,29 @@ impl Controller {
             c: self.model.c,
             T_e: self.pi.gains().T_I,
         });
-        if bs.state != super::backspin::BackspinState::Normal && self.fallback != Fallback::Full {
-            // the supervisor judges the string by m_hat, and it holds with the stiff loop
-            // (no torque feedback): the estimator goes back to the drive's inertia
+        if bs.state != super::backspin::BackspinState::Normal {
+            if self.fallback != Fallback::Full {
+                // the supervisor judges the string by m_hat, and it holds with the stiff loop
+                // (no torque feedback): the estimator goes back to the drive's inertia
+                let model = TwoMass {
+                    J_1: self.J_1_full,
+                    ..self.model
+                };
+                if self.retune(model).is_ok() {
+                    self.suspended = self.fallback;
+                    self.fallback = Fallback::Full;
+                }
+            }
+        } else if self.suspended != Fallback::Full {
+            // design §10.4: the string handed back, the tuning the watchdog chose applies
+            // again (the switch below then starts the soft-speed PI if that was its level)
             let model = TwoMass {
-                J_1: self.J_1_full,
+                J_1: self.p.fallback_ratio * self.J_1_full,
                 ..self.model
             };
             if self.retune(model).is_ok() {
-                self.fallback = Fallback::Full;
+                self.fallback = self.suspended;
+                self.suspended = Fallback::Full;
             }
         }
         let omega_R = self.stuck_bit_reference(u, &bs, m_hat);
@@ -655,7 +674,7 @@ impl Controller {
         self.last_M_max = M_max;
         self.check_health(m_1R, M_max);
         let o = &mut self.out;
-        o.watchdog_state = self.fallback as i32;
+        o.watchdog_state = (self.fallback as i32).max(self.suspended as i32);
         o.m_1R = m_1R;
         o.m_hat = m_hat;
         o.omega_R = omega_R;

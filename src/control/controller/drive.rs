@@ -115,6 +115,7 @@ impl Controller {
                 self.bs.set_J_1(J_1);
                 self.J_1_full = J_1;
                 self.fallback = Fallback::Full;
+                self.suspended = Fallback::Full;
                 self.wd.reset(self.out.m_1R);
             }
         }

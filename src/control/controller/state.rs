@@ -29,6 +29,10 @@ impl Controller {
         {
             return Err("controller state: identification/watchdog output".into());
         }
+        if self.suspended != Fallback::Full && self.fallback != Fallback::Full {
+            // the level is suspended only while the full design's estimator runs
+            return Err("controller state: watchdog level both suspended and in use".into());
+        }
         let model = self.model;
         model.validate()?;
         // a state of this controller never holds magnitudes like these; refusing them keeps
@@ -168,7 +172,7 @@ crate::state_codec! {
     out.backspin_state, out.autotune_state,
     // design §7.2: the drive the auto-tuner asked for, its state; design §6: the back-spin
     // supervisor's; identification, watchdog and the fallback they set
-    drive, at, bs, id, wd, id_stiff, id_torque, fallback,
+    drive, at, bs, id, wd, id_stiff, id_torque, fallback, suspended,
     [J_1_full, m_1_last, out.J_1_hat, out.J_1_id],
     out.J_1_ident, out.watchdog_state,
     p.T, p.T_sigma,

@@ -1,6 +1,6 @@
 //! Unit tests of the composite controller: sample-time changes, bumpless start, parameter
-//! validation, non-finite inputs, a state with a negative stuck-bit hold time, the delayed
-//! command of a Jacobi master. Its closed loop on the two-mass model is in
+//! validation, non-finite inputs, a state with a negative stuck-bit hold time or an
+//! inconsistent watchdog level, the delayed command of a Jacobi master. Its closed loop on the two-mass model is in
 //! `tests/controller_two_mass.rs`.
 
 use super::*;
@@ -202,6 +202,27 @@ fn a_state_with_a_negative_stuck_bit_hold_time_is_refused() {
     let mut w = StateWriter::default();
     c.write_state(&mut w);
     c.read_state(&mut StateReader::new(&w.bytes)).unwrap();
+}
+
+#[test]
+fn a_state_with_the_watchdog_level_both_suspended_and_in_use_is_refused() {
+    let c = Controller::new(&ControllerParams::default()).unwrap();
+    for (fallback, suspended, ok) in [
+        (Fallback::Reduced, Fallback::Reduced, false),
+        (Fallback::SoftSpeed, Fallback::Reduced, false),
+        (Fallback::Full, Fallback::SoftSpeed, true),
+        (Fallback::Reduced, Fallback::Full, true),
+    ] {
+        let mut forged = c.clone();
+        (forged.fallback, forged.suspended) = (fallback, suspended);
+        let mut w = StateWriter::default();
+        forged.write_state(&mut w);
+        let read = c.clone().read_state(&mut StateReader::new(&w.bytes));
+        match read {
+            Err(e) => assert!(!ok && e.contains("both suspended and in use"), "{e}"),
+            Ok(()) => assert!(ok, "{fallback:?} with {suspended:?} suspended read back"),
+        }
+    }
 }
 
 /// (10.8): with `command_delayed` the estimator's torque over a sample comes from the command
