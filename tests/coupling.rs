@@ -2,8 +2,9 @@
 //! `command_delayed` that models it (design §10.5): the S2 drilling protocol stays healthy at
 //! communication steps of one, two and four samples on five rigs, the torque estimate follows
 //! the string torque after a command step, the controller FMU applies the delay model on
-//! exactly the steps that hold one sample, and a start from rest with the drive's torque
-//! connected finds out whether the master delays the command.
+//! exactly the steps that hold one sample, steps of 30-40 ms (one sample designed for the
+//! step) keep S2 healthy and let a stuck bit free, and a start from rest with the drive's
+//! torque connected finds out whether the master delays the command.
 #![allow(non_snake_case)]
 
 use drillstring::control::controller::{ControlMode, ControllerParams};
@@ -123,18 +124,21 @@ fn the_torque_estimate_follows_a_command_step_with_the_delay_modelled() {
     }
 }
 
-/// The FMU models the delay on steps of one to four samples, and not on shorter steps (the
-/// delay is then a fraction of a sample) or longer ones (samples on held inputs, which the
-/// log says once); with the parameter off, never.
+/// The FMU models the delay on every step of one sample or longer that gets a sample
+/// designed for it (up to the controller's longest sample time, 0.1 s), and not on shorter
+/// steps (the delay is then a fraction of a sample) or on steps no design takes (samples on
+/// held inputs); with the parameter off, never. A step beyond the validated 30 ms is logged
+/// once, saying which of the two it got.
 #[test]
-fn the_fmu_models_the_delay_on_steps_of_one_to_four_samples() {
+fn the_fmu_models_the_delay_on_every_step_of_one_sample_or_longer() {
     let T = ControllerParams::DEFAULT.T;
     for (param, n, expected) in [
         (true, 0.5, false),
         (true, 1.0, true),
         (true, 3.0, true),
         (true, 4.0, true),
-        (true, 8.0, false),
+        (true, 8.0, true),
+        (true, 24.0, false),
         (false, 2.0, false),
     ] {
         let mut fmu = ControllerFmu::blank();
@@ -150,13 +154,117 @@ fn the_fmu_models_the_delay_on_steps_of_one_to_four_samples() {
             expected,
             "parameter {param}, h = {n} T"
         );
-        // a step beyond four samples is logged, once
         let told = fmu.take_log();
-        assert_eq!(told.is_some(), n > 4.0, "h = {n} T: {told:?}");
+        assert_eq!(told.is_some(), n * T > 0.03, "h = {n} T: {told:?}");
         if let Some(line) = told {
-            assert!(line.contains("longer than 4 T = 0.02 s"), "{line}");
+            assert!(line.contains("longer than 0.03 s"), "{line}");
+            let designed = n * T <= 0.1;
+            assert_eq!(line.contains("one sample designed"), designed, "{line}");
+            assert_eq!(line.contains("held over it"), !designed, "{line}");
             fmu.do_step(t, n * T).unwrap();
             assert_eq!(fmu.take_log(), None);
+        }
+    }
+}
+
+/// Steps of 30 ms (6 T): one sample designed for the step, S2 at 60 rpm and 15 t healthy on
+/// six rigs under either master (with the delay modelled under Jacobi), the IAE within 3 % of
+/// the same master at `h` = T. Running the samples at T on the inputs held over such a step
+/// chattered or stalled on 7 of these 12 loops.
+#[test]
+fn s2_stays_healthy_on_steps_of_30_ms_under_either_master() {
+    let T = ControllerParams::DEFAULT.T;
+    for (length, J_1) in RIGS.into_iter().chain([(5000.0, 3000.0)]) {
+        for (scheme, delayed) in [(Scheme::GaussSeidel, false), (Scheme::Jacobi, true)] {
+            let (pp, cp) = delayed_rig(length, J_1, ControlMode::PiTorqueFeedback, delayed);
+            let iae = |h: f64| {
+                let rec = s2_record_coupled(&pp, &cp, OMEGA_R, 15.0, h, scheme).unwrap();
+                let iae: f64 = rec
+                    .iter()
+                    .map(|p| (p.plant.omega_1 - OMEGA_R).abs() * h)
+                    .sum();
+                (Health::of(&rec, 50.0, 70.0, OMEGA_R), iae)
+            };
+            let (_, iae_T) = iae(T);
+            let (health, iae_6) = iae(6.0 * T);
+            eprintln!(
+                "{length} m, J_1 {J_1}, {scheme:?}, h = 30 ms: SSS {:.3}, bit speed {:+.3}, \
+                 command p2p {:.1} kN.m, IAE {iae_6:.1} rad ({iae_T:.1} at T)",
+                health.SSS,
+                health.speed_error,
+                health.m_1R_p2p / 1e3
+            );
+            assert!(
+                health.stick_slip_free(),
+                "{length} m {scheme:?}: {health:?}"
+            );
+            assert!(
+                (iae_6 - iae_T).abs() < 0.03 * iae_T,
+                "{length} m {scheme:?}: IAE {iae_6} against {iae_T}"
+            );
+        }
+    }
+}
+
+/// The stuck bit of S4 (70 t, beyond the drive's limit, the operator asking for 60 rpm) with
+/// steps of 40 ms (8 T): the back-spin supervisor holds it and hands it back, and when the
+/// driller lowers WoB to 15 t the bit frees and drilling resumes, in every mode on four rigs
+/// under either master, with the motor never turning backwards by more than 0.1 rad/s. With
+/// the samples run at T on held inputs, under Jacobi none of the 12 loops freed the bit: the
+/// supervisor cycled between its hold and its return, with the motor near rest.
+#[test]
+fn a_stuck_bit_frees_on_steps_of_40_ms_in_every_mode() {
+    let T = ControllerParams::DEFAULT.T;
+    for (length, J_1) in [
+        (3000.0, 3000.0),
+        (1500.0, 2000.0),
+        (2000.0, 4000.0),
+        (4000.0, 2400.0),
+    ] {
+        for mode in [
+            ControlMode::StiffPi,
+            ControlMode::PiTorqueFeedback,
+            ControlMode::SoftSpeed,
+        ] {
+            for (scheme, delayed) in [(Scheme::GaussSeidel, false), (Scheme::Jacobi, true)] {
+                let (mut pp, cp) = delayed_rig(length, J_1, mode, delayed);
+                pp.omega_init = OMEGA_R;
+                let mut cl = ClosedLoop::new(&pp, &cp, 8.0 * T, scheme).unwrap();
+                let rec = cl
+                    .run(200.0, 1, |t, _| harness::Operator {
+                        omega_R_op: OMEGA_R,
+                        WoB: if t < 100.0 {
+                            (t / 10.0).min(1.0) * 70.0
+                        } else {
+                            70.0 - 55.0 * ((t - 100.0) / 5.0).min(1.0)
+                        },
+                        bit_on_bottom: true,
+                        ..Default::default()
+                    })
+                    .unwrap();
+                let mut seq = vec![0];
+                for p in &rec {
+                    if *seq.last().unwrap() != p.ctrl.backspin_state {
+                        seq.push(p.ctrl.backspin_state);
+                    }
+                }
+                let slowest = rec.iter().map(|p| p.plant.omega_1).fold(f64::MAX, f64::min);
+                let end: Vec<f64> = rec
+                    .iter()
+                    .filter(|p| p.t > 185.0)
+                    .map(|p| p.plant.omega_1)
+                    .collect();
+                let fin = end.iter().sum::<f64>() / end.len() as f64 / OMEGA_R;
+                eprintln!(
+                    "{length} m, {mode:?}, {scheme:?}: states {seq:?}, slowest motor {slowest:.3} \
+                     rad/s, final {:.1} %",
+                    100.0 * fin
+                );
+                let case = format!("{length} m, {mode:?}, {scheme:?}");
+                assert_eq!(seq, vec![0, 1, 3, 0], "{case}");
+                assert!(slowest > -0.1, "{case}: motor at {slowest} rad/s");
+                assert!((fin - 1.0).abs() < 0.05, "{case}: final speed {fin}");
+            }
         }
     }
 }

@@ -29,9 +29,9 @@ pub struct ControllerFmu {
     /// host has logEvents on
     log: [(f64, ControllerOutputs, Option<&'static str>); LOG_CAPACITY],
     log_len: usize,
-    /// the first communication step longer than `MAX_STRETCH T` (its start and length), to
-    /// be logged; whether it has been seen since initialization
-    long_step: Option<(f64, f64)>,
+    /// the first communication step longer than `T` and `VALIDATED_STEP` (its start, its length,
+    /// whether it got a sample designed for it), to be logged; whether it has been seen since initialization
+    long_step: Option<(f64, f64, bool)>,
     long_step_seen: bool,
 }
 
@@ -207,7 +207,7 @@ rig;
     int_output(      "bit_stuck",                   bit_stuck as i32,            0,       1,                     "1 while the stuck-bit hold is on (bit speed estimate below 0.35 of the reference until it exceeds the reference), else 0"),
     // coupling (design §10.5)
     flag(            "command_delayed",             command_delayed,                                             "The master passes m_1R to the drive one communication step late (Jacobi: both FMUs step from the values exchanged at the step's start); the estimator and the tuning then contain that delay. A start from rest with m_1 connected identifies it"),
-    int_output(      "command_delay",               command_delayed as i32,      0,       1,                     "1 while the estimator and the tuning assume the drive gets each command one sample late (command_delayed, or identified from m_1 on a start; communication steps of T to 4 T), else 0"),
+    int_output(      "command_delay",               command_delayed as i32,      0,       1,                     "1 while the estimator and the tuning assume the drive gets each command one sample late (command_delayed, or identified from m_1 on a start; communication steps of T up to the longest sample time, 0.1 s), else 0"),
 ]);
 
 static ZERO_OUT: std::sync::OnceLock<ControllerOutputs> = std::sync::OnceLock::new();
@@ -234,9 +234,10 @@ fn autotune_message(t: f64, o: &ControllerOutputs, failure: Option<&'static str>
     format!("t = {t:.3} s: autotune_state {}: {what}", o.autotune_state)
 }
 
-/// Longest communication step, in sample times, on which the controller runs one sample
-/// designed for that step (beyond it runs samples at `T` on the held inputs).
-const MAX_STRETCH: f64 = 4.0;
+/// Longest communication step (s) longer than `T` on which the controller's design for the
+/// step is validated (S2 healthy on six rigs under both masters, design §10.5); the first
+/// longer one is logged.
+const VALIDATED_STEP: f64 = 0.03;
 
 impl ControllerFmu {
     /// Queues the log line of an auto-tuner state change seen at time `t`.
@@ -333,24 +334,27 @@ impl Fmi2Model for ControllerFmu {
         // sample instants are k T; tolerance so that a communication grid of multiples of T
         // hits every sample exactly once despite rounding
         let eps = 1e-6 * T;
-        // design §10.5: a master that passes the command one step late delays it by a whole
-        // sample when a step holds one sample (T <= h <= MAX_STRETCH T); on shorter steps
-        // the delay is a fraction of a sample, and on longer ones the samples run on held
-        // inputs: the controller then runs without the delay model
-        let within_stretch = h <= MAX_STRETCH * T + eps;
-        ctrl.set_delay_of_one_sample(h >= T - eps && within_stretch)?;
-        if !within_stretch && !self.long_step_seen {
+        // design §10.5: a communication step longer than T brings one new measurement: the
+        // controller runs one sample on it, designed for the period h it actually gets (up to
+        // the longest sample time a design takes); a master that passes the command one step
+        // late then delays it by that one sample
+        let stretched = h > T + eps
+            && ctrl.set_delay_of_one_sample(true).is_ok()
+            && ctrl.set_sample_time(h).is_ok();
+        if h > T + eps && h > VALIDATED_STEP && !self.long_step_seen {
             self.long_step_seen = true;
-            self.long_step = Some((t, h));
+            self.long_step = Some((t, h, stretched));
         }
-        // a communication step longer than T (up to MAX_STRETCH T) brings one new measurement:
-        // the controller runs one sample on it, designed for the period h it actually gets
-        if h > T + eps && within_stretch && ctrl.set_sample_time(h).is_ok() {
+        if stretched {
             let s = ctrl.sample(&self.u).autotune_state;
             self.note_autotune(s, t);
             self.next_sample = Some(((t + h - eps) / T).ceil() as i64);
             return Ok(());
         }
+        // a step of one sample delays the command by it, a shorter one by a fraction of a
+        // sample; on a longer step that no design takes, the samples run at T on the inputs
+        // held over it
+        ctrl.set_delay_of_one_sample(h >= T - eps && h <= T + eps)?;
         if ctrl.sample_time() != T {
             ctrl.set_sample_time(T)?;
         }
@@ -369,14 +373,18 @@ impl Fmi2Model for ControllerFmu {
         Ok(())
     }
     fn take_log(&mut self) -> Option<String> {
-        if let Some((t, h)) = self.long_step.take() {
+        if let Some((t, h, stretched)) = self.long_step.take() {
             let T = self.p.T;
+            let how = if stretched {
+                format!("it gets one sample designed for a sample time of {h} s")
+            } else {
+                format!(
+                    "no design takes it: the samples run at T = {T} s on the inputs held over it"
+                )
+            };
             return Some(format!(
-                "t = {t:.3} s: communication step {h} s is longer than {MAX_STRETCH} T = {} s: \
-                 the controller runs its samples at T = {T} s on inputs held over the step, \
-                 which its design does not assume (a step of up to {MAX_STRETCH} T gets one \
-                 sample designed for it)",
-                MAX_STRETCH * T
+                "t = {t:.3} s: communication step {h} s is longer than {VALIDATED_STEP} s, the \
+                 longest step the controller's design for a step is validated for; {how}"
             ));
         }
         if self.log_len == 0 {

@@ -119,7 +119,7 @@ def test_metrics_within_2_percent_for_a_4x_step_with_default_plant_substeps():
 
 
 def test_stiff_pi_tolerates_a_communication_step_of_4T():
-    """Mode 0 with h = 4 T = 20 ms (the controller then runs 4 samples on one measurement)
+    """Mode 0 with h = 4 T = 20 ms (the controller then runs one sample designed for h)
     stays within 2 %; mode 1 does not (its estimator needs a fresh omega_1 every sample,
     docs/validation.md), which is why the runner never uses h > T."""
     a = comm_run("mode 0, 60 rpm", 0.005, 0.000625)
