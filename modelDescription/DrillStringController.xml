@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DrillStringController" guid="{d53c6c27-aca3-9318-26f0-7b713ee0d90b}" description="Drill-string active damping: PI speed controller with estimator-based drill-string torque feedback, damping-optimum tuning, back-spin prevention and auto-tuning" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DrillStringController" guid="{398bbff0-f056-bcf1-4e04-973466cb8191}" description="Drill-string active damping: PI speed controller with estimator-based drill-string torque feedback, damping-optimum tuning, back-spin prevention and auto-tuning" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DrillStringController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad/s">
@@ -45,6 +45,9 @@
     </Unit>
     <Unit name="t">
       <BaseUnit kg="1" factor="1000.0"/>
+    </Unit>
+    <Unit name="N.m/t">
+      <BaseUnit m="2" s="-2" factor="0.001"/>
     </Unit>
     <Unit name="1">
       <BaseUnit/>
@@ -375,6 +378,22 @@
     <ScalarVariable name="command_delay" valueReference="78" description="1 while the estimator and the tuning assume the drive gets each command one sample late (command_delayed, or identified from m_1 on a start; communication steps of T up to the longest sample time, 0.1 s), else 0" causality="output" variability="discrete" initial="calculated">
       <Integer min="0" max="1"/>
     </ScalarVariable>
+    <!-- index 80 -->
+    <ScalarVariable name="WoB" valueReference="79" description="Measured weight on bit (the driller&apos;s hook-load reading; used with bit_on_bottom)" causality="input" variability="continuous">
+      <Real unit="t" start="0.0" min="0.0" max="500.0"/>
+    </ScalarVariable>
+    <!-- index 81 -->
+    <ScalarVariable name="WoB_feedforward" valueReference="80" description="Weight-on-bit feedforward: the bit torque a change of WoB brings goes into PI_m&apos;s integral part at once (mode 1)" causality="parameter" variability="fixed">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <!-- index 82 -->
+    <ScalarVariable name="k_WoB" valueReference="81" description="Bit torque per tonne of WoB at the start (0: unknown until identified while drilling steadily)" causality="parameter" variability="fixed">
+      <Real unit="N.m/t" start="0.0" min="0.0" max="100000.0"/>
+    </ScalarVariable>
+    <!-- index 83 -->
+    <ScalarVariable name="k_WoB_hat" valueReference="82" description="Bit torque per tonne of WoB in use by the feedforward (identified while drilling steadily, or k_WoB)" causality="output" variability="discrete" initial="calculated">
+      <Real unit="N.m/t"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -401,6 +420,7 @@
       <Unknown index="27" dependencies=""/>
       <Unknown index="77" dependencies=""/>
       <Unknown index="79" dependencies=""/>
+      <Unknown index="83" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="7"/>
@@ -428,6 +448,7 @@
       <Unknown index="29"/>
       <Unknown index="77"/>
       <Unknown index="79"/>
+      <Unknown index="83"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DrillStringPlant" guid="{b7429f48-2e6d-4bed-1a1e-600bd54ee6ea}" description="Distributed (lumped-chain) drill string with top drive, torque and braking-power limits, and stick-slip bit friction" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DrillStringPlant" guid="{7975ccd3-7138-e558-e347-df868fea2702}" description="Distributed (lumped-chain) drill string with top drive, torque and braking-power limits, and stick-slip bit friction" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DrillStringPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad/s">
@@ -45,6 +45,9 @@
     </Unit>
     <Unit name="t">
       <BaseUnit kg="1" factor="1000.0"/>
+    </Unit>
+    <Unit name="N.m/t">
+      <BaseUnit m="2" s="-2" factor="0.001"/>
     </Unit>
     <Unit name="1">
       <BaseUnit/>

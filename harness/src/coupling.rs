@@ -67,6 +67,7 @@ pub(crate) fn exchange(
         M_max_op: op.M_max_op,
         autotune: op.autotune,
         bit_on_bottom: op.bit_on_bottom,
+        WoB: op.WoB,
     })?;
     match scheme {
         Scheme::GaussSeidel => {

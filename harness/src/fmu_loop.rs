@@ -238,6 +238,46 @@ pub fn s2_record_coupled(
     })
 }
 
+/// The S2 protocol on the next stand (design §11.6): [`s2_record`]'s protocol drilling on
+/// for 150 s, the bit lifted off bottom (WoB 0) for 20 s with the string turning, then the
+/// S2 protocol again
+/// (bit on bottom, the weight ramped over 5..25 s of it), recorded at every controller sample
+/// with the times of the second S2 (0..70 s). The controller carries what it learned on the
+/// first stand (the bit torque per weight of the feedforward).
+pub fn s2_record_next_stand(
+    plant: &PlantParams,
+    ctrl: &ControllerParams,
+    omega: f64,
+    WoB: f64,
+) -> Result<Vec<Point>, String> {
+    let p = PlantParams {
+        omega_init: omega,
+        ..*plant
+    };
+    let mut cl = ClosedLoop::new(&p, ctrl, ctrl.T, Scheme::GaussSeidel)?;
+    let (t_lift, t_2) = (150.0, 170.0);
+    cl.run(t_2, usize::MAX, |t, _| Operator {
+        omega_R_op: omega,
+        WoB: if t < t_lift {
+            WoB * ((t - 5.0) / 20.0).clamp(0.0, 1.0)
+        } else {
+            0.0
+        },
+        bit_on_bottom: t < t_lift,
+        ..Operator::default()
+    })?;
+    let rec = cl.run(t_2 + 70.0, 1, |t, _| Operator {
+        omega_R_op: omega,
+        WoB: WoB * ((t - t_2 - 5.0) / 20.0).clamp(0.0, 1.0),
+        bit_on_bottom: true,
+        ..Operator::default()
+    })?;
+    Ok(rec
+        .into_iter()
+        .map(|p| Point { t: p.t - t_2, ..p })
+        .collect())
+}
+
 /// [`s2_record`]'s health over the settled window `50..70 s` and the IAE of the motor speed
 /// against `omega` (rad) over the whole run.
 pub fn s2_drilling(

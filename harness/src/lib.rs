@@ -30,7 +30,7 @@ pub mod two_mass;
 pub use c_api::{vr, CApiLoop, InProcess, Slave};
 pub use coupling::{Operator, Scheme};
 pub use fmu_loop::{
-    largest_passing, s2_drilling, s2_envelope, s2_record, s2_record_coupled, startup_operator,
-    ClosedLoop, Health, Point, HEALTHY_M_1R_P2P,
+    largest_passing, s2_drilling, s2_envelope, s2_record, s2_record_coupled, s2_record_next_stand,
+    startup_operator, ClosedLoop, Health, Point, HEALTHY_M_1R_P2P,
 };
 pub use rig::{known_plant, known_rig, Rig, StepEstimate};

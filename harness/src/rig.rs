@@ -46,6 +46,7 @@ impl Rig {
             M_max_op: op.M_max_op,
             bit_on_bottom: op.bit_on_bottom,
             autotune: op.autotune,
+            WoB: op.WoB,
         }
     }
 

@@ -26,6 +26,7 @@ use super::pi_controller::PiController;
 use super::stuck_bit::{StuckBit, StuckBitInputs, HOLD_ACCEL_FRACTION};
 use super::tuning::{tune_pi_m, tune_soft_speed, tune_stiff_pi, DampingRatios, PiGains};
 use super::watchdog::Watchdog;
+use super::wob_feedforward::{WobFeedforward, WobInputs};
 use crate::codec::Field;
 use crate::geometry::{Geometry, J_1_DEFAULT, T_SIGMA_DEFAULT};
 use crate::state_io::{StateReader, StateWriter};
@@ -92,6 +93,10 @@ pub struct ControllerParams {
     /// The start value of what the controller assumes; an identification (design §10.3)
     /// with the drive's reported torque connected replaces it.
     pub command_delayed: bool,
+    /// weight-on-bit feedforward (11.3) into PI_m's integral part (design §11.6)
+    pub WoB_feedforward: bool,
+    /// bit torque per weight at the start (N.m/t; 0: unknown until identified, 11.4)
+    pub k_WoB: f64,
 }
 
 impl ControllerParams {
@@ -123,6 +128,8 @@ impl ControllerParams {
         fallback_ratio: FALLBACK_RATIO,
         stuck_bit_hold: true,
         command_delayed: false,
+        WoB_feedforward: true,
+        k_WoB: 0.0,
     };
 }
 
@@ -190,6 +197,7 @@ impl ControllerParams {
         self.autotune.validate()?;
         self.identify.validate()?;
         in_range("fallback_ratio", self.fallback_ratio, 0.3, 1.0, "")?;
+        in_range("k_WoB", self.k_WoB, 0.0, 1e5, "N.m/t")?;
         Ok(())
     }
 
@@ -223,6 +231,7 @@ pub struct ControllerInputs {
     pub M_max_op: f64,
     pub autotune: bool,
     pub bit_on_bottom: bool,
+    pub WoB: f64,
 }
 
 impl ControllerInputs {
@@ -235,6 +244,7 @@ impl ControllerInputs {
         M_max_op: 50.0e3,
         autotune: false,
         bit_on_bottom: false,
+        WoB: 0.0,
     };
 }
 
@@ -278,6 +288,8 @@ pub struct ControllerOutputs {
     pub command_delayed: bool,
     /// torque-lag time constant in use (s): the parameter or the identified one
     pub T_sigma_hat: f64,
+    /// bit torque per weight on bit in use by the feedforward (N.m/t, design §11.6)
+    pub k_WoB_hat: f64,
 }
 
 /// PI gains of `mode` for design model `model` (pure).
@@ -305,6 +317,9 @@ pub fn mode_gains(
     }
 }
 
+/// The weight-on-bit feedforward's identification (design §11.6) takes samples with the
+/// motor within this fraction of the reference.
+const STEADY_SPEED: f64 = 0.05;
 /// After the stuck-bit hold releases, PI_m's integral bound follows `m_hat` through a lag of
 /// `BOUND_LAG_PERIODS / Omega_02` (design §11.2).
 const BOUND_LAG_PERIODS: f64 = 3.0;
@@ -313,7 +328,7 @@ const BOUND_LAG_PERIODS: f64 = 3.0;
 /// tool-side period (design §11.2).
 const BREAKAWAY_SHARE: f64 = 0.3;
 
-const STATE_TAG: u64 = 0x4453_4354_524c_0008; // "DSCTRL" v8: the watchdog level suspended
+const STATE_TAG: u64 = 0x4453_4354_524c_0009; // "DSCTRL" v9: the WoB feedforward
 
 #[derive(Clone, Debug)]
 pub struct Controller {
@@ -360,6 +375,8 @@ pub struct Controller {
     m_bound: f64,
     /// `m_hat` when the hold released (N.m)
     m_rel: f64,
+    /// weight-on-bit feedforward and its identification (design §11.6)
+    ff: WobFeedforward,
     id_torque: bool,
     /// loop-health watchdog; `fallback` while the fallback tuning runs, `J_1_full` the
     /// inertia of the full design then
@@ -447,6 +464,7 @@ impl Controller {
             stuck: StuckBit::default(),
             m_bound: 0.0,
             m_rel: 0.0,
+            ff: WobFeedforward::new(p.k_WoB),
             id_torque: false,
             wd: Watchdog::new(p.T),
             fallback: Fallback::Full,
@@ -631,7 +649,33 @@ impl Controller {
         } else {
             (-M_max, M_max)
         };
-        let m_1R = match m_1R_torque_mode.or(m_1R_identify) {
+        let overridden = m_1R_torque_mode.or(m_1R_identify);
+        // design §11.6: the bit torque a change of the weight brings (11.3), fed into PI_m's
+        // integral part at once; identified (11.4) while the loop turns steadily
+        let omega_2_hat = u.omega_1 - self.est.mdot_hat() / self.model.c;
+        let steady = omega_R != 0.0
+            && (u.omega_1 - omega_R).abs() <= STEADY_SPEED * omega_R.abs()
+            && omega_2_hat * omega_R.signum() >= 0.5 * omega_R.abs()
+            && self.out.backspin_state == 0
+            && !self.stuck.stuck()
+            && self.stuck.wait() == 0.0
+            && !self.at.running()
+            && self.drive == DRIVE_NORMAL
+            && !self.id_stiff
+            && overridden.is_none();
+        let dM = self.ff.step(&WobInputs {
+            W: u.WoB,
+            bit_on_bottom: u.bit_on_bottom,
+            m_hat,
+            steady,
+            T: self.p.T,
+            period: 2.0 * std::f64::consts::PI / self.model.Omega_01(),
+        });
+        if self.p.WoB_feedforward && self.active == ControlMode::PiTorqueFeedback {
+            let K_m = self.pi.gains().K_m;
+            self.pi.set_x_I(self.pi.x_I() + (1.0 + K_m) * dM);
+        }
+        let m_1R = match overridden {
             Some(m) => m.max(lo).min(hi),
             None => {
                 // design §3.2, §11.2: the integral bound follows m_hat, except after a
@@ -675,6 +719,7 @@ impl Controller {
         self.check_health(m_1R, M_max);
         let o = &mut self.out;
         o.watchdog_state = (self.fallback as i32).max(self.suspended as i32);
+        o.k_WoB_hat = self.ff.k();
         o.m_1R = m_1R;
         o.m_hat = m_hat;
         o.omega_R = omega_R;

@@ -10,3 +10,4 @@ pub mod pi_controller;
 pub mod stuck_bit;
 pub mod tuning;
 pub mod watchdog;
+pub mod wob_feedforward;

@@ -208,6 +208,11 @@ rig;
     // coupling (design §10.5)
     flag(            "command_delayed",             command_delayed,                                             "The master passes m_1R to the drive one communication step late (Jacobi: both FMUs step from the values exchanged at the step's start); the estimator and the tuning then contain that delay. A start from rest with m_1 connected identifies it"),
     int_output(      "command_delay",               command_delayed as i32,      0,       1,                     "1 while the estimator and the tuning assume the drive gets each command one sample late (command_delayed, or identified from m_1 on a start; communication steps of T up to the longest sample time, 0.1 s), else 0"),
+    // weight-on-bit feedforward (design §11.6)
+    input(           "WoB",                         WoB,                         0.0,     500.0,  "t",           "Measured weight on bit (the driller's hook-load reading; used with bit_on_bottom)"),
+    flag(            "WoB_feedforward",             WoB_feedforward,                                             "Weight-on-bit feedforward: the bit torque a change of WoB brings goes into PI_m's integral part at once (mode 1)"),
+    param(           "k_WoB",                       k_WoB,                       0.0,     1e5,    "N.m/t",       "Bit torque per tonne of WoB at the start (0: unknown until identified while drilling steadily)"),
+    output(          "k_WoB_hat",                   k_WoB_hat,                                    "N.m/t",       "Bit torque per tonne of WoB in use by the feedforward (identified while drilling steadily, or k_WoB)"),
 ]);
 
 static ZERO_OUT: std::sync::OnceLock<ControllerOutputs> = std::sync::OnceLock::new();

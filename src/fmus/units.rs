@@ -59,5 +59,15 @@ pub static UNITS: &[UnitDef] = &[
         factor: 1000.0,
         display: &[],
     },
+    // bit torque per weight on bit (design §11.6): N.m per tonne = 1e-3 m2/s2
+    UnitDef {
+        name: "N.m/t",
+        kg: 0,
+        m: 2,
+        s: -2,
+        rad: 0,
+        factor: 1e-3,
+        display: &[],
+    },
     unit("1", 0, 0, 0, 0),
 ];

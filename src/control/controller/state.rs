@@ -70,9 +70,11 @@ impl Controller {
             self.m_1_last_late,
         ];
         let implausible = |v: &f64| v.abs() > PLAUSIBLE;
+        self.ff.check()?;
         if internal
             .iter()
             .chain(&self.est.state())
+            .chain(&self.ff.magnitudes())
             .chain(&outputs)
             .any(implausible)
         {
@@ -153,6 +155,7 @@ impl Controller {
             T_sigma_hat: self.p.T_sigma,
             command_delayed: self.p.command_delayed,
             bit_stuck: self.stuck.stuck(),
+            k_WoB_hat: self.ff.k(),
             ..out
         };
         Ok(())
@@ -181,5 +184,7 @@ crate::state_codec! {
     // design §10.5: the command a master with one step of delay applies next, the torque
     // model of that delay, whether the master delays it and whether that is one sample (the
     // delay model in use is both)
-    [m_1R_late, m_1_model_late, m_1_last_late], master_delays, delay_applies
+    [m_1R_late, m_1_model_late, m_1_last_late], master_delays, delay_applies,
+    // design §11.6: the weight-on-bit feedforward and its identification
+    ff
 }
