@@ -7,7 +7,9 @@
 
 use drillstring::control::controller::{ControlMode, ControllerParams};
 use drillstring::plant::PlantParams;
-use harness::{known_rig, s2_record, s2_record_next_stand, Health, Point};
+use harness::{
+    known_rig, s2_record, s2_record_next_stand, ClosedLoop, Health, Operator, Point, Scheme,
+};
 use std::f64::consts::PI;
 
 const OMEGA: f64 = 2.0 * PI;
@@ -133,4 +135,85 @@ fn a_given_bit_torque_per_weight_feeds_the_first_stand() {
         assert!(iae < 0.7 * plain.0, "{f}: IAE {iae} against {}", plain.0);
     }
     assert!(plain.0 > 30.0, "{}", plain.0);
+}
+
+/// After a stand that identified the bit torque per weight: the bit lifted at once (15 t to
+/// 0), back on bottom with S2's ramp, then the weight raised to 70 t within 10 s (beyond the
+/// drive's limit: the bit sticks, S4) and lowered to 15 t within 5 s. On four rigs the second
+/// ramp keeps the motor within 0.8-1.2 of the reference (PI_m alone: 0.29-2.6), the
+/// supervisor holds the stuck string and hands it back (states 0-1-3-0), the motor never
+/// turns backwards and drilling resumes at the reference.
+#[test]
+fn lift_ramp_and_a_stuck_bit_after_the_identification() {
+    for (length, J_1) in [
+        (3000.0, 3000.0),
+        (1500.0, 2000.0),
+        (2000.0, 4000.0),
+        (4000.0, 2400.0),
+    ] {
+        let (mut pp, cp) = known_rig(length, J_1, ControlMode::PiTorqueFeedback);
+        pp.omega_init = OMEGA;
+        let mut cl = ClosedLoop::new(&pp, &cp, cp.T, Scheme::GaussSeidel).unwrap();
+        let rec = cl
+            .run(400.0, 1, |t, _| {
+                let (WoB, bit_on_bottom) = if t < 150.0 {
+                    (WOB * ((t - 5.0) / 20.0).clamp(0.0, 1.0), true)
+                } else if t < 170.0 {
+                    (0.0, false)
+                } else if t < 250.0 {
+                    (WOB * ((t - 175.0) / 20.0).clamp(0.0, 1.0), true)
+                } else if t < 330.0 {
+                    (WOB + 55.0 * ((t - 250.0) / 10.0).min(1.0), true)
+                } else {
+                    (70.0 - 55.0 * ((t - 330.0) / 5.0).min(1.0), true)
+                };
+                Operator {
+                    omega_R_op: OMEGA,
+                    WoB,
+                    bit_on_bottom,
+                    ..Default::default()
+                }
+            })
+            .unwrap();
+        let speeds = |a: f64, b: f64| {
+            let v: Vec<f64> = rec
+                .iter()
+                .filter(|p| p.t >= a && p.t < b)
+                .map(|p| p.plant.omega_1 / OMEGA)
+                .collect();
+            let lo = v.iter().copied().fold(f64::MAX, f64::min);
+            let hi = v.iter().copied().fold(f64::MIN, f64::max);
+            let mean = v.iter().sum::<f64>() / v.len() as f64;
+            (lo, hi, mean)
+        };
+        let mut seq = vec![0];
+        for p in rec.iter().filter(|p| p.t >= 250.0) {
+            if *seq.last().unwrap() != p.ctrl.backspin_state {
+                seq.push(p.ctrl.backspin_state);
+            }
+        }
+        let k = rec.iter().find(|p| p.t >= 150.0).unwrap().ctrl.k_WoB_hat;
+        let (lift_lo, _, _) = speeds(150.0, 170.0);
+        let (ramp_lo, ramp_hi, _) = speeds(170.0, 250.0);
+        let (_, _, fin) = speeds(385.0, 400.0);
+        let slowest = rec.iter().map(|p| p.plant.omega_1).fold(f64::MAX, f64::min);
+        eprintln!(
+            "{length} m, J_1 {J_1}: k_WoB_hat {k:.1}, slowest motor at the lift {lift_lo:.2}, \
+             second ramp {ramp_lo:.2}-{ramp_hi:.2}, states {seq:?}, slowest {slowest:.3} rad/s, \
+             final {fin:.3}"
+        );
+        let case = format!("{length} m");
+        assert!(
+            (k / bit_torque_per_tonne(&pp, OMEGA) - 1.0).abs() < 0.01,
+            "{case}: k {k}"
+        );
+        assert!(lift_lo > 0.0, "{case}: the motor reverses at the lift");
+        assert!(
+            ramp_lo > 0.8 && ramp_hi < 1.2,
+            "{case}: {ramp_lo}-{ramp_hi}"
+        );
+        assert_eq!(seq, vec![0, 1, 3, 0], "{case}");
+        assert!(slowest > -0.1, "{case}: {slowest} rad/s");
+        assert!((fin - 1.0).abs() < 0.05, "{case}: final {fin}");
+    }
 }
