@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Dict, List, Optional
 
 
+from . import metrics as M
 from . import report_html
 from . import scenarios as S
 from .inputs import InputError, report_and_exit
@@ -111,6 +112,34 @@ def slow_ramp_point(args) -> Dict[str, float]:
     c["operator"]["drill"]["WoB"] = [[0, 0.0], [sr["ramp"][0], 0.0], [sr["ramp"][1], wob]]
     m = S.run_case(sc2, c).metrics
     return {"mode": mode, "WoB": wob, "SSS": m["SSS"], "free": m["stick_slip_free"] == 1.0}
+
+
+def next_stand_point(args) -> Dict[str, float]:
+    """S2 on the next stand (the `next_stand` block of the scenario, docs/design.md §11.6):
+    the motor-speed IAE and the metrics of the second stand. `args`: the scenario's path, the
+    case's index and optionally the backend of `scenarios.run_case`."""
+    path, i, *backend = args
+    sc = S.load(path)
+    ns = sc["next_stand"]
+    t_lift, t_2 = ns["lift"]
+    r0, r1 = sc["envelope"]["ramp"]
+    wob, rpm = ns["WoB"], ns["rpm"]
+    sc2 = {**sc, "duration": t_2 + ns["duration"],
+           "windows": {"settled": {"phase": "drill", "from": t_2 + ns["settled"][0],
+                                   "to": t_2 + ns["settled"][1]}}}
+    c = dict(ns["cases"][i])
+    c["plant"] = {"omega_init_rpm": rpm}
+    c["operator"] = {"drill": {
+        "omega_R_op": {"unit": "rpm", "points": [[0, rpm]]},
+        "WoB": [[0, 0.0], [r0, 0.0], [r1, wob], [t_lift, wob], [t_lift, 0.0],
+                [t_2 + r0, 0.0], [t_2 + r1, wob]],
+        "bit_on_bottom": [[0, True], [t_lift, False], [t_2, True]]}}
+    run = S.run_case(sc2, c, **({"backend": backend[0]} if backend else {}))
+    t, w1 = run.result.t, run.result["plant.omega_1"]
+    sel = t >= t_2
+    m = run.metrics
+    return {"label": c["label"], "IAE": M.iae(t[sel], rpm * math.pi / 30.0 - w1[sel]),
+            "SSS": m["SSS"], "free": m["stick_slip_free"] == 1.0}
 
 
 def envelope_point(args) -> Dict[str, float]:
@@ -281,6 +310,14 @@ def main(argv=None) -> int:
                                                 for p in slow if p["mode"] == m) + " |"
                        for m in sr["modes"]]
                 md += ["", "(* = not stick-slip-free: SSS, bit speed or command p-p)"]
+                md += [""]
+                ns = sc["next_stand"]
+                nxt = list(pool.map(next_stand_point, [(sc["_path"], i)
+                                                       for i in range(len(ns["cases"]))]))
+                md += ["### S2 on the next stand", "", ns["description"], "",
+                       "| case | IAE omega_1 (rad) | SSS |", "|---|---|---|"]
+                md += [f"| {p['label']} | {p['IAE']:.1f} | {p['SSS']:.4f}"
+                       + ("" if p["free"] else "*") + " |" for p in nxt]
                 md += [""]
                 print(f" done in {time.time() - t0:.0f} s")
                 summary.append(("envelope", env))

@@ -98,6 +98,10 @@ OPERATOR_INPUTS = {
     "WoB": ("plant", "WoB"),
 }
 
+# Operator inputs that the controller reads as well: the driller's weight reading, for the
+# controller's weight-on-bit feedforward (docs/design.md §11.6)
+OPERATOR_INPUTS_ALSO = {"WoB": ("controller", "WoB")}
+
 
 @dataclass
 class Result:
@@ -174,6 +178,9 @@ def simulate(
             for name, value in inputs.items():
                 inst, var = OPERATOR_INPUTS[name]
                 slaves[inst].set(var, value)
+                if name in OPERATOR_INPUTS_ALSO:
+                    inst, var = OPERATOR_INPUTS_ALSO[name]
+                    slaves[inst].set(var, value)
             values = [slaves[a].get(av) for (a, av), _ in CONNECTIONS]
             for ((_, _), (b, bv)), v in zip(CONNECTIONS, values):
                 slaves[b].set(bv, v)

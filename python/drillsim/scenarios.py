@@ -64,7 +64,7 @@ def load(name_or_path: str | Path) -> dict:
 # the top-level keys of a scenario file (the runner's `Scenario`, runner/src/scenario.rs)
 SCENARIO_KEYS = ("id", "title", "description", "rig", "operator", "cases", "variants", "modes",
                  "duration", "comm_step", "scheme", "input_step", "record_step", "record",
-                 "windows", "plots", "envelope", "slow_ramp", "modal_f_max")
+                 "windows", "plots", "envelope", "slow_ramp", "next_stand", "modal_f_max")
 
 
 def check_scenario(sc: dict, plant_fmu, controller_fmu) -> None:

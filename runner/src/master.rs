@@ -5,7 +5,7 @@
 //! exchange, then at every communication point operator inputs, connections, recording, and
 //! the steps of the scheme.
 
-use crate::operator::{Operator, INPUTS};
+use crate::operator::{Operator, INPUTS, INPUTS_ALSO};
 use crate::scenario::{split_signal, Num, ResolvedCase, Scheme};
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
@@ -287,10 +287,17 @@ impl Fmus {
     pub fn run(&self, case: &ResolvedCase) -> Result<Run, String> {
         let mut op = Operator::new(&case.phases, case.input_step)?;
         let fb_vars = self.signals(&op.feedback)?;
-        let in_vars: Vec<Var> = INPUTS
+        // each operator input's variables: its own, and those that read it as well
+        let in_vars: Vec<Vec<Var>> = INPUTS
             .iter()
-            .map(|(n, i)| self.var(Inst::parse(i), n))
-            .collect::<Result<_, _>>()?;
+            .map(|(n, i)| {
+                let mut vars = vec![self.var(Inst::parse(i), n)?];
+                for (_, inst, var) in INPUTS_ALSO.iter().filter(|(m, ..)| m == n) {
+                    vars.push(self.var(Inst::parse(inst), var)?);
+                }
+                Ok(vars)
+            })
+            .collect::<Result<_, String>>()?;
         let conn: Vec<(Var, Var)> = CONNECTIONS
             .iter()
             .map(|((a, av), (b, bv))| Ok((self.var(*a, av)?, self.var(*b, bv)?)))
@@ -316,11 +323,18 @@ impl Fmus {
             op.inputs(t, &fb, &mut inputs);
             let mask = inputs.iter().fold(0usize, |m, (k, _)| m | 1 << k);
             let batch = in_batches[mask].get_or_insert_with(|| {
-                let vars: Vec<Var> = inputs.iter().map(|(k, _)| in_vars[*k]).collect();
+                let vars: Vec<Var> = inputs
+                    .iter()
+                    .flat_map(|(k, _)| in_vars[*k].iter().copied())
+                    .collect();
                 Batch::new(&vars)
             });
             in_values.clear();
-            in_values.extend(inputs.iter().map(|(_, v)| *v));
+            in_values.extend(
+                inputs
+                    .iter()
+                    .flat_map(|(k, v)| std::iter::repeat_n(*v, in_vars[*k].len())),
+            );
             batch.set(inst, &in_values, t)?;
             // connections: read every output at t, then set (the values of t everywhere)
             conn_get.get(inst, &mut conn_values, t)?;

@@ -15,6 +15,10 @@ pub const INPUTS: [(&str, &str); 5] = [
     ("autotune", "controller"),
 ];
 
+/// Operator inputs that another instance reads as well (`drillsim.master.OPERATOR_INPUTS_ALSO`):
+/// the driller's weight reading, for the controller's weight-on-bit feedforward.
+pub const INPUTS_ALSO: [(&str, &str, &str); 1] = [("WoB", "controller", "WoB")];
+
 #[derive(Debug, Clone)]
 enum Cond {
     /// dt after the previous phase started

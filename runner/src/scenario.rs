@@ -263,6 +263,8 @@ pub struct Scenario {
     #[serde(default)]
     pub slow_ramp: Option<serde_json::Value>,
     #[serde(default)]
+    pub next_stand: Option<serde_json::Value>,
+    #[serde(default)]
     pub modal_f_max: Option<serde_json::Value>,
 }
 

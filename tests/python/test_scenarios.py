@@ -81,6 +81,21 @@ def test_S2_envelope_ratios_at_60_rpm():
     assert slow["SSS"] < thr and slow["free"]
 
 
+@pytest.mark.parametrize("backend", ["runner", "fmpy"])
+def test_s2_on_the_next_stand_keeps_the_motor_speed(backend):
+    """docs/design.md §11.6 through the packaged FMUs: with the operator's weight connected to
+    the controller, S2 at 60 rpm and 15 t on the next stand has a motor-speed IAE of at most
+    10 rad with mode 1 and is stick-slip-free; with WoB_feedforward off it is PI_m's 43 rad."""
+    from drillsim.demo import next_stand_point
+
+    path = S.load("S2")["_path"]
+    on = next_stand_point((path, 0, backend))
+    off = next_stand_point((path, 1, backend))
+    print(backend, on, off)
+    assert on["free"] and on["IAE"] <= 10.0
+    assert off["free"] and off["IAE"] > 30.0
+
+
 # --- communication step ------------------------------------------------------------------
 
 KEYS = ("SSS", "IAE_omega_1", "m_peak", "estimator_rms", "t_suppress")
