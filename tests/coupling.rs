@@ -40,16 +40,38 @@ fn delayed_rig(
     (pp, cp)
 }
 
-/// S2 at 60 rpm and 15 t under a Jacobi master of step `h`: the health of the settled window
-/// and the motor-speed IAE (rad).
-fn s2_jacobi(length: f64, J_1: f64, h: f64, delayed: bool) -> (Health, f64) {
+/// S2 at 60 rpm and 15 t under a master of step `h` and exchange `scheme`: the health of the
+/// settled window and the motor-speed IAE (rad).
+fn s2_coupled(length: f64, J_1: f64, h: f64, scheme: Scheme, delayed: bool) -> (Health, f64) {
     let (pp, cp) = delayed_rig(length, J_1, ControlMode::PiTorqueFeedback, delayed);
-    let rec = s2_record_coupled(&pp, &cp, OMEGA_R, 15.0, h, Scheme::Jacobi).unwrap();
+    let rec = s2_record_coupled(&pp, &cp, OMEGA_R, 15.0, h, scheme).unwrap();
     let iae = rec
         .iter()
         .map(|p| (p.plant.omega_1 - OMEGA_R).abs() * h)
         .sum();
     (Health::of(&rec, 50.0, 70.0, OMEGA_R), iae)
+}
+
+/// [`s2_coupled`] under a Jacobi master.
+fn s2_jacobi(length: f64, J_1: f64, h: f64, delayed: bool) -> (Health, f64) {
+    s2_coupled(length, J_1, h, Scheme::Jacobi, delayed)
+}
+
+/// Prints `case`'s S2 figures and asserts healthy drilling with the IAE within 3 % of
+/// `iae_T` (the same master at `h` = T).
+fn assert_healthy_as_at_T(case: &str, health: &Health, iae: f64, iae_T: f64) {
+    eprintln!(
+        "{case}: SSS {:.3}, bit speed {:+.3}, command p2p {:.1} kN.m, IAE {iae:.1} rad \
+         ({iae_T:.1} at T)",
+        health.SSS,
+        health.speed_error,
+        health.m_1R_p2p / 1e3
+    );
+    assert!(health.stick_slip_free(), "{case}: {health:?}");
+    assert!(
+        (iae - iae_T).abs() < 0.03 * iae_T,
+        "{case}: IAE {iae} against {iae_T}"
+    );
 }
 
 /// With the delay modelled, S2 is healthy at `h` = T, 2T and 4T on every rig, with the IAE
@@ -62,20 +84,11 @@ fn s2_stays_healthy_under_a_jacobi_master_with_the_delay_modelled() {
         let (_, iae_T) = s2_jacobi(length, J_1, T, true);
         for n in [1.0, 2.0, 4.0] {
             let (health, iae) = s2_jacobi(length, J_1, n * T, true);
-            eprintln!(
-                "{length} m, J_1 {J_1}, h = {n} T: SSS {:.3}, bit speed {:+.3}, command p2p \
-                 {:.1} kN.m, IAE {iae:.1} rad",
-                health.SSS,
-                health.speed_error,
-                health.m_1R_p2p / 1e3
-            );
-            assert!(
-                health.stick_slip_free(),
-                "{length} m, J_1 {J_1}, h = {n} T: {health:?}"
-            );
-            assert!(
-                (iae - iae_T).abs() < 0.03 * iae_T,
-                "{length} m, J_1 {J_1}, h = {n} T: IAE {iae} against {iae_T}"
+            assert_healthy_as_at_T(
+                &format!("{length} m, J_1 {J_1}, h = {n} T"),
+                &health,
+                iae,
+                iae_T,
             );
         }
     }
@@ -176,32 +189,10 @@ fn s2_stays_healthy_on_steps_of_30_ms_under_either_master() {
     let T = ControllerParams::DEFAULT.T;
     for (length, J_1) in RIGS.into_iter().chain([(5000.0, 3000.0)]) {
         for (scheme, delayed) in [(Scheme::GaussSeidel, false), (Scheme::Jacobi, true)] {
-            let (pp, cp) = delayed_rig(length, J_1, ControlMode::PiTorqueFeedback, delayed);
-            let iae = |h: f64| {
-                let rec = s2_record_coupled(&pp, &cp, OMEGA_R, 15.0, h, scheme).unwrap();
-                let iae: f64 = rec
-                    .iter()
-                    .map(|p| (p.plant.omega_1 - OMEGA_R).abs() * h)
-                    .sum();
-                (Health::of(&rec, 50.0, 70.0, OMEGA_R), iae)
-            };
-            let (_, iae_T) = iae(T);
-            let (health, iae_6) = iae(6.0 * T);
-            eprintln!(
-                "{length} m, J_1 {J_1}, {scheme:?}, h = 30 ms: SSS {:.3}, bit speed {:+.3}, \
-                 command p2p {:.1} kN.m, IAE {iae_6:.1} rad ({iae_T:.1} at T)",
-                health.SSS,
-                health.speed_error,
-                health.m_1R_p2p / 1e3
-            );
-            assert!(
-                health.stick_slip_free(),
-                "{length} m {scheme:?}: {health:?}"
-            );
-            assert!(
-                (iae_6 - iae_T).abs() < 0.03 * iae_T,
-                "{length} m {scheme:?}: IAE {iae_6} against {iae_T}"
-            );
+            let (_, iae_T) = s2_coupled(length, J_1, T, scheme, delayed);
+            let (health, iae) = s2_coupled(length, J_1, 6.0 * T, scheme, delayed);
+            let case = format!("{length} m, J_1 {J_1}, {scheme:?}, h = 30 ms");
+            assert_healthy_as_at_T(&case, &health, iae, iae_T);
         }
     }
 }
