@@ -41,7 +41,7 @@ fn iae_health(rec: &[Point], T: f64) -> (f64, Health) {
 }
 
 /// On the next stand the feedforward carries the weight's torque: S2's IAE at 60 rpm and
-/// 15 t is at most 10 rad on five rigs (13 on the 5000 m string, where PI_m alone has 94) and
+/// 15 t is at most 10 rad on five rigs (14 on the 5000 m string, where PI_m alone has 94) and
 /// drilling is healthy; with the feedforward off, the same protocol has the IAE of PI_m
 /// alone (19-94 rad).
 #[test]
@@ -139,8 +139,9 @@ fn a_given_bit_torque_per_weight_feeds_the_first_stand() {
 
 /// After a stand that identified the bit torque per weight: the bit lifted at once (15 t to
 /// 0), back on bottom with S2's ramp, then the weight raised to 70 t within 10 s (beyond the
-/// drive's limit: the bit sticks, S4) and lowered to 15 t within 5 s. On four rigs the second
-/// ramp keeps the motor within 0.8-1.2 of the reference (PI_m alone: 0.29-2.6), the
+/// drive's limit: the bit sticks, S4) and lowered to 15 t within 5 s. On four rigs the lift
+/// (not fed) does not reverse the motor, the second ramp keeps it within 0.8-1.2 of the
+/// reference (PI_m alone: 0.29-2.6), the
 /// supervisor holds the stuck string and hands it back (states 0-1-3-0), the motor never
 /// turns backwards and drilling resumes at the reference.
 #[test]

@@ -17,7 +17,8 @@
 //! `k` is identified while the loop drills steadily, as the regression through the origin
 //! of `m_hat - m_off` on `W` with exponential forgetting (11.4); `m_off` is the string torque
 //! turning steadily off bottom (the off-bottom torque a driller zeroes), 0 until it has been
-//! seen. A change of `k` moves nothing by itself: only changes of the weight are fed.
+//! seen. A change of `k` moves nothing by itself: only changes of the weight on bottom are
+//! fed (a lift is left to PI_m).
 
 /// Smallest weight (t) whose drilling enters the identification.
 pub const W_MIN: f64 = 1.0;
@@ -87,15 +88,23 @@ impl WobFeedforward {
         self.m_off
     }
 
-    /// One sample: the change of the bit torque that the weight's change since the last
-    /// sample brings (N.m), `k (W(k) - W(k-1))` of (11.3); updates the identification (11.4).
+    /// One sample: the change of the bit torque that the weight's change on bottom since the
+    /// last sample brings (N.m), `k (W(k) - W(k-1))` of (11.3), 0 off bottom; updates the
+    /// identification (11.4).
     pub fn step(&mut self, u: &WobInputs) -> f64 {
         let W = if u.bit_on_bottom && u.W.is_finite() {
             u.W.max(0.0)
         } else {
             0.0
         };
-        let dM = self.k * (W - self.W_last);
+        // a lift (the bit leaving the bottom) is not fed: the string torque at the top falls
+        // only as the unloading travels up the string, and PI_m takes it as without the
+        // feedforward
+        let dM = if u.bit_on_bottom {
+            self.k * (W - self.W_last)
+        } else {
+            0.0
+        };
         self.W_last = W;
         let a = (-u.T * 2.0 * std::f64::consts::PI / u.period).exp();
         self.W_lp = a * self.W_lp + (1.0 - a) * W;
@@ -194,13 +203,14 @@ mod tests {
         let dM = f.step(&inputs(12.0, 0.0, false));
         assert!((dM - 2.0 * f.k()).abs() < 1e-9 * k, "{dM}");
         assert!((f.k() - k).abs() < 1e-4 * k);
-        // lifting the bit feeds the bit torque's removal
+        // lifting the bit feeds nothing, and the weight starts from 0 when it is back
         let u = WobInputs {
             bit_on_bottom: false,
             ..inputs(12.0, m_off, false)
         };
-        let k_in_use = f.k();
-        assert!((f.step(&u) + 12.0 * k_in_use).abs() < 1e-9 * k);
+        assert_eq!(f.step(&u), 0.0);
+        let dM = f.step(&inputs(1.0, 0.0, false));
+        assert!((dM - f.k()).abs() < 1e-9 * k, "{dM}");
     }
 
     /// Drilling below the smallest weight, or with the weight still changing, does not enter
