@@ -92,11 +92,11 @@ impl WobFeedforward {
     /// last sample brings (N.m), `k (W(k) - W(k-1))` of (11.3), 0 off bottom; updates the
     /// identification (11.4).
     pub fn step(&mut self, u: &WobInputs) -> f64 {
-        let W = if u.bit_on_bottom && u.W.is_finite() {
-            u.W.max(0.0)
-        } else {
-            0.0
-        };
+        if u.bit_on_bottom && !u.W.is_finite() {
+            // a non-finite reading: nothing fed, nothing learned, the last weight held
+            return 0.0;
+        }
+        let W = if u.bit_on_bottom { u.W.max(0.0) } else { 0.0 };
         // a lift (the bit leaving the bottom) is not fed: the string torque at the top falls
         // only as the unloading travels up the string, and PI_m takes it as without the
         // feedforward
@@ -202,6 +202,9 @@ mod tests {
         // a change of the weight is fed at k; unsteady samples do not move k
         let dM = f.step(&inputs(12.0, 0.0, false));
         assert!((dM - 2.0 * f.k()).abs() < 1e-9 * k, "{dM}");
+        assert!((f.k() - k).abs() < 1e-4 * k);
+        // a non-finite reading feeds nothing and leaves k as it is
+        assert_eq!(f.step(&inputs(f64::NAN, 0.0, true)), 0.0);
         assert!((f.k() - k).abs() < 1e-4 * k);
         // lifting the bit feeds nothing, and the weight starts from 0 when it is back
         let u = WobInputs {
