@@ -8,8 +8,10 @@
 //! the integral part at once:
 //!
 //! ```text
-//! x_I += (1 + K_m) k (W(k) - W(k-1))                                           (11.3)
+//! x_I += (1 + K_m) k (W_f(k) - W_f(k-1))                                       (11.3)
 //! ```
+//!
+//! with `W_f` the reading through a lag of [`WOB_LAG`].
 //!
 //! The weight is an input of the loop, not one of its states: with the weight constant the
 //! loop is the design's, and its damping (S1) is unchanged.
@@ -20,6 +22,8 @@
 //! seen. A change of `k` moves nothing by itself: only changes of the weight on bottom are
 //! fed (a lift is left to PI_m).
 
+/// Time constant (s) of the lag through which the weight reading is fed (11.3).
+pub const WOB_LAG: f64 = 0.1;
 /// Smallest weight (t) whose drilling enters the identification.
 pub const W_MIN: f64 = 1.0;
 /// The weight counts as steady within this fraction of its low-pass (time constant
@@ -51,7 +55,7 @@ pub struct WobInputs {
 pub struct WobFeedforward {
     /// bit torque per weight in use (N.m/t)
     k: f64,
-    /// the weight of the last sample (t), 0 off bottom
+    /// the weight fed at the last sample (t, the reading through `WOB_LAG`), 0 off bottom
     W_last: f64,
     /// low-pass of the weight (t)
     W_lp: f64,
@@ -100,12 +104,16 @@ impl WobFeedforward {
         // a lift (the bit leaving the bottom) is not fed: the string torque at the top falls
         // only as the unloading travels up the string, and PI_m takes it as without the
         // feedforward
-        let dM = if u.bit_on_bottom {
-            self.k * (W - self.W_last)
+        let (dM, W_fed) = if u.bit_on_bottom {
+            // the reading through the lag WOB_LAG: a reading's noise would otherwise pass to
+            // the command as (1 + K_m) k times its change from one sample to the next
+            let b = (-u.T / WOB_LAG).exp();
+            let W_fed = b * self.W_last + (1.0 - b) * W;
+            (self.k * (W_fed - self.W_last), W_fed)
         } else {
-            0.0
+            (0.0, 0.0)
         };
-        self.W_last = W;
+        self.W_last = W_fed;
         let a = (-u.T * 2.0 * std::f64::consts::PI / u.period).exp();
         self.W_lp = a * self.W_lp + (1.0 - a) * W;
         if !u.steady {
@@ -199,10 +207,18 @@ mod tests {
         }
         assert_eq!(fed, 0.0);
         assert!((f.k() - k).abs() < 1e-4 * k, "{}", f.k());
-        // a change of the weight is fed at k; unsteady samples do not move k
-        let dM = f.step(&inputs(12.0, 0.0, false));
-        assert!((dM - 2.0 * f.k()).abs() < 1e-9 * k, "{dM}");
-        assert!((f.k() - k).abs() < 1e-4 * k);
+        // a change of the weight is fed at k, through the lag of WOB_LAG (0.1 s: 1 - e^-0.1
+        // of it in the first sample of 10 ms, all of it within 2 s); unsteady samples do not
+        // move k
+        let k_in_use = f.k();
+        let first = f.step(&inputs(12.0, 0.0, false));
+        assert!((first - 2.0 * k_in_use * (1.0 - (-0.1f64).exp())).abs() < 1e-9 * k);
+        let fed: f64 = first
+            + (0..199)
+                .map(|_| f.step(&inputs(12.0, 0.0, false)))
+                .sum::<f64>();
+        assert!((fed - 2.0 * k_in_use).abs() < 1e-6 * k, "{fed}");
+        assert_eq!(f.k(), k_in_use);
         // a non-finite reading feeds nothing and leaves k as it is
         assert_eq!(f.step(&inputs(f64::NAN, 0.0, true)), 0.0);
         assert!((f.k() - k).abs() < 1e-4 * k);
@@ -212,8 +228,8 @@ mod tests {
             ..inputs(12.0, m_off, false)
         };
         assert_eq!(f.step(&u), 0.0);
-        let dM = f.step(&inputs(1.0, 0.0, false));
-        assert!((dM - f.k()).abs() < 1e-9 * k, "{dM}");
+        let fed: f64 = (0..200).map(|_| f.step(&inputs(1.0, 0.0, false))).sum();
+        assert!((fed - f.k()).abs() < 1e-6 * k, "{fed}");
     }
 
     /// Drilling below the smallest weight, or with the weight still changing, does not enter
