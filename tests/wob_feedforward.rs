@@ -2,7 +2,8 @@
 //! drilling steadily, on bits of other friction and size; S2 on the next stand (the weight
 //! ramped again with what the first stand taught) with a motor-speed IAE below 10 rad at
 //! 60 rpm and healthy drilling on six rigs; the same from the first stand when the bit torque
-//! per weight is given.
+//! per weight is given; a noisy weight reading; a lift, the next ramp and a stuck bit after
+//! the identification.
 #![allow(non_snake_case)]
 
 use drillstring::control::controller::{ControlMode, ControllerParams};
@@ -48,13 +49,16 @@ fn iae_health(rec: &[Point], T: f64) -> (f64, Health) {
 fn s2_on_the_next_stand_keeps_the_motor_speed() {
     for (length, J_1) in RIGS {
         let (pp, cp) = known_rig(length, J_1, ControlMode::PiTorqueFeedback);
-        let rec = s2_record_next_stand(&pp, &cp, OMEGA, WOB).unwrap();
+        let rec = s2_record_next_stand(&pp, &cp, OMEGA, WOB, 0.0).unwrap();
         let (iae, health) = iae_health(&rec, cp.T);
         let off = ControllerParams {
             WoB_feedforward: false,
             ..cp.clone()
         };
-        let (iae_off, _) = iae_health(&s2_record_next_stand(&pp, &off, OMEGA, WOB).unwrap(), cp.T);
+        let (iae_off, _) = iae_health(
+            &s2_record_next_stand(&pp, &off, OMEGA, WOB, 0.0).unwrap(),
+            cp.T,
+        );
         let k = rec[0].ctrl.k_WoB_hat;
         let k_plant = bit_torque_per_tonne(&pp, OMEGA);
         eprintln!(
@@ -91,7 +95,7 @@ fn identifies_the_bit_torque_of_other_bits() {
         };
         // the same Coulomb torque at the bit whatever the bit: 15 t of the default bit
         let W = WOB * 0.5 * 0.108 / (mu_c * r_bit);
-        let rec = s2_record_next_stand(&pp, &cp, OMEGA, W).unwrap();
+        let rec = s2_record_next_stand(&pp, &cp, OMEGA, W, 0.0).unwrap();
         let (iae, health) = iae_health(&rec, cp.T);
         let k = rec[0].ctrl.k_WoB_hat;
         let k_plant = bit_torque_per_tonne(&pp, OMEGA);
@@ -216,5 +220,29 @@ fn lift_ramp_and_a_stuck_bit_after_the_identification() {
         assert_eq!(seq, vec![0, 1, 3, 0], "{case}");
         assert!(slowest > -0.1, "{case}: {slowest} rad/s");
         assert!((fin - 1.0).abs() < 0.05, "{case}: final {fin}");
+    }
+}
+
+/// A noisy weight reading (0.3 t RMS of white noise at every 5 ms sample, the plant getting
+/// the true weight): through the feed's lag (`WOB_LAG`) the next stand stays healthy on six
+/// rigs, the command's peak-to-peak at most 6 kN.m, and the bit torque per weight is still
+/// identified within 1 %. Fed as read, the 2000 m / `J_1` 4000 rig stick-slipped.
+#[test]
+fn a_noisy_weight_reading_keeps_the_next_stand_healthy() {
+    for (length, J_1) in RIGS {
+        let (pp, cp) = known_rig(length, J_1, ControlMode::PiTorqueFeedback);
+        let rec = s2_record_next_stand(&pp, &cp, OMEGA, WOB, 0.3).unwrap();
+        let (iae, health) = iae_health(&rec, cp.T);
+        let k = rec[0].ctrl.k_WoB_hat;
+        eprintln!(
+            "{length} m, J_1 {J_1}, 0.3 t of reading noise: k_WoB_hat {k:.1}, IAE {iae:.1} rad, \
+             {health:?}"
+        );
+        assert!(health.stick_slip_free(), "{length} m: {health:?}");
+        assert!(health.m_1R_p2p < 6e3, "{length} m: {health:?}");
+        assert!(
+            (k / bit_torque_per_tonne(&pp, OMEGA) - 1.0).abs() < 0.01,
+            "{length} m: {k}"
+        );
     }
 }

@@ -218,7 +218,9 @@ impl<P: Slave, C: Slave> CApiLoop<P, C> {
     /// One communication step with the operator's inputs at `t`.
     pub fn step(&mut self, op: &Operator) -> Result<(), String> {
         let (scheme, t, h) = (self.scheme, self.t, self.h);
-        coupling::exchange(self, scheme, t, h, op, |omega_1, m_1| (omega_1, m_1))?;
+        coupling::exchange(self, scheme, t, h, op, |omega_1, m_1, WoB| {
+            (omega_1, m_1, WoB)
+        })?;
         self.t += h;
         Ok(())
     }

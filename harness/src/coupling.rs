@@ -56,10 +56,11 @@ pub(crate) fn exchange(
     t: f64,
     h: f64,
     op: &Operator,
-    measure: impl FnOnce(f64, f64) -> (f64, f64),
+    measure: impl FnOnce(f64, f64, f64) -> (f64, f64, f64),
 ) -> Result<(), String> {
     let (omega_1, m_1) = pair.feedback()?;
-    let (omega_1, m_1) = measure(omega_1, m_1);
+    // what the controller reads: the plant's speed and torque, the operator's weight
+    let (omega_1, m_1, WoB_read) = measure(omega_1, m_1, op.WoB);
     pair.set_controller_inputs(&ControllerInputs {
         omega_R_op: op.omega_R_op,
         omega_1,
@@ -67,7 +68,7 @@ pub(crate) fn exchange(
         M_max_op: op.M_max_op,
         autotune: op.autotune,
         bit_on_bottom: op.bit_on_bottom,
-        WoB: op.WoB,
+        WoB: WoB_read,
     })?;
     match scheme {
         Scheme::GaussSeidel => {

@@ -31,6 +31,9 @@ pub struct ClosedLoop {
     pub omega_noise: f64,
     /// the controller's `m_1` input is left at 0 (the drive's torque not connected)
     pub disconnect_m_1: bool,
+    /// RMS of white noise added to the controller's weight reading (t; the plant gets the
+    /// operator's weight)
+    pub WoB_noise: f64,
     rng: u64,
 }
 
@@ -71,6 +74,7 @@ impl ClosedLoop {
             scheme,
             omega_noise: 0.0,
             disconnect_m_1: false,
+            WoB_noise: 0.0,
             rng: 0x2011,
         })
     }
@@ -90,10 +94,16 @@ impl ClosedLoop {
         } else {
             0.0
         };
+        let WoB_noise = if self.WoB_noise > 0.0 {
+            self.WoB_noise * gauss(&mut self.rng)
+        } else {
+            0.0
+        };
         let disconnect_m_1 = self.disconnect_m_1;
         let (scheme, t, h) = (self.scheme, self.t, self.h);
-        coupling::exchange(self, scheme, t, h, op, |omega_1, m_1| {
-            (omega_1 + noise, if disconnect_m_1 { 0.0 } else { m_1 })
+        coupling::exchange(self, scheme, t, h, op, |omega_1, m_1, WoB| {
+            let m_1 = if disconnect_m_1 { 0.0 } else { m_1 };
+            (omega_1 + noise, m_1, WoB + WoB_noise)
         })?;
         self.t += self.h;
         Ok(())
@@ -243,18 +253,21 @@ pub fn s2_record_coupled(
 /// S2 protocol again
 /// (bit on bottom, the weight ramped over 5..25 s of it), recorded at every controller sample
 /// with the times of the second S2 (0..70 s). The controller carries what it learned on the
-/// first stand (the bit torque per weight of the feedforward).
+/// first stand (the bit torque per weight of the feedforward); its weight reading has white
+/// noise of RMS `WoB_noise` (t).
 pub fn s2_record_next_stand(
     plant: &PlantParams,
     ctrl: &ControllerParams,
     omega: f64,
     WoB: f64,
+    WoB_noise: f64,
 ) -> Result<Vec<Point>, String> {
     let p = PlantParams {
         omega_init: omega,
         ..*plant
     };
     let mut cl = ClosedLoop::new(&p, ctrl, ctrl.T, Scheme::GaussSeidel)?;
+    cl.WoB_noise = WoB_noise;
     let (t_lift, t_2) = (150.0, 170.0);
     cl.run(t_2, usize::MAX, |t, _| Operator {
         omega_R_op: omega,
