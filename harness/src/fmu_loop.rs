@@ -240,19 +240,24 @@ pub fn s2_record_coupled(
         ..*plant
     };
     let mut cl = ClosedLoop::new(&p, ctrl, h, scheme)?;
-    cl.run(70.0, 1, |t, _| Operator {
+    cl.run(70.0, 1, |t, _| s2_operator(omega, WoB, t))
+}
+
+/// The S2 driller at `t` (s since the protocol started): the string turning at `omega`, the bit
+/// on bottom, the weight ramped from 0 to `WoB` (t) over `5..25 s`.
+fn s2_operator(omega: f64, WoB: f64, t: f64) -> Operator {
+    Operator {
         omega_R_op: omega,
         WoB: WoB * ((t - 5.0) / 20.0).clamp(0.0, 1.0),
         bit_on_bottom: true,
         ..Operator::default()
-    })
+    }
 }
 
 /// The S2 protocol on the next stand (design §11.6): [`s2_record`]'s protocol drilling on
 /// for 150 s, the bit lifted off bottom (WoB 0) for 20 s with the string turning, then the
-/// S2 protocol again
-/// (bit on bottom, the weight ramped over 5..25 s of it), recorded at every controller sample
-/// with the times of the second S2 (0..70 s). The controller carries what it learned on the
+/// S2 protocol again (bit on bottom, the weight ramped over 5..25 s of it), recorded at every
+/// controller sample with the times of the second S2 (0..70 s). The controller carries what it learned on the
 /// first stand (the bit torque per weight of the feedforward); its weight reading has white
 /// noise of RMS `WoB_noise` (t).
 pub fn s2_record_next_stand(
@@ -269,22 +274,19 @@ pub fn s2_record_next_stand(
     let mut cl = ClosedLoop::new(&p, ctrl, ctrl.T, Scheme::GaussSeidel)?;
     cl.WoB_noise = WoB_noise;
     let (t_lift, t_2) = (150.0, 170.0);
-    cl.run(t_2, usize::MAX, |t, _| Operator {
-        omega_R_op: omega,
-        WoB: if t < t_lift {
-            WoB * ((t - 5.0) / 20.0).clamp(0.0, 1.0)
+    cl.run(t_2, usize::MAX, |t, _| {
+        let drilling = s2_operator(omega, WoB, t);
+        if t < t_lift {
+            drilling
         } else {
-            0.0
-        },
-        bit_on_bottom: t < t_lift,
-        ..Operator::default()
+            Operator {
+                WoB: 0.0,
+                bit_on_bottom: false,
+                ..drilling
+            }
+        }
     })?;
-    let rec = cl.run(t_2 + 70.0, 1, |t, _| Operator {
-        omega_R_op: omega,
-        WoB: WoB * ((t - t_2 - 5.0) / 20.0).clamp(0.0, 1.0),
-        bit_on_bottom: true,
-        ..Operator::default()
-    })?;
+    let rec = cl.run(t_2 + 70.0, 1, |t, _| s2_operator(omega, WoB, t - t_2))?;
     Ok(rec
         .into_iter()
         .map(|p| Point { t: p.t - t_2, ..p })
