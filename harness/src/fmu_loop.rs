@@ -235,12 +235,22 @@ pub fn s2_record_coupled(
     h: f64,
     scheme: Scheme,
 ) -> Result<Vec<Point>, String> {
+    s2_loop(plant, ctrl, omega, h, scheme)?.run(70.0, 1, |t, _| s2_operator(omega, WoB, t))
+}
+
+/// The closed loop of the S2 protocols: the string turning at `omega` from the start.
+fn s2_loop(
+    plant: &PlantParams,
+    ctrl: &ControllerParams,
+    omega: f64,
+    h: f64,
+    scheme: Scheme,
+) -> Result<ClosedLoop, String> {
     let p = PlantParams {
         omega_init: omega,
         ..*plant
     };
-    let mut cl = ClosedLoop::new(&p, ctrl, h, scheme)?;
-    cl.run(70.0, 1, |t, _| s2_operator(omega, WoB, t))
+    ClosedLoop::new(&p, ctrl, h, scheme)
 }
 
 /// The S2 driller at `t` (s since the protocol started): the string turning at `omega`, the bit
@@ -257,9 +267,9 @@ fn s2_operator(omega: f64, WoB: f64, t: f64) -> Operator {
 /// The S2 protocol on the next stand (design §11.6): [`s2_record`]'s protocol drilling on
 /// for 150 s, the bit lifted off bottom (WoB 0) for 20 s with the string turning, then the
 /// S2 protocol again (bit on bottom, the weight ramped over 5..25 s of it), recorded at every
-/// controller sample with the times of the second S2 (0..70 s). The controller carries what it learned on the
-/// first stand (the bit torque per weight of the feedforward); its weight reading has white
-/// noise of RMS `WoB_noise` (t).
+/// controller sample with the times of the second S2 (0..70 s). The controller carries what
+/// it learned on the first stand (the bit torque per weight of the feedforward); its weight
+/// reading has white noise of RMS `WoB_noise` (t).
 pub fn s2_record_next_stand(
     plant: &PlantParams,
     ctrl: &ControllerParams,
@@ -267,11 +277,7 @@ pub fn s2_record_next_stand(
     WoB: f64,
     WoB_noise: f64,
 ) -> Result<Vec<Point>, String> {
-    let p = PlantParams {
-        omega_init: omega,
-        ..*plant
-    };
-    let mut cl = ClosedLoop::new(&p, ctrl, ctrl.T, Scheme::GaussSeidel)?;
+    let mut cl = s2_loop(plant, ctrl, omega, ctrl.T, Scheme::GaussSeidel)?;
     cl.WoB_noise = WoB_noise;
     let (t_lift, t_2) = (150.0, 170.0);
     cl.run(t_2, usize::MAX, |t, _| {

@@ -652,7 +652,7 @@ impl Controller {
         let overridden = m_1R_torque_mode.or(m_1R_identify);
         // design §11.6: the bit torque a change of the weight brings (11.3), fed into PI_m's
         // integral part at once; identified (11.4) while the loop turns steadily
-        let omega_2_hat = u.omega_1 - self.est.mdot_hat() / self.model.c;
+        let omega_2_hat = StuckBit::omega_2_hat(u.omega_1, self.est.mdot_hat(), self.model.c);
         let steady = omega_R != 0.0
             && (u.omega_1 - omega_R).abs() <= STEADY_SPEED * omega_R.abs()
             && omega_2_hat * omega_R.signum() >= 0.5 * omega_R.abs()
@@ -753,8 +753,9 @@ impl Controller {
     }
 
     /// Whether a master's delay of the command by a communication step is one sample
-    /// (design §10.5: steps of one to four samples, each holding one sample) or not (shorter
-    /// steps: a fraction of a sample; longer ones: samples on held inputs). The delay model
+    /// (design §10.5: steps of at least one sample that get one sample designed for them) or
+    /// not (shorter steps: a fraction of a sample; steps no design takes: samples on held
+    /// inputs). The delay model
     /// (10.8) is in use when the master delays the command (the parameter
     /// `command_delayed`, or what an identification found) and this holds; a change takes
     /// effect from the next sample on, bumplessly as in

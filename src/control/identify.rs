@@ -398,8 +398,9 @@ impl Identifier {
     /// the command reaching the drive in the same sample, `m_1_late` the same one sample late,
     /// `delayed` which of the two the controller uses; `J_1` the nameplate inertia (ramp
     /// rate, feedforward, plausibility), `T_sigma` the torque lag in use, `M_max` the limit in
-    /// use, `saturated` whether the last command was clipped. `allowed`: the supervisor and auto-tuner are idle. Returns the
-    /// drive it wants and, at the end of an accepted window, the identification.
+    /// use, `saturated` whether the last command was clipped. `allowed`: the supervisor and
+    /// auto-tuner are idle. Returns the drive it wants and, at the end of an accepted window,
+    /// the identification.
     #[allow(clippy::too_many_arguments)]
     pub fn step(
         &mut self,

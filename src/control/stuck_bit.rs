@@ -104,9 +104,10 @@ pub struct StuckBit {
 }
 
 impl StuckBit {
-    /// Quasi-static bit speed estimate (design §11.1), rad/s.
-    pub fn omega_2_hat(u: &StuckBitInputs) -> f64 {
-        u.omega_1 - u.mdot_hat / u.c
+    /// Quasi-static bit speed estimate (11.1) from the motor speed, the string torque's
+    /// estimated rate and the string stiffness, rad/s.
+    pub fn omega_2_hat(omega_1: f64, mdot_hat: f64, c: f64) -> f64 {
+        omega_1 - mdot_hat / c
     }
 
     /// One sample; returns the speed reference while the hold is on. It engages at the
@@ -115,7 +116,7 @@ impl StuckBit {
         let s = u.omega_R.signum();
         let w_R = u.omega_R.abs();
         // the bit speed estimate in the turning direction
-        let w_2 = s * Self::omega_2_hat(u);
+        let w_2 = s * Self::omega_2_hat(u.omega_1, u.mdot_hat, u.c);
         let turning = w_R > 0.0
             && u.bit_on_bottom
             && u.c > 0.0

@@ -29,8 +29,9 @@ pub struct ControllerFmu {
     /// host has logEvents on
     log: [(f64, ControllerOutputs, Option<&'static str>); LOG_CAPACITY],
     log_len: usize,
-    /// the first communication step longer than `T` and `VALIDATED_STEP` (its start, its length,
-    /// whether it got a sample designed for it), to be logged; whether it has been seen since initialization
+    /// the first communication step longer than `T` and `VALIDATED_STEP` (its start, its
+    /// length, whether it got a sample designed for it), to be logged; whether it has been
+    /// seen since initialization
     long_step: Option<(f64, f64, bool)>,
     long_step_seen: bool,
 }

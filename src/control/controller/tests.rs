@@ -1,7 +1,7 @@
 //! Unit tests of the composite controller: sample-time changes, bumpless start, parameter
 //! validation, non-finite inputs, a state with a negative stuck-bit hold time or an
-//! inconsistent watchdog level, the delayed command of a Jacobi master. Its closed loop on the two-mass model is in
-//! `tests/controller_two_mass.rs`.
+//! inconsistent watchdog level, the delayed command of a Jacobi master. Its closed loop on
+//! the two-mass model is in `tests/controller_two_mass.rs`.
 
 use super::*;
 
