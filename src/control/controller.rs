@@ -23,6 +23,7 @@ use super::design::TwoMass;
 use super::estimator::{tune_estimator, EstimatorGains, TorqueEstimator};
 use super::identify::{IdentDrive, IdentResult, Identifier, IdentifyConfig};
 use super::pi_controller::PiController;
+use super::breakaway::{BreakawaySchedule, Release, MIN_HOLD_PERIODS};
 use super::stuck_bit::{StuckBit, StuckBitInputs, HOLD_ACCEL_FRACTION};
 use super::tuning::{tune_pi_m, tune_soft_speed, tune_stiff_pi, DampingRatios, PiGains};
 use super::watchdog::Watchdog;
@@ -97,6 +98,9 @@ pub struct ControllerParams {
     pub WoB_feedforward: bool,
     /// bit torque per weight at the start (N.m/t; 0: unknown until identified, 11.4)
     pub k_WoB: f64,
+    /// breakaway schedule (11.5) after the stuck-bit hold releases, while the weight on bit
+    /// is read and its bit torque `k` known (design §11.7)
+    pub breakaway_schedule: bool,
 }
 
 impl ControllerParams {
@@ -130,6 +134,7 @@ impl ControllerParams {
         command_delayed: false,
         WoB_feedforward: true,
         k_WoB: 0.0,
+        breakaway_schedule: true,
     };
 }
 
@@ -283,6 +288,8 @@ pub struct ControllerOutputs {
     pub watchdog_state: i32,
     /// the stuck-bit hold is on (design §11)
     pub bit_stuck: bool,
+    /// the breakaway schedule runs (design §11.7)
+    pub breakaway: bool,
     /// the estimator and the tuning assume the drive gets each command a sample late
     /// (design §10.5)
     pub command_delayed: bool,
@@ -328,7 +335,7 @@ const BOUND_LAG_PERIODS: f64 = 3.0;
 /// tool-side period (design §11.2).
 const BREAKAWAY_SHARE: f64 = 0.3;
 
-const STATE_TAG: u64 = 0x4453_4354_524c_0009; // "DSCTRL" v9: the WoB feedforward
+const STATE_TAG: u64 = 0x4453_4354_524c_000a; // "DSCTRL" v10: the breakaway schedule
 
 #[derive(Clone, Debug)]
 pub struct Controller {
@@ -377,6 +384,8 @@ pub struct Controller {
     m_rel: f64,
     /// weight-on-bit feedforward and its identification (design §11.6)
     ff: WobFeedforward,
+    /// the breakaway schedule after the hold's release (design §11.7)
+    breakaway: BreakawaySchedule,
     id_torque: bool,
     /// loop-health watchdog; `fallback` while the fallback tuning runs, `J_1_full` the
     /// inertia of the full design then
@@ -465,6 +474,7 @@ impl Controller {
             m_bound: 0.0,
             m_rel: 0.0,
             ff: WobFeedforward::new(p.k_WoB),
+            breakaway: BreakawaySchedule::default(),
             id_torque: false,
             wd: Watchdog::new(p.T),
             fallback: Fallback::Full,
@@ -588,6 +598,16 @@ impl Controller {
         let hold = self.p.stuck_bit_hold
             && self.p.mode == ControlMode::PiTorqueFeedback
             && bs.state == super::backspin::BackspinState::Normal;
+        // design §11.7: the breakaway schedule needs the sliding bit's torque at the present
+        // weight, and runs on the full design only
+        let armed = hold
+            && self.p.breakaway_schedule
+            && u.bit_on_bottom
+            && u.WoB.is_finite()
+            && self.ff.k() > 0.0
+            && bs.omega_R != 0.0
+            && self.fallback == Fallback::Full
+            && self.suspended == Fallback::Full;
         let mut omega_R = self
             .stuck
             .step(&StuckBitInputs {
@@ -603,12 +623,34 @@ impl Controller {
                 T: self.p.T,
                 dwell,
                 T_eo: self.est.gains().T_eo,
+                min_hold: if armed { MIN_HOLD_PERIODS * dwell } else { 0.0 },
             })
             .unwrap_or(bs.omega_R);
+        let s = bs.omega_R.signum();
         if self.out.bit_stuck && !self.stuck.stuck() {
             self.m_rel = m_hat;
+            if armed {
+                self.breakaway.release(&Release {
+                    m_rel: s * m_hat,
+                    M_C: self.ff.m_off() + self.ff.k() * self.ff.W_fed(),
+                    c: self.model.c,
+                    omega_R: bs.omega_R.abs(),
+                    period: dwell,
+                    J_1: self.J_1_full,
+                    M_max: bs.M_max,
+                });
+            }
         }
         self.out.bit_stuck = self.stuck.stuck();
+        if !armed || self.stuck.stuck() {
+            self.breakaway.cancel();
+        }
+        // design §11.7: brake, plateau, then PI_m (the stiff PI runs the schedule)
+        let scheduled = self.breakaway.step(self.p.T, dwell, bs.omega_R);
+        self.out.breakaway = self.breakaway.active();
+        if let Some(w) = scheduled {
+            return w;
+        }
         // design §11.2: after the breakaway the speed reference gives back a share of PI_m's
         // answer to the string's unloading, fading over the tool-side period of the wait
         // (never through zero: a stop or a reversal ends it)

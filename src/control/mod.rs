@@ -1,6 +1,7 @@
 //! Controller side (design §2-7): design model, tuning, estimator, PI + torque feedback; no FMI.
 pub mod autotune;
 pub mod backspin;
+pub mod breakaway;
 pub mod controller;
 pub mod design;
 pub mod estimator;

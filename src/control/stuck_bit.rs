@@ -89,6 +89,9 @@ pub struct StuckBitInputs {
     pub dwell: f64,
     /// the torque estimator's time constant `T_eo` (s)
     pub T_eo: f64,
+    /// the hold does not release on the overshoot before it has lasted this long (s; the
+    /// breakaway schedule's minimum, design §11.7)
+    pub min_hold: f64,
 }
 
 /// The detector: one flag with hysteresis.
@@ -139,7 +142,7 @@ impl StuckBit {
         let was = self.stuck;
         let overshoot = w_2 > RELEASE * w_R
             && s * u.omega_1 >= ENGAGE * w_R
-            && self.held >= MIN_HOLD_ESTIMATOR_TIMES * u.T_eo;
+            && self.held >= (MIN_HOLD_ESTIMATOR_TIMES * u.T_eo).max(u.min_hold);
         self.stuck = turning && (engage || (self.stuck && !overshoot));
         if !self.stuck {
             if was {
@@ -211,6 +214,7 @@ mod tests {
             T: 0.01,
             dwell: 0.05,
             T_eo: 0.0,
+            min_hold: 0.0,
         }
     }
 

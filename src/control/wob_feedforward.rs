@@ -87,6 +87,11 @@ impl WobFeedforward {
         self.k
     }
 
+    /// The weight fed at the last sample (t): the reading through [`WOB_LAG`], 0 off bottom.
+    pub fn W_fed(&self) -> f64 {
+        self.W_last
+    }
+
     /// Off-bottom torque in use (N.m).
     pub fn m_off(&self) -> f64 {
         self.m_off

@@ -214,6 +214,9 @@ rig;
     flag(            "WoB_feedforward",             WoB_feedforward,                                             "Weight-on-bit feedforward: the bit torque a change of WoB brings goes into PI_m's integral part at once (mode 1)"),
     param(           "k_WoB",                       k_WoB,                       0.0,     1e5,    "N.m/t",       "Bit torque per tonne of WoB at the start (0: unknown until identified while drilling steadily)"),
     output(          "k_WoB_hat",                   k_WoB_hat,                                    "N.m/t",       "Bit torque per tonne of WoB in use by the feedforward (identified while drilling steadily, or k_WoB)"),
+    // breakaway schedule (design §11.7)
+    flag(            "breakaway_schedule",          breakaway_schedule,                                          "Breakaway schedule: when the stuck-bit hold releases, the stiff speed PI brakes, then holds a plateau scaled by the released twist, then hands back to PI_m (mode 1; needs WoB and a known k_WoB)"),
+    int_output(      "breakaway",                   breakaway as i32,            0,       1,                     "1 while the breakaway schedule runs (from the stuck-bit hold's release until PI_m takes over), else 0"),
 ]);
 
 static ZERO_OUT: std::sync::OnceLock<ControllerOutputs> = std::sync::OnceLock::new();

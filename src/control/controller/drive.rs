@@ -208,10 +208,15 @@ impl Controller {
     }
 
     /// The tuning the PI should run: the stiff speed PI while the auto-tuner's experiment
-    /// (a) asks for it (design §7.2) or while the back-spin supervisor holds, releases or
-    /// returns the string ([`Backspin::holds_stiff`], design §6), the mode's tuning otherwise.
+    /// (a) asks for it (design §7.2), while the back-spin supervisor holds, releases or
+    /// returns the string ([`Backspin::holds_stiff`], design §6), while the stuck-bit hold or
+    /// the breakaway schedule runs (design §11.2, §11.7), the mode's tuning otherwise.
     pub(super) fn wanted_mode(&self) -> ControlMode {
-        if self.drive == DRIVE_STIFF || self.bs.holds_stiff() || self.id_stiff || self.stuck.stuck()
+        if self.drive == DRIVE_STIFF
+            || self.bs.holds_stiff()
+            || self.id_stiff
+            || self.stuck.stuck()
+            || self.breakaway.active()
         {
             ControlMode::StiffPi
         } else if self.fallback == Fallback::SoftSpeed {

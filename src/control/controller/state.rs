@@ -71,6 +71,7 @@ impl Controller {
         ];
         let implausible = |v: &f64| v.abs() > PLAUSIBLE;
         self.ff.check()?;
+        self.breakaway.check()?;
         if internal
             .iter()
             .chain(&self.est.state())
@@ -155,6 +156,7 @@ impl Controller {
             T_sigma_hat: self.p.T_sigma,
             command_delayed: self.p.command_delayed,
             bit_stuck: self.stuck.stuck(),
+            breakaway: self.breakaway.active(),
             k_WoB_hat: self.ff.k(),
             ..out
         };
@@ -186,5 +188,7 @@ crate::state_codec! {
     // delay model in use is both)
     [m_1R_late, m_1_model_late, m_1_last_late], master_delays, delay_applies,
     // design §11.6: the weight-on-bit feedforward and its identification
-    ff
+    ff,
+    // design §11.7: the breakaway schedule
+    breakaway
 }
