@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DrillStringController" guid="{398bbff0-f056-bcf1-4e04-973466cb8191}" description="Drill-string active damping: PI speed controller with estimator-based drill-string torque feedback, damping-optimum tuning, back-spin prevention and auto-tuning" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DrillStringController" guid="{888786fd-d167-a167-61ff-c47c2d0322bc}" description="Drill-string active damping: PI speed controller with estimator-based drill-string torque feedback, damping-optimum tuning, back-spin prevention and auto-tuning" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DrillStringController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad/s">
@@ -394,6 +394,14 @@
     <ScalarVariable name="k_WoB_hat" valueReference="82" description="Bit torque per tonne of WoB in use by the feedforward (identified while drilling steadily, or k_WoB)" causality="output" variability="discrete" initial="calculated">
       <Real unit="N.m/t"/>
     </ScalarVariable>
+    <!-- index 84 -->
+    <ScalarVariable name="breakaway_schedule" valueReference="83" description="Breakaway schedule: when the stuck-bit hold releases, the stiff speed PI brakes, then holds a plateau scaled by the released twist, then hands back to PI_m (mode 1; needs WoB and a known k_WoB)" causality="parameter" variability="fixed">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <!-- index 85 -->
+    <ScalarVariable name="breakaway" valueReference="84" description="1 while the breakaway schedule runs (from the stuck-bit hold&apos;s release until PI_m takes over), else 0" causality="output" variability="discrete" initial="calculated">
+      <Integer min="0" max="1"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -421,6 +429,7 @@
       <Unknown index="77" dependencies=""/>
       <Unknown index="79" dependencies=""/>
       <Unknown index="83" dependencies=""/>
+      <Unknown index="85" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="7"/>
@@ -449,6 +458,7 @@
       <Unknown index="77"/>
       <Unknown index="79"/>
       <Unknown index="83"/>
+      <Unknown index="85"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -4,13 +4,14 @@
 //! motor peak, the bit's margin to sticking again, and the bound of the linear programme of
 //! `harness::breakaway` from the same state, for the same margin and settling time; with the
 //! programme's exact-braking, exact-friction history played on the plant (it exists, and the
-//! lowest peak lies between the two).
+//! lowest peak lies between the two). With the weight on bit read and its bit torque known,
+//! the breakaway schedule (design §11.7) comes within 10 % of the bound on all eight events.
 #![allow(non_snake_case)]
 
-use drillstring::control::controller::ControlMode;
+use drillstring::control::controller::{ControlMode, ControllerParams};
 use drillstring::plant::PlantParams;
 use harness::breakaway::{compare, CompareOptions, Comparison, TopDriven, BIT_BAND};
-use harness::{known_rig, Operator, Rig, Scheme};
+use harness::{bit_torque_per_tonne, known_rig, Operator, Rig, Scheme};
 use std::f64::consts::PI;
 
 const OMEGA_R: f64 = 2.0 * PI;
@@ -112,6 +113,43 @@ fn the_breakaway_whip_against_the_lowest_peak_of_any_top() {
             };
             let c = compare(r, op, t_from, &o).unwrap();
             check(&format!("{length} m, J_1 {J_1}, {event}"), &c);
+        }
+    }
+}
+
+/// The breakaway schedule (design §11.7), with the weight on bit read and its bit torque per
+/// tonne known (the parameter `k_WoB`, as identified on an earlier stand): on the four rigs,
+/// for both events, the motor peak is within 10 % of the lowest peak of any top at the loop's
+/// own margin, and below PI_m's without the schedule (1.20-1.31 times the bound, the table of
+/// design §11.5; 6-20 % lower).
+#[test]
+fn the_breakaway_schedule_comes_within_ten_per_cent_of_the_lowest_peak() {
+    for (J_1, length) in RIGS {
+        for (event, op, t_from) in [
+            ("start-up on bottom", start_up as fn(f64) -> Operator, 0.0),
+            ("freeing after the hold", freeing, 100.0),
+        ] {
+            let name = format!("{length} m, J_1 {J_1}, {event}");
+            let (pp, cp) = known_rig(length, J_1, ControlMode::PiTorqueFeedback);
+            let peak = |k_WoB: f64| {
+                let cp = ControllerParams {
+                    k_WoB,
+                    ..cp.clone()
+                };
+                let r = Rig::new(&pp, &cp, Scheme::Jacobi).unwrap();
+                compare(r, op, t_from, &CompareOptions::default()).unwrap()
+            };
+            let c = peak(bit_torque_per_tonne(&pp, OMEGA_R));
+            let pi_m = peak(0.0);
+            check(&name, &c);
+            eprintln!("  PI_m without the schedule: {:.0} %", 100.0 * pi_m.peak);
+            assert!(c.peak <= 1.10 * c.bound, "{name}: {c:?}");
+            assert!(
+                c.peak <= 0.97 * pi_m.peak,
+                "{name}: {} against {}",
+                c.peak,
+                pi_m.peak
+            );
         }
     }
 }

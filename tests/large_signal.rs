@@ -7,7 +7,7 @@
 use drillstring::control::controller::{ControlMode, ControllerParams};
 use drillstring::control::stuck_bit::HOLD_ACCEL_FRACTION;
 use drillstring::plant::PlantParams;
-use harness::{known_rig, s2_drilling, s2_envelope, Operator, Rig, Scheme};
+use harness::{bit_torque_per_tonne, known_rig, s2_drilling, s2_envelope, Operator, Rig, Scheme};
 
 const RPM: [f64; 3] = [40.0, 60.0, 80.0];
 
@@ -23,7 +23,9 @@ fn envelopes(pp: &PlantParams, cp: &ControllerParams) -> Vec<f64> {
 }
 
 /// Mode 1 carries at least 1.5 times the weight of the stiff PI at 40, 60 and 80 rpm on four
-/// rigs; on the default rig at least 25 t at 60 rpm.
+/// rigs; on the default rig at least 25 t at 60 rpm. The same holds with the bit torque per
+/// weight known from the start (`k_WoB`: the weight-on-bit feedforward and the breakaway
+/// schedule act from the first stand, design §11.6-11.7).
 #[test]
 fn envelope_is_at_least_one_and_a_half_times_the_stiff_pi() {
     for (length, J_1) in [
@@ -34,20 +36,30 @@ fn envelope_is_at_least_one_and_a_half_times_the_stiff_pi() {
     ] {
         let (pp, stiff) = known_rig(length, J_1, ControlMode::StiffPi);
         let (_, pim) = known_rig(length, J_1, ControlMode::PiTorqueFeedback);
+        let known = ControllerParams {
+            k_WoB: bit_torque_per_tonne(&pp, rpm(60.0)),
+            ..pim.clone()
+        };
         let e0 = envelopes(&pp, &stiff);
         let e1 = envelopes(&pp, &pim);
-        eprintln!("{length} m, J_1 {J_1}: stiff PI {e0:?} t, PI_m {e1:?} t at {RPM:?} rpm");
-        for i in 0..RPM.len() {
-            assert!(
-                e1[i] >= 1.5 * e0[i],
-                "{length} m, J_1 {J_1}, {} rpm: {} t against the stiff PI's {} t",
-                RPM[i],
-                e1[i],
-                e0[i]
-            );
-        }
-        if (length, J_1) == (3000.0, 3000.0) {
-            assert!(e1[1] >= 25.0, "default rig at 60 rpm: {} t", e1[1]);
+        let e2 = envelopes(&pp, &known);
+        eprintln!(
+            "{length} m, J_1 {J_1}: stiff PI {e0:?} t, PI_m {e1:?} t, with k_WoB known {e2:?} t \
+             at {RPM:?} rpm"
+        );
+        for e in [&e1, &e2] {
+            for i in 0..RPM.len() {
+                assert!(
+                    e[i] >= 1.5 * e0[i],
+                    "{length} m, J_1 {J_1}, {} rpm: {} t against the stiff PI's {} t",
+                    RPM[i],
+                    e[i],
+                    e0[i]
+                );
+            }
+            if (length, J_1) == (3000.0, 3000.0) {
+                assert!(e[1] >= 25.0, "default rig at 60 rpm: {} t", e[1]);
+            }
         }
     }
 }

@@ -195,22 +195,22 @@ fn the_autotune_golden_holds_a_running_frequency_estimator() {
     assert!(golden("autotune", "controller").len() > golden("drilling", "controller").len() + 500);
 }
 
-/// A controller state of the previous layout (v8, before the weight-on-bit feedforward;
-/// kept under `tests/golden/v8/`) is refused with a message naming both versions (the instance-level
+/// A controller state of the previous layout (v9, before the breakaway schedule; kept under
+/// `tests/golden/v9/`) is refused with a message naming both versions (the instance-level
 /// all-or-nothing of a refused state is `tests/reliability.rs`'s).
 #[test]
 fn a_controller_state_of_the_previous_layout_is_refused_by_version() {
     let p =
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/golden/v8/drilling_controller.state");
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/golden/v9/drilling_controller.state");
     let old = std::fs::read(&p).unwrap();
     let c = &CASES[0];
     let mut cl = run_to_save(c);
     let e = cl
         .ctrl
         .read_state(&mut StateReader::new(&old))
-        .expect_err("a v8 state");
+        .expect_err("a v9 state");
     assert!(
-        e.contains("wrong tag/version 0x44534354524c0008 (this build reads 0x44534354524c0009)"),
+        e.contains("wrong tag/version 0x44534354524c0009 (this build reads 0x44534354524c000a)"),
         "{e}"
     );
 }

@@ -9,7 +9,8 @@
 use drillstring::control::controller::{ControlMode, ControllerParams};
 use drillstring::plant::PlantParams;
 use harness::{
-    known_rig, s2_record, s2_record_next_stand, ClosedLoop, Health, Operator, Point, Scheme,
+    bit_torque_per_tonne, known_rig, s2_record, s2_record_next_stand, ClosedLoop, Health, Operator,
+    Point, Scheme,
 };
 use std::f64::consts::PI;
 
@@ -25,12 +26,6 @@ const RIGS: [(f64, f64); 6] = [
     (1000.0, 3000.0),
     (5000.0, 3000.0),
 ];
-
-/// The plant's sliding bit torque per tonne at the bit speed `omega` (design §1.4).
-fn bit_torque_per_tonne(pp: &PlantParams, omega: f64) -> f64 {
-    let g = 1000.0 * 9.81 * pp.r_bit;
-    g * (pp.mu_c + (pp.mu_s - pp.mu_c) * (-omega / pp.omega_str).exp())
-}
 
 /// The motor-speed IAE (rad) of an S2 record and the health of its settled window.
 fn iae_health(rec: &[Point], T: f64) -> (f64, Health) {

@@ -5,6 +5,7 @@ use drillstring::control::controller::{
     ControlMode, Controller, ControllerInputs, ControllerOutputs, ControllerParams,
 };
 use drillstring::geometry::Geometry;
+use drillstring::plant::friction::{friction_levels, slip_magnitude};
 use drillstring::plant::{Plant, PlantOutputs, PlantParams};
 
 /// Plant and controller of one rig, stepped at the controller's sample time `h`.
@@ -110,6 +111,13 @@ impl Operator {
             autotune: false,
         }
     }
+}
+
+/// The plant's sliding bit torque per tonne of WoB at the bit speed `omega` (N.m/t, design
+/// §1.4): what the weight-on-bit feedforward identifies while drilling at `omega`.
+pub fn bit_torque_per_tonne(pp: &PlantParams, omega: f64) -> f64 {
+    let (M_S, M_C) = friction_levels(1.0, pp.mu_s, pp.mu_c, pp.r_bit);
+    slip_magnitude(omega, M_S, M_C, pp.omega_str)
 }
 
 /// The plant of a rig: a drill pipe of `length` m, a top drive of inertia `J_1` (kg.m^2), the

@@ -12,7 +12,7 @@
 //! The schedule runs that history open loop, with the stiff speed PI at the top:
 //!
 //! ```text
-//! omega_R* = 0                for 0 <= t < BRAKE_PERIODS T_2
+//! omega_R* = BRAKE_FLOOR omega_R  for 0 <= t < BRAKE_PERIODS T_2
 //!          = P omega_R        for BRAKE_PERIODS T_2 <= t < PLATEAU_END_PERIODS T_2
 //! P = 1 + KAPPA (m_rel - M_C) / (c omega_R T_2)                                  (11.5)
 //! ```
@@ -38,6 +38,10 @@
 pub const KAPPA: f64 = 2.1;
 /// The brake lasts this share of the tool-side period from the release.
 pub const BRAKE_PERIODS: f64 = 0.06;
+/// The brake's reference, as a share of the reference: braking to rest, the stiff PI would
+/// carry the motor through zero (a back-spin of the motor on a freeing after the back-spin
+/// supervisor's hold).
+pub const BRAKE_FLOOR: f64 = 0.1;
 /// The plateau ends (PI_m takes over) at this share of the tool-side period from the release.
 pub const PLATEAU_END_PERIODS: f64 = 0.575;
 /// Smallest unloading `m_rel - M_C`, as a share of `m_rel`, that starts the schedule.
@@ -78,9 +82,16 @@ impl Release {
     /// run (the conditions of the module documentation, but the cooldown).
     pub fn plateau(&self) -> Option<f64> {
         let unloading = self.m_rel - self.M_C;
-        let valid = [self.m_rel, self.M_C, self.c, self.omega_R, self.period, self.J_1]
-            .iter()
-            .all(|v| v.is_finite())
+        let valid = [
+            self.m_rel,
+            self.M_C,
+            self.c,
+            self.omega_R,
+            self.period,
+            self.J_1,
+        ]
+        .iter()
+        .all(|v| v.is_finite())
             && self.c > 0.0
             && self.omega_R > 0.0
             && self.period > 0.0
@@ -152,7 +163,7 @@ impl BreakawaySchedule {
         }
         self.t += T;
         Some(if t < BRAKE_PERIODS * period {
-            0.0
+            BRAKE_FLOOR * omega_R
         } else {
             self.P * omega_R
         })
@@ -169,9 +180,15 @@ impl BreakawaySchedule {
 
     /// Plausibility of a state read: finite, non-negative times, a plateau in range.
     pub fn check(&self) -> Result<(), String> {
-        let finite = [self.t, self.P, self.cooldown].iter().all(|v| v.is_finite());
+        let finite = [self.t, self.P, self.cooldown]
+            .iter()
+            .all(|v| v.is_finite());
         let plateau = self.P == 0.0 || (P_MIN..=P_MAX).contains(&self.P);
-        if !finite || self.t < 0.0 || self.cooldown < 0.0 || !plateau || (self.active && self.P == 0.0)
+        if !finite
+            || self.t < 0.0
+            || self.cooldown < 0.0
+            || !plateau
+            || (self.active && self.P == 0.0)
         {
             return Err("controller state: implausible breakaway schedule".into());
         }
@@ -219,7 +236,14 @@ mod tests {
     fn small_unreachable_or_slowdown_releases_are_left_to_pi_m() {
         let r = default_release();
         // a slowdown under a rising weight: released at about the sliding torque
-        assert_eq!(Release { M_C: 0.85 * r.m_rel, ..r }.plateau(), None);
+        assert_eq!(
+            Release {
+                M_C: 0.85 * r.m_rel,
+                ..r
+            }
+            .plateau(),
+            None
+        );
         // a small breakaway: P below P_MIN
         let small = Release { m_rel: 10e3, ..r };
         assert!(small.m_rel - small.M_C >= MIN_UNLOADING * small.m_rel);
@@ -228,7 +252,12 @@ mod tests {
         assert_eq!(Release { c: 150.0, ..r }.plateau(), None);
         // a heavy drive that cannot reach the plateau in time (11.6)
         let heavy = Release { J_1: 8000.0, ..r };
-        let P = Release { J_1: 3000.0, ..heavy }.plateau().unwrap();
+        let P = Release {
+            J_1: 3000.0,
+            ..heavy
+        }
+        .plateau()
+        .unwrap();
         assert!((P - 0.5) * r.omega_R * 8000.0 / (r.M_max - r.M_C) > ACCEL_PERIODS * r.period);
         assert_eq!(heavy.plateau(), None);
         // no torque margin left, or nonsense inputs
@@ -249,7 +278,10 @@ mod tests {
         for _ in 0..n {
             refs.push(s.step(T, r.period, -r.omega_R));
         }
-        let brake = refs.iter().take_while(|w| **w == Some(0.0)).count();
+        let brake = refs
+            .iter()
+            .take_while(|w| **w == Some(-BRAKE_FLOOR * r.omega_R))
+            .count();
         let plateau = refs[brake..]
             .iter()
             .take_while(|w| **w == Some(-P * r.omega_R))
@@ -278,10 +310,22 @@ mod tests {
         s.release(&default_release());
         assert!(s.check().is_ok());
         for bad in [
-            BreakawaySchedule { t: -1.0, ..s.clone() },
-            BreakawaySchedule { P: 5.0, ..s.clone() },
-            BreakawaySchedule { P: 0.0, ..s.clone() },
-            BreakawaySchedule { cooldown: f64::NAN, ..s.clone() },
+            BreakawaySchedule {
+                t: -1.0,
+                ..s.clone()
+            },
+            BreakawaySchedule {
+                P: 5.0,
+                ..s.clone()
+            },
+            BreakawaySchedule {
+                P: 0.0,
+                ..s.clone()
+            },
+            BreakawaySchedule {
+                cooldown: f64::NAN,
+                ..s.clone()
+            },
         ] {
             assert!(bad.check().is_err(), "{bad:?}");
         }

@@ -19,11 +19,11 @@
 
 use super::autotune::{AutotuneConfig, AutotuneFailure, AutotuneInputs, Autotuner, Drive};
 use super::backspin::{torque_range, Backspin, BackspinInputs};
+use super::breakaway::{BreakawaySchedule, Release, MIN_HOLD_PERIODS};
 use super::design::TwoMass;
 use super::estimator::{tune_estimator, EstimatorGains, TorqueEstimator};
 use super::identify::{IdentDrive, IdentResult, Identifier, IdentifyConfig};
 use super::pi_controller::PiController;
-use super::breakaway::{BreakawaySchedule, Release, MIN_HOLD_PERIODS};
 use super::stuck_bit::{StuckBit, StuckBitInputs, HOLD_ACCEL_FRACTION};
 use super::tuning::{tune_pi_m, tune_soft_speed, tune_stiff_pi, DampingRatios, PiGains};
 use super::watchdog::Watchdog;
