@@ -6,6 +6,7 @@
 #![allow(non_snake_case)]
 
 use drillstring::control::controller::{ControlMode, ControllerOutputs, ControllerParams};
+use drillstring::geometry::Geometry;
 use drillstring::plant::PlantParams;
 use harness::{bit_torque_per_tonne, known_rig, ClosedLoop, Operator, Rig, Scheme};
 use std::f64::consts::PI;
@@ -184,5 +185,57 @@ fn a_restart_on_bottom_after_a_stand_runs_the_schedule() {
         assert!(scheduled && !scheduled_off, "{case}");
         assert!(settled && settled_off, "{case}");
         assert!(peak < 0.85 * peak_off, "{case}: {peak} against {peak_off}");
+    }
+}
+
+/// Strings and bits other than the default's (the rigs above differ in pipe length and drive
+/// only): longer or stiffer collars, 5.5" pipe, a heavier tool, bits of other static and
+/// sliding friction, 60 rpm and 15 t. The start-up on bottom runs the schedule, settles, and
+/// its motor peak is at least 15 % below the loop's without the schedule. (Against the lowest
+/// peak of any top these are 1.07-1.18 times the bound, not within 1.10 as on the default
+/// string and bit: design §11.7.)
+#[test]
+fn other_strings_and_bits_start_up_with_a_lower_peak() {
+    let g = Geometry::DEFAULT;
+    let mut variants: Vec<(&str, Geometry, f64, f64)> = vec![];
+    let mut v = g;
+    v.collars.length = 300.0;
+    variants.push(("collars 300 m", v, 0.8, 0.5));
+    let mut v = g;
+    v.collars.d_o = 0.2413;
+    variants.push(("9.5\" collars", v, 0.8, 0.5));
+    let mut v = g;
+    (v.drill_pipe.d_o, v.drill_pipe.d_i) = (0.1397, 0.1214);
+    variants.push(("5.5\" pipe", v, 0.8, 0.5));
+    let mut v = g;
+    v.J_tool = 150.0;
+    variants.push(("J_tool 150 kg.m2", v, 0.8, 0.5));
+    variants.push(("mu_s 0.7", g, 0.7, 0.5));
+    variants.push(("mu_s 0.9", g, 0.9, 0.5));
+    variants.push(("mu_s 0.5, mu_c 0.3", g, 0.5, 0.3));
+    let omega = rpm(60.0);
+    for (name, geometry, mu_s, mu_c) in variants {
+        let pp = PlantParams {
+            geometry,
+            mu_s,
+            mu_c,
+            ..PlantParams::default()
+        };
+        let cp = ControllerParams {
+            geometry,
+            mode: ControlMode::PiTorqueFeedback,
+            k_WoB: bit_torque_per_tonne(&pp, omega),
+            ..ControllerParams::default()
+        };
+        let off = ControllerParams {
+            breakaway_schedule: false,
+            ..cp.clone()
+        };
+        let s = start_up(&pp, &cp, omega, 15.0);
+        let o = start_up(&pp, &off, omega, 15.0);
+        eprintln!("{name}: {s:?}; without the schedule {o:?}");
+        assert!(s.scheduled && s.settled && o.settled, "{name}");
+        assert!(s.slowest > -0.01, "{name}: the motor turns backwards");
+        assert!(s.peak < 0.85 * o.peak, "{name}: {s:?} against {o:?}");
     }
 }
