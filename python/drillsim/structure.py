@@ -16,12 +16,14 @@ import os
 import shutil
 import zipfile
 from pathlib import Path
-from typing import Dict, Iterable, Mapping, Optional, Sequence, Tuple
+from typing import Dict, Iterable, List, Mapping, Optional, Sequence, Tuple
 from xml.sax.saxutils import quoteattr
 
 from fmpy import read_model_description
 
-from .master import CONNECTIONS, CONTROLLER_FMU, DEFAULT_RECORD, OPERATOR_INPUTS, PLANT_FMU
+from .master import (
+    CONNECTIONS, CONTROLLER_FMU, DEFAULT_RECORD, OPERATOR_INPUTS, OPERATOR_INPUTS_ALSO, PLANT_FMU,
+)
 
 SYSTEM_NAME = "DrillStringClosedLoop"
 NS_SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
@@ -62,6 +64,12 @@ def _literal(ty: str, value) -> str:
     raise TypeError(f"unsupported type {ty}")
 
 
+def input_targets(op: str) -> List[Tuple[str, str]]:
+    """The component variables an operator input drives: its own (master.OPERATOR_INPUTS) and
+    those that read it as well (master.OPERATOR_INPUTS_ALSO: the controller's weight reading)."""
+    return [OPERATOR_INPUTS[op]] + ([OPERATOR_INPUTS_ALSO[op]] if op in OPERATOR_INPUTS_ALSO else [])
+
+
 def component_connectors(
     vars_: Mapping[str, Mapping[str, object]],
     system_inputs: Iterable[str],
@@ -82,7 +90,8 @@ def component_connectors(
         add(a, av)
         add(b, bv)
     for op in system_inputs:
-        add(*OPERATOR_INPUTS[op])
+        for target in input_targets(op):
+            add(*target)
     for r in observe:
         inst, name = r.split(".", 1)
         add(inst, name)
@@ -165,11 +174,11 @@ def ssd_xml(
             f'endElement="{b}" endConnector="{bv}"/>'
         )
     for op in system_inputs:
-        inst, var = OPERATOR_INPUTS[op]
-        L.append(
-            f'      <ssd:Connection startConnector="{op}" endElement="{inst}" '
-            f'endConnector="{var}"/>'
-        )
+        for inst, var in input_targets(op):
+            L.append(
+                f'      <ssd:Connection startConnector="{op}" endElement="{inst}" '
+                f'endConnector="{var}"/>'
+            )
     L += ["    </ssd:Connections>", "  </ssd:System>"]
     stop = "" if stop_time is None else f' stopTime="{float(stop_time)!r}"'
     L += [f'  <ssd:DefaultExperiment startTime="{float(start_time)!r}"{stop}/>',

@@ -128,6 +128,10 @@ def test_ssp_package_follows_the_master_connections_and_validates(tmp_path):
     expected = {(a, b) for a, b in master.CONNECTIONS}
     expected |= {((structure.SYSTEM_NAME, op), target)
                  for op, target in master.OPERATOR_INPUTS.items()}
+    # the weight reaches the plant and the controller's weight reading
+    expected |= {((structure.SYSTEM_NAME, op), target)
+                 for op, target in master.OPERATOR_INPUTS_ALSO.items()}
+    assert ((structure.SYSTEM_NAME, "WoB"), ("controller", "WoB")) in expected
     assert got == expected
     with zipfile.ZipFile(p) as z:
         for fmu in (master.PLANT_FMU, master.CONTROLLER_FMU):
