@@ -1,0 +1,114 @@
+#![allow(non_snake_case)]
+//! The breakaway schedule (design §11.7) against the lowest peak of any top (§11.5):
+//! `cargo run --release --example breakaway_schedule -- [rpm=60] [wob=15] [set=rigs|strings]`.
+//! `set=rigs` (default): the four rigs of the back-spin freeing test, start-up on bottom and
+//! freeing after the hold, with the bit torque per weight known and without it (PI_m's).
+//! `set=strings`: the default rig's length and drive with other collars, pipe, tool and bit
+//! friction, the same two events. Each line: motor peak, bit margin and peak over the bound.
+mod common;
+
+use drillstring::control::controller::{ControlMode, ControllerParams};
+use drillstring::geometry::Geometry;
+use drillstring::plant::PlantParams;
+use harness::breakaway::{compare, CompareOptions, Comparison};
+use harness::{bit_torque_per_tonne, known_rig, Operator, Rig, Scheme};
+use std::f64::consts::PI;
+
+/// Stuck at 70 t (ramped in 10 s) under the back-spin hold; from 100 s the weight drops to
+/// `wob` within 5 s (as `tests/breakaway_bound.rs`).
+fn freeing(omega_R: f64, wob: f64, t: f64) -> Operator {
+    let w = if t < 100.0 {
+        (t / 10.0).min(1.0) * 70.0
+    } else {
+        70.0 - (70.0 - wob) * ((t - 100.0) / 5.0).min(1.0)
+    };
+    Operator::drilling(omega_R, w, 50e3)
+}
+
+fn line(c: &Result<Comparison, String>) -> String {
+    match c {
+        Ok(c) => format!(
+            "{:>4.0} % (margin {:>3.0} %) {:.3}",
+            100.0 * c.peak,
+            100.0 * c.margin,
+            c.peak / c.bound
+        ),
+        Err(e) => format!("{e}"),
+    }
+}
+
+fn main() {
+    let args = common::Args::parse();
+    let omega_R = args.list("rpm", "60")[0] * PI / 30.0;
+    let wob = args.list("wob", "15")[0];
+    let set = args.0.get("set").map_or("rigs", |s| s.as_str());
+    let mut cases: Vec<(String, PlantParams, ControllerParams)> = vec![];
+    if set == "strings" {
+        let g = Geometry::DEFAULT;
+        let mut variants: Vec<(&str, Geometry, f64, f64)> = vec![];
+        let mut v = g;
+        v.collars.length = 300.0;
+        variants.push(("collars 300 m", v, 0.8, 0.5));
+        let mut v = g;
+        v.collars.d_o = 0.2413;
+        variants.push(("9.5\" collars", v, 0.8, 0.5));
+        let mut v = g;
+        (v.drill_pipe.d_o, v.drill_pipe.d_i) = (0.1397, 0.1214);
+        variants.push(("5.5\" pipe", v, 0.8, 0.5));
+        let mut v = g;
+        v.J_tool = 150.0;
+        variants.push(("J_tool 150", v, 0.8, 0.5));
+        variants.push(("mu_s 0.7", g, 0.7, 0.5));
+        variants.push(("mu_s 0.9", g, 0.9, 0.5));
+        variants.push(("mu_s 0.5, mu_c 0.3", g, 0.5, 0.3));
+        for (name, geometry, mu_s, mu_c) in variants {
+            let pp = PlantParams {
+                geometry,
+                mu_s,
+                mu_c,
+                ..PlantParams::default()
+            };
+            let cp = ControllerParams {
+                geometry,
+                mode: ControlMode::PiTorqueFeedback,
+                ..ControllerParams::default()
+            };
+            cases.push((name.to_string(), pp, cp));
+        }
+    } else {
+        for (J_1, length) in [
+            (3000.0, 3000.0),
+            (4000.0, 2000.0),
+            (2000.0, 1500.0),
+            (2400.0, 4000.0),
+        ] {
+            let (pp, cp) = known_rig(length, J_1, ControlMode::PiTorqueFeedback);
+            cases.push((format!("{length} m, J_1 {J_1}"), pp, cp));
+        }
+    }
+    println!(
+        "{:.0} rpm, {wob} t: motor peak (bit margin) and peak over the lowest peak of any top",
+        omega_R * 30.0 / PI
+    );
+    println!("case | event | with k known | PI_m (k unknown)");
+    for (name, pp, cp) in &cases {
+        for (event, free) in [("start-up on bottom", false), ("freeing after the hold", true)] {
+            let run = |k_WoB: f64| {
+                let cp = ControllerParams {
+                    k_WoB,
+                    ..cp.clone()
+                };
+                let r = Rig::new(pp, &cp, Scheme::Jacobi).unwrap();
+                let o = CompareOptions::default();
+                if free {
+                    compare(r, |t| freeing(omega_R, wob, t), 100.0, &o)
+                } else {
+                    compare(r, |_| Operator::drilling(omega_R, wob, 50e3), 0.0, &o)
+                }
+            };
+            let known = run(bit_torque_per_tonne(pp, omega_R));
+            let unknown = run(0.0);
+            println!("{name} | {event} | {} | {}", line(&known), line(&unknown));
+        }
+    }
+}
