@@ -8,10 +8,9 @@
 mod common;
 
 use drillstring::control::controller::{ControlMode, ControllerParams};
-use drillstring::geometry::Geometry;
 use drillstring::plant::PlantParams;
 use harness::breakaway::{compare, CompareOptions, Comparison};
-use harness::{bit_torque_per_tonne, known_rig, Operator, Rig, Scheme};
+use harness::{bit_torque_per_tonne, known_rig, other_strings_and_bits, Operator, Rig, Scheme};
 use std::f64::consts::PI;
 
 /// Stuck at 70 t (ramped in 10 s) under the back-spin hold; from 100 s the weight drops to
@@ -33,7 +32,7 @@ fn line(c: &Result<Comparison, String>) -> String {
             100.0 * c.margin,
             c.peak / c.bound
         ),
-        Err(e) => format!("{e}"),
+        Err(e) => e.clone(),
     }
 }
 
@@ -44,32 +43,9 @@ fn main() {
     let set = args.0.get("set").map_or("rigs", |s| s.as_str());
     let mut cases: Vec<(String, PlantParams, ControllerParams)> = vec![];
     if set == "strings" {
-        let g = Geometry::DEFAULT;
-        let mut variants: Vec<(&str, Geometry, f64, f64)> = vec![];
-        let mut v = g;
-        v.collars.length = 300.0;
-        variants.push(("collars 300 m", v, 0.8, 0.5));
-        let mut v = g;
-        v.collars.d_o = 0.2413;
-        variants.push(("9.5\" collars", v, 0.8, 0.5));
-        let mut v = g;
-        (v.drill_pipe.d_o, v.drill_pipe.d_i) = (0.1397, 0.1214);
-        variants.push(("5.5\" pipe", v, 0.8, 0.5));
-        let mut v = g;
-        v.J_tool = 150.0;
-        variants.push(("J_tool 150", v, 0.8, 0.5));
-        variants.push(("mu_s 0.7", g, 0.7, 0.5));
-        variants.push(("mu_s 0.9", g, 0.9, 0.5));
-        variants.push(("mu_s 0.5, mu_c 0.3", g, 0.5, 0.3));
-        for (name, geometry, mu_s, mu_c) in variants {
-            let pp = PlantParams {
-                geometry,
-                mu_s,
-                mu_c,
-                ..PlantParams::default()
-            };
+        for (name, pp) in other_strings_and_bits() {
             let cp = ControllerParams {
-                geometry,
+                geometry: pp.geometry,
                 mode: ControlMode::PiTorqueFeedback,
                 ..ControllerParams::default()
             };
@@ -92,7 +68,10 @@ fn main() {
     );
     println!("case | event | with k known | PI_m (k unknown)");
     for (name, pp, cp) in &cases {
-        for (event, free) in [("start-up on bottom", false), ("freeing after the hold", true)] {
+        for (event, free) in [
+            ("start-up on bottom", false),
+            ("freeing after the hold", true),
+        ] {
             let run = |k_WoB: f64| {
                 let cp = ControllerParams {
                     k_WoB,

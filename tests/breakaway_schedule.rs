@@ -6,9 +6,10 @@
 #![allow(non_snake_case)]
 
 use drillstring::control::controller::{ControlMode, ControllerOutputs, ControllerParams};
-use drillstring::geometry::Geometry;
 use drillstring::plant::PlantParams;
-use harness::{bit_torque_per_tonne, known_rig, ClosedLoop, Operator, Rig, Scheme};
+use harness::{
+    bit_torque_per_tonne, known_rig, other_strings_and_bits, ClosedLoop, Operator, Rig, Scheme,
+};
 use std::f64::consts::PI;
 
 /// Pipe length (m) and top-drive inertia (kg.m^2): the seven rigs of the start-up test of
@@ -196,33 +197,10 @@ fn a_restart_on_bottom_after_a_stand_runs_the_schedule() {
 /// string and bit: design §11.7.)
 #[test]
 fn other_strings_and_bits_start_up_with_a_lower_peak() {
-    let g = Geometry::DEFAULT;
-    let mut variants: Vec<(&str, Geometry, f64, f64)> = vec![];
-    let mut v = g;
-    v.collars.length = 300.0;
-    variants.push(("collars 300 m", v, 0.8, 0.5));
-    let mut v = g;
-    v.collars.d_o = 0.2413;
-    variants.push(("9.5\" collars", v, 0.8, 0.5));
-    let mut v = g;
-    (v.drill_pipe.d_o, v.drill_pipe.d_i) = (0.1397, 0.1214);
-    variants.push(("5.5\" pipe", v, 0.8, 0.5));
-    let mut v = g;
-    v.J_tool = 150.0;
-    variants.push(("J_tool 150 kg.m2", v, 0.8, 0.5));
-    variants.push(("mu_s 0.7", g, 0.7, 0.5));
-    variants.push(("mu_s 0.9", g, 0.9, 0.5));
-    variants.push(("mu_s 0.5, mu_c 0.3", g, 0.5, 0.3));
     let omega = rpm(60.0);
-    for (name, geometry, mu_s, mu_c) in variants {
-        let pp = PlantParams {
-            geometry,
-            mu_s,
-            mu_c,
-            ..PlantParams::default()
-        };
+    for (name, pp) in other_strings_and_bits() {
         let cp = ControllerParams {
-            geometry,
+            geometry: pp.geometry,
             mode: ControlMode::PiTorqueFeedback,
             k_WoB: bit_torque_per_tonne(&pp, omega),
             ..ControllerParams::default()

@@ -33,4 +33,6 @@ pub use fmu_loop::{
     largest_passing, s2_drilling, s2_envelope, s2_record, s2_record_coupled, s2_record_next_stand,
     startup_operator, ClosedLoop, Health, Point, HEALTHY_M_1R_P2P,
 };
-pub use rig::{bit_torque_per_tonne, known_plant, known_rig, Rig, StepEstimate};
+pub use rig::{
+    bit_torque_per_tonne, known_plant, known_rig, other_strings_and_bits, Rig, StepEstimate,
+};

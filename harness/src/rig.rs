@@ -120,6 +120,35 @@ pub fn bit_torque_per_tonne(pp: &PlantParams, omega: f64) -> f64 {
     slip_magnitude(omega, M_S, M_C, pp.omega_str)
 }
 
+/// Strings and bits other than the default's, on the default rig's pipe length and drive: longer
+/// or stiffer collars, 5.5" pipe, a heavier tool, bits of other static and sliding friction.
+pub fn other_strings_and_bits() -> Vec<(&'static str, PlantParams)> {
+    let g = Geometry::DEFAULT;
+    let plant = |geometry: Geometry, mu_s: f64, mu_c: f64| PlantParams {
+        geometry,
+        mu_s,
+        mu_c,
+        ..PlantParams::default()
+    };
+    let mut collars = g;
+    collars.collars.length = 300.0;
+    let mut wide = g;
+    wide.collars.d_o = 0.2413;
+    let mut pipe = g;
+    (pipe.drill_pipe.d_o, pipe.drill_pipe.d_i) = (0.1397, 0.1214);
+    let mut tool = g;
+    tool.J_tool = 150.0;
+    vec![
+        ("collars 300 m", plant(collars, 0.8, 0.5)),
+        ("9.5\" collars", plant(wide, 0.8, 0.5)),
+        ("5.5\" pipe", plant(pipe, 0.8, 0.5)),
+        ("J_tool 150 kg.m2", plant(tool, 0.8, 0.5)),
+        ("mu_s 0.7", plant(g, 0.7, 0.5)),
+        ("mu_s 0.9", plant(g, 0.9, 0.5)),
+        ("mu_s 0.5, mu_c 0.3", plant(g, 0.5, 0.3)),
+    ]
+}
+
 /// The plant of a rig: a drill pipe of `length` m, a top drive of inertia `J_1` (kg.m^2), the
 /// rest default.
 pub fn known_plant(length: f64, J_1: f64) -> PlantParams {
