@@ -632,7 +632,7 @@ impl Controller {
             if armed {
                 self.breakaway.release(&Release {
                     m_rel: s * m_hat,
-                    M_C: self.ff.m_off() + self.ff.k() * self.ff.W_fed(),
+                    M_C: s * self.ff.m_off() + self.ff.k() * self.ff.W_fed(),
                     c: self.model.c,
                     omega_R: bs.omega_R.abs(),
                     period: dwell,
