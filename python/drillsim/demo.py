@@ -142,6 +142,36 @@ def next_stand_point(args) -> Dict[str, float]:
             "SSS": m["SSS"], "free": m["stick_slip_free"] == 1.0}
 
 
+def restart_point(args) -> Dict[str, float]:
+    """A stop and restart on bottom after a stand (the `restart` block of the scenario,
+    docs/design.md §11.7): the motor peak over the reference after the restart, whether the
+    breakaway schedule ran, and the metrics of the settled window after it. `args`: the
+    scenario's path, the case's index and optionally the backend of `scenarios.run_case`."""
+    path, i, *backend = args
+    sc = S.load(path)
+    rs = sc["restart"]
+    t_stop, t_go = rs["stop"]
+    r0, r1 = sc["envelope"]["ramp"]
+    wob, rpm = rs["WoB"], rs["rpm"]
+    sc2 = {**sc, "duration": t_go + rs["duration"],
+           "windows": {"settled": {"phase": "drill", "from": t_go + rs["settled"][0],
+                                   "to": t_go + rs["settled"][1]}}}
+    c = dict(rs["cases"][i])
+    c["plant"] = {"omega_init_rpm": rpm}
+    c["operator"] = {"drill": {
+        "omega_R_op": {"unit": "rpm", "points": [[0, rpm], [t_stop, rpm], [t_stop, 0],
+                                                 [t_go, 0], [t_go, rpm]]},
+        "WoB": [[0, 0.0], [r0, 0.0], [r1, wob]],
+        "bit_on_bottom": [[0, True]]}}
+    run = S.run_case(sc2, c, **({"backend": backend[0]} if backend else {}))
+    t, w1 = run.result.t, run.result["plant.omega_1"]
+    sel = t >= t_go
+    m = run.metrics
+    return {"label": c["label"], "peak": float(w1[sel].max()) / (rpm * math.pi / 30.0),
+            "schedule": bool(run.result["controller.breakaway"][sel].max() > 0.5),
+            "SSS": m["SSS"], "free": m["stick_slip_free"] == 1.0}
+
+
 def envelope_point(args) -> Dict[str, float]:
     """Largest stick-slip-free final WoB (drillsim.metrics.stick_slip_free over the settled
     window: SSS below the threshold and a healthy loop), by bisection on [0, WoB_max]
@@ -318,6 +348,15 @@ def main(argv=None) -> int:
                        "| case | IAE omega_1 (rad) | SSS |", "|---|---|---|"]
                 md += [f"| {p['label']} | {p['IAE']:.1f} | {p['SSS']:.4f}"
                        + ("" if p["free"] else "*") + " |" for p in nxt]
+                md += [""]
+                rs = sc["restart"]
+                rst = list(pool.map(restart_point, [(sc["_path"], i)
+                                                    for i in range(len(rs["cases"]))]))
+                md += ["### S2: restart on bottom after a stand", "", rs["description"], "",
+                       "| case | motor peak / reference | breakaway schedule | SSS |",
+                       "|---|---|---|---|"]
+                md += [f"| {p['label']} | {p['peak']:.2f} | {'ran' if p['schedule'] else '-'} | "
+                       f"{p['SSS']:.4f}" + ("" if p["free"] else "*") + " |" for p in rst]
                 md += [""]
                 print(f" done in {time.time() - t0:.0f} s")
                 summary.append(("envelope", env))

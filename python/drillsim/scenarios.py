@@ -39,7 +39,7 @@ INPUTS = ("omega_R_op", "WoB", "M_max_op", "bit_on_bottom", "autotune")
 BOOLEAN_INPUTS = ("bit_on_bottom", "autotune")
 RECORD = list(dict.fromkeys(DEFAULT_RECORD + [
     "controller.J_2_hat", "controller.c_hat", "controller.K_R", "controller.T_I",
-    "controller.K_m",
+    "controller.K_m", "controller.breakaway",
 ]))
 
 
@@ -64,7 +64,8 @@ def load(name_or_path: str | Path) -> dict:
 # the top-level keys of a scenario file (the runner's `Scenario`, runner/src/scenario.rs)
 SCENARIO_KEYS = ("id", "title", "description", "rig", "operator", "cases", "variants", "modes",
                  "duration", "comm_step", "scheme", "input_step", "record_step", "record",
-                 "windows", "plots", "envelope", "slow_ramp", "next_stand", "modal_f_max")
+                 "windows", "plots", "envelope", "slow_ramp", "next_stand", "restart",
+                 "modal_f_max")
 
 
 def check_scenario(sc: dict, plant_fmu, controller_fmu) -> None:

@@ -265,6 +265,8 @@ pub struct Scenario {
     #[serde(default)]
     pub next_stand: Option<serde_json::Value>,
     #[serde(default)]
+    pub restart: Option<serde_json::Value>,
+    #[serde(default)]
     pub modal_f_max: Option<serde_json::Value>,
 }
 
@@ -273,7 +275,8 @@ pub const SCENARIO_KEYS: &str = "id, title, description, rig {plant, controller}
      {phases: [{name, start {t | signal, in, not_before}, omega_R_op, WoB, M_max_op, \
      bit_on_bottom, autotune}]}, cases [{label, plant, controller, operator, duration, \
      comm_step}], variants, modes, duration, comm_step, scheme (jacobi | gauss-seidel), \
-     input_step, record_step, record, windows, plots, envelope, slow_ramp, modal_f_max";
+     input_step, record_step, record, windows, plots, envelope, slow_ramp, next_stand, restart, \
+     modal_f_max";
 
 /// Parse a scenario; an error names `origin`, the line and column, and the valid keys.
 pub fn parse(text: &str, origin: &str) -> Result<Scenario, String> {

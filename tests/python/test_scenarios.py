@@ -96,6 +96,24 @@ def test_s2_on_the_next_stand_keeps_the_motor_speed(backend):
     assert off["free"] and off["IAE"] > 30.0
 
 
+@pytest.mark.parametrize("backend", ["runner", "fmpy"])
+def test_a_restart_on_bottom_after_a_stand_runs_the_breakaway_schedule(backend):
+    """docs/design.md §11.7 through the packaged FMUs: after a stand at 15 t that taught the
+    controller the bit torque per weight, a stop and restart at 60 rpm with the bit on bottom
+    runs the breakaway schedule; the motor peaks at least 15 % lower than with
+    breakaway_schedule off (2.05 against 2.53 on the default rig), and both drill on
+    stick-slip-free."""
+    from drillsim.demo import restart_point
+
+    path = S.load("S2")["_path"]
+    on = restart_point((path, 0, backend))
+    off = restart_point((path, 1, backend))
+    print(backend, on, off)
+    assert on["schedule"] and not off["schedule"]
+    assert on["free"] and off["free"]
+    assert on["peak"] < 0.85 * off["peak"]
+
+
 # --- communication step ------------------------------------------------------------------
 
 KEYS = ("SSS", "IAE_omega_1", "m_peak", "estimator_rms", "t_suppress")
