@@ -13,7 +13,7 @@ import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
-from typing import Dict, List, Optional
+from typing import Callable, Dict, List, Optional
 
 
 from . import metrics as M
@@ -114,31 +114,40 @@ def slow_ramp_point(args) -> Dict[str, float]:
     return {"mode": mode, "WoB": wob, "SSS": m["SSS"], "free": m["stick_slip_free"] == 1.0}
 
 
+def _second_stand_run(args, key: str, t_2: float, drill: Callable[[float, float], dict]):
+    """One case of a scenario's `key` block (`next_stand`, `restart`) run from a string turning at
+    the block's rpm, its settled window counted from `t_2`: `args` the scenario's path, the case's
+    index and optionally the backend of `scenarios.run_case`; `drill(rpm, WoB)` the operator's
+    drill phase. Returns the block, the case and the run."""
+    path, i, *backend = args
+    sc = S.load(path)
+    blk = sc[key]
+    sc2 = {**sc, "duration": t_2 + blk["duration"],
+           "windows": {"settled": {"phase": "drill", "from": t_2 + blk["settled"][0],
+                                   "to": t_2 + blk["settled"][1]}}}
+    c = dict(blk["cases"][i])
+    c["plant"] = {"omega_init_rpm": blk["rpm"]}
+    c["operator"] = {"drill": drill(blk["rpm"], blk["WoB"])}
+    run = S.run_case(sc2, c, **({"backend": backend[0]} if backend else {}))
+    return blk, c, run
+
+
 def next_stand_point(args) -> Dict[str, float]:
     """S2 on the next stand (the `next_stand` block of the scenario, docs/design.md §11.6):
     the motor-speed IAE and the metrics of the second stand. `args`: the scenario's path, the
     case's index and optionally the backend of `scenarios.run_case`."""
-    path, i, *backend = args
-    sc = S.load(path)
-    ns = sc["next_stand"]
-    t_lift, t_2 = ns["lift"]
+    sc = S.load(args[0])
+    t_lift, t_2 = sc["next_stand"]["lift"]
     r0, r1 = sc["envelope"]["ramp"]
-    wob, rpm = ns["WoB"], ns["rpm"]
-    sc2 = {**sc, "duration": t_2 + ns["duration"],
-           "windows": {"settled": {"phase": "drill", "from": t_2 + ns["settled"][0],
-                                   "to": t_2 + ns["settled"][1]}}}
-    c = dict(ns["cases"][i])
-    c["plant"] = {"omega_init_rpm": rpm}
-    c["operator"] = {"drill": {
+    blk, c, run = _second_stand_run(args, "next_stand", t_2, lambda rpm, wob: {
         "omega_R_op": {"unit": "rpm", "points": [[0, rpm]]},
         "WoB": [[0, 0.0], [r0, 0.0], [r1, wob], [t_lift, wob], [t_lift, 0.0],
                 [t_2 + r0, 0.0], [t_2 + r1, wob]],
-        "bit_on_bottom": [[0, True], [t_lift, False], [t_2, True]]}}
-    run = S.run_case(sc2, c, **({"backend": backend[0]} if backend else {}))
+        "bit_on_bottom": [[0, True], [t_lift, False], [t_2, True]]})
     t, w1 = run.result.t, run.result["plant.omega_1"]
     sel = t >= t_2
     m = run.metrics
-    return {"label": c["label"], "IAE": M.iae(t[sel], rpm * math.pi / 30.0 - w1[sel]),
+    return {"label": c["label"], "IAE": M.iae(t[sel], blk["rpm"] * math.pi / 30.0 - w1[sel]),
             "SSS": m["SSS"], "free": m["stick_slip_free"] == 1.0}
 
 
@@ -147,27 +156,18 @@ def restart_point(args) -> Dict[str, float]:
     docs/design.md §11.7): the motor peak over the reference after the restart, whether the
     breakaway schedule ran, and the metrics of the settled window after it. `args`: the
     scenario's path, the case's index and optionally the backend of `scenarios.run_case`."""
-    path, i, *backend = args
-    sc = S.load(path)
-    rs = sc["restart"]
-    t_stop, t_go = rs["stop"]
+    sc = S.load(args[0])
+    t_stop, t_go = sc["restart"]["stop"]
     r0, r1 = sc["envelope"]["ramp"]
-    wob, rpm = rs["WoB"], rs["rpm"]
-    sc2 = {**sc, "duration": t_go + rs["duration"],
-           "windows": {"settled": {"phase": "drill", "from": t_go + rs["settled"][0],
-                                   "to": t_go + rs["settled"][1]}}}
-    c = dict(rs["cases"][i])
-    c["plant"] = {"omega_init_rpm": rpm}
-    c["operator"] = {"drill": {
+    blk, c, run = _second_stand_run(args, "restart", t_go, lambda rpm, wob: {
         "omega_R_op": {"unit": "rpm", "points": [[0, rpm], [t_stop, rpm], [t_stop, 0],
                                                  [t_go, 0], [t_go, rpm]]},
         "WoB": [[0, 0.0], [r0, 0.0], [r1, wob]],
-        "bit_on_bottom": [[0, True]]}}
-    run = S.run_case(sc2, c, **({"backend": backend[0]} if backend else {}))
+        "bit_on_bottom": [[0, True]]})
     t, w1 = run.result.t, run.result["plant.omega_1"]
     sel = t >= t_go
     m = run.metrics
-    return {"label": c["label"], "peak": float(w1[sel].max()) / (rpm * math.pi / 30.0),
+    return {"label": c["label"], "peak": float(w1[sel].max()) / (blk["rpm"] * math.pi / 30.0),
             "schedule": bool(run.result["controller.breakaway"][sel].max() > 0.5),
             "SSS": m["SSS"], "free": m["stick_slip_free"] == 1.0}
 
