@@ -10,18 +10,15 @@ mod common;
 use drillstring::control::controller::{ControlMode, ControllerParams};
 use drillstring::plant::PlantParams;
 use harness::breakaway::{compare, CompareOptions, Comparison};
-use harness::{bit_torque_per_tonne, known_rig, other_strings_and_bits, Operator, Rig, Scheme};
+use harness::{
+    bit_torque_per_tonne, freeing_weight, known_rig, other_strings_and_bits, Operator, Rig, Scheme,
+    FREEING_START,
+};
 use std::f64::consts::PI;
 
-/// Stuck at 70 t (ramped in 10 s) under the back-spin hold; from 100 s the weight drops to
-/// `wob` within 5 s (as `tests/breakaway_bound.rs`).
+/// The back-spin freeing test's weight (as `tests/breakaway_bound.rs`), dropped to `wob`.
 fn freeing(omega_R: f64, wob: f64, t: f64) -> Operator {
-    let w = if t < 100.0 {
-        (t / 10.0).min(1.0) * 70.0
-    } else {
-        70.0 - (70.0 - wob) * ((t - 100.0) / 5.0).min(1.0)
-    };
-    Operator::drilling(omega_R, w, 50e3)
+    Operator::drilling(omega_R, freeing_weight(t, wob, 5.0), 50e3)
 }
 
 fn line(c: &Result<Comparison, String>) -> String {
@@ -80,7 +77,7 @@ fn main() {
                 let r = Rig::new(pp, &cp, Scheme::Jacobi).unwrap();
                 let o = CompareOptions::default();
                 if free {
-                    compare(r, |t| freeing(omega_R, wob, t), 100.0, &o)
+                    compare(r, |t| freeing(omega_R, wob, t), FREEING_START, &o)
                 } else {
                     compare(r, |_| Operator::drilling(omega_R, wob, 50e3), 0.0, &o)
                 }

@@ -10,7 +10,7 @@ use drillstring::control::controller::{ControlMode, ControllerParams};
 use drillstring::geometry::Geometry;
 use drillstring::plant::PlantParams;
 use drillstring::state_io::{StateReader, StateWriter};
-use harness::{known_plant, Operator, Rig, Scheme};
+use harness::{freeing_weight, known_plant, Operator, Rig, Scheme, FREEING_START};
 use proptest::prelude::*;
 use proptest::test_runner::FileFailurePersistence;
 use std::f64::consts::PI;
@@ -518,16 +518,12 @@ fn freeing_to(
 ) -> Freeing {
     let default_budget = ControllerParams::default().P_brake_ctrl;
     let mut rig = rig(mode, prevention, default_budget, &pp);
-    let (t_free, t_end, w) = (100.0, 200.0, 2.0 * PI);
+    let (t_free, t_end, w) = (FREEING_START, 200.0, 2.0 * PI);
     let (mut peak, mut sum, mut n_end, mut omega_R_max) = (0.0f64, 0.0, 0, 0.0f64);
     let (mut seq, mut stall) = (vec![0], f64::INFINITY);
     for k in 0..(t_end / rig.h) as usize {
         let t = k as f64 * rig.h;
-        let wob = if t < t_free {
-            (t / 10.0).min(1.0) * 70.0
-        } else {
-            70.0 - (70.0 - WoB_free) * ((t - t_free) / t_drop).min(1.0)
-        };
+        let wob = freeing_weight(t, WoB_free, t_drop);
         let (y, o) = rig.step(&driller(w, wob, M_MAX_OP));
         if t >= t_free {
             peak = peak.max(y.omega_1);

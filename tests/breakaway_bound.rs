@@ -11,7 +11,9 @@
 use drillstring::control::controller::{ControlMode, ControllerParams};
 use drillstring::plant::PlantParams;
 use harness::breakaway::{compare, CompareOptions, Comparison, TopDriven, BIT_BAND};
-use harness::{bit_torque_per_tonne, known_rig, Operator, Rig, Scheme};
+use harness::{
+    bit_torque_per_tonne, freeing_weight, known_rig, Operator, Rig, Scheme, FREEING_START,
+};
 use std::f64::consts::PI;
 
 const OMEGA_R: f64 = 2.0 * PI;
@@ -41,13 +43,17 @@ fn freeing(t: f64) -> Operator {
 }
 
 fn freeing_at(omega_R: f64, t: f64) -> Operator {
-    let wob = if t < 100.0 {
-        (t / 10.0).min(1.0) * 70.0
-    } else {
-        70.0 - 55.0 * ((t - 100.0) / 5.0).min(1.0)
-    };
-    Operator::drilling(omega_R, wob, 50e3)
+    Operator::drilling(omega_R, freeing_weight(t, 15.0, 5.0), 50e3)
 }
+
+/// An event: its name, the operator and the time the breakaway is looked for from (s).
+type Event = (&'static str, fn(f64) -> Operator, f64);
+
+/// The two events at 60 rpm.
+const EVENTS: [Event; 2] = [
+    ("start-up on bottom", start_up, 0.0),
+    ("freeing after the hold", freeing, FREEING_START),
+];
 
 fn check(name: &str, c: &Comparison) {
     eprintln!(
@@ -102,10 +108,7 @@ fn check(name: &str, c: &Comparison) {
 #[test]
 fn the_breakaway_whip_against_the_lowest_peak_of_any_top() {
     for (J_1, length) in RIGS {
-        for (event, op, t_from) in [
-            ("start-up on bottom", start_up as fn(f64) -> Operator, 0.0),
-            ("freeing after the hold", freeing, 100.0),
-        ] {
+        for (event, op, t_from) in EVENTS {
             let (_, r) = rig(J_1, length);
             let o = CompareOptions {
                 achievable: true,
@@ -125,10 +128,7 @@ fn the_breakaway_whip_against_the_lowest_peak_of_any_top() {
 #[test]
 fn the_breakaway_schedule_comes_within_ten_per_cent_of_the_lowest_peak() {
     for (J_1, length) in RIGS {
-        for (event, op, t_from) in [
-            ("start-up on bottom", start_up as fn(f64) -> Operator, 0.0),
-            ("freeing after the hold", freeing, 100.0),
-        ] {
+        for (event, op, t_from) in EVENTS {
             let name = format!("{length} m, J_1 {J_1}, {event}");
             let (pp, cp) = known_rig(length, J_1, ControlMode::PiTorqueFeedback);
             let peak = |k_WoB: f64| {
@@ -213,7 +213,7 @@ fn the_bound_does_not_depend_on_the_rounding_of_the_reference() {
         let (_, r) = rig(J_1, length);
         let o = CompareOptions::default();
         let c = if free {
-            compare(r, |t| freeing_at(omega_R, t), 100.0, &o)
+            compare(r, |t| freeing_at(omega_R, t), FREEING_START, &o)
         } else {
             compare(r, |_| Operator::drilling(omega_R, 15.0, 50e3), 0.0, &o)
         };

@@ -224,11 +224,7 @@ fn a_stuck_bit_frees_on_steps_of_40_ms_in_every_mode() {
                 let rec = cl
                     .run(200.0, 1, |t, _| harness::Operator {
                         omega_R_op: OMEGA_R,
-                        WoB: if t < 100.0 {
-                            (t / 10.0).min(1.0) * 70.0
-                        } else {
-                            70.0 - 55.0 * ((t - 100.0) / 5.0).min(1.0)
-                        },
+                        WoB: harness::freeing_weight(t, 15.0, 5.0),
                         bit_on_bottom: true,
                         ..Default::default()
                     })

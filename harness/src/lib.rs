@@ -34,5 +34,6 @@ pub use fmu_loop::{
     startup_operator, ClosedLoop, Health, Point, HEALTHY_M_1R_P2P,
 };
 pub use rig::{
-    bit_torque_per_tonne, known_plant, known_rig, other_strings_and_bits, Rig, StepEstimate,
+    bit_torque_per_tonne, freeing_weight, known_plant, known_rig, other_strings_and_bits, Rig,
+    StepEstimate, FREEING_START,
 };

@@ -120,6 +120,20 @@ pub fn bit_torque_per_tonne(pp: &PlantParams, omega: f64) -> f64 {
     slip_magnitude(omega, M_S, M_C, pp.omega_str)
 }
 
+/// When the weight of the back-spin freeing test starts to drop (s, [`freeing_weight`]).
+pub const FREEING_START: f64 = 100.0;
+
+/// The weight (t) of the back-spin freeing test at `t` (s): ramped to 70 t within 10 s (beyond
+/// the drive's limit: the back-spin supervisor holds the stuck string), and from
+/// [`FREEING_START`] lowered to `WoB_free` within `t_drop` s, when the bit frees by itself.
+pub fn freeing_weight(t: f64, WoB_free: f64, t_drop: f64) -> f64 {
+    if t < FREEING_START {
+        (t / 10.0).min(1.0) * 70.0
+    } else {
+        70.0 - (70.0 - WoB_free) * ((t - FREEING_START) / t_drop).min(1.0)
+    }
+}
+
 /// Strings and bits other than the default's, on the default rig's pipe length and drive: longer
 /// or stiffer collars, 5.5" pipe, a heavier tool, bits of other static and sliding friction.
 pub fn other_strings_and_bits() -> Vec<(&'static str, PlantParams)> {

@@ -173,11 +173,6 @@ impl BreakawaySchedule {
         self.active
     }
 
-    /// The plateau of the last schedule over the reference (0 before the first).
-    pub fn P(&self) -> f64 {
-        self.P
-    }
-
     /// Plausibility of a state read: finite, non-negative times, a plateau in range.
     pub fn check(&self) -> Result<(), String> {
         let finite = [self.t, self.P, self.cooldown]

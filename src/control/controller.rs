@@ -653,12 +653,12 @@ impl Controller {
         }
         // design §11.2: after the breakaway the speed reference gives back a share of PI_m's
         // answer to the string's unloading, fading over the tool-side period of the wait
-        // (never through zero: a stop or a reversal ends it)
+        // (never through zero: a stop or a reversal ends it; a non-zero reference has the sign
+        // `s` of the supervisor's)
         if self.stuck.wait() > 0.0 && self.active == ControlMode::PiTorqueFeedback && omega_R != 0.0
         {
             let share = BREAKAWAY_SHARE * self.stuck.wait() / dwell;
             let PiGains { K_R, K_m, .. } = *self.pi.gains();
-            let s = omega_R.signum();
             let unloaded = (s * (self.m_rel - m_hat)).max(0.0);
             omega_R = s * (s * omega_R - share * K_m * unloaded / K_R).max(0.0);
         }
