@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DrillStringController" guid="{888786fd-d167-a167-61ff-c47c2d0322bc}" description="Drill-string active damping: PI speed controller with estimator-based drill-string torque feedback, damping-optimum tuning, back-spin prevention and auto-tuning" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DrillStringController" guid="{005bffc4-7a48-2ba8-d1fd-b91cba3a83aa}" description="Drill-string active damping: PI speed controller with estimator-based drill-string torque feedback, damping-optimum tuning, back-spin prevention and auto-tuning" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DrillStringController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad/s">
@@ -401,6 +401,10 @@
     <!-- index 85 -->
     <ScalarVariable name="breakaway" valueReference="84" description="1 while the breakaway schedule runs (from the stuck-bit hold&apos;s release until PI_m takes over), else 0" causality="output" variability="discrete" initial="calculated">
       <Integer min="0" max="1"/>
+    </ScalarVariable>
+    <!-- index 86 -->
+    <ScalarVariable name="identify_speed" valueReference="85" description="Least speed the identification window ramps to: a start whose reference is lower when the motor leaves rest (a ramp, a staircase) is taken to it, then joins the operator&apos;s reference" causality="parameter" variability="fixed">
+      <Real unit="rad/s" start="2.0" min="0.1" max="100.0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -195,22 +195,27 @@ fn the_autotune_golden_holds_a_running_frequency_estimator() {
     assert!(golden("autotune", "controller").len() > golden("drilling", "controller").len() + 500);
 }
 
-/// A controller state of the previous layout (v9, before the breakaway schedule; kept under
-/// `tests/golden/v9/`) is refused with a message naming both versions (the instance-level
-/// all-or-nothing of a refused state is `tests/reliability.rs`'s).
+/// Controller states of the previous layouts (v9, before the breakaway schedule; v10, before
+/// the identification on any start; kept under `tests/golden/v9/` and `tests/golden/v10/`) are
+/// refused with a message naming both versions (the instance-level all-or-nothing of a refused
+/// state is `tests/reliability.rs`'s).
 #[test]
-fn a_controller_state_of_the_previous_layout_is_refused_by_version() {
-    let p =
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/golden/v9/drilling_controller.state");
-    let old = std::fs::read(&p).unwrap();
-    let c = &CASES[0];
-    let mut cl = run_to_save(c);
-    let e = cl
-        .ctrl
-        .read_state(&mut StateReader::new(&old))
-        .expect_err("a v9 state");
-    assert!(
-        e.contains("wrong tag/version 0x44534354524c0009 (this build reads 0x44534354524c000a)"),
-        "{e}"
-    );
+fn controller_states_of_the_previous_layouts_are_refused_by_version() {
+    for (dir, tag) in [("v9", "0x44534354524c0009"), ("v10", "0x44534354524c000a")] {
+        let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join(format!("tests/golden/{dir}/drilling_controller.state"));
+        let old = std::fs::read(&p).unwrap();
+        let c = &CASES[0];
+        let mut cl = run_to_save(c);
+        let e = cl
+            .ctrl
+            .read_state(&mut StateReader::new(&old))
+            .expect_err(dir);
+        assert!(
+            e.contains(&format!(
+                "wrong tag/version {tag} (this build reads 0x44534354524c000b)"
+            )),
+            "{e}"
+        );
+    }
 }

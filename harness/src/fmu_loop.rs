@@ -34,7 +34,30 @@ pub struct ClosedLoop {
     /// RMS of white noise added to the controller's weight reading (t; the plant gets the
     /// operator's weight)
     pub WoB_noise: f64,
+    /// which of the driller's signals reach the controller
+    pub wiring: Wiring,
     rng: u64,
+}
+
+/// The driller's signals wired to the controller beside the motor speed and torque (design
+/// §11.8): an unwired `bit_on_bottom` reads false, an unwired `WoB` reads 0 t.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Wiring {
+    pub bit_on_bottom: bool,
+    pub WoB: bool,
+}
+
+impl Wiring {
+    /// Every input wired.
+    pub const ALL: Wiring = Wiring {
+        bit_on_bottom: true,
+        WoB: true,
+    };
+    /// Speed and torque only.
+    pub const SPEED_TORQUE: Wiring = Wiring {
+        bit_on_bottom: false,
+        WoB: false,
+    };
 }
 
 /// A standard normal deviate from a 64-bit LCG (Box-Muller), deterministic per seed.
@@ -75,6 +98,7 @@ impl ClosedLoop {
             omega_noise: 0.0,
             disconnect_m_1: false,
             WoB_noise: 0.0,
+            wiring: Wiring::ALL,
             rng: 0x2011,
         })
     }
@@ -100,10 +124,15 @@ impl ClosedLoop {
             0.0
         };
         let disconnect_m_1 = self.disconnect_m_1;
-        let (scheme, t, h) = (self.scheme, self.t, self.h);
-        coupling::exchange(self, scheme, t, h, op, |omega_1, m_1, WoB| {
+        let (scheme, t, h, wiring) = (self.scheme, self.t, self.h, self.wiring);
+        let op = Operator {
+            bit_on_bottom: op.bit_on_bottom && wiring.bit_on_bottom,
+            ..*op
+        };
+        coupling::exchange(self, scheme, t, h, &op, |omega_1, m_1, WoB| {
             let m_1 = if disconnect_m_1 { 0.0 } else { m_1 };
-            (omega_1 + noise, m_1, WoB + WoB_noise)
+            let WoB = if wiring.WoB { WoB + WoB_noise } else { 0.0 };
+            (omega_1 + noise, m_1, WoB)
         })?;
         self.t += self.h;
         Ok(())
@@ -236,6 +265,39 @@ pub fn s2_record_coupled(
     scheme: Scheme,
 ) -> Result<Vec<Point>, String> {
     s2_loop(plant, ctrl, omega, h, scheme)?.run(70.0, 1, |t, _| s2_operator(omega, WoB, t))
+}
+
+/// [`s2_record`] with only the driller's signals of `wiring` reaching the controller.
+pub fn s2_record_wired(
+    plant: &PlantParams,
+    ctrl: &ControllerParams,
+    omega: f64,
+    WoB: f64,
+    wiring: Wiring,
+) -> Result<Vec<Point>, String> {
+    let mut cl = s2_loop(plant, ctrl, omega, ctrl.T, Scheme::GaussSeidel)?;
+    cl.wiring = wiring;
+    cl.run(70.0, 1, |t, _| s2_operator(omega, WoB, t))
+}
+
+/// The largest final WoB (t) of [`s2_record_wired`] that is stick-slip-free over `50..70 s`,
+/// by bisection on `[0, WoB_max]` to `tol` (t); `WoB_max` when even that is stick-slip-free.
+pub fn s2_envelope_wired(
+    plant: &PlantParams,
+    ctrl: &ControllerParams,
+    omega: f64,
+    WoB_max: f64,
+    tol: f64,
+    wiring: Wiring,
+) -> Result<f64, String> {
+    let ok = |wob_t: f64| -> Result<bool, String> {
+        let rec = s2_record_wired(plant, ctrl, omega, wob_t, wiring)?;
+        Ok(Health::of(&rec, 50.0, 70.0, omega).stick_slip_free())
+    };
+    if ok(WoB_max)? {
+        return Ok(WoB_max);
+    }
+    largest_passing(0.0, WoB_max, tol, ok)
 }
 
 /// The closed loop of the S2 protocols: the string turning at `omega` from the start.

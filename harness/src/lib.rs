@@ -14,6 +14,8 @@
 //! - [`two_mass`]: the controller on the linear two-mass model of its design;
 //! - [`Health`] of a settled window, and the scripted drillers of the design's scenarios
 //!   ([`startup_operator`], [`s2_drilling`], [`s2_envelope`]);
+//! - [`starts`]: the operator's ways of starting the string from rest (step, ramps,
+//!   staircases, S-curve, paused ramp);
 //! - [`fuzzing`]: the decoding of the inputs of the cargo-fuzz targets of `fuzz/`, shared with
 //!   `tests/fuzz_regressions.rs`.
 #![allow(non_snake_case)] // names follow the paper's symbols: J_1, WoB, omega_R_op, ...
@@ -25,13 +27,16 @@ mod fmu_loop;
 pub mod fuzzing;
 pub mod linearize;
 mod rig;
+pub mod driller;
+pub mod starts;
 pub mod two_mass;
 
 pub use c_api::{vr, CApiLoop, InProcess, Slave};
 pub use coupling::{Operator, Scheme};
 pub use fmu_loop::{
-    largest_passing, s2_drilling, s2_envelope, s2_record, s2_record_coupled, s2_record_next_stand,
-    startup_operator, ClosedLoop, Health, Point, HEALTHY_M_1R_P2P,
+    largest_passing, s2_drilling, s2_envelope, s2_envelope_wired, s2_record, s2_record_coupled,
+    s2_record_next_stand, s2_record_wired,
+    startup_operator, ClosedLoop, Health, Point, Wiring, HEALTHY_M_1R_P2P,
 };
 pub use rig::{
     bit_torque_per_tonne, freeing_weight, known_plant, known_rig, other_strings_and_bits, Rig,

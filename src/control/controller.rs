@@ -23,6 +23,7 @@ use super::breakaway::{BreakawaySchedule, Release, MIN_HOLD_PERIODS};
 use super::design::TwoMass;
 use super::estimator::{tune_estimator, EstimatorGains, TorqueEstimator};
 use super::identify::{IdentDrive, IdentResult, Identifier, IdentifyConfig};
+use super::on_bottom::{OnBottom, OnBottomInputs};
 use super::pi_controller::PiController;
 use super::stuck_bit::{StuckBit, StuckBitInputs, HOLD_ACCEL_FRACTION};
 use super::tuning::{tune_pi_m, tune_soft_speed, tune_stiff_pi, DampingRatios, PiGains};
@@ -297,6 +298,10 @@ pub struct ControllerOutputs {
     pub T_sigma_hat: f64,
     /// bit torque per weight on bit in use by the feedforward (N.m/t, design §11.6)
     pub k_WoB_hat: f64,
+    /// the bit is on bottom as the controller takes it (design §11.8): 0 off bottom, else
+    /// what says so ([`OnBottomSource`](super::on_bottom::OnBottomSource): 1 `bit_on_bottom`,
+    /// 2 the weight, 3 the signature)
+    pub on_bottom: i32,
 }
 
 /// PI gains of `mode` for design model `model` (pure).
@@ -335,7 +340,7 @@ const BOUND_LAG_PERIODS: f64 = 3.0;
 /// tool-side period (design §11.2).
 const BREAKAWAY_SHARE: f64 = 0.3;
 
-const STATE_TAG: u64 = 0x4453_4354_524c_000a; // "DSCTRL" v10: the breakaway schedule
+const STATE_TAG: u64 = 0x4453_4354_524c_000b; // "DSCTRL" v11: identification on any start
 
 #[derive(Clone, Debug)]
 pub struct Controller {
@@ -386,6 +391,10 @@ pub struct Controller {
     ff: WobFeedforward,
     /// the breakaway schedule after the hold's release (design §11.7)
     breakaway: BreakawaySchedule,
+    /// the on-bottom state (design §11.8) and whether the loop turned steadily in the last
+    /// sample (the WoB feedforward's condition)
+    ob: OnBottom,
+    steady_last: bool,
     id_torque: bool,
     /// loop-health watchdog; `fallback` while the fallback tuning runs, `J_1_full` the
     /// inertia of the full design then
@@ -475,6 +484,8 @@ impl Controller {
             m_rel: 0.0,
             ff: WobFeedforward::new(p.k_WoB),
             breakaway: BreakawaySchedule::default(),
+            ob: OnBottom::default(),
+            steady_last: false,
             id_torque: false,
             wd: Watchdog::new(p.T),
             fallback: Fallback::Full,
@@ -677,6 +688,26 @@ impl Controller {
         if !self.initialized {
             self.first_sample(u);
         }
+        // design §11.8: the on-bottom state every function below takes as `bit_on_bottom`
+        let on_bottom = self.ob.step(&OnBottomInputs {
+            bit_on_bottom: u.bit_on_bottom,
+            W: u.WoB,
+            m_hat: self.est.m_hat(),
+            omega_R: u.omega_R_op,
+            steady: self.steady_last,
+            M_max: u.M_max_op,
+            T: self.p.T,
+            period: 2.0 * std::f64::consts::PI / self.model.Omega_01(),
+        });
+        self.out.on_bottom = if on_bottom {
+            self.ob.source() as i32
+        } else {
+            0
+        };
+        let u = &ControllerInputs {
+            bit_on_bottom: on_bottom,
+            ..*u
+        };
         let (omega_R, M_max) = self.supervisor(u);
         // m_hat(k): estimate of the string torque now (design §5)
         let m_hat = self.est.m_hat();
@@ -705,6 +736,7 @@ impl Controller {
             && self.drive == DRIVE_NORMAL
             && !self.id_stiff
             && overridden.is_none();
+        self.steady_last = steady;
         let dM = self.ff.step(&WobInputs {
             W: u.WoB,
             bit_on_bottom: u.bit_on_bottom,

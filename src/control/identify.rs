@@ -44,6 +44,10 @@ pub struct IdentifyConfig {
     pub Z_tolerance: f64,
     /// accepted fit residual, as a fraction of the peak torque
     pub max_residual: f64,
+    /// least speed the window ramps to (rad/s): a start whose reference is still lower when
+    /// the motor leaves rest (a ramp, a staircase, an S-curve) is taken to this speed in the
+    /// window, then joins the operator's reference (design §10.3)
+    pub speed: f64,
 }
 
 impl IdentifyConfig {
@@ -54,6 +58,7 @@ impl IdentifyConfig {
         bias: 0.015,
         Z_tolerance: 0.25,
         max_residual: 0.03,
+        speed: 4.0,
     };
 }
 
@@ -70,6 +75,7 @@ impl IdentifyConfig {
             ("bias", self.bias, 0.0, 0.5),
             ("Z_tolerance", self.Z_tolerance, 0.01, 1.0),
             ("max_residual", self.max_residual, 0.001, 1.0),
+            ("speed", self.speed, 0.1, 100.0),
         ] {
             if !(v.is_finite() && v >= lo && v <= hi) {
                 return Err(format!("identify: {name} = {v} must be in [{lo}, {hi}]"));
@@ -113,10 +119,19 @@ const MIN_INTERVAL: f64 = 0.25;
 /// Largest p2p of the estimated string torque at rest, as a fraction of the ramp's inertia
 /// torque, for the string to count as not ringing.
 const RING_FRACTION: f64 = 0.05;
+/// An operator's reference within this band (rad/s) asks for rest: the hold keeps the motor
+/// still in it, a start leaves it.
+pub const REST_BAND: f64 = 0.1;
 /// The motor counts as at rest below this fraction of the operator's new reference.
 const REST_FRACTION: f64 = 0.01;
 /// Motor speed that ends a hold (rad/s).
 const HOLD_RELEASE_SPEED: f64 = 0.2;
+/// A target the operator's reference passes within this fraction of the window raises the
+/// window's rate; later only its target (design §10.3).
+const RATE_CHANGE_FRACTION: f64 = 0.25;
+/// After the window the ramp waits for an operator's reference below it that rose within this
+/// time (s): a ramp, or a staircase between its clicks (design §10.3).
+const TAIL_WAIT: f64 = 2.5;
 /// Time at rest before a start counts as a start from rest (s).
 const REST_TIME: f64 = 0.5;
 
@@ -205,8 +220,9 @@ pub enum IdentDrive {
     /// nothing: normal control
     Idle,
     /// at rest with the bit off bottom, ready for the next start: the stiff speed loop
-    /// holds the motor (a loop whose inertia is too high could not even stand still), on the
-    /// operator's reference
+    /// holds the motor (a loop whose inertia is too high could not even stand still), still
+    /// while the operator's reference is within [`REST_BAND`] (the first part of a ramp), on
+    /// it otherwise
     Hold,
     /// this speed reference (the ramp) under the normal tuning, after the window until the
     /// ramp reaches the operator's reference
@@ -253,6 +269,17 @@ pub struct Identifier {
     omega_0: f64,
     a: f64,
     omega_target: f64,
+    /// the ramp passes `omega_base` at sample `k_base` (the start, or the sample its rate or
+    /// target last changed); the fastest rate it may take (rad/s^2)
+    omega_base: f64,
+    k_base: u64,
+    a_max: f64,
+    /// rate of the ramp after the window (the window's last), and the operator's reference of
+    /// the last sample
+    a_tail: f64,
+    omega_op_last: f64,
+    /// time since the operator's reference last rose (s)
+    t_rise: f64,
     /// integrals: int m_1, int Delta omega_1; last Delta omega_1
     I_m: f64,
     I_w: f64,
@@ -314,6 +341,12 @@ impl Identifier {
             omega_0: 0.0,
             a: 0.0,
             omega_target: 0.0,
+            omega_base: 0.0,
+            k_base: 0,
+            a_max: 0.0,
+            a_tail: 0.0,
+            omega_op_last: 0.0,
+            t_rise: 0.0,
             I_m: 0.0,
             I_w: 0.0,
             dw_last: 0.0,
@@ -432,8 +465,30 @@ impl Identifier {
         }
         if self.tail {
             self.k += 1;
+            if omega_R_op.abs() > self.omega_op_last.abs()
+                && omega_R_op.signum() == self.omega_op_last.signum()
+            {
+                self.t_rise = 0.0;
+            } else {
+                self.t_rise += self.T;
+            }
+            // the operator's reference rose within the last TAIL_WAIT (a ramp, a staircase
+            // between its clicks)
+            let rising = self.t_rise < TAIL_WAIT;
+            self.omega_op_last = omega_R_op;
+            if omega_R_op != self.omega_target && omega_R_op.abs() > REST_BAND {
+                // the operator's reference moved: the ramp waits where it is for a reference
+                // that rises towards it, and turns towards any other at the window's rate
+                let here = self.ramp(self.k - 1);
+                let ahead = here.abs() > omega_R_op.abs() && here.signum() == omega_R_op.signum();
+                if rising && ahead {
+                    self.retarget(self.k - 1, here, 0.0);
+                } else {
+                    self.retarget(self.k - 1, omega_R_op, self.a_tail);
+                }
+            }
             let w = self.ramp(self.k);
-            if omega_R_op != self.omega_target || !allowed || w == self.omega_target {
+            if omega_R_op.abs() <= REST_BAND || !allowed || w == omega_R_op {
                 self.tail = false;
             } else {
                 return (IdentDrive::Ramp { omega_R: w }, None);
@@ -444,7 +499,7 @@ impl Identifier {
         let at_rest = omega_1.abs() <= 0.05_f64.max(REST_FRACTION * omega_R_op.abs())
             && m_hat.abs() <= RELAXED_FRACTION * M_max
             && allowed;
-        let starting = omega_R_op.abs() > 0.1 && omega_1.abs() <= 0.05;
+        let starting = omega_R_op.abs() > REST_BAND && omega_1.abs() <= 0.05;
         if starting && self.blocks.complete == 2.0 && allowed {
             // a start from rest: the operator's reference left zero
             let a = self.cfg.accel_fraction * M_max / J_1;
@@ -478,7 +533,7 @@ impl Identifier {
             }
             return (IdentDrive::Idle, None);
         }
-        if at_rest && omega_R_op.abs() <= 0.1 {
+        if at_rest && omega_R_op.abs() <= REST_BAND {
             self.blocks
                 .add(m_1, m_hat, (0.5 * REST_TIME / self.T).ceil());
             if !bit_on_bottom {
@@ -491,7 +546,7 @@ impl Identifier {
         // a hold lasts, with hysteresis, until the operator starts, the bit is put on bottom,
         // the motor is turned away or the string winds (no toggling of the tuning at the edge
         // of the rest conditions)
-        self.holding &= omega_R_op.abs() <= 0.1
+        self.holding &= omega_R_op.abs() <= REST_BAND
             && !bit_on_bottom
             && allowed
             && omega_1.abs() <= HOLD_RELEASE_SPEED
@@ -509,11 +564,14 @@ impl Identifier {
         self.t_skip = (8.0 * T_sigma + 2.0 * self.T).min(0.2 * self.window());
         self.k = 0;
         self.omega_0 = omega_1;
-        // ramp to the operator's reference, never faster than a; slower when the reference
-        // is reached well within the window
-        let span = omega_R_op - omega_1;
-        self.a = a.min(span.abs() / (0.8 * self.window())) * span.signum();
-        self.omega_target = omega_R_op;
+        self.omega_base = omega_1;
+        self.k_base = 0;
+        self.a_max = a;
+        // ramp to the operator's reference, at least to the identification speed (10.5a),
+        // never faster than a; slower when the target is reached well within the window
+        let target = omega_R_op.signum() * omega_R_op.abs().max(self.cfg.speed);
+        self.omega_target = target;
+        self.a = self.window_rate(target) * (target - omega_1).signum();
         self.I_m = 0.0;
         self.I_w = 0.0;
         self.dw_last = 0.0;
@@ -539,9 +597,23 @@ impl Identifier {
         self.m_0 + J_1 * self.a + self.Z_geo * (omega_R - self.omega_0) + K_fb * (omega_R - omega_1)
     }
 
+    /// Rate of the window's ramp to `target` (rad/s^2): reached at 0.8 of the window, never
+    /// faster than `a_max`.
+    fn window_rate(&self, target: f64) -> f64 {
+        self.a_max.min((target - self.omega_0).abs() / (0.8 * self.window()))
+    }
+
+    /// The ramp turns at sample `k` (where it is then) towards `target` at `rate`.
+    fn retarget(&mut self, k: u64, target: f64, rate: f64) {
+        self.omega_base = self.ramp(k);
+        self.k_base = k;
+        self.omega_target = target;
+        self.a = rate * (target - self.omega_base).signum();
+    }
+
     /// The ramp reference `k` samples after the start.
     fn ramp(&self, k: u64) -> f64 {
-        let w = self.omega_0 + self.a * k as f64 * self.T;
+        let w = self.omega_base + self.a * (k - self.k_base) as f64 * self.T;
         if self.a >= 0.0 {
             w.min(self.omega_target)
         } else {
@@ -560,10 +632,26 @@ impl Identifier {
         allowed: bool,
         J_1: f64,
     ) -> (IdentDrive, Option<Identified>) {
-        if bit_on_bottom || !allowed || omega_R_op != self.omega_target {
+        // the operator stops or reverses: the window ends (a reference that moves on in the
+        // same direction does not end it)
+        let stopped = omega_R_op.abs() <= REST_BAND || omega_R_op.signum() != self.omega_target.signum();
+        if bit_on_bottom || !allowed || stopped {
             self.running = false;
             self.result = IdentResult::Interrupted;
             return (IdentDrive::Idle, None);
+        }
+        if omega_R_op.abs() > self.omega_target.abs() {
+            // the operator's reference passed the window's target (a ramp, a staircase): the
+            // window's ramp takes the new target; in the first part of the window at the rate
+            // that reaches it within the window, later at its rate (a step of the
+            // acceleration within the fit excites the string's dispersion, design §10.3)
+            let early = (self.k as f64) * self.T < RATE_CHANGE_FRACTION * self.window();
+            let rate = if early {
+                self.window_rate(omega_R_op).max(self.a.abs())
+            } else {
+                self.a.abs()
+            };
+            self.retarget(self.k, omega_R_op, rate);
         }
         if saturated {
             self.running = false;
@@ -618,12 +706,21 @@ impl Identifier {
         }
         self.running = false;
         self.tail = true;
+        self.a_tail = self.a.abs();
+        self.omega_op_last = omega_R_op;
+        self.t_rise = 0.0;
         let (result, id) = self.fit(J_1, delayed);
         self.result = result;
         if let Some(id) = id {
             self.last = Some(id);
         }
-        (IdentDrive::Idle, id)
+        // the ramp goes on from where the window left it (the tail)
+        let w = self.ramp(self.k);
+        if w == omega_R_op {
+            (IdentDrive::Idle, id)
+        } else {
+            (IdentDrive::Ramp { omega_R: w }, id)
+        }
     }
 
     /// Least squares over the window and the plausibility checks, with the torque of the
@@ -821,7 +918,7 @@ crate::state_codec! {
         blocks, holding, lag, meas_prev, meas, cmd_last,
         (Identifier::last_T_sigma, Identifier::set_last_T_sigma),
         lag_late, cmd_prev, (Identifier::last_delayed, Identifier::set_last_delayed),
-        I_m_late, b_late
+        I_m_late, b_late, omega_base, k_base, a_max, a_tail, omega_op_last, t_rise
     ],
     grid
 }
@@ -839,7 +936,7 @@ mod tests {
     }
 
     #[test]
-    fn state_layout_is_61_values_and_the_grid() {
+    fn state_layout_is_67_values_and_the_grid() {
         let mut id = Identifier::new(&IdentifyConfig::default(), &Geometry::default(), 0.01);
         id.k = 7;
         id.result = IdentResult::Residual;
@@ -852,7 +949,7 @@ mod tests {
         });
         id.cmd_prev = 4.0;
         let b = bytes(&id);
-        assert_eq!(b.len(), 8 + 61 * 8 + GRID * (8 + 5 * 8));
+        assert_eq!(b.len(), 8 + 67 * 8 + GRID * (8 + 5 * 8));
         let at = |i: usize| f64::from_le_bytes(b[8 + 8 * i..16 + 8 * i].try_into().unwrap());
         assert_eq!(
             (

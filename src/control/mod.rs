@@ -7,6 +7,7 @@ pub mod design;
 pub mod estimator;
 pub mod freq_estimator;
 pub mod identify;
+pub mod on_bottom;
 pub mod pi_controller;
 pub mod stuck_bit;
 pub mod tuning;

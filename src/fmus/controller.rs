@@ -217,6 +217,10 @@ rig;
     // breakaway schedule (design §11.7)
     flag(            "breakaway_schedule",          breakaway_schedule,                                          "Breakaway schedule: when the stuck-bit hold releases, the stiff speed PI brakes, then holds a plateau scaled by the released twist, then hands back to PI_m (mode 1; needs WoB and a known k_WoB)"),
     int_output(      "breakaway",                   breakaway as i32,            0,       1,                     "1 while the breakaway schedule runs (from the stuck-bit hold's release until PI_m takes over), else 0"),
+    // identification on any start (design §10.3)
+    // the on-bottom state (design §11.8)
+    int_output(      "on_bottom",                   on_bottom,                   0,       3,                     "0 off bottom, else on bottom as the controller takes it, by: 1 bit_on_bottom (wired: seen true once), 2 the WoB reading (wired: seen at 1 t once; on from 1 t, off below 0.5 t), 3 the torque signature (string torque 3 % of M_max_op above the off-bottom torque learned at the reference, off below 1.5 %)"),
+    param(           "identify_speed",              identify.speed,              0.1,     100.0,  "rad/s",       "Least speed the identification window ramps to: a start whose reference is lower when the motor leaves rest (a ramp, a staircase) is taken to it, then joins the operator's reference"),
 ]);
 
 static ZERO_OUT: std::sync::OnceLock<ControllerOutputs> = std::sync::OnceLock::new();

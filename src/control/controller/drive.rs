@@ -4,6 +4,7 @@
 
 use super::*;
 use crate::control::autotune::AutotuneState;
+use crate::control::identify::REST_BAND;
 
 /// An identified torque lag within this fraction of the lag the identification window's
 /// torque model used confirms that model, and with it the fitted impedance.
@@ -92,6 +93,7 @@ impl Controller {
         );
         let (omega_R, stiff, torque) = match drive {
             IdentDrive::Idle => (omega_R, false, None),
+            IdentDrive::Hold if u.omega_R_op.abs() <= REST_BAND => (0.0, true, None),
             IdentDrive::Hold => (omega_R, true, None),
             IdentDrive::Ramp { omega_R } => (omega_R, false, None),
             IdentDrive::Torque { omega_R, m_1R } => (omega_R, false, Some(m_1R)),

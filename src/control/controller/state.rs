@@ -72,6 +72,10 @@ impl Controller {
         let implausible = |v: &f64| v.abs() > PLAUSIBLE;
         self.ff.check()?;
         self.breakaway.check()?;
+        self.ob.check()?;
+        if !(0..=3).contains(&self.out.on_bottom) {
+            return Err("controller state: on-bottom output".into());
+        }
         if internal
             .iter()
             .chain(&self.est.state())
@@ -190,5 +194,7 @@ crate::state_codec! {
     // design §11.6: the weight-on-bit feedforward and its identification
     ff,
     // design §11.7: the breakaway schedule
-    breakaway
+    breakaway,
+    // design §11.8: the on-bottom state
+    ob, steady_last, out.on_bottom
 }
