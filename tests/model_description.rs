@@ -9,7 +9,7 @@ use std::collections::HashSet;
 use std::str::FromStr;
 
 fn check<M: Fmi2Model>() {
-    let generated = xml::model_description::<M>();
+    let generated = xml::model_description::<M>().expect("a valid variable table");
     let path = format!(
         "{}/modelDescription/{}.xml",
         env!("CARGO_MANIFEST_DIR"),

@@ -2,23 +2,31 @@
 //! instantiates them as `#[no_mangle] extern "C"` symbols in a model's cdylib.
 //!
 //! Every function that takes an instance enters through [`guard`], the one door: NULL or
-//! foreign instance → `fmi2Error`; a call the table of `state_machine.rs` does not allow in the
-//! instance's state → "<function>: illegal call sequence in state <state>" (or "not supported"
-//! for a function allowed in no state), logged, `fmi2Error`; the call is named in every log
-//! line from its [`Func`]; a failure of the body is logged and returned with its status
-//! ([`Fmi2Error`]); a panic is caught and becomes `fmi2Fatal` with a logged message. An error
-//! moves the instance to the error state, a fatal error to the fatal state, as FMI 2.0
-//! prescribes.
+//! foreign instance → `fmi2Error`; otherwise the table of `state_machine.rs` answers
+//! ([`answer`]): a call it does not allow in the instance's state → "<function>: illegal call
+//! sequence in state <state>" (or "not supported" for a function allowed in no state), logged,
+//! `fmi2Error`; an ignored call → `fmi2Discard` with its reason; else the body runs. The call
+//! is named in every log line from its [`Func`]; the warnings of the body are logged and make
+//! the status `fmi2Warning`; a failure of the body is logged and returned with its status
+//! ([`Fmi2Error`]; a discard where the function may not discard becomes an error); a panic is
+//! caught and becomes `fmi2Fatal` with a logged message. An error moves the instance to the
+//! error state, a fatal error to the fatal state, as FMI 2.0 prescribes; a warning or a
+//! discard changes no state (a discarded step apart, which is in `stepFailed`).
 
-use crate::instance::{Instance, Snapshot, FREED_MAGIC, INSTANCE_MAGIC, SNAPSHOT_MAGIC};
+use crate::instance::Instance;
 use crate::logging::{LogCategory, Logger};
 use crate::model::Fmi2Model;
-use crate::state_machine::{is_allowed, is_supported, Func, State};
+use crate::state_machine::{
+    answer, ignored_because, is_supported, may_discard, Answer, Func, State,
+};
 use crate::status::{Fmi2Error, Fmi2Result};
 use crate::xml;
 use fmi_sys::fmi2::*;
+use std::any::TypeId;
+use std::collections::BTreeSet;
 use std::ffi::{c_char, CStr};
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::RwLock;
 
 pub const OK: fmi2Status = fmi2Status_fmi2OK;
 pub const WARNING: fmi2Status = fmi2Status_fmi2Warning;
@@ -29,17 +37,36 @@ pub const FATAL: fmi2Status = fmi2Status_fmi2Fatal;
 /// The refusal of a function the modelDescription declares unsupported.
 const NOT_SUPPORTED: &str = "not supported by this FMU (see its modelDescription)";
 
-/// The instance behind a component pointer, if it is one of ours and alive.
+/// The live instances of this library: (address, model type). A component is used only if
+/// its address is here with the model type of the function called, so a NULL, freed or
+/// foreign pointer (an instance of another model, another FMU's, any memory) is refused
+/// without being read: the check depends on no field layout. In an FMU binary there is one
+/// model type; the type tells models apart in a process that links several (tests).
+static LIVE: RwLock<BTreeSet<(usize, TypeId)>> = RwLock::new(BTreeSet::new());
+
+fn key<M: Fmi2Model>(c: fmi2Component) -> (usize, TypeId) {
+    (c as usize, TypeId::of::<M>())
+}
+
+fn register<M: Fmi2Model>(c: fmi2Component) {
+    LIVE.write().unwrap_or_else(|e| e.into_inner()).insert(key::<M>(c));
+}
+
+/// Removes `c` from the live instances; false if it was not one.
+fn unregister<M: Fmi2Model>(c: fmi2Component) -> bool {
+    LIVE.write().unwrap_or_else(|e| e.into_inner()).remove(&key::<M>(c))
+}
+
+/// The instance behind a component pointer, if it is a live instance of `M`.
 ///
 /// # Safety
-/// `c` must be NULL or a pointer returned by `instantiate::<M>` (possibly freed: the magic is
-/// overwritten on free so that a double free is detected while the allocator keeps the page).
+/// The master calls one instance from one thread at a time (FMI 2.0), so no other call frees
+/// it while the returned reference lives.
 unsafe fn instance<'a, M: Fmi2Model>(c: fmi2Component) -> Option<&'a mut Instance<M>> {
-    if c.is_null() || !(c as usize).is_multiple_of(std::mem::align_of::<Instance<M>>()) {
-        return None;
-    }
-    let inst = unsafe { &mut *(c as *mut Instance<M>) };
-    (inst.magic == INSTANCE_MAGIC).then_some(inst)
+    let live = LIVE.read().unwrap_or_else(|e| e.into_inner());
+    // SAFETY: registered by `instantiate` from Box::into_raw and not freed since
+    live.contains(&key::<M>(c))
+        .then(|| unsafe { &mut *(c as *mut Instance<M>) })
 }
 
 fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
@@ -67,23 +94,42 @@ pub unsafe fn guard<M: Fmi2Model>(
         return ERROR;
     };
     let name = func.name();
-    if inst.state == State::Fatal && !is_allowed(func, State::Fatal) {
-        // nothing is trusted after a fatal error
-        let msg = format!("{name}: instance is in state fatal");
-        inst.logger.log(FATAL, LogCategory::StatusFatal, &msg);
-        return FATAL;
+    match answer(func, inst.state) {
+        Answer::Fatal => {
+            let msg = format!("{name}: instance is in state fatal");
+            inst.logger.log(FATAL, LogCategory::StatusFatal, &msg);
+            return FATAL;
+        }
+        Answer::NotSupported => {
+            inst.log_call(name);
+            return fail(inst, func, Fmi2Error::Error(NOT_SUPPORTED.into()));
+        }
+        Answer::Illegal => {
+            inst.log_call(name);
+            let why = format!("illegal call sequence in state {}", inst.state.name());
+            return fail(inst, func, Fmi2Error::Error(why));
+        }
+        Answer::Ignored => {
+            inst.log_call(name);
+            let why = ignored_because(func).unwrap_or("ignored");
+            return fail(inst, func, Fmi2Error::Discard(why.into()));
+        }
+        Answer::Runs => inst.log_call(name),
     }
-    inst.log_call(name);
-    if !is_allowed(func, inst.state) {
-        let why = if is_supported(func) {
-            format!("illegal call sequence in state {}", inst.state.name())
-        } else {
-            NOT_SUPPORTED.into()
-        };
-        return fail(inst, func, Fmi2Error::Error(why));
+    let result = catch_unwind(AssertUnwindSafe(|| body(inst)));
+    let mut status = OK;
+    for w in inst.take_warnings() {
+        inst.logger
+            .log(WARNING, LogCategory::StatusWarning, &format!("{name}: {w}"));
+        status = WARNING;
     }
-    match catch_unwind(AssertUnwindSafe(|| body(inst))) {
-        Ok(Ok(status)) => status,
+    match result {
+        Ok(Ok(s)) => s.max(status),
+        Ok(Err(Fmi2Error::Discard(m))) if !may_discard(func) => {
+            // a hook's discard where the standard has none: the call failed
+            let msg = format!("{m} (a discard, which {name} may not return)");
+            fail(inst, func, Fmi2Error::Error(msg))
+        }
         Ok(Err(e)) => fail(inst, func, e),
         Err(p) => {
             // the instance itself is intact memory: record the fault and refuse further use
@@ -102,7 +148,7 @@ fn fail<M: Fmi2Model>(inst: &mut Instance<M>, func: Func, e: Fmi2Error) -> fmi2S
         Fmi2Error::Error(_) => (LogCategory::StatusError, Some(State::Error)),
         Fmi2Error::Fatal(_) => (LogCategory::StatusFatal, Some(State::Fatal)),
     };
-    if inst.logger.is_enabled(category) {
+    if inst.logger.wants(e.status(), category) {
         let msg = format!("{}: {}", func.name(), e.message());
         inst.logger.log(e.status(), category, &msg);
     }
@@ -203,6 +249,9 @@ pub unsafe fn instantiate<M: Fmi2Model>(
                 M::MODEL_IDENTIFIER
             ));
         }
+        if let Err(why) = xml::check::<M>() {
+            return fail(why);
+        }
         let expected = xml::guid::<M>();
         match unsafe { c_str(guid) } {
             Some(g) if g == expected => {}
@@ -215,7 +264,9 @@ pub unsafe fn instantiate<M: Fmi2Model>(
         }
         let inst = Box::new(Instance::<M>::new(logger, expected));
         inst.log_event(&format!("instantiated {}", M::MODEL_IDENTIFIER));
-        Box::into_raw(inst) as fmi2Component
+        let c = Box::into_raw(inst) as fmi2Component;
+        register::<M>(c);
+        c
     });
     r.unwrap_or(std::ptr::null_mut())
 }
@@ -223,15 +274,10 @@ pub unsafe fn instantiate<M: Fmi2Model>(
 /// # Safety
 /// `c` as for [`guard`].
 pub unsafe fn free_instance<M: Fmi2Model>(c: fmi2Component) {
-    let marked = unsafe {
-        guard::<M>(c, Func::FreeInstance, |i| {
-            i.magic = FREED_MAGIC;
-            Ok(OK)
-        })
-    };
-    if marked == OK {
-        // SAFETY: created by Box::into_raw in instantiate; the guard proved it was live, and
-        // no reference to it remains
+    let allowed = unsafe { guard::<M>(c, Func::FreeInstance, |_| Ok(OK)) };
+    if allowed == OK && unregister::<M>(c) {
+        // SAFETY: created by Box::into_raw in instantiate and live until just now; no
+        // reference to it remains. Its FMU states go with it.
         let _ = catch_unwind(AssertUnwindSafe(|| {
             drop(unsafe { Box::from_raw(c as *mut Instance<M>) })
         }));
@@ -404,6 +450,17 @@ pub unsafe fn unsupported<M: Fmi2Model>(c: fmi2Component, func: Func) -> fmi2Sta
     unsafe { guard::<M>(c, func, |_| Err(Fmi2Error::Error(NOT_SUPPORTED.into()))) }
 }
 
+/// A function the table ignores where it allows it (`fmi2Discard` with the reason, see
+/// `state_machine::ignored_because`) and refuses elsewhere: the guard answers it, the body
+/// never runs.
+///
+/// # Safety
+/// `c` as for [`guard`].
+pub unsafe fn ignored<M: Fmi2Model>(c: fmi2Component, func: Func) -> fmi2Status {
+    debug_assert!(ignored_because(func).is_some(), "{} is not ignored", func.name());
+    unsafe { guard::<M>(c, func, |_| Ok(DISCARD)) }
+}
+
 /// The common part of the status getters: `value` checked for NULL, and the one status kind
 /// `kind` this getter answers (`read` gives its value); any other kind is `fmi2Discard`
 /// (FMI 2.0 CS 4.2.3), without a log line: the status is just not available.
@@ -483,26 +540,13 @@ pub unsafe fn get_boolean_status<M: Fmi2Model>(
     }
 }
 
-/// fmi2GetIntegerStatus and fmi2GetStringStatus (`func`): nothing to report (no pending
-/// step, so no fmi2PendingStatus either).
-///
-/// # Safety
-/// `c` as for [`guard`].
-pub unsafe fn get_other_status<M: Fmi2Model>(c: fmi2Component, func: Func) -> fmi2Status {
-    unsafe { guard::<M>(c, func, |_| Ok(DISCARD)) }
+/// The refusal of an FMU-state handle the instance does not hold (NULL, freed, another
+/// instance's, anything else): `fmi2Discard`, the instance goes on unchanged.
+fn foreign_state(h: fmi2FMUstate) -> Fmi2Error {
+    Fmi2Error::Discard(format!(
+        "FMUstate {h:?} is not a state of this instance (NULL, freed or foreign): nothing done"
+    ))
 }
-
-/// # Safety
-/// A snapshot pointer must be NULL or one made by this FMU (checked by magic).
-unsafe fn snapshot<'a, M: Fmi2Model>(p: fmi2FMUstate) -> Option<&'a mut Snapshot<M>> {
-    if p.is_null() || !(p as usize).is_multiple_of(std::mem::align_of::<Snapshot<M>>()) {
-        return None;
-    }
-    let s = unsafe { &mut *(p as *mut Snapshot<M>) };
-    (s.magic == SNAPSHOT_MAGIC).then_some(s)
-}
-
-const FOREIGN_STATE: &str = "not an FMU state of this FMU";
 
 /// # Safety
 /// `state` must be NULL or point to an `fmi2FMUstate`.
@@ -513,11 +557,8 @@ pub unsafe fn get_fmu_state<M: Fmi2Model>(
     unsafe {
         guard::<M>(c, Func::GetFMUstate, |i| {
             let slot = state.as_mut().ok_or("FMUstate is NULL")?;
-            match snapshot::<M>(*slot) {
-                // reuse the caller's snapshot (FMI: overwrite a previously obtained state)
-                Some(s) => *s = i.snapshot(),
-                None => *slot = Box::into_raw(Box::new(i.snapshot())) as fmi2FMUstate,
-            }
+            let s = i.snapshot();
+            i.hold(slot, s);
             Ok(OK)
         })
     }
@@ -528,8 +569,8 @@ pub unsafe fn get_fmu_state<M: Fmi2Model>(
 pub unsafe fn set_fmu_state<M: Fmi2Model>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
     unsafe {
         guard::<M>(c, Func::SetFMUstate, |i| {
-            let s = snapshot::<M>(state).ok_or(FOREIGN_STATE)?;
-            i.restore(s);
+            let s = i.held(state).ok_or_else(|| foreign_state(state))?.clone();
+            i.restore(&s);
             Ok(OK)
         })
     }
@@ -542,16 +583,16 @@ pub unsafe fn free_fmu_state<M: Fmi2Model>(
     state: *mut fmi2FMUstate,
 ) -> fmi2Status {
     unsafe {
-        guard::<M>(c, Func::FreeFMUstate, |_| {
+        guard::<M>(c, Func::FreeFMUstate, |i| {
             let Some(slot) = state.as_mut() else {
                 return Ok(OK);
             };
             if slot.is_null() {
                 return Ok(OK);
             }
-            let s = snapshot::<M>(*slot).ok_or(FOREIGN_STATE)?;
-            s.magic = 0;
-            drop(Box::from_raw(*slot as *mut Snapshot<M>));
+            if !i.release(*slot) {
+                return Err(foreign_state(*slot));
+            }
             *slot = std::ptr::null_mut();
             Ok(OK)
         })
@@ -567,8 +608,8 @@ pub unsafe fn serialized_size<M: Fmi2Model>(
 ) -> fmi2Status {
     unsafe {
         guard::<M>(c, Func::SerializedFMUstateSize, |i| {
-            let s = snapshot::<M>(state).ok_or(FOREIGN_STATE)?;
             let out = size.as_mut().ok_or("size is NULL")?;
+            let s = i.held(state).ok_or_else(|| foreign_state(state))?;
             *out = i.serialize(s).len();
             Ok(OK)
         })
@@ -585,12 +626,16 @@ pub unsafe fn serialize_state<M: Fmi2Model>(
 ) -> fmi2Status {
     unsafe {
         guard::<M>(c, Func::SerializeFMUstate, |i| {
-            let s = snapshot::<M>(state).ok_or(FOREIGN_STATE)?;
+            let s = i.held(state).ok_or_else(|| foreign_state(state))?;
             let data = i.serialize(s);
-            if size < data.len() {
-                return Err(format!("buffer of {size} bytes, {} needed", data.len()).into());
-            }
             let out = slice_mut(bytes as *mut u8, data.len(), "serializedState")?;
+            if size < data.len() {
+                // the master asks fmi2SerializedFMUstateSize and retries: nothing written
+                return Err(Fmi2Error::Discard(format!(
+                    "buffer of {size} bytes, {} needed: nothing written",
+                    data.len()
+                )));
+            }
             out.copy_from_slice(&data);
             Ok(OK)
         })
@@ -610,10 +655,7 @@ pub unsafe fn deserialize_state<M: Fmi2Model>(
             let slot = state.as_mut().ok_or("FMUstate is NULL")?;
             let data = slice(bytes as *const u8, size, "serializedState")?;
             let snap = i.deserialize(data)?;
-            match snapshot::<M>(*slot) {
-                Some(s) => *s = snap,
-                None => *slot = Box::into_raw(Box::new(snap)) as fmi2FMUstate,
-            }
+            i.hold(slot, snap);
             Ok(OK)
         })
     }

@@ -221,7 +221,7 @@ macro_rules! export_fmi2 {
                 _o: *const fmi2Integer,
                 _v: *const fmi2Real,
             ) -> fmi2Status {
-                unsafe { a::unsupported::<M>(c, Func::SetRealInputDerivatives) }
+                unsafe { a::ignored::<M>(c, Func::SetRealInputDerivatives) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
@@ -231,7 +231,7 @@ macro_rules! export_fmi2 {
                 _o: *const fmi2Integer,
                 _v: *mut fmi2Real,
             ) -> fmi2Status {
-                unsafe { a::unsupported::<M>(c, Func::GetRealOutputDerivatives) }
+                unsafe { a::ignored::<M>(c, Func::GetRealOutputDerivatives) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2DoStep(
@@ -268,7 +268,7 @@ macro_rules! export_fmi2 {
                 _s: fmi2StatusKind,
                 _v: *mut fmi2Integer,
             ) -> fmi2Status {
-                unsafe { a::get_other_status::<M>(c, Func::GetIntegerStatus) }
+                unsafe { a::ignored::<M>(c, Func::GetIntegerStatus) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetBooleanStatus(
@@ -284,7 +284,7 @@ macro_rules! export_fmi2 {
                 _s: fmi2StatusKind,
                 _v: *mut fmi2String,
             ) -> fmi2Status {
-                unsafe { a::get_other_status::<M>(c, Func::GetStringStatus) }
+                unsafe { a::ignored::<M>(c, Func::GetStringStatus) }
             }
             // Model-Exchange functions: this is a co-simulation-only FMU.
             #[no_mangle]

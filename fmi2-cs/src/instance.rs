@@ -4,20 +4,21 @@
 //! message names the variable or value, which the guard logs after the name of the call.
 
 use crate::logging::{LogCategory, Logger};
-use crate::model::{Causality, Fmi2Model, Initial, Kind, ValueType, Variability, Variable};
+use crate::model::{
+    Causality, Fmi2Model, Initial, InputFault, Kind, RejectedInput, ValueType, Variability,
+    Variable,
+};
 use crate::serialization;
-pub use crate::snapshot::{Snapshot, SNAPSHOT_MAGIC};
+use crate::snapshot::Held;
+pub use crate::snapshot::Snapshot;
 use crate::state_machine::State;
 use crate::status::{Fmi2Error, Fmi2Result};
-use fmi_sys::fmi2::fmi2Status_fmi2OK;
+use fmi_sys::fmi2::{fmi2FMUstate, fmi2Status_fmi2OK};
 
-/// Marks a live instance; checked on every call before the instance is used.
-pub const INSTANCE_MAGIC: u64 = 0x4653_4d55_3249_4e53; // "FSMU2INS"
-/// Written over the magic on free, so a freed instance is recognized while its memory lingers.
-pub const FREED_MAGIC: u64 = 0xdead_dead_dead_dead;
-
+/// An instance: what the master's `fmi2Component` points to. The API never reads a component
+/// it did not make: it looks the address up among the live instances of the model type first
+/// (`api::instance`), so the layout of this struct plays no part in that check.
 pub struct Instance<M: Fmi2Model> {
-    pub magic: u64,
     pub model: M,
     pub state: State,
     pub time: f64,
@@ -30,6 +31,11 @@ pub struct Instance<M: Fmi2Model> {
     pub initialized: bool,
     /// the last fmi2DoStep completed (or there was none): what fmi2GetStatus reports
     pub last_step_ok: bool,
+    /// the FMU states handed to the master and not freed yet; dropped with the instance
+    states: Vec<Held<M>>,
+    /// warnings of the current call (an input value not taken), logged by the guard after the
+    /// call's name; the call then returns fmi2Warning
+    warnings: Vec<String>,
 }
 
 /// Relative tolerance used to compare communication points with the FMU's own time.
@@ -42,7 +48,6 @@ pub type OpResult = Fmi2Result<()>;
 impl<M: Fmi2Model> Instance<M> {
     pub fn new(logger: Logger, guid: String) -> Self {
         let mut inst = Instance {
-            magic: INSTANCE_MAGIC,
             model: M::blank(),
             state: State::Instantiated,
             time: 0.0,
@@ -52,6 +57,8 @@ impl<M: Fmi2Model> Instance<M> {
             guid,
             initialized: false,
             last_step_ok: true,
+            states: Vec::new(),
+            warnings: Vec::new(),
         };
         inst.apply_start_values();
         inst
@@ -84,6 +91,16 @@ impl<M: Fmi2Model> Instance<M> {
 
     pub fn log_event(&self, msg: &str) {
         self.logger.log(fmi2Status_fmi2OK, LogCategory::Events, msg);
+    }
+
+    /// A warning of the current call: logged by the guard, and the call returns fmi2Warning.
+    pub fn warn(&mut self, msg: String) {
+        self.warnings.push(msg);
+    }
+
+    /// The warnings of the call that just ran (taken).
+    pub fn take_warnings(&mut self) -> Vec<String> {
+        std::mem::take(&mut self.warnings)
     }
 
     pub fn log_call(&self, msg: &str) {
@@ -254,47 +271,64 @@ impl<M: Fmi2Model> Instance<M> {
         })
     }
 
-    /// The common part of the three setters. All values are checked before any is applied
-    /// (type, settable in this state, `check` on the value), so a refused call changes
-    /// nothing; then `apply` writes each, and [`after_set`](Self::after_set) follows.
-    fn set_values<T: Copy>(
+    /// The common part of the three setters. Every value is checked before any is applied
+    /// (type, settable in this state, `check` on the value). A parameter's bad value refuses
+    /// the call (`Error`): a refused call changes no value. An input's bad value (a sensor
+    /// fault to the model) is not taken: the input keeps its value, the model is told
+    /// ([`Fmi2Model::input_rejected`]), the call takes the other values and returns
+    /// `fmi2Warning` with a line naming the input. [`after_set`](Self::after_set) follows.
+    fn set_values<T: Copy + std::fmt::Display>(
         &mut self,
         ty: ValueType,
         vrs: &[u32],
         vals: &[T],
-        check: impl Fn(&Variable<M>, T) -> OpResult,
+        check: impl Fn(&Kind<M>, T) -> Result<(), InputFault>,
+        as_f64: impl Fn(T) -> f64,
         apply: impl Fn(&Kind<M>, &mut M, T),
     ) -> OpResult {
         for (vr, &x) in vrs.iter().zip(vals) {
             let v = Self::variable(*vr, ty)?;
             self.check_settable(v)?;
-            check(v, x)?;
+            if let Err(fault) = check(&v.kind, x) {
+                if v.causality != Causality::Input {
+                    return Err(fault_message(v.name, x, fault).into());
+                }
+            }
         }
-        for (vr, &x) in vrs.iter().zip(vals) {
-            apply(&M::variables()[*vr as usize].kind, &mut self.model, x);
+        for (&vr, &x) in vrs.iter().zip(vals) {
+            let v = &M::variables()[vr as usize];
+            match check(&v.kind, x) {
+                Ok(()) => apply(&v.kind, &mut self.model, x),
+                Err(fault) => {
+                    let keeps = match v.kind {
+                        Kind::Real { get, .. } => get(&self.model).to_string(),
+                        Kind::Integer { get, .. } => get(&self.model).to_string(),
+                        Kind::Boolean { get, .. } => get(&self.model).to_string(),
+                    };
+                    self.warn(format!(
+                        "{}: input not taken, it keeps {keeps}",
+                        fault_message(v.name, x, fault)
+                    ));
+                    self.model.input_rejected(&RejectedInput {
+                        vr,
+                        name: v.name,
+                        value: as_f64(x),
+                        fault,
+                    });
+                }
+            }
         }
         self.after_set(vrs)
     }
 
     pub fn set_real(&mut self, vrs: &[u32], vals: &[f64]) -> OpResult {
-        let check = |v: &Variable<M>, x: f64| -> OpResult {
-            if let Kind::Real { min, max, .. } = v.kind {
-                if !x.is_finite() {
-                    return Err(format!("value {x} for '{}' is not finite", v.name).into());
-                }
-                if min.is_some_and(|m| x < m) || max.is_some_and(|m| x > m) {
-                    return Err(format!(
-                        "value {x} for '{}' is outside [{}, {}]",
-                        v.name,
-                        min.map_or("-inf".into(), |m| m.to_string()),
-                        max.map_or("inf".into(), |m| m.to_string())
-                    )
-                    .into());
-                }
-            }
-            Ok(())
+        let check = |k: &Kind<M>, x: f64| match *k {
+            Kind::Real { .. } if !x.is_finite() => Err(InputFault::NotFinite),
+            Kind::Real { min: Some(m), .. } if x < m => Err(InputFault::BelowMin(m)),
+            Kind::Real { max: Some(m), .. } if x > m => Err(InputFault::AboveMax(m)),
+            _ => Ok(()),
         };
-        self.set_values(ValueType::Real, vrs, vals, check, |k, m, x| {
+        self.set_values(ValueType::Real, vrs, vals, check, |x| x, |k, m, x| {
             if let Kind::Real { set: Some(f), .. } = k {
                 f(m, x);
             }
@@ -302,21 +336,12 @@ impl<M: Fmi2Model> Instance<M> {
     }
 
     pub fn set_integer(&mut self, vrs: &[u32], vals: &[i32]) -> OpResult {
-        let check = |v: &Variable<M>, x: i32| -> OpResult {
-            if let Kind::Integer { min, max, .. } = v.kind {
-                if min.is_some_and(|m| x < m) || max.is_some_and(|m| x > m) {
-                    return Err(format!(
-                        "value {x} for '{}' is outside [{}, {}]",
-                        v.name,
-                        min.unwrap_or(i32::MIN),
-                        max.unwrap_or(i32::MAX)
-                    )
-                    .into());
-                }
-            }
-            Ok(())
+        let check = |k: &Kind<M>, x: i32| match *k {
+            Kind::Integer { min: Some(m), .. } if x < m => Err(InputFault::BelowMin(m.into())),
+            Kind::Integer { max: Some(m), .. } if x > m => Err(InputFault::AboveMax(m.into())),
+            _ => Ok(()),
         };
-        self.set_values(ValueType::Integer, vrs, vals, check, |k, m, x| {
+        self.set_values(ValueType::Integer, vrs, vals, check, f64::from, |k, m, x| {
             if let Kind::Integer { set: Some(f), .. } = k {
                 f(m, x);
             }
@@ -324,20 +349,26 @@ impl<M: Fmi2Model> Instance<M> {
     }
 
     pub fn set_boolean(&mut self, vrs: &[u32], vals: &[i32]) -> OpResult {
-        let no_check = |_: &Variable<M>, _: i32| Ok(());
-        self.set_values(ValueType::Boolean, vrs, vals, no_check, |k, m, x| {
+        let no_check = |_: &Kind<M>, _: i32| Ok(());
+        self.set_values(ValueType::Boolean, vrs, vals, no_check, f64::from, |k, m, x| {
             if let Kind::Boolean { set: Some(f), .. } = k {
                 f(m, x != 0);
             }
         })
     }
 
-    /// One communication step. Arguments the layer cannot step are refused (`Error`); a step
-    /// the model discards leaves the time at the last successful communication point and the
-    /// instance in `stepFailed`.
+    /// One communication step. Arguments that break the doStep contract are refused
+    /// (`Error`); a step longer than the FMU takes is discarded before any work (`Discard`),
+    /// and so is a step the model discards: the time stays at the last successful
+    /// communication point, the instance is in `stepFailed` (FMI 2.0.4 section 4.2.2: the
+    /// master may restore an FMU state and retry with a shorter step).
     pub fn do_step(&mut self, t: f64, h: f64) -> OpResult {
-        self.check_step(t, h).map_err(Fmi2Error::Error)?;
-        match self.model.do_step(self.time, h) {
+        let outcome = match self.check_step(t, h) {
+            Ok(()) => self.model.do_step(self.time, h),
+            Err(e @ Fmi2Error::Discard(_)) => Err(e),
+            Err(e) => return Err(e),
+        };
+        match outcome {
             Ok(()) => {
                 // adopt the master's time so that rounding never accumulates
                 self.time = t + h;
@@ -361,45 +392,46 @@ impl<M: Fmi2Model> Instance<M> {
     }
 
     /// The strict doStep contract: a positive finite step from the FMU's own time, not past
-    /// the stop time nor the model's maximum, and one the time can carry.
-    fn check_step(&self, t: f64, h: f64) -> Result<(), String> {
+    /// the stop time (`Error`); and a step the FMU can take: not above the model's maximum,
+    /// and one the time can carry (`Discard`: a shorter step would do).
+    fn check_step(&self, t: f64, h: f64) -> OpResult {
         if !(h.is_finite() && h > 0.0) {
-            return Err(format!("communicationStepSize {h} must be finite and > 0"));
+            return Err(format!("communicationStepSize {h} must be finite and > 0").into());
         }
         if !t.is_finite() || (t - self.time).abs() > time_tolerance(self.time) {
             return Err(format!(
                 "currentCommunicationPoint {t} does not match the FMU's time {}",
                 self.time
-            ));
+            )
+            .into());
         }
         if let Some(stop) = self.stop_time {
             if t + h > stop + time_tolerance(stop) {
-                return Err(format!("step to {} would pass the stop time {stop}", t + h));
+                return Err(format!("step to {} would pass the stop time {stop}", t + h).into());
             }
         }
         if h > M::MAX_STEP_SIZE {
-            return Err(format!(
+            return Err(Fmi2Error::Discard(format!(
                 "communicationStepSize {h} exceeds this FMU's maximum of {} s",
                 M::MAX_STEP_SIZE
-            ));
+            )));
         }
         // far from t = 0 the spacing of doubles can swallow the step: the model would
         // integrate h while the time moves by a different amount (or not at all); steps the
         // time carries within 0.1 % are taken (a Unix-epoch start time, 1.7e9 s, with 5 ms
         // steps: 5e-5)
         if ((t + h) - t - h).abs() > 1e-3 * h {
-            return Err(format!(
+            return Err(Fmi2Error::Discard(format!(
                 "communicationStepSize {h} is below the resolution of the time {t} \
                  (t + h - t = {})",
                 (t + h) - t
-            ));
+            )));
         }
         Ok(())
     }
 
     pub fn snapshot(&self) -> Snapshot<M> {
         Snapshot {
-            magic: SNAPSHOT_MAGIC,
             model: self.model.clone(),
             state: self.state,
             time: self.time,
@@ -420,11 +452,50 @@ impl<M: Fmi2Model> Instance<M> {
         self.last_step_ok = s.last_step_ok;
     }
 
+    /// The FMU state behind a master's handle, if this instance handed it out and it is not
+    /// freed (the handle is compared, never dereferenced).
+    pub fn held(&self, h: fmi2FMUstate) -> Option<&Snapshot<M>> {
+        self.states.iter().find(|s| s.handle() == h).map(Held::get)
+    }
+
+    /// Stores `s` in the master's slot: over the state there if this instance holds it (FMI
+    /// 2.0: a state obtained before is overwritten), else as a new one.
+    pub fn hold(&mut self, slot: &mut fmi2FMUstate, s: Snapshot<M>) {
+        match self.states.iter_mut().find(|h| h.handle() == *slot) {
+            Some(h) => h.set(s),
+            None => {
+                let h = Held::new(s);
+                *slot = h.handle();
+                self.states.push(h);
+            }
+        }
+    }
+
+    /// Frees the state behind `h`; false if this instance does not hold it.
+    pub fn release(&mut self, h: fmi2FMUstate) -> bool {
+        match self.states.iter().position(|s| s.handle() == h) {
+            Some(i) => {
+                self.states.swap_remove(i);
+                true
+            }
+            None => false,
+        }
+    }
+
     pub fn serialize(&self, s: &Snapshot<M>) -> Vec<u8> {
         serialization::serialize(&self.guid, s)
     }
 
     pub fn deserialize(&self, bytes: &[u8]) -> Result<Snapshot<M>, String> {
         serialization::deserialize(&self.guid, &self.model, bytes)
+    }
+}
+
+/// The log text of a value not taken: the variable, the value, the reason.
+fn fault_message<T: std::fmt::Display>(name: &str, x: T, fault: InputFault) -> String {
+    match fault {
+        InputFault::NotFinite => format!("value {x} for '{name}' is not finite"),
+        InputFault::BelowMin(m) => format!("value {x} for '{name}' is below its min {m}"),
+        InputFault::AboveMax(m) => format!("value {x} for '{name}' is above its max {m}"),
     }
 }

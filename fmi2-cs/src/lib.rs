@@ -17,8 +17,8 @@ pub mod xml;
 pub use fmi_sys;
 pub use logging::LogCategory;
 pub use model::{
-    Causality, DefaultExperiment, Fmi2Model, Initial, Kind, UnitDef, ValueType, Variability,
-    Variable,
+    Causality, DefaultExperiment, Fmi2Model, Initial, InputFault, Kind, RejectedInput, UnitDef,
+    ValueType, Variability, Variable,
 };
 pub use state_io;
 pub use status::{Fmi2Error, Fmi2Result};

@@ -1,7 +1,16 @@
 //! The host's logger callback, called only as `logger(env, name, status, category, "%s", msg)`
 //! so that a `%` in a message can never be read as a format directive.
+//!
+//! What reaches the logger (FMI 2.0.4 section 2.1.3, and Reference-FMUs): a call answered
+//! `fmi2Warning`, `fmi2Error` or `fmi2Fatal` is always logged with its reason, whatever
+//! `loggingOn` and `fmi2SetDebugLogging` say, since the standard expects the logger to have
+//! shown that message to the user; `loggingOn` and the categories switch the debug logging:
+//! `logEvents`, `logCalls` and `logStatusDiscard` (a discard is shown in debug mode only).
 
-use fmi_sys::fmi2::{fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2Status};
+use fmi_sys::fmi2::{
+    fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2Status, fmi2Status_fmi2Error,
+    fmi2Status_fmi2Fatal, fmi2Status_fmi2Warning,
+};
 use std::ffi::CString;
 
 /// A log category, switchable with `fmi2SetDebugLogging`. A model declares the ones it uses
@@ -99,7 +108,7 @@ impl Logger {
             env,
             instance_name: to_cstring(instance_name),
             declared,
-            // FMI 2.0: with loggingOn = false the logger is never called
+            // loggingOn = false: no debug logging (warnings and errors are still logged)
             enabled: if logging_on { declared } else { 0 },
         }
     }
@@ -137,8 +146,14 @@ impl Logger {
         self.enabled & category.bit() != 0
     }
 
+    /// Would a message of `status` in `category` reach the host? (Check before formatting.)
+    pub fn wants(&self, status: fmi2Status, category: LogCategory) -> bool {
+        always_logged(status) || self.is_enabled(category)
+    }
+
+    /// Passes `msg` to the host's logger if [`wants`](Self::wants) says so.
     pub fn log(&self, status: fmi2Status, category: LogCategory, msg: &str) {
-        if !self.is_enabled(category) {
+        if !self.wants(status, category) {
             return;
         }
         if let Some(cb) = self.callback {
@@ -158,6 +173,13 @@ impl Logger {
             };
         }
     }
+}
+
+/// Warnings, errors and fatal errors: logged whether or not debug logging is on.
+pub const fn always_logged(status: fmi2Status) -> bool {
+    status == fmi2Status_fmi2Warning
+        || status == fmi2Status_fmi2Error
+        || status == fmi2Status_fmi2Fatal
 }
 
 /// A C string from any Rust string (interior NULs replaced).
@@ -183,5 +205,16 @@ mod tests {
         assert!(!l.is_enabled(LogCategory::Events));
         assert!(l.set_category("logStatusDiscard", true));
         assert!(l.is_enabled(LogCategory::StatusDiscard));
+    }
+
+    #[test]
+    fn warnings_and_errors_are_wanted_with_debug_logging_off() {
+        use fmi_sys::fmi2::{fmi2Status_fmi2Discard, fmi2Status_fmi2OK};
+        let l = Logger::new(None, std::ptr::null_mut(), "t", false).declaring(LogCategory::ALL);
+        for s in [fmi2Status_fmi2Warning, fmi2Status_fmi2Error, fmi2Status_fmi2Fatal] {
+            assert!(l.wants(s, LogCategory::StatusError));
+        }
+        assert!(!l.wants(fmi2Status_fmi2Discard, LogCategory::StatusDiscard));
+        assert!(!l.wants(fmi2Status_fmi2OK, LogCategory::Events));
     }
 }

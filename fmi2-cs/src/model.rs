@@ -158,6 +158,14 @@ impl<M> Variable<M> {
         self
     }
 
+    /// Real: a start value without a setter (the value of a constant).
+    pub const fn constant_real(mut self, v: f64) -> Self {
+        if let Kind::Real { ref mut start, .. } = self.kind {
+            *start = Some(v);
+        }
+        self
+    }
+
     /// Real: range `[lo, hi]` (use `f64::INFINITY` etc. for an open side).
     pub const fn range(mut self, lo: f64, hi: f64) -> Self {
         if let Kind::Real {
@@ -267,23 +275,82 @@ impl<M> Variable<M> {
         }
     }
 
-    /// The FMI `initial` attribute implied by causality and the presence of a start value
-    /// (FMI 2.0 table of section 2.2.7): parameters and inputs with a start are exact,
-    /// calculated parameters and outputs are calculated.
+    /// The FMI `initial` attribute implied by causality, variability and the presence of a
+    /// start value (FMI 2.0.4 section 2.2.7, the table of `initial`): cases A (constants) and
+    /// B (parameters) are exact; C (calculated parameters, fixed and tunable locals) approx
+    /// with a start and calculated without; D (inputs) has no `initial`; E (discrete and
+    /// continuous outputs and locals) exact with a start and calculated without.
     pub fn initial(&self) -> Option<Initial> {
-        match self.causality {
-            Causality::Parameter => Some(Initial::Exact),
-            Causality::Input => None,
-            Causality::CalculatedParameter | Causality::Output => Some(Initial::Calculated),
-            Causality::Local => {
-                if self.has_start() {
-                    Some(Initial::Exact)
-                } else {
-                    Some(Initial::Calculated)
-                }
-            }
+        use Causality::*;
+        use Variability::*;
+        let start = self.has_start();
+        match (self.causality, self.variability) {
+            (Input, _) => None,
+            (_, Constant) | (Parameter, _) => Some(Initial::Exact),
+            (CalculatedParameter, _) | (Local, Fixed | Tunable) if start => Some(Initial::Approx),
+            (CalculatedParameter, _) | (Local, Fixed | Tunable) => Some(Initial::Calculated),
+            (Output | Local, _) if start => Some(Initial::Exact),
+            (Output | Local, _) => Some(Initial::Calculated),
         }
     }
+
+    /// Whether the declaration is one FMI 2.0 allows (section 2.2.7): the causality and
+    /// variability combination of the standard's table, `continuous` for Reals only, a start
+    /// value for parameters, inputs and constants, a setter only with a start value and never
+    /// on a constant. The modelDescription is written only from declarations that pass.
+    pub fn check(&self) -> Result<(), String> {
+        use Causality::*;
+        use Variability::*;
+        let legal = match self.causality {
+            Parameter | CalculatedParameter => matches!(self.variability, Fixed | Tunable),
+            Input => matches!(self.variability, Discrete | Continuous),
+            Output => matches!(self.variability, Constant | Discrete | Continuous),
+            Local => true,
+        };
+        let why = if !legal {
+            format!(
+                "causality {:?} with variability {:?} is not allowed",
+                self.causality, self.variability
+            )
+        } else if self.variability == Continuous && self.value_type() != ValueType::Real {
+            format!("a {:?} variable cannot be continuous", self.value_type())
+        } else if !self.has_start()
+            && (matches!(self.causality, Parameter | Input) || self.variability == Constant)
+        {
+            format!(
+                "a {:?} {:?} variable needs a start value",
+                self.variability, self.causality
+            )
+        } else if self.has_setter() && self.variability == Constant {
+            "a constant cannot have a setter".to_string()
+        } else if self.has_setter() && !self.has_start() {
+            "a setter without a start value".to_string()
+        } else {
+            return Ok(());
+        };
+        Err(format!("variable '{}': {why}", self.name))
+    }
+}
+
+/// Why an input value was not taken.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum InputFault {
+    /// NaN or infinite
+    NotFinite,
+    /// below the declared `min`
+    BelowMin(f64),
+    /// above the declared `max`
+    AboveMax(f64),
+}
+
+/// An input value the layer did not take: the input keeps its previous value.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RejectedInput {
+    pub vr: u32,
+    pub name: &'static str,
+    /// the value offered (an Integer converted)
+    pub value: f64,
+    pub fault: InputFault,
 }
 
 /// Default experiment of the modelDescription.
@@ -342,7 +409,9 @@ pub trait Fmi2Model: Clone + Send + 'static {
     fn blank() -> Self;
     /// Build the internal model from the parameters (validating them) and compute the
     /// calculated parameters and initial outputs. Called once per initialization; must be
-    /// idempotent until the first step. A refusal is an `Error` (a plain message converts).
+    /// idempotent until the first step. A refusal is an `Error` (a plain message converts; a
+    /// `Discard` is answered as an error, which the functions that initialize may not
+    /// discard).
     fn initialize(&mut self) -> Fmi2Result;
     /// Advance from `t` by `h > 0` (the layer has checked the communication point). A step the
     /// model cannot complete but that leaves the instance usable is a
@@ -350,10 +419,16 @@ pub trait Fmi2Model: Clone + Send + 'static {
     /// moves to `stepFailed`, where the master may restore an FMU state; the model's values
     /// need not be those of `t` then. Any other error moves the instance to the error state.
     fn do_step(&mut self, t: f64, h: f64) -> Fmi2Result;
-    /// A tunable parameter was changed after initialization.
+    /// A tunable parameter was changed after initialization. A refusal is an `Error` (a
+    /// `Discard` is answered as an error: `fmi2SetReal` may not discard).
     fn tunable_changed(&mut self) -> Fmi2Result {
         Ok(())
     }
+    /// An input value was not taken (not finite, or outside the declared range): the input
+    /// keeps its previous value and the call returns `fmi2Warning` with a log line naming the
+    /// input, the value and the reason. A model that reads its inputs as measurements can
+    /// count or report the fault here; the default ignores it.
+    fn input_rejected(&mut self, _input: &RejectedInput) {}
     /// A message the model wants logged (category `logEvents`, status OK). The layer drains
     /// it after every successful `do_step`; models without messages keep the default.
     fn take_log(&mut self) -> Option<String> {

@@ -15,7 +15,7 @@
 //! Anything else (foreign, truncated, corrupt, other model version) is refused with a message.
 
 use crate::model::{Fmi2Model, Kind};
-use crate::snapshot::{Snapshot, SNAPSHOT_MAGIC};
+use crate::snapshot::Snapshot;
 use crate::state_machine::State;
 use state_io::{StateReader, StateWriter};
 
@@ -152,7 +152,6 @@ pub fn deserialize<M: Fmi2Model>(
     pr.finish()?;
     model.check_restored_time(time)?;
     Ok(Snapshot {
-        magic: SNAPSHOT_MAGIC,
         model,
         state,
         time,

@@ -159,8 +159,20 @@ impl Doc {
                 ("causality", causality(v.causality).into()),
                 ("variability", variability(v.variability).into()),
             ];
-            if v.causality == Causality::Output || v.causality == Causality::CalculatedParameter {
-                attrs.push(("initial", "calculated".into()));
+            // `initial` (FMI 2.0.4 section 2.2.7): written for calculated parameters, outputs
+            // and locals (cases C and E, where it says whether the start value is the initial
+            // value); omitted for parameters and constants (A and B: always exact, the
+            // default) and inputs (D: not allowed)
+            if matches!(
+                v.causality,
+                Causality::CalculatedParameter | Causality::Output | Causality::Local
+            ) {
+                let initial = match v.initial() {
+                    Some(Initial::Exact) => "exact",
+                    Some(Initial::Approx) => "approx",
+                    _ => "calculated",
+                };
+                attrs.push(("initial", initial.into()));
             }
             self.open("ScalarVariable", &attrs);
             self.type_element(&v.kind);
@@ -296,7 +308,26 @@ pub fn guid<M: Fmi2Model>() -> String {
     )
 }
 
-/// The complete modelDescription.xml.
-pub fn model_description<M: Fmi2Model>() -> String {
-    String::from_utf8(write::<M>(&guid::<M>())).expect("quick-xml writes UTF-8")
+/// Every variable declaration checked against FMI 2.0 ([`Variable::check`]
+/// (crate::Variable::check)): the problems, one per line.
+pub fn check<M: Fmi2Model>() -> Result<(), String> {
+    let problems: Vec<String> = M::variables()
+        .iter()
+        .filter_map(|v| v.check().err())
+        .collect();
+    if problems.is_empty() {
+        Ok(())
+    } else {
+        Err(format!(
+            "{}: the variable table is not valid FMI 2.0:\n{}",
+            M::MODEL_IDENTIFIER,
+            problems.join("\n")
+        ))
+    }
+}
+
+/// The complete modelDescription.xml, or why the variable table cannot have one.
+pub fn model_description<M: Fmi2Model>() -> Result<String, String> {
+    check::<M>()?;
+    Ok(String::from_utf8(write::<M>(&guid::<M>())).expect("quick-xml writes UTF-8"))
 }

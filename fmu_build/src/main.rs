@@ -10,11 +10,13 @@
 //!   fmu_build                 build both FMUs
 //!   fmu_build --xml-only      only (re)write modelDescription/<id>.xml
 //!   fmu_build --check-xml     fail if modelDescription/<id>.xml is stale
+//!   fmu_build --readme        rewrite the generated tables of README.md, fmi2-cs/README.md
+//!   fmu_build --readme --check  fail if they are stale
 //!
 //! The archive is byte-identical for identical input: fixed entry order, fixed timestamps and
 //! permissions, no host-dependent metadata.
 
-use drillstring::fmi2::{docs, xml, Fmi2Model};
+use drillstring::fmi2::{docs, state_machine, xml, Fmi2Model};
 use drillstring::fmus::{controller::ControllerFmu, plant::PlantFmu};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -33,14 +35,15 @@ struct Fmu {
     design: bool,
 }
 
-fn fmu<M: Fmi2Model>(package: &'static str, design: bool) -> Fmu {
-    Fmu {
+/// An FMU's files, or why its variable table cannot be written as a modelDescription.
+fn fmu<M: Fmi2Model>(package: &'static str, design: bool) -> Result<Fmu, String> {
+    Ok(Fmu {
         id: M::MODEL_IDENTIFIER,
         package,
-        xml: xml::model_description::<M>(),
+        xml: xml::model_description::<M>()?,
         doc: documentation::<M>(design),
         design,
-    }
+    })
 }
 
 fn esc(s: &str) -> String {
@@ -132,9 +135,9 @@ fn package(f: &Fmu, so: &Path, dll: &Path, out: &Path) -> Result<(), String> {
 fn run() -> Result<(), String> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let fmus = [
-        fmu::<PlantFmu>("fmu-plant", true),
-        fmu::<ControllerFmu>("fmu-controller", true),
-        fmu::<Lag>("first-order-lag", false),
+        fmu::<PlantFmu>("fmu-plant", true)?,
+        fmu::<ControllerFmu>("fmu-controller", true)?,
+        fmu::<Lag>("first-order-lag", false)?,
     ];
     let md_dir = root().join("modelDescription");
     if args.iter().any(|a| a == "--readme") {
@@ -196,40 +199,54 @@ fn run() -> Result<(), String> {
     Ok(())
 }
 
-/// Rewrites (or with `check`, verifies) the variable tables in README.md between the markers
-/// `<!-- variables:<id> -->` and `<!-- /variables -->`.
+/// Rewrites (or with `check`, verifies) the generated tables of the READMEs: the variable
+/// tables in README.md between the markers `<!-- variables:<id> -->` and
+/// `<!-- /variables -->`, and the call table of the FMI layer (`state_machine`) in
+/// fmi2-cs/README.md between `<!-- call-table -->` and `<!-- /call-table -->`.
 fn update_readme(check: bool) -> Result<(), String> {
-    let path = root().join("README.md");
-    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let mut out = text.clone();
-    for (id, table) in [
+    let variables = [
         (
-            PlantFmu::MODEL_IDENTIFIER,
+            format!("<!-- variables:{} -->\n", PlantFmu::MODEL_IDENTIFIER),
+            "<!-- /variables -->",
             docs::variables_markdown::<PlantFmu>(),
         ),
         (
-            ControllerFmu::MODEL_IDENTIFIER,
+            format!("<!-- variables:{} -->\n", ControllerFmu::MODEL_IDENTIFIER),
+            "<!-- /variables -->",
             docs::variables_markdown::<ControllerFmu>(),
         ),
+    ];
+    let calls = [(
+        "<!-- call-table -->\n".to_string(),
+        "<!-- /call-table -->",
+        state_machine::call_table_markdown(),
+    )];
+    for (file, tables) in [
+        ("README.md", &variables[..]),
+        ("fmi2-cs/README.md", &calls[..]),
     ] {
-        let open = format!("<!-- variables:{id} -->\n");
-        let close = "<!-- /variables -->";
-        let a = out
-            .find(&open)
-            .ok_or(format!("README.md lacks the marker {open:?}"))?
-            + open.len();
-        let b = a + out[a..]
-            .find(close)
-            .ok_or("README.md lacks <!-- /variables -->")?;
-        out.replace_range(a..b, &table);
-    }
-    if check {
-        if out != text {
-            return Err("README.md variable tables are stale: run `make readme`".into());
+        let path = root().join(file);
+        let text =
+            std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let mut out = text.clone();
+        for (open, close, table) in tables {
+            let a = out
+                .find(open.as_str())
+                .ok_or(format!("{file} lacks the marker {open:?}"))?
+                + open.len();
+            let b = a + out[a..]
+                .find(close)
+                .ok_or(format!("{file} lacks {close}"))?;
+            out.replace_range(a..b, table);
         }
-        println!("README.md variable tables are up to date");
-    } else {
-        std::fs::write(&path, out).map_err(|e| e.to_string())?;
+        if check {
+            if out != text {
+                return Err(format!("{file}: generated tables are stale: run `make readme`"));
+            }
+            println!("{file}: generated tables are up to date");
+        } else {
+            std::fs::write(&path, out).map_err(|e| e.to_string())?;
+        }
     }
     Ok(())
 }
@@ -252,7 +269,7 @@ mod tests {
         let (so, dll) = (dir.join("fake.so"), dir.join("fake.dll"));
         std::fs::write(&so, b"\x7fELF not really a library").unwrap();
         std::fs::write(&dll, b"MZ not really a library either").unwrap();
-        let f = fmu::<PlantFmu>("fmu-plant", true);
+        let f = fmu::<PlantFmu>("fmu-plant", true).unwrap();
         let (a, b) = (dir.join("a.fmu"), dir.join("b.fmu"));
         package(&f, &so, &dll, &a).unwrap();
         std::thread::sleep(std::time::Duration::from_millis(1100)); // a later mtime changes nothing
