@@ -20,7 +20,7 @@ use common::*;
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
 use drillstring::control::controller::{Controller, ControllerInputs, ControllerParams};
 use drillstring::fmi2::api;
-use drillstring::fmi2::fmi_sys::fmi2 as sys;
+use drillstring::fmi2::types as sys;
 use drillstring::fmi2::instance::Instance;
 use drillstring::fmi2::state_machine::Func;
 use drillstring::fmi2::Fmi2Model;
@@ -121,7 +121,7 @@ fn bench_fmu(c: &mut Criterion) {
 /// A logger for in-process instances (logging is off, so it is never called).
 fn callbacks() -> sys::fmi2CallbackFunctions {
     sys::fmi2CallbackFunctions {
-        logger: Some(sys::logger::callback_logger_handler),
+        logger: Some(fmi_sys::fmi2::logger::callback_logger_handler),
         allocateMemory: None,
         freeMemory: None,
         stepFinished: None,

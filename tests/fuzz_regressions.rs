@@ -9,7 +9,7 @@
 //!   `fmi2Error`;
 //! - finish within a wall-time bound (the timeout reproducers ran for ever before their fix).
 
-use drillstring::fmi2::fmi_sys::fmi2 as b;
+use drillstring::fmi2::types as b;
 use harness::fuzzing::{self, Call};
 use std::ffi::{c_char, c_void, CStr};
 use std::path::PathBuf;

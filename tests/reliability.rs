@@ -19,7 +19,8 @@
 mod common;
 mod ffi;
 
-use drillstring::fmi2::fmi_sys::fmi2 as b;
+use fmi_sys::fmi2 as b;
+use drillstring::fmi2::model::Causality;
 use drillstring::fmi2::serialization::fnv1a;
 use std::ffi::{c_char, CStr};
 use std::process::Command;
@@ -51,6 +52,34 @@ fn null_and_foreign_instances_are_refused_by_every_function() {
             (v.to_str().unwrap(), p.to_str().unwrap()),
             ("2.0", "default")
         );
+    }
+}
+
+/// A plant instance handed to the controller's functions (and the reverse), and a byte copy of
+/// a live instance: refused by every function, neither instance touched. The libraries find
+/// an instance in their own set of live addresses, so the check reads no field of what they
+/// are given: the copy has every byte of a real instance and is still refused.
+#[test]
+fn an_instance_of_the_other_fmu_or_a_copy_of_one_is_refused_by_every_function() {
+    let [plant, ctrl] = both();
+    for (mine, other) in [(&plant, &ctrl), (&ctrl, &plant)] {
+        let i = Inst::stepping(mine);
+        let out = mine.outputs(Ty::Real)[0].vr;
+        let before = i.get_real(out);
+        for (f, s) in call_all(other, i.c) {
+            assert_eq!(s, ERROR, "{}'s {f} took a {} instance", other.id, mine.id);
+        }
+        unsafe { other.api.fmi2FreeInstance(i.c) }; // not freed: not the other's
+        // the first 64 bytes of the live instance (its heap block is larger), at another
+        // address: whatever a layout-based check would read there, it is not an instance
+        let mut copy = vec![0u64; 8192];
+        unsafe { std::ptr::copy_nonoverlapping(i.c as *const u8, copy.as_mut_ptr() as *mut u8, 64) };
+        for (f, s) in call_all(mine, copy.as_mut_ptr() as b::fmi2Component) {
+            assert_eq!(s, ERROR, "{}: {f} took a copy of an instance", mine.id);
+        }
+        // the instance is as it was, and steps on
+        assert_eq!(i.get_real(out), before);
+        assert_eq!(i.step(0.0, 0.005), OK, "{}", i.log.text());
     }
 }
 
@@ -183,17 +212,6 @@ fn null_arrays_zero_and_huge_nvr() {
                     }),
                 ),
                 (
-                    "serialize too small",
-                    Box::new(|c| {
-                        let mut s: b::fmi2FMUstate = null_mut();
-                        let mut buf = [0i8; 8];
-                        assert_eq!(a.fmi2GetFMUstate(c, &mut s), OK);
-                        let r = a.fmi2SerializeFMUstate(c, s, buf.as_mut_ptr(), 8);
-                        a.fmi2FreeFMUstate(c, &mut s);
-                        r
-                    }),
-                ),
-                (
                     "deserialize NULL",
                     Box::new(|c| {
                         let mut s: b::fmi2FMUstate = null_mut();
@@ -207,10 +225,6 @@ fn null_arrays_zero_and_huge_nvr() {
                         let x = [0i8; 1];
                         a.fmi2DeSerializeFMUstate(c, x.as_ptr(), 0, &mut s)
                     }),
-                ),
-                (
-                    "set state NULL",
-                    Box::new(|c| a.fmi2SetFMUstate(c, null_mut())),
                 ),
                 (
                     "status NULL",
@@ -242,6 +256,139 @@ fn null_arrays_zero_and_huge_nvr() {
             assert_eq!(i.exit(), OK);
             assert_eq!(i.step(0.0, 0.01), OK, "{}: after {what}", lib.id);
         }
+    }
+}
+
+/// A buffer too small for the serialized state, and FMU-state handles the instance does not
+/// hold: `fmi2Discard`, logged (logging on), nothing written or restored, the instance steps
+/// on. The derivative calls a master may make are ignored the same way.
+#[test]
+fn fmu_state_refusals_and_derivative_calls_are_discarded_and_the_instance_goes_on() {
+    const DISCARD: b::fmi2Status = b::fmi2Status_fmi2Discard;
+    for lib in both() {
+        let a = &lib.api;
+        let i = Inst::stepping(&lib);
+        assert_eq!(i.step(0.0, 0.005), OK);
+        let out = lib.outputs(Ty::Real)[0].vr;
+        let before = i.get_real(out);
+        let mut s: b::fmi2FMUstate = null_mut();
+        let mut buf = [0i8; 8];
+        let forged = [0u64; 64];
+        let (vr, o, mut x) = (lib.inputs(Ty::Real)[0].vr, 1i32, 0.0f64);
+        unsafe {
+            assert_eq!(a.fmi2GetFMUstate(i.c, &mut s), OK);
+            assert_eq!(a.fmi2SerializeFMUstate(i.c, s, buf.as_mut_ptr(), 8), DISCARD);
+            assert_eq!(buf, [0; 8]);
+            assert_eq!(a.fmi2SetFMUstate(i.c, null_mut()), DISCARD);
+            assert_eq!(a.fmi2SetFMUstate(i.c, forged.as_ptr() as b::fmi2FMUstate), DISCARD);
+            assert_eq!(a.fmi2SetRealInputDerivatives(i.c, &vr, 1, &o, &1.0), DISCARD);
+            assert_eq!(a.fmi2GetRealOutputDerivatives(i.c, &out, 1, &o, &mut x), DISCARD);
+            assert_eq!(a.fmi2FreeFMUstate(i.c, &mut s), OK);
+        }
+        let text = i.log.text();
+        for why in ["buffer of 8 bytes", "not a state of this instance", "ignoring function call"] {
+            assert!(text.contains(why), "{}: {why}: {text}", lib.id);
+        }
+        assert_eq!(i.get_real(out), before);
+        assert_eq!(i.step(0.005, 0.005), OK, "{}: {}", lib.id, i.log.text());
+    }
+}
+
+/// An FMU state right after fmi2Instantiate: taken, serialized, restored, and the instance is
+/// set up and initialized after it (FMI 2.0.4 section 4.2.4).
+#[test]
+fn fmu_states_right_after_instantiation() {
+    for lib in both() {
+        let a = &lib.api;
+        let i = Inst::new(&lib, "fresh");
+        let mut s: b::fmi2FMUstate = null_mut();
+        let mut size = 0;
+        unsafe {
+            assert_eq!(a.fmi2GetFMUstate(i.c, &mut s), OK, "{}", i.log.text());
+            assert_eq!(a.fmi2SerializedFMUstateSize(i.c, s, &mut size), OK);
+            let mut buf = vec![0i8; size];
+            assert_eq!(a.fmi2SerializeFMUstate(i.c, s, buf.as_mut_ptr(), size), OK);
+            assert_eq!(a.fmi2DeSerializeFMUstate(i.c, buf.as_ptr(), size, &mut s), OK);
+            assert_eq!(a.fmi2SetFMUstate(i.c, s), OK);
+        }
+        assert_eq!(i.setup(None), OK, "{}", i.log.text());
+        assert_eq!(i.enter(), OK);
+        assert_eq!(i.exit(), OK);
+        assert_eq!(i.step(0.0, 0.005), OK);
+        // and back to instantiated from there
+        assert_eq!(unsafe { a.fmi2SetFMUstate(i.c, s) }, OK);
+        assert_eq!(i.setup(None), OK);
+        unsafe { a.fmi2FreeFMUstate(i.c, &mut s) };
+    }
+}
+
+/// With loggingOn = false the errors are still logged with their reason (debug logging,
+/// logCalls and logEvents, stays off).
+#[test]
+fn errors_are_logged_with_their_reason_when_logging_is_off() {
+    for lib in both() {
+        let log = Box::<Log>::default();
+        let cb = callbacks(&log);
+        let c = unsafe {
+            lib.api.fmi2Instantiate(
+                c"quiet".as_ptr(),
+                b::fmi2Type_fmi2CoSimulation,
+                lib.guid.as_ptr(),
+                null(),
+                &*cb,
+                0,
+                0,
+            )
+        };
+        assert!(!c.is_null());
+        assert_eq!(unsafe { lib.api.fmi2DoStep(c, 0.0, 0.005, 1) }, ERROR);
+        unsafe { lib.api.fmi2FreeInstance(c) };
+        let m = log.msgs.lock().unwrap().clone();
+        assert_eq!(
+            m,
+            [(
+                ERROR,
+                "logStatusError".to_string(),
+                "fmi2DoStep: illegal call sequence in state instantiated".to_string()
+            )],
+            "{}",
+            lib.id
+        );
+        let bad = unsafe {
+            lib.api.fmi2Instantiate(
+                c"quiet".as_ptr(),
+                b::fmi2Type_fmi2CoSimulation,
+                c"{0}".as_ptr(),
+                null(),
+                &*cb,
+                0,
+                0,
+            )
+        };
+        assert!(bad.is_null());
+        assert!(log.text().contains("wrong GUID"), "{}", log.text());
+    }
+}
+
+/// The shared libraries export the FMI functions and nothing else (no importer's
+/// `callback_log`, no Rust internals).
+#[test]
+fn shared_libraries_export_only_fmi2_functions() {
+    for lib in both() {
+        let nm = Command::new("nm")
+            .args(["-D", "--defined-only"])
+            .arg(&lib.so)
+            .output()
+            .expect("nm");
+        assert!(nm.status.success(), "nm -D {}", lib.so.display());
+        let text = String::from_utf8_lossy(&nm.stdout);
+        let names: Vec<&str> = text
+            .lines()
+            .filter_map(|l| l.split_whitespace().nth(2))
+            .collect();
+        assert_eq!(names.len(), 44, "{}: {names:?}", lib.id);
+        let other: Vec<_> = names.iter().filter(|n| !n.starts_with("fmi2")).collect();
+        assert!(other.is_empty(), "{} exports {other:?}", lib.id);
     }
 }
 
@@ -288,8 +435,12 @@ fn unknown_and_mistyped_value_references_change_nothing() {
 // ---------------------------------------------------------------------------------------------
 // inputs and steps
 
+/// A NaN, infinite or out-of-range input value is a fault of the signal: not taken (the input
+/// keeps its value), `fmi2Warning` with a line naming the input, and the slave steps on, its
+/// outputs finite. A parameter's bad value is still refused with `fmi2Error`.
 #[test]
-fn non_finite_and_out_of_range_inputs_are_refused() {
+fn non_finite_and_out_of_range_inputs_are_survived_and_reported() {
+    const WARNING: b::fmi2Status = b::fmi2Status_fmi2Warning;
     for lib in both() {
         for v in lib.inputs(Ty::Real) {
             let i = Inst::stepping(&lib);
@@ -298,15 +449,39 @@ fn non_finite_and_out_of_range_inputs_are_refused() {
             bad.extend(v.max.map(|m| m.abs().max(1.0) * 10.0));
             bad.extend(v.min.map(|m| -m.abs().max(1.0) * 10.0));
             bad.push(f64::MAX);
+            let mut t = 0.0;
             for x in bad.into_iter().filter(|x| {
                 !x.is_finite() || v.min.is_some_and(|m| *x < m) || v.max.is_some_and(|m| *x > m)
             }) {
-                assert_eq!(i.set_real(v.vr, x), ERROR, "{}.{} = {x}", lib.id, v.name);
-                assert!(i.last_error().contains(v.name));
-                assert_eq!(i.reset(), OK);
-                assert_eq!(i.real_after_init(v.name), before);
+                let n = i.log.msgs.lock().unwrap().len();
+                assert_eq!(i.set_real(v.vr, x), WARNING, "{}.{} = {x}", lib.id, v.name);
+                let m = i.log.msgs.lock().unwrap()[n..].to_vec();
+                assert!(
+                    m.iter().any(|(s, c, t)| *s == WARNING
+                        && c == "logStatusWarning"
+                        && t.contains(&format!("'{}'", v.name))
+                        && t.contains("input not taken")),
+                    "{}.{} = {x}: {m:?}",
+                    lib.id,
+                    v.name
+                );
+                assert_eq!(i.real(v.name), before, "{}.{} = {x} was taken", lib.id, v.name);
+                assert_eq!(i.step(t, 0.005), OK, "{}: {}", lib.id, i.log.text());
+                t += 0.005;
+                for o in lib.outputs(Ty::Real) {
+                    assert!(i.real(o.name).is_finite(), "{}.{}", lib.id, o.name);
+                }
             }
         }
+        // a parameter: refused, the instance in the error state
+        let p = lib
+            .vars
+            .iter()
+            .find(|v| v.causality == Causality::Parameter && v.ty == Ty::Real)
+            .unwrap();
+        let i = Inst::new(&lib, "param");
+        assert_eq!(i.set_real(p.vr, f64::NAN), ERROR);
+        assert!(i.last_error().contains(&format!("'{}' is not finite", p.name)));
     }
 }
 
@@ -391,14 +566,25 @@ fn bad_steps_are_refused_and_the_instance_recovers_by_reset() {
             if ok {
                 assert_eq!(s, OK, "{}: start {start}: {}", lib.id, i.log.text());
             } else {
-                assert_eq!(s, ERROR, "{}: start {start}", lib.id);
-                assert!(
-                    i.last_error().contains("resolution of the time"),
-                    "{}",
-                    i.last_error()
-                );
+                // a step the FMU cannot take: discarded, a longer one would do
+                assert_eq!(s, b::fmi2Status_fmi2Discard, "{}: start {start}", lib.id);
+                assert!(i.log.text().contains("resolution of the time"), "{}", i.log.text());
             }
         }
+        // a step above the FMU's maximum: discarded before any work; the master restores the
+        // state it took and steps shorter
+        let i = Inst::stepping(&lib);
+        let mut s: b::fmi2FMUstate = null_mut();
+        assert_eq!(unsafe { lib.api.fmi2GetFMUstate(i.c, &mut s) }, OK);
+        assert_eq!(i.step(0.0, 1e300), b::fmi2Status_fmi2Discard);
+        assert!(i.log.text().contains("exceeds this FMU's maximum"));
+        let mut last = f64::NAN;
+        let k = b::fmi2StatusKind_fmi2LastSuccessfulTime;
+        assert_eq!(unsafe { lib.api.fmi2GetRealStatus(i.c, k, &mut last) }, OK);
+        assert_eq!(last, 0.0);
+        assert_eq!(unsafe { lib.api.fmi2SetFMUstate(i.c, s) }, OK);
+        assert_eq!(i.step(0.0, 0.005), OK);
+        unsafe { lib.api.fmi2FreeFMUstate(i.c, &mut s) };
     }
 }
 
@@ -443,7 +629,12 @@ fn random_call_sequences_follow_the_state_table() {
         for (op, [refused, allowed]) in OPS.iter().zip(seen) {
             let always = matches!(
                 op,
-                Op::SetDebugLogging | Op::Reset | Op::FreeFMUstate | Op::SerializeRoundTrip
+                Op::SetDebugLogging
+                    | Op::Reset
+                    | Op::GetFMUstate
+                    | Op::SetFMUstate
+                    | Op::FreeFMUstate
+                    | Op::SerializeRoundTrip
             );
             let never = matches!(op, Op::Unsupported | Op::ModelExchange);
             assert!(

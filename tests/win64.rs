@@ -1,8 +1,8 @@
 //! The Windows binaries of the packaged FMUs (`binaries/win64/<id>.dll`), tested for real:
 //!
 //! - they import only system DLLs (kernel32, msvcrt, ntdll, the api-ms-win-* sets): nothing
-//!   to ship beside them; they export the FMI 2.0 functions; their PE header carries no link
-//!   time stamp (the same sources give the same bytes);
+//!   to ship beside them; they export the FMI 2.0 functions and nothing else; their PE
+//!   header carries no link time stamp (the same sources give the same bytes);
 //! - a C importer (`tests/c/closed_loop.c`) compiled for Windows with MinGW-w64 and run under
 //!   wine loads both DLLs, runs the README example's closed loop, takes, restores and
 //!   serializes the FMU states and provokes two refusals; the same program compiled for Linux
@@ -85,7 +85,7 @@ fn extract_dlls(dir: &Path) -> Vec<(String, PathBuf)> {
 }
 
 #[test]
-fn dlls_import_only_system_dlls_export_fmi2_and_carry_no_time_stamp() {
+fn dlls_import_only_system_dlls_export_only_fmi2_and_carry_no_time_stamp() {
     let dir = tempfile::tempdir().unwrap();
     for (id, dll) in extract_dlls(dir.path()) {
         let image = std::fs::read(&dll).unwrap();
@@ -116,15 +116,18 @@ fn dlls_import_only_system_dlls_export_fmi2_and_carry_no_time_stamp() {
                 "{id}.dll does not export {f}"
             );
         }
-        let exports = text
+        // the export names: the "[Ordinal/Name Pointer] Table" of `objdump -p`, up to the
+        // blank line; the FMI functions and nothing else (no importer's `callback_log`)
+        let exports: Vec<&str> = text
             .lines()
-            .filter(|l| {
-                l.split_whitespace()
-                    .last()
-                    .is_some_and(|w| w.starts_with("fmi2"))
-            })
-            .count();
-        assert!(exports >= 44, "{id}.dll: {exports} fmi2 exports");
+            .skip_while(|l| !l.contains("[Ordinal/Name Pointer] Table"))
+            .skip(1)
+            .take_while(|l| !l.trim().is_empty())
+            .filter_map(|l| l.split_whitespace().last())
+            .collect();
+        assert_eq!(exports.len(), 44, "{id}.dll exports {exports:?}");
+        let other: Vec<_> = exports.iter().filter(|n| !n.starts_with("fmi2")).collect();
+        assert!(other.is_empty(), "{id}.dll exports {other:?}");
     }
 }
 

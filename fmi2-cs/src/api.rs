@@ -21,7 +21,7 @@ use crate::state_machine::{
 };
 use crate::status::{Fmi2Error, Fmi2Result};
 use crate::xml;
-use fmi_sys::fmi2::*;
+use crate::types::*;
 use std::any::TypeId;
 use std::collections::BTreeSet;
 use std::ffi::{c_char, CStr};

@@ -10,7 +10,7 @@ macro_rules! export_fmi2 {
             #![allow(non_snake_case, clippy::missing_safety_doc)]
             use super::*;
             use $crate::api as a;
-            use $crate::fmi_sys::fmi2::*;
+            use $crate::types::*;
             use $crate::state_machine::Func;
             type M = $model;
 

@@ -13,7 +13,7 @@ use crate::snapshot::Held;
 pub use crate::snapshot::Snapshot;
 use crate::state_machine::State;
 use crate::status::{Fmi2Error, Fmi2Result};
-use fmi_sys::fmi2::{fmi2FMUstate, fmi2Status_fmi2OK};
+use crate::types::{fmi2FMUstate, fmi2Status_fmi2OK};
 
 /// An instance: what the master's `fmi2Component` points to. The API never reads a component
 /// it did not make: it looks the address up among the live instances of the model type first

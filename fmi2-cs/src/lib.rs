@@ -12,9 +12,9 @@ pub mod serialization;
 pub mod snapshot;
 pub mod state_machine;
 pub mod status;
+pub mod types;
 pub mod xml;
 
-pub use fmi_sys;
 pub use logging::LogCategory;
 pub use model::{
     Causality, DefaultExperiment, Fmi2Model, Initial, InputFault, Kind, RejectedInput, UnitDef,

@@ -7,7 +7,7 @@
 //! shown that message to the user; `loggingOn` and the categories switch the debug logging:
 //! `logEvents`, `logCalls` and `logStatusDiscard` (a discard is shown in debug mode only).
 
-use fmi_sys::fmi2::{
+use crate::types::{
     fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2Status, fmi2Status_fmi2Error,
     fmi2Status_fmi2Fatal, fmi2Status_fmi2Warning,
 };
@@ -209,7 +209,7 @@ mod tests {
 
     #[test]
     fn warnings_and_errors_are_wanted_with_debug_logging_off() {
-        use fmi_sys::fmi2::{fmi2Status_fmi2Discard, fmi2Status_fmi2OK};
+        use crate::types::{fmi2Status_fmi2Discard, fmi2Status_fmi2OK};
         let l = Logger::new(None, std::ptr::null_mut(), "t", false).declaring(LogCategory::ALL);
         for s in [fmi2Status_fmi2Warning, fmi2Status_fmi2Error, fmi2Status_fmi2Fatal] {
             assert!(l.wants(s, LogCategory::StatusError));

@@ -3,7 +3,7 @@
 //! guard's one decision from it ([`answer`]). The rest of the layer asks the table; nothing
 //! else decides whether a call runs.
 
-use fmi_sys::fmi2::{
+use crate::types::{
     fmi2Status, fmi2Status_fmi2Discard, fmi2Status_fmi2Error, fmi2Status_fmi2Fatal,
     fmi2Status_fmi2OK,
 };

@@ -3,7 +3,7 @@
 //! logs the message (prefixed with the name of the call), returns the status and moves the
 //! instance as FMI 2.0 prescribes.
 
-use fmi_sys::fmi2::{
+use crate::types::{
     fmi2Status, fmi2Status_fmi2Discard, fmi2Status_fmi2Error, fmi2Status_fmi2Fatal,
 };
 use std::fmt;

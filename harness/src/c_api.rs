@@ -10,7 +10,7 @@
 use crate::coupling::{self, Operator, Pair, Scheme};
 use drillstring::control::controller::ControllerInputs;
 use drillstring::fmi2::api;
-use drillstring::fmi2::fmi_sys::fmi2 as b;
+use drillstring::fmi2::types as b;
 use drillstring::fmi2::instance::Instance;
 use drillstring::fmi2::state_machine::Func;
 use drillstring::fmi2::{xml, Fmi2Model};
@@ -80,7 +80,7 @@ impl<M: Fmi2Model> InProcess<M> {
     /// stepComplete at `t = 0` (stop time `stop`); panics on any refusal.
     pub fn initialized(reals: &[(&str, f64)], ints: &[(&str, i32)], stop: Option<f64>) -> Self {
         let cb = Box::new(b::fmi2CallbackFunctions {
-            logger: Some(b::logger::callback_logger_handler),
+            logger: Some(fmi_sys::fmi2::logger::callback_logger_handler),
             allocateMemory: None,
             freeMemory: None,
             stepFinished: None,

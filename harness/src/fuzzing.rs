@@ -10,7 +10,7 @@
 //! accepted. A hang is the fuzzer's timeout (`make fuzz`) or the replay test's wall-time bound.
 
 use drillstring::fmi2::api as a;
-use drillstring::fmi2::fmi_sys::fmi2 as b;
+use drillstring::fmi2::types as b;
 use drillstring::fmi2::instance::Instance;
 use drillstring::fmi2::logging::Logger;
 use drillstring::fmi2::model::{Causality, Fmi2Model, Kind};
@@ -28,7 +28,7 @@ pub type Call = (Func, b::fmi2Status);
 /// input turns logging on), the FMU's own allocation.
 pub fn quiet_callbacks() -> b::fmi2CallbackFunctions {
     b::fmi2CallbackFunctions {
-        logger: Some(b::logger::callback_logger_handler),
+        logger: Some(fmi_sys::fmi2::logger::callback_logger_handler),
         allocateMemory: None,
         freeMemory: None,
         stepFinished: None,

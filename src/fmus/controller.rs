@@ -8,7 +8,8 @@ use crate::control::controller::{
     ControlMode, Controller, ControllerInputs, ControllerOutputs, ControllerParams,
 };
 use crate::fmi2::{
-    Causality::*, DefaultExperiment, Fmi2Model, Fmi2Result, UnitDef, Variability::*, Variable as V,
+    Causality::*, DefaultExperiment, Fmi2Model, Fmi2Result, InputFault, RejectedInput, UnitDef,
+    Variability::*, Variable as V,
 };
 use crate::state_io::{StateReader, StateWriter};
 
@@ -34,6 +35,10 @@ pub struct ControllerFmu {
     /// seen since initialization
     long_step: Option<(f64, f64, bool)>,
     long_step_seen: bool,
+    /// measurement samples the FMI layer did not take since the last step (NaN or out of
+    /// range: a sensor fault; the controller runs on the last good sample), their number and
+    /// the last one, logged after the next step
+    rejected: (u32, Option<RejectedInput>),
 }
 
 /// Sample indices stay below 2^53 (exact integers in f64), see `do_step`.
@@ -318,6 +323,7 @@ impl Fmi2Model for ControllerFmu {
             log_len: 0,
             long_step: None,
             long_step_seen: false,
+            rejected: (0, None),
         }
     }
     fn initialize(&mut self) -> Fmi2Result {
@@ -385,7 +391,22 @@ impl Fmi2Model for ControllerFmu {
         self.next_sample = Some(k);
         Ok(())
     }
+    fn input_rejected(&mut self, input: &RejectedInput) {
+        self.rejected = (self.rejected.0.saturating_add(1), Some(*input));
+    }
     fn take_log(&mut self) -> Option<String> {
+        if let (n, Some(r)) = std::mem::take(&mut self.rejected) {
+            let why = match r.fault {
+                InputFault::NotFinite => "not finite".to_string(),
+                InputFault::BelowMin(m) => format!("below {m}"),
+                InputFault::AboveMax(m) => format!("above {m}"),
+            };
+            return Some(format!(
+                "{n} input sample(s) rejected before this step, the last {} = {} ({why}): the \
+                 controller ran on the last good sample",
+                r.name, r.value
+            ));
+        }
         if let Some((t, h, stretched)) = self.long_step.take() {
             let T = self.p.T;
             let how = if stretched {
@@ -409,6 +430,7 @@ impl Fmi2Model for ControllerFmu {
         Some(autotune_message(t, &o, failure))
     }
     fn clear_log(&mut self) {
+        self.rejected = (0, None);
         self.long_step = None;
         self.log_len = 0;
     }

@@ -5,7 +5,7 @@
 #![allow(dead_code)]
 
 use super::common;
-use drillstring::fmi2::fmi_sys::fmi2 as b;
+use fmi_sys::fmi2 as b;
 use drillstring::fmi2::model::{Causality, Fmi2Model, Kind};
 use drillstring::fmi2::state_machine::{is_allowed, Func, State};
 use drillstring::fmus::{controller::ControllerFmu, plant::PlantFmu};

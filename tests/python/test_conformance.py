@@ -6,7 +6,7 @@ import math
 import subprocess
 import sys
 import textwrap
-from ctypes import byref, c_double, c_int
+from ctypes import POINTER, byref, c_double, c_int, c_uint, c_void_p
 
 import numpy as np
 import pytest
@@ -17,7 +17,7 @@ from fmpy.validation import validate_fmu
 
 from conftest import LoggedSlave, ROOT
 
-ERROR = 3
+WARNING, DISCARD, ERROR = 1, 2, 3
 
 
 def expect_error(call, *args, **kwargs) -> None:
@@ -90,7 +90,7 @@ def test_nan_and_out_of_range_are_refused(slave):
     assert "'J_1' is not finite" in s.text()
     s.fmu.reset()
     expect_error(s.fmu.setReal, [s.vr("J_1")], [-5.0])
-    assert "'J_1' is outside" in s.text()
+    assert "'J_1' is below its min" in s.text()
     s.fmu.reset()
     # a refused call changes nothing: the start value is still in place
     s.init()
@@ -272,13 +272,106 @@ def test_debug_logging_switches_categories(any_fmu):
     s = LoggedSlave(any_fmu, logging_on=False)
     try:
         expect_error(s.fmu.doStep, 0.0, 0.01)
-        assert s.messages == []  # loggingOn = false: the logger is never called
+        # loggingOn = false: no debug logging, but the error is logged with its reason
+        assert s.messages == [
+            (ERROR, "logStatusError", "fmi2DoStep: illegal call sequence in state instantiated")
+        ]
         s.fmu.reset()
-        s.fmu.setDebugLogging(True, ["logStatusError"])
-        expect_error(s.fmu.doStep, 0.0, 0.01)
-        assert [c for _, c, _ in s.messages] == ["logStatusError"]
+        s.fmu.setDebugLogging(True, ["logEvents"])
+        s.init()
+        assert "initialization complete" in s.text()
+        assert all(c in ("logStatusError", "logEvents") for _, c, _ in s.messages), s.messages
     finally:
         s.close()
+
+
+def test_wrong_guid_is_logged_with_logging_off(any_fmu):
+    s = LoggedSlave(any_fmu, logging_on=False)
+    try:
+        comp = s.fmu.fmi2Instantiate(b"bad", 1, b"{wrong}", b"", byref(s.callbacks), 0, 0)
+        assert not comp
+        assert any("wrong GUID" in m for _, _, m in s.messages), s.messages
+    finally:
+        s.close()
+
+
+def test_fmu_state_right_after_instantiation(slave):
+    s = slave
+    state = s.fmu.getFMUstate()
+    blob = bytes(s.fmu.serializeFMUstate(state))
+    s.fmu.setFMUstate(state)
+    s.fmu.freeFMUstate(state)
+    # the instance goes on: set-up and initialization are accepted
+    s.init()
+    s.fmu.doStep(0.0, 0.01)
+    # and a fresh state from the bytes takes it back to instantiated
+    s.fmu.setFMUstate(s.fmu.deSerializeFMUstate(blob))
+    s.init()
+    s.fmu.doStep(0.0, 0.01)
+
+
+def measured_inputs(md) -> list:
+    return [v for v in md.modelVariables if v.causality == "input" and v.type == "Real"]
+
+
+@pytest.mark.parametrize("bad", ["nan", "inf", "-inf", "above max"])
+def test_bad_input_values_are_survived_and_reported(slave, bad):
+    s = slave
+    s.init()
+    inp = inputs_for(s.md)
+    run_steps(s, 20, 0.005, inputs=inp)
+    for v in measured_inputs(s.md):
+        x = 10.0 * abs(float(v.max)) + 1.0 if bad == "above max" else float(bad)
+        before = s.get(v.name)
+        n = len(s.messages)
+        s.fmu.setReal([v.valueReference], [x])  # fmi2Warning: fmpy does not raise
+        new = s.messages[n:]
+        assert any(st == WARNING and f"'{v.name}'" in m and "input not taken" in m
+                   for st, _, m in new), new
+        assert s.get(v.name) == before
+    # the slave rides through on the last good values
+    out = run_steps(s, 20, 0.005, t0=0.1)
+    assert np.isfinite(np.array(out)).all()
+    if s.md.modelName == "DrillStringController":
+        # the controller was told and reports it after the next step (logEvents)
+        assert "input sample(s) rejected before this step" in s.text()
+
+
+def test_a_parameter_bad_value_is_still_an_error(slave):
+    s = slave
+    expect_error(s.fmu.setReal, [s.vr("J_1")], [float("nan")])
+    assert "'J_1' is not finite" in s.text()
+
+
+def test_derivative_calls_are_ignored_with_discard(slave):
+    s = slave
+    s.init()
+    dll, c = s.fmu.dll, s.fmu.component
+    vr = (c_uint * 1)(measured_inputs(s.md)[0].valueReference)
+    order, value = (c_int * 1)(1), (c_double * 1)(0.0)
+    for f in (dll.fmi2SetRealInputDerivatives, dll.fmi2GetRealOutputDerivatives):
+        f.argtypes = [c_void_p, POINTER(c_uint), c_int, POINTER(c_int), POINTER(c_double)]
+        assert f(c, vr, 1, order, value) == DISCARD
+    assert "ignoring function call" in s.text()
+    s.fmu.doStep(0.0, 0.01)  # the instance goes on
+
+
+def test_an_instance_of_the_other_fmu_is_refused(plant_path, controller_path):
+    p, c = LoggedSlave(plant_path, "p"), LoggedSlave(controller_path, "c")
+    try:
+        p.init()
+        c.init()
+        f = c.fmu.dll.fmi2DoStep
+        f.argtypes = [c_void_p, c_double, c_double, c_int]
+        assert f(p.fmu.component, 0.0, 0.01, 1) == ERROR
+        g = c.fmu.dll.fmi2Reset
+        g.argtypes = [c_void_p]
+        assert g(p.fmu.component) == ERROR
+        p.fmu.doStep(0.0, 0.01)  # untouched
+        c.fmu.doStep(0.0, 0.01)
+    finally:
+        p.close()
+        c.close()
 
 
 def test_percent_in_messages_is_not_a_format(any_fmu):
@@ -311,8 +404,15 @@ def test_simulate_fmu_runs_the_plant(plant_path):
     assert np.allclose(r["m_1"][t > 1.0], 5000.0, rtol=1e-6)
 
 
-def test_absurd_step_is_refused_not_run_for_ever(slave):
+def test_absurd_step_is_discarded_not_run_for_ever(slave):
     s = slave
     s.init()
-    expect_error(s.fmu.doStep, 0.0, 1e300)
+    state = s.fmu.getFMUstate()
+    with pytest.raises(FMICallException) as e:
+        s.fmu.doStep(0.0, 1e300)
+    assert e.value.status == DISCARD
     assert "exceeds this FMU's maximum of 3600 s" in s.text()
+    # the master restores the state and steps shorter
+    s.fmu.setFMUstate(state)
+    s.fmu.doStep(0.0, 0.01)
+    s.fmu.freeFMUstate(state)

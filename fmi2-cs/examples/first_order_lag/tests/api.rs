@@ -3,7 +3,7 @@
 //! status after a state restore.
 
 use fmi2_cs::api::{self as a, DISCARD, ERROR, OK};
-use fmi2_cs::fmi_sys::fmi2 as b;
+use fmi2_cs::types as b;
 use fmi2_cs::state_machine::{Func, State};
 use fmi2_cs::{xml, Fmi2Model};
 use std::ffi::{c_char, c_void, CStr, CString};
@@ -398,8 +398,8 @@ fn a_bad_input_is_not_taken_and_reported_while_a_bad_parameter_is_refused() {
     for bad in [f64::NAN, f64::INFINITY] {
         let i = Inst::logging(false);
         // a parameter: refused, nothing taken, the instance in the error state
-        let (vr_u, vr_K) = (Inst::vr("u"), Inst::vr("K"));
-        let s = unsafe { a::set_real::<Lag>(i.c, [vr_K, vr_u].as_ptr(), 2, [bad, 2.0].as_ptr()) };
+        let (vr_u, vr_k) = (Inst::vr("u"), Inst::vr("K"));
+        let s = unsafe { a::set_real::<Lag>(i.c, [vr_k, vr_u].as_ptr(), 2, [bad, 2.0].as_ptr()) };
         assert_eq!(s, ERROR);
         assert!(i.log.has("logStatusError", "for 'K' is not finite"));
         assert_eq!(i.state(), State::Error);
