@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DrillStringPlant" guid="{7975ccd3-7138-e558-e347-df868fea2702}" description="Distributed (lumped-chain) drill string with top drive, torque and braking-power limits, and stick-slip bit friction" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DrillStringPlant" guid="{fc438b51-bbad-d1bb-fcf8-4d4dbd47f22b}" description="Distributed (lumped-chain) drill string with top drive, torque and braking-power limits, and stick-slip bit friction" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DrillStringPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad/s">
@@ -56,6 +56,7 @@
   <LogCategories>
     <Category name="logEvents" description="Life-cycle events: instantiation, initialization, reset, state handling"/>
     <Category name="logStatusWarning" description="Calls that return fmi2Warning"/>
+    <Category name="logStatusDiscard" description="Calls that return fmi2Discard (steps not taken)"/>
     <Category name="logStatusError" description="Calls that return fmi2Error (refused calls, bad values)"/>
     <Category name="logStatusFatal" description="Calls that return fmi2Fatal (internal faults)"/>
     <Category name="logCalls" description="Every API call (verbose)"/>

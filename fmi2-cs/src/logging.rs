@@ -27,10 +27,13 @@ pub enum LogCategory {
 }
 
 impl LogCategory {
-    /// The categories of a model that never discards a step, in modelDescription order.
+    /// The categories of every model, in modelDescription order: the layer itself discards
+    /// calls (a step longer than the model takes, the derivative calls, a foreign FMU-state
+    /// handle), so `logStatusDiscard` is among them whether or not the model discards steps.
     pub const DEFAULT: &'static [LogCategory] = &[
         LogCategory::Events,
         LogCategory::StatusWarning,
+        LogCategory::StatusDiscard,
         LogCategory::StatusError,
         LogCategory::StatusFatal,
         LogCategory::Calls,
@@ -193,7 +196,8 @@ mod tests {
 
     #[test]
     fn categories_switch_by_name_among_the_declared_ones() {
-        let mut l = Logger::new(None, std::ptr::null_mut(), "t", true);
+        let mut l = Logger::new(None, std::ptr::null_mut(), "t", true)
+            .declaring(&[LogCategory::Events, LogCategory::Calls]);
         assert!(l.is_enabled(LogCategory::Calls));
         assert!(!l.is_enabled(LogCategory::StatusDiscard));
         assert!(!l.set_category("logStatusDiscard", true));

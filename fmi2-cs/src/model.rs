@@ -394,8 +394,8 @@ pub trait Fmi2Model: Clone + Send + 'static {
     /// Largest communication step accepted (s): the work of a step grows with its size, so an
     /// absurd step (1e300 s) is refused instead of running for ever.
     const MAX_STEP_SIZE: f64 = f64::INFINITY;
-    /// The log categories of the modelDescription; a model that discards steps adds
-    /// [`LogCategory::StatusDiscard`] (its discards are logged there).
+    /// The log categories of the modelDescription (the layer's, [`LogCategory::DEFAULT`],
+    /// unless a model has reasons to declare others).
     const LOG_CATEGORIES: &'static [LogCategory] = LogCategory::DEFAULT;
 
     /// The one declaration of the model's variables; value reference = index.

@@ -8,7 +8,7 @@
 
 use fmi2_cs::state_io::{StateReader, StateWriter};
 use fmi2_cs::{
-    Causality::*, DefaultExperiment, Fmi2Error, Fmi2Model, Fmi2Result, LogCategory, UnitDef,
+    Causality::*, DefaultExperiment, Fmi2Error, Fmi2Model, Fmi2Result, UnitDef,
     Variability::*, Variable as V,
 };
 
@@ -65,8 +65,6 @@ impl Fmi2Model for Lag {
     const DESCRIPTION: &'static str = "First-order lag T dy/dt = K u - y";
     const VERSION: &'static str = env!("CARGO_PKG_VERSION");
     const STATE_VERSION: u32 = 1;
-    // it discards steps: its discards are logged in their own category
-    const LOG_CATEGORIES: &'static [LogCategory] = LogCategory::ALL;
 
     fn variables() -> &'static [V<Self>] {
         VARIABLES
