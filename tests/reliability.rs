@@ -19,9 +19,9 @@
 mod common;
 mod ffi;
 
-use fmi_sys::fmi2 as b;
 use drillstring::fmi2::model::Causality;
 use drillstring::fmi2::serialization::fnv1a;
+use fmi_sys::fmi2 as b;
 use std::ffi::{c_char, CStr};
 use std::process::Command;
 use std::ptr::{null, null_mut};
@@ -70,10 +70,12 @@ fn an_instance_of_the_other_fmu_or_a_copy_of_one_is_refused_by_every_function() 
             assert_eq!(s, ERROR, "{}'s {f} took a {} instance", other.id, mine.id);
         }
         unsafe { other.api.fmi2FreeInstance(i.c) }; // not freed: not the other's
-        // the first 64 bytes of the live instance (its heap block is larger), at another
-        // address: whatever a layout-based check would read there, it is not an instance
+                                                    // the first 64 bytes of the live instance (its heap block is larger), at another
+                                                    // address: whatever a layout-based check would read there, it is not an instance
         let mut copy = vec![0u64; 8192];
-        unsafe { std::ptr::copy_nonoverlapping(i.c as *const u8, copy.as_mut_ptr() as *mut u8, 64) };
+        unsafe {
+            std::ptr::copy_nonoverlapping(i.c as *const u8, copy.as_mut_ptr() as *mut u8, 64)
+        };
         for (f, s) in call_all(mine, copy.as_mut_ptr() as b::fmi2Component) {
             assert_eq!(s, ERROR, "{}: {f} took a copy of an instance", mine.id);
         }
@@ -277,16 +279,32 @@ fn fmu_state_refusals_and_derivative_calls_are_discarded_and_the_instance_goes_o
         let (vr, o, mut x) = (lib.inputs(Ty::Real)[0].vr, 1i32, 0.0f64);
         unsafe {
             assert_eq!(a.fmi2GetFMUstate(i.c, &mut s), OK);
-            assert_eq!(a.fmi2SerializeFMUstate(i.c, s, buf.as_mut_ptr(), 8), DISCARD);
+            assert_eq!(
+                a.fmi2SerializeFMUstate(i.c, s, buf.as_mut_ptr(), 8),
+                DISCARD
+            );
             assert_eq!(buf, [0; 8]);
             assert_eq!(a.fmi2SetFMUstate(i.c, null_mut()), DISCARD);
-            assert_eq!(a.fmi2SetFMUstate(i.c, forged.as_ptr() as b::fmi2FMUstate), DISCARD);
-            assert_eq!(a.fmi2SetRealInputDerivatives(i.c, &vr, 1, &o, &1.0), DISCARD);
-            assert_eq!(a.fmi2GetRealOutputDerivatives(i.c, &out, 1, &o, &mut x), DISCARD);
+            assert_eq!(
+                a.fmi2SetFMUstate(i.c, forged.as_ptr() as b::fmi2FMUstate),
+                DISCARD
+            );
+            assert_eq!(
+                a.fmi2SetRealInputDerivatives(i.c, &vr, 1, &o, &1.0),
+                DISCARD
+            );
+            assert_eq!(
+                a.fmi2GetRealOutputDerivatives(i.c, &out, 1, &o, &mut x),
+                DISCARD
+            );
             assert_eq!(a.fmi2FreeFMUstate(i.c, &mut s), OK);
         }
         let text = i.log.text();
-        for why in ["buffer of 8 bytes", "not a state of this instance", "ignoring function call"] {
+        for why in [
+            "buffer of 8 bytes",
+            "not a state of this instance",
+            "ignoring function call",
+        ] {
             assert!(text.contains(why), "{}: {why}: {text}", lib.id);
         }
         assert_eq!(i.get_real(out), before);
@@ -308,7 +326,10 @@ fn fmu_states_right_after_instantiation() {
             assert_eq!(a.fmi2SerializedFMUstateSize(i.c, s, &mut size), OK);
             let mut buf = vec![0i8; size];
             assert_eq!(a.fmi2SerializeFMUstate(i.c, s, buf.as_mut_ptr(), size), OK);
-            assert_eq!(a.fmi2DeSerializeFMUstate(i.c, buf.as_ptr(), size, &mut s), OK);
+            assert_eq!(
+                a.fmi2DeSerializeFMUstate(i.c, buf.as_ptr(), size, &mut s),
+                OK
+            );
             assert_eq!(a.fmi2SetFMUstate(i.c, s), OK);
         }
         assert_eq!(i.setup(None), OK, "{}", i.log.text());
@@ -465,7 +486,13 @@ fn non_finite_and_out_of_range_inputs_are_survived_and_reported() {
                     lib.id,
                     v.name
                 );
-                assert_eq!(i.real(v.name), before, "{}.{} = {x} was taken", lib.id, v.name);
+                assert_eq!(
+                    i.real(v.name),
+                    before,
+                    "{}.{} = {x} was taken",
+                    lib.id,
+                    v.name
+                );
                 assert_eq!(i.step(t, 0.005), OK, "{}: {}", lib.id, i.log.text());
                 t += 0.005;
                 for o in lib.outputs(Ty::Real) {
@@ -481,7 +508,9 @@ fn non_finite_and_out_of_range_inputs_are_survived_and_reported() {
             .unwrap();
         let i = Inst::new(&lib, "param");
         assert_eq!(i.set_real(p.vr, f64::NAN), ERROR);
-        assert!(i.last_error().contains(&format!("'{}' is not finite", p.name)));
+        assert!(i
+            .last_error()
+            .contains(&format!("'{}' is not finite", p.name)));
     }
 }
 
@@ -568,7 +597,11 @@ fn bad_steps_are_refused_and_the_instance_recovers_by_reset() {
             } else {
                 // a step the FMU cannot take: discarded, a longer one would do
                 assert_eq!(s, b::fmi2Status_fmi2Discard, "{}: start {start}", lib.id);
-                assert!(i.log.text().contains("resolution of the time"), "{}", i.log.text());
+                assert!(
+                    i.log.text().contains("resolution of the time"),
+                    "{}",
+                    i.log.text()
+                );
             }
         }
         // a step above the FMU's maximum: discarded before any work; the master restores the

@@ -20,8 +20,8 @@ use crate::state_machine::{
     answer, ignored_because, is_supported, may_discard, Answer, Func, State,
 };
 use crate::status::{Fmi2Error, Fmi2Result};
-use crate::xml;
 use crate::types::*;
+use crate::xml;
 use std::any::TypeId;
 use std::collections::BTreeSet;
 use std::ffi::{c_char, CStr};
@@ -49,12 +49,16 @@ fn key<M: Fmi2Model>(c: fmi2Component) -> (usize, TypeId) {
 }
 
 fn register<M: Fmi2Model>(c: fmi2Component) {
-    LIVE.write().unwrap_or_else(|e| e.into_inner()).insert(key::<M>(c));
+    LIVE.write()
+        .unwrap_or_else(|e| e.into_inner())
+        .insert(key::<M>(c));
 }
 
 /// Removes `c` from the live instances; false if it was not one.
 fn unregister<M: Fmi2Model>(c: fmi2Component) -> bool {
-    LIVE.write().unwrap_or_else(|e| e.into_inner()).remove(&key::<M>(c))
+    LIVE.write()
+        .unwrap_or_else(|e| e.into_inner())
+        .remove(&key::<M>(c))
 }
 
 /// The instance behind a component pointer, if it is a live instance of `M`.
@@ -457,7 +461,11 @@ pub unsafe fn unsupported<M: Fmi2Model>(c: fmi2Component, func: Func) -> fmi2Sta
 /// # Safety
 /// `c` as for [`guard`].
 pub unsafe fn ignored<M: Fmi2Model>(c: fmi2Component, func: Func) -> fmi2Status {
-    debug_assert!(ignored_because(func).is_some(), "{} is not ignored", func.name());
+    debug_assert!(
+        ignored_because(func).is_some(),
+        "{} is not ignored",
+        func.name()
+    );
     unsafe { guard::<M>(c, func, |_| Ok(DISCARD)) }
 }
 

@@ -10,8 +10,8 @@ macro_rules! export_fmi2 {
             #![allow(non_snake_case, clippy::missing_safety_doc)]
             use super::*;
             use $crate::api as a;
-            use $crate::types::*;
             use $crate::state_machine::Func;
+            use $crate::types::*;
             type M = $model;
 
             #[no_mangle]

@@ -328,11 +328,18 @@ impl<M: Fmi2Model> Instance<M> {
             Kind::Real { max: Some(m), .. } if x > m => Err(InputFault::AboveMax(m)),
             _ => Ok(()),
         };
-        self.set_values(ValueType::Real, vrs, vals, check, |x| x, |k, m, x| {
-            if let Kind::Real { set: Some(f), .. } = k {
-                f(m, x);
-            }
-        })
+        self.set_values(
+            ValueType::Real,
+            vrs,
+            vals,
+            check,
+            |x| x,
+            |k, m, x| {
+                if let Kind::Real { set: Some(f), .. } = k {
+                    f(m, x);
+                }
+            },
+        )
     }
 
     pub fn set_integer(&mut self, vrs: &[u32], vals: &[i32]) -> OpResult {
@@ -341,20 +348,34 @@ impl<M: Fmi2Model> Instance<M> {
             Kind::Integer { max: Some(m), .. } if x > m => Err(InputFault::AboveMax(m.into())),
             _ => Ok(()),
         };
-        self.set_values(ValueType::Integer, vrs, vals, check, f64::from, |k, m, x| {
-            if let Kind::Integer { set: Some(f), .. } = k {
-                f(m, x);
-            }
-        })
+        self.set_values(
+            ValueType::Integer,
+            vrs,
+            vals,
+            check,
+            f64::from,
+            |k, m, x| {
+                if let Kind::Integer { set: Some(f), .. } = k {
+                    f(m, x);
+                }
+            },
+        )
     }
 
     pub fn set_boolean(&mut self, vrs: &[u32], vals: &[i32]) -> OpResult {
         let no_check = |_: &Kind<M>, _: i32| Ok(());
-        self.set_values(ValueType::Boolean, vrs, vals, no_check, f64::from, |k, m, x| {
-            if let Kind::Boolean { set: Some(f), .. } = k {
-                f(m, x != 0);
-            }
-        })
+        self.set_values(
+            ValueType::Boolean,
+            vrs,
+            vals,
+            no_check,
+            f64::from,
+            |k, m, x| {
+                if let Kind::Boolean { set: Some(f), .. } = k {
+                    f(m, x != 0);
+                }
+            },
+        )
     }
 
     /// One communication step. Arguments that break the doStep contract are refused

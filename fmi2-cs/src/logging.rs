@@ -215,7 +215,11 @@ mod tests {
     fn warnings_and_errors_are_wanted_with_debug_logging_off() {
         use crate::types::{fmi2Status_fmi2Discard, fmi2Status_fmi2OK};
         let l = Logger::new(None, std::ptr::null_mut(), "t", false).declaring(LogCategory::ALL);
-        for s in [fmi2Status_fmi2Warning, fmi2Status_fmi2Error, fmi2Status_fmi2Fatal] {
+        for s in [
+            fmi2Status_fmi2Warning,
+            fmi2Status_fmi2Error,
+            fmi2Status_fmi2Fatal,
+        ] {
             assert!(l.wants(s, LogCategory::StatusError));
         }
         assert!(!l.wants(fmi2Status_fmi2Discard, LogCategory::StatusDiscard));

@@ -348,11 +348,26 @@ mod tests {
     #[test]
     fn derivative_calls_are_ignored_where_allowed_and_illegal_elsewhere() {
         use Func::*;
-        assert_eq!(answer(SetRealInputDerivatives, State::StepComplete), Answer::Ignored);
-        assert_eq!(answer(SetRealInputDerivatives, State::Terminated), Answer::Illegal);
-        assert_eq!(answer(GetRealOutputDerivatives, State::Error), Answer::Ignored);
-        assert_eq!(answer(GetRealOutputDerivatives, State::Instantiated), Answer::Illegal);
-        assert_eq!(answer(GetDirectionalDerivative, State::StepComplete), Answer::NotSupported);
+        assert_eq!(
+            answer(SetRealInputDerivatives, State::StepComplete),
+            Answer::Ignored
+        );
+        assert_eq!(
+            answer(SetRealInputDerivatives, State::Terminated),
+            Answer::Illegal
+        );
+        assert_eq!(
+            answer(GetRealOutputDerivatives, State::Error),
+            Answer::Ignored
+        );
+        assert_eq!(
+            answer(GetRealOutputDerivatives, State::Instantiated),
+            Answer::Illegal
+        );
+        assert_eq!(
+            answer(GetDirectionalDerivative, State::StepComplete),
+            Answer::NotSupported
+        );
         assert_eq!(answer(DoStep, State::Fatal), Answer::Fatal);
         assert_eq!(answer(FreeInstance, State::Fatal), Answer::Runs);
         assert!(may_discard(DoStep) && may_discard(SetRealInputDerivatives));

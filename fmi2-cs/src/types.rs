@@ -53,8 +53,9 @@ pub type fmi2CallbackLogger = Option<
 pub type fmi2CallbackAllocateMemory =
     Option<unsafe extern "C" fn(nobj: usize, size: usize) -> *mut c_void>;
 pub type fmi2CallbackFreeMemory = Option<unsafe extern "C" fn(obj: *mut c_void)>;
-pub type fmi2StepFinished =
-    Option<unsafe extern "C" fn(componentEnvironment: fmi2ComponentEnvironment, status: fmi2Status)>;
+pub type fmi2StepFinished = Option<
+    unsafe extern "C" fn(componentEnvironment: fmi2ComponentEnvironment, status: fmi2Status),
+>;
 
 #[repr(C)]
 #[derive(Debug, Copy, Clone)]
@@ -86,19 +87,31 @@ mod tests {
     fn types_constants_and_layouts_are_those_of_the_headers() {
         // the same types: these assignments compile only if they are
         let _: [super::fmi2ValueReference; 1] = [0 as sys::fmi2ValueReference];
-        let _: (super::fmi2Real, super::fmi2Integer, super::fmi2Boolean) =
-            (0.0 as sys::fmi2Real, 0 as sys::fmi2Integer, 0 as sys::fmi2Boolean);
-        let _: (super::fmi2Byte, super::fmi2String) = (0 as sys::fmi2Byte, std::ptr::null::<sys::fmi2Char>());
-        let _: (super::fmi2Component, super::fmi2FMUstate, super::fmi2ComponentEnvironment) = (
+        let _: (super::fmi2Real, super::fmi2Integer, super::fmi2Boolean) = (
+            0.0 as sys::fmi2Real,
+            0 as sys::fmi2Integer,
+            0 as sys::fmi2Boolean,
+        );
+        let _: (super::fmi2Byte, super::fmi2String) =
+            (0 as sys::fmi2Byte, std::ptr::null::<sys::fmi2Char>());
+        let _: (
+            super::fmi2Component,
+            super::fmi2FMUstate,
+            super::fmi2ComponentEnvironment,
+        ) = (
             std::ptr::null_mut() as sys::fmi2Component,
             std::ptr::null_mut() as sys::fmi2FMUstate,
             std::ptr::null_mut() as sys::fmi2ComponentEnvironment,
         );
         let _: super::fmi2CallbackLogger = None::<sys::fmi2CallbackLogger>.flatten();
-        let _: super::fmi2CallbackAllocateMemory = None::<sys::fmi2CallbackAllocateMemory>.flatten();
+        let _: super::fmi2CallbackAllocateMemory =
+            None::<sys::fmi2CallbackAllocateMemory>.flatten();
         let _: super::fmi2CallbackFreeMemory = None::<sys::fmi2CallbackFreeMemory>.flatten();
         let _: super::fmi2StepFinished = None::<sys::fmi2StepFinished>.flatten();
-        assert_eq!((super::fmi2True, super::fmi2False), (sys::fmi2True, sys::fmi2False));
+        assert_eq!(
+            (super::fmi2True, super::fmi2False),
+            (sys::fmi2True, sys::fmi2False)
+        );
         assert_eq!(
             [
                 super::fmi2Status_fmi2OK,
@@ -118,8 +131,14 @@ mod tests {
             ]
         );
         assert_eq!(
-            [super::fmi2Type_fmi2ModelExchange, super::fmi2Type_fmi2CoSimulation],
-            [sys::fmi2Type_fmi2ModelExchange, sys::fmi2Type_fmi2CoSimulation]
+            [
+                super::fmi2Type_fmi2ModelExchange,
+                super::fmi2Type_fmi2CoSimulation
+            ],
+            [
+                sys::fmi2Type_fmi2ModelExchange,
+                sys::fmi2Type_fmi2CoSimulation
+            ]
         );
         assert_eq!(
             [

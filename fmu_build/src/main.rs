@@ -241,7 +241,9 @@ fn update_readme(check: bool) -> Result<(), String> {
         }
         if check {
             if out != text {
-                return Err(format!("{file}: generated tables are stale: run `make readme`"));
+                return Err(format!(
+                    "{file}: generated tables are stale: run `make readme`"
+                ));
             }
             println!("{file}: generated tables are up to date");
         } else {

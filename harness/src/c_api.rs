@@ -10,9 +10,9 @@
 use crate::coupling::{self, Operator, Pair, Scheme};
 use drillstring::control::controller::ControllerInputs;
 use drillstring::fmi2::api;
-use drillstring::fmi2::types as b;
 use drillstring::fmi2::instance::Instance;
 use drillstring::fmi2::state_machine::Func;
+use drillstring::fmi2::types as b;
 use drillstring::fmi2::{xml, Fmi2Model};
 use std::ffi::{CStr, CString};
 use std::marker::PhantomData;

@@ -10,12 +10,12 @@
 //! accepted. A hang is the fuzzer's timeout (`make fuzz`) or the replay test's wall-time bound.
 
 use drillstring::fmi2::api as a;
-use drillstring::fmi2::types as b;
 use drillstring::fmi2::instance::Instance;
 use drillstring::fmi2::logging::Logger;
 use drillstring::fmi2::model::{Causality, Fmi2Model, Kind};
 use drillstring::fmi2::serialization::fnv1a;
 use drillstring::fmi2::state_machine::{is_allowed, Func, State};
+use drillstring::fmi2::types as b;
 use drillstring::fmi2::xml;
 use drillstring::fmus::{controller::ControllerFmu, plant::PlantFmu};
 use std::ptr::{null, null_mut};

@@ -5,12 +5,12 @@
 #![allow(dead_code)]
 
 use super::common;
-use fmi_sys::fmi2 as b;
 use drillstring::fmi2::model::{Causality, Fmi2Model, Kind};
 use drillstring::fmi2::state_machine::{is_allowed, Func, State};
 use drillstring::fmus::{controller::ControllerFmu, plant::PlantFmu};
 use fmi::fmi2::import::Fmi2Import;
 use fmi::traits::FmiImport;
+use fmi_sys::fmi2 as b;
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::path::PathBuf;
 use std::ptr::{null, null_mut};

@@ -8,8 +8,8 @@
 
 use fmi2_cs::state_io::{StateReader, StateWriter};
 use fmi2_cs::{
-    Causality::*, DefaultExperiment, Fmi2Error, Fmi2Model, Fmi2Result, UnitDef,
-    Variability::*, Variable as V,
+    Causality::*, DefaultExperiment, Fmi2Error, Fmi2Model, Fmi2Result, UnitDef, Variability::*,
+    Variable as V,
 };
 
 /// The start value of every variable, declared once: the variable table below applies them.

@@ -3,8 +3,8 @@
 //! status after a state restore.
 
 use fmi2_cs::api::{self as a, DISCARD, ERROR, OK};
-use fmi2_cs::types as b;
 use fmi2_cs::state_machine::{Func, State};
+use fmi2_cs::types as b;
 use fmi2_cs::{xml, Fmi2Model};
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::sync::Mutex;
@@ -78,7 +78,15 @@ impl Inst {
         let c = unsafe {
             let cs = b::fmi2Type_fmi2CoSimulation;
             let on = on as i32;
-            a::instantiate::<Lag>(c"lag".as_ptr(), cs, guid.as_ptr(), c"".as_ptr(), &*cb, 0, on)
+            a::instantiate::<Lag>(
+                c"lag".as_ptr(),
+                cs,
+                guid.as_ptr(),
+                c"".as_ptr(),
+                &*cb,
+                0,
+                on,
+            )
         };
         assert!(!c.is_null());
         Inst { c, log, _cb: cb }
@@ -387,7 +395,15 @@ fn errors_are_logged_with_their_reason_when_logging_is_off() {
     };
     let cs = b::fmi2Type_fmi2CoSimulation;
     let c = unsafe {
-        a::instantiate::<Lag>(c"x".as_ptr(), cs, c"{nope}".as_ptr(), c"".as_ptr(), &cb, 0, 0)
+        a::instantiate::<Lag>(
+            c"x".as_ptr(),
+            cs,
+            c"{nope}".as_ptr(),
+            c"".as_ptr(),
+            &cb,
+            0,
+            0,
+        )
     };
     assert!(c.is_null());
     assert!(log.has("logStatusError", "fmi2Instantiate: wrong GUID \"{nope}\""));
@@ -403,7 +419,10 @@ fn a_bad_input_is_not_taken_and_reported_while_a_bad_parameter_is_refused() {
         assert_eq!(s, ERROR);
         assert!(i.log.has("logStatusError", "for 'K' is not finite"));
         assert_eq!(i.state(), State::Error);
-        assert_eq!(unsafe { a::simple::<Lag>(i.c, Func::Reset, |i| i.reset()) }, OK);
+        assert_eq!(
+            unsafe { a::simple::<Lag>(i.c, Func::Reset, |i| i.reset()) },
+            OK
+        );
         assert_eq!((i.setup(0.0), i.enter(), i.exit()), (OK, OK, OK));
         assert_eq!((i.get("K"), i.get("u")), (DEFAULT.K, DEFAULT.u));
         // an input: not taken, the other values of the call are, a warning says which
@@ -432,7 +451,10 @@ fn a_bad_input_is_not_taken_and_reported_while_a_bad_parameter_is_refused() {
 #[test]
 fn derivative_calls_are_ignored_with_a_discard_and_the_instance_goes_on() {
     let i = Inst::stepping();
-    for f in [Func::SetRealInputDerivatives, Func::GetRealOutputDerivatives] {
+    for f in [
+        Func::SetRealInputDerivatives,
+        Func::GetRealOutputDerivatives,
+    ] {
         assert_eq!(unsafe { a::ignored::<Lag>(i.c, f) }, DISCARD);
         assert!(i.log.has(
             "logStatusDiscard",
@@ -457,7 +479,9 @@ fn a_step_below_the_resolution_of_the_time_is_discarded_and_retried_longer() {
     assert_eq!((i.setup(t0), i.enter(), i.exit()), (OK, OK, OK));
     let before = i.get_fmu_state();
     assert_eq!(i.step(t0, 0.005), DISCARD);
-    assert!(i.log.has("logStatusDiscard", "below the resolution of the time"));
+    assert!(i
+        .log
+        .has("logStatusDiscard", "below the resolution of the time"));
     assert_eq!(i.state(), State::StepFailed);
     assert_eq!(i.step_status(), (OK, DISCARD));
     assert_eq!(i.last_successful_time(), t0);
@@ -478,7 +502,10 @@ fn fmu_state_handles_the_instance_does_not_hold_and_small_buffers_are_discarded(
     unsafe {
         assert_eq!(a::set_fmu_state::<Lag>(i.c, std::ptr::null_mut()), DISCARD);
         assert_eq!(a::set_fmu_state::<Lag>(i.c, forged), DISCARD);
-        assert_eq!(a::serialize_state::<Lag>(i.c, s, small.as_mut_ptr(), 8), DISCARD);
+        assert_eq!(
+            a::serialize_state::<Lag>(i.c, s, small.as_mut_ptr(), 8),
+            DISCARD
+        );
         assert_eq!(small, [0; 8], "nothing written");
         let mut size = 0;
         assert_eq!(a::serialized_size::<Lag>(i.c, forged, &mut size), DISCARD);
@@ -486,7 +513,9 @@ fn fmu_state_handles_the_instance_does_not_hold_and_small_buffers_are_discarded(
         assert_eq!(a::free_fmu_state::<Lag>(i.c, &mut f), DISCARD);
     }
     assert!(i.log.has("logStatusDiscard", "buffer of 8 bytes"));
-    assert!(i.log.has("logStatusDiscard", "is not a state of this instance"));
+    assert!(i
+        .log
+        .has("logStatusDiscard", "is not a state of this instance"));
     // nothing changed: the instance steps on from where it was
     assert_eq!(i.state(), State::StepComplete);
     assert_eq!(i.get("y"), y);
@@ -520,7 +549,6 @@ fn fmu_states_are_freed_with_their_instance() {
             OK
         );
         assert_eq!(live(), before + 3);
-        let mut t = t;
         assert_eq!(unsafe { a::free_fmu_state::<Lag>(i.c, &mut t) }, OK);
         assert_eq!(live(), before + 2);
         // s and u are left to fmi2FreeInstance (Inst's drop)
@@ -534,9 +562,7 @@ fn a_copy_of_an_instance_is_not_an_instance() {
     let i = Inst::stepping();
     let size = std::mem::size_of::<fmi2_cs::instance::Instance<Lag>>();
     let mut copy = vec![0u64; size / 8 + 1];
-    unsafe {
-        std::ptr::copy_nonoverlapping(i.c as *const u8, copy.as_mut_ptr() as *mut u8, size)
-    };
+    unsafe { std::ptr::copy_nonoverlapping(i.c as *const u8, copy.as_mut_ptr() as *mut u8, size) };
     let c = copy.as_mut_ptr() as b::fmi2Component;
     assert_eq!(unsafe { a::do_step::<Lag>(c, 0.0, 0.1, 1) }, ERROR);
     let mut v = 0.0;
@@ -589,7 +615,9 @@ fn call(i: &Inst, f: Func, held: b::fmi2FMUstate, bytes: &[b::fmi2Byte]) -> Opti
                 let mut s = held;
                 a::deserialize_state::<Lag>(c, bytes.as_ptr(), bytes.len(), &mut s)
             }
-            SetRealInputDerivatives | GetRealOutputDerivatives | GetIntegerStatus
+            SetRealInputDerivatives
+            | GetRealOutputDerivatives
+            | GetIntegerStatus
             | GetStringStatus => a::ignored::<Lag>(c, f),
             DoStep => a::do_step::<Lag>(c, t, 0.1, 1),
             GetStatus => a::get_status::<Lag>(c, b::fmi2StatusKind_fmi2DoStepStatus, &mut st),
@@ -623,7 +651,10 @@ fn in_state(s: State) -> (Inst, b::fmi2FMUstate, Vec<b::fmi2Byte>) {
         }
         State::Terminated => {
             to_done(&i);
-            assert_eq!(unsafe { a::simple::<Lag>(i.c, Func::Terminate, |i| i.terminate()) }, OK);
+            assert_eq!(
+                unsafe { a::simple::<Lag>(i.c, Func::Terminate, |i| i.terminate()) },
+                OK
+            );
         }
         State::Error => {
             to_done(&i);
@@ -653,7 +684,14 @@ fn every_function_in_every_state_returns_what_the_call_table_says() {
                 continue;
             };
             let a = answer(f, s);
-            assert_eq!(got, a.status(), "{} in {}: {}", f.name(), s.name(), i.log.text());
+            assert_eq!(
+                got,
+                a.status(),
+                "{} in {}: {}",
+                f.name(),
+                s.name(),
+                i.log.text()
+            );
             let after = i.state();
             match a {
                 Answer::Illegal | Answer::NotSupported => assert_eq!(after, State::Error),
@@ -672,7 +710,10 @@ fn every_function_in_every_state_returns_what_the_call_table_says() {
 impl Log {
     fn text(&self) -> String {
         let m = self.0.lock().unwrap();
-        m.iter().map(|(_, _, s)| s.as_str()).collect::<Vec<_>>().join("\n")
+        m.iter()
+            .map(|(_, _, s)| s.as_str())
+            .collect::<Vec<_>>()
+            .join("\n")
     }
 }
 
@@ -698,15 +739,27 @@ static PROBE_VARIABLES: &[V<Probe>] = &[
     V::real("x", "Input in [-1, 1]", Input, Continuous, |m: &Probe| m.x)
         .start_real(0.0, |m: &mut Probe, v| m.x = v)
         .range(-1.0, 1.0),
-    V::integer("n", "Input in [0, 5]", Input, Discrete, |m: &Probe| m.n)
-        .start_integer(0, 0, 5, |m: &mut Probe, v| m.n = v),
-    V::boolean("discard_init", "initialize answers a discard", Parameter, Fixed, |m: &Probe| {
-        m.discard_init
-    })
+    V::integer("n", "Input in [0, 5]", Input, Discrete, |m: &Probe| m.n).start_integer(
+        0,
+        0,
+        5,
+        |m: &mut Probe, v| m.n = v,
+    ),
+    V::boolean(
+        "discard_init",
+        "initialize answers a discard",
+        Parameter,
+        Fixed,
+        |m: &Probe| m.discard_init,
+    )
     .start_boolean(false, |m: &mut Probe, v| m.discard_init = v),
-    V::boolean("discard_tunable", "tunable_changed answers a discard", Parameter, Tunable, |m: &Probe| {
-        m.discard_tunable
-    })
+    V::boolean(
+        "discard_tunable",
+        "tunable_changed answers a discard",
+        Parameter,
+        Tunable,
+        |m: &Probe| m.discard_tunable,
+    )
     .start_boolean(false, |m: &mut Probe, v| m.discard_tunable = v),
     V::real("y", "Output: x", Output, Discrete, |m: &Probe| m.x),
 ];
@@ -786,7 +839,10 @@ impl P {
     }
     fn init(&self) -> b::fmi2Status {
         unsafe {
-            assert_eq!(a::setup_experiment::<Probe>(self.c, 0, 0.0, 0.0, 0, 0.0), OK);
+            assert_eq!(
+                a::setup_experiment::<Probe>(self.c, 0, 0.0, 0.0, 0, 0.0),
+                OK
+            );
             assert_eq!(
                 a::simple::<Probe>(self.c, Func::EnterInitializationMode, |i| {
                     i.enter_initialization_mode()
@@ -836,8 +892,14 @@ fn the_model_is_told_of_every_input_value_not_taken() {
         ]
     );
     assert_eq!(m.rejected[2].value, -2.0);
-    assert!(p.log.has("logStatusWarning", "fmi2SetInteger: value -2 for 'n' is below its min 0"));
-    assert!(p.log.has("logStatusWarning", "fmi2SetReal: value 1.5 for 'x' is above its max 1"));
+    assert!(p.log.has(
+        "logStatusWarning",
+        "fmi2SetInteger: value -2 for 'n' is below its min 0"
+    ));
+    assert!(p.log.has(
+        "logStatusWarning",
+        "fmi2SetReal: value 1.5 for 'x' is above its max 1"
+    ));
     assert_eq!(unsafe { a::do_step::<Probe>(p.c, 0.0, 0.5, 1) }, OK);
 }
 
@@ -857,7 +919,10 @@ fn a_discard_where_the_standard_has_none_is_answered_as_an_error() {
     let p = P::new();
     assert_eq!(p.init(), OK);
     assert_eq!(p.set_bool(3, true), ERROR);
-    assert!(p.log.has("logStatusError", "fmi2SetBoolean: change discarded (a discard"));
+    assert!(p.log.has(
+        "logStatusError",
+        "fmi2SetBoolean: change discarded (a discard"
+    ));
 }
 
 #[test]
@@ -897,29 +962,68 @@ fn declarations_the_standard_forbids_are_rejected_before_any_xml() {
     // the models of the crate pass, a constant with its value too
     assert!(xml::check::<Lag>().is_ok() && xml::check::<Probe>().is_ok());
     let get = |_: &Probe| 0.0;
-    assert!(V::real("z", "", Output, Constant, get).constant_real(0.0).check().is_ok());
+    assert!(V::real("z", "", Output, Constant, get)
+        .constant_real(0.0)
+        .check()
+        .is_ok());
     let set = |_: &mut Probe, _: f64| {};
     let cases: [(V<Probe>, &str); 6] = [
-        (V::real("a", "", Parameter, Fixed, get), "needs a start value"),
-        (V::real("b", "", Input, Continuous, get), "needs a start value"),
-        (V::real("c", "", Output, Constant, get), "needs a start value"),
-        (V::real("d", "", Parameter, Continuous, get).start_real(1.0, set), "not allowed"),
-        (V::real("e", "", Input, Fixed, get).start_real(1.0, set), "not allowed"),
-        (V::real("f", "", Local, Constant, get).start_real(1.0, set), "constant cannot have a setter"),
+        (
+            V::real("a", "", Parameter, Fixed, get),
+            "needs a start value",
+        ),
+        (
+            V::real("b", "", Input, Continuous, get),
+            "needs a start value",
+        ),
+        (
+            V::real("c", "", Output, Constant, get),
+            "needs a start value",
+        ),
+        (
+            V::real("d", "", Parameter, Continuous, get).start_real(1.0, set),
+            "not allowed",
+        ),
+        (
+            V::real("e", "", Input, Fixed, get).start_real(1.0, set),
+            "not allowed",
+        ),
+        (
+            V::real("f", "", Local, Constant, get).start_real(1.0, set),
+            "constant cannot have a setter",
+        ),
     ];
     for (v, why) in cases {
         let e = v.check().unwrap_err();
-        assert!(e.contains(why) && e.contains(&format!("'{}'", v.name)), "{e}");
+        assert!(
+            e.contains(why) && e.contains(&format!("'{}'", v.name)),
+            "{e}"
+        );
     }
     // initial per the standard's table (FMI 2.0.4 section 2.2.7)
     use fmi2_cs::Initial::*;
     for (v, initial) in [
         (V::real("g", "", Local, Continuous, get), Some(Calculated)),
-        (V::real("h", "", Local, Continuous, get).start_real(1.0, set), Some(Exact)),
-        (V::real("i", "", Local, Fixed, get).start_real(1.0, set), Some(Approx)),
-        (V::real("j", "", CalculatedParameter, Tunable, get), Some(Calculated)),
-        (V::real("k", "", Output, Constant, get).constant_real(0.0), Some(Exact)),
-        (V::real("l", "", Input, Discrete, get).start_real(1.0, set), None),
+        (
+            V::real("h", "", Local, Continuous, get).start_real(1.0, set),
+            Some(Exact),
+        ),
+        (
+            V::real("i", "", Local, Fixed, get).start_real(1.0, set),
+            Some(Approx),
+        ),
+        (
+            V::real("j", "", CalculatedParameter, Tunable, get),
+            Some(Calculated),
+        ),
+        (
+            V::real("k", "", Output, Constant, get).constant_real(0.0),
+            Some(Exact),
+        ),
+        (
+            V::real("l", "", Input, Discrete, get).start_real(1.0, set),
+            None,
+        ),
     ] {
         assert_eq!(v.initial(), initial, "{}", v.name);
     }
