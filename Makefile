@@ -26,6 +26,11 @@ deps:
 	  echo "installing libclang-dev (bindgen)"; \
 	  apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q libclang-dev; \
 	fi
+	@# valgrind: the leak check of FMU states freed with their instance (tests/reliability.rs)
+	@if ! dpkg -s valgrind >/dev/null 2>&1; then \
+	  echo "installing valgrind (leak check)"; \
+	  apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q valgrind; \
+	fi
 	@# libtbb.so.12: needed by ecospy's libecosc.so (importer tests)
 	@if ! dpkg -s libtbb12 >/dev/null 2>&1; then \
 	  echo "installing libtbb12 (Ecos)"; \

@@ -1103,3 +1103,39 @@ fn step_status_is_right_after_restoring_a_state_taken_before_a_failed_step() {
     }
     assert_eq!(unsafe { a.fmi2FreeFMUstate(i.c, &mut snap) }, OK);
 }
+
+/// FMU states left to fmi2FreeInstance are freed by it: `tests/c/state_leak.c` takes three
+/// states of an instance, frees one, forgets the other two and frees the instance, under
+/// valgrind, which must find no block "definitely lost" (a state the instance did not free
+/// would be one: nothing points to it any more).
+#[test]
+fn fmu_states_are_freed_with_their_instance_under_valgrind() {
+    let dir = tempfile::tempdir().unwrap();
+    let exe = dir.path().join("state_leak");
+    let src = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/c/state_leak.c");
+    let cc = Command::new("cc")
+        .args(["-std=c99", "-O1", "-g", "-Wall", "-Werror", "-o"])
+        .arg(&exe)
+        .arg(src)
+        .arg("-ldl")
+        .output()
+        .expect("cc");
+    assert!(cc.status.success(), "{}", String::from_utf8_lossy(&cc.stderr));
+    for lib in both() {
+        let out = Command::new("valgrind")
+            .args([
+                "--leak-check=full",
+                "--errors-for-leak-kinds=definite",
+                "--error-exitcode=99",
+                "-q",
+            ])
+            .arg(&exe)
+            .arg(&lib.so)
+            .arg(lib.guid.to_str().unwrap())
+            .output()
+            .expect("valgrind (make deps installs it)");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(0), "{}: {err}", lib.id);
+        assert!(!err.contains("definitely lost"), "{}: {err}", lib.id);
+    }
+}
