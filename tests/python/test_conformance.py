@@ -15,7 +15,7 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import fmi2LastSuccessfulTime
 from fmpy.validation import validate_fmu
 
-from conftest import LoggedSlave, ROOT
+from conftest import LoggedSlave, ROOT, fmu_path
 
 WARNING, DISCARD, ERROR = 1, 2, 3
 
@@ -30,6 +30,16 @@ def expect_error(call, *args, **kwargs) -> None:
 def slave(any_fmu):
     """A LoggedSlave of each FMU, closed after the test."""
     s = LoggedSlave(any_fmu)
+    try:
+        yield s
+    finally:
+        s.close()
+
+
+@pytest.fixture(params=["DrillStringPlant", "DrillStringController", "FirstOrderLag"])
+def any_slave(request):
+    """A LoggedSlave of each FMU and of the FMI layer's example, for the layer's behaviour."""
+    s = LoggedSlave(fmu_path(request.param))
     try:
         yield s
     finally:
@@ -179,7 +189,8 @@ CONTROLLER_INPUTS = {
 
 
 def inputs_for(md) -> dict:
-    return PLANT_INPUTS if md.modelName == "DrillStringPlant" else CONTROLLER_INPUTS
+    return {"DrillStringPlant": PLANT_INPUTS, "DrillStringController": CONTROLLER_INPUTS,
+            "FirstOrderLag": {"u": lambda t: 1.0}}[md.modelName]
 
 
 def test_interleaved_instances_equal_single(any_fmu):
@@ -285,18 +296,24 @@ def test_debug_logging_switches_categories(any_fmu):
         s.close()
 
 
-def test_wrong_guid_is_logged_with_logging_off(any_fmu):
-    s = LoggedSlave(any_fmu, logging_on=False)
+@pytest.mark.parametrize("name", ["DrillStringPlant", "DrillStringController", "FirstOrderLag"])
+def test_wrong_guid_and_errors_are_logged_with_logging_off(name):
+    s = LoggedSlave(fmu_path(name), logging_on=False)
     try:
         comp = s.fmu.fmi2Instantiate(b"bad", 1, b"{wrong}", b"", byref(s.callbacks), 0, 0)
         assert not comp
         assert any("wrong GUID" in m for _, _, m in s.messages), s.messages
+        n = len(s.messages)
+        expect_error(s.fmu.doStep, 0.0, 0.01)
+        assert s.messages[n:] == [
+            (ERROR, "logStatusError", "fmi2DoStep: illegal call sequence in state instantiated")
+        ]
     finally:
         s.close()
 
 
-def test_fmu_state_right_after_instantiation(slave):
-    s = slave
+def test_fmu_state_right_after_instantiation(any_slave):
+    s = any_slave
     state = s.fmu.getFMUstate()
     blob = bytes(s.fmu.serializeFMUstate(state))
     s.fmu.setFMUstate(state)
@@ -315,12 +332,14 @@ def measured_inputs(md) -> list:
 
 
 @pytest.mark.parametrize("bad", ["nan", "inf", "-inf", "above max"])
-def test_bad_input_values_are_survived_and_reported(slave, bad):
-    s = slave
+def test_bad_input_values_are_survived_and_reported(any_slave, bad):
+    s = any_slave
     s.init()
     inp = inputs_for(s.md)
     run_steps(s, 20, 0.005, inputs=inp)
     for v in measured_inputs(s.md):
+        if bad == "above max" and v.max is None:
+            continue
         x = 10.0 * abs(float(v.max)) + 1.0 if bad == "above max" else float(bad)
         before = s.get(v.name)
         n = len(s.messages)
@@ -343,8 +362,8 @@ def test_a_parameter_bad_value_is_still_an_error(slave):
     assert "'J_1' is not finite" in s.text()
 
 
-def test_derivative_calls_are_ignored_with_discard(slave):
-    s = slave
+def test_derivative_calls_are_ignored_with_discard(any_slave):
+    s = any_slave
     s.init()
     dll, c = s.fmu.dll, s.fmu.component
     vr = (c_uint * 1)(measured_inputs(s.md)[0].valueReference)
