@@ -1120,7 +1120,11 @@ fn fmu_states_are_freed_with_their_instance_under_valgrind() {
         .arg("-ldl")
         .output()
         .expect("cc");
-    assert!(cc.status.success(), "{}", String::from_utf8_lossy(&cc.stderr));
+    assert!(
+        cc.status.success(),
+        "{}",
+        String::from_utf8_lossy(&cc.stderr)
+    );
     for lib in both() {
         let out = Command::new("valgrind")
             .args([

@@ -273,7 +273,8 @@ impl<M: Fmi2Model> Instance<M> {
 
     /// The common part of the three setters. Every value is checked before any is applied
     /// (type, settable in this state, `check` on the value). A parameter's bad value refuses
-    /// the call (`Error`): a refused call changes no value. An input's bad value (a sensor
+    /// the call (`Error`): a refused call changes no value (nor does one whose tunable change
+    /// the model refuses, see `after_set`). An input's bad value (a sensor
     /// fault to the model) is not taken: the input keeps its value, the model is told
     /// ([`Fmi2Model::input_rejected`]), the call takes the other values and returns
     /// `fmi2Warning` with a line naming the input. [`after_set`](Self::after_set) follows.
@@ -295,6 +296,12 @@ impl<M: Fmi2Model> Instance<M> {
                 }
             }
         }
+        // a tunable change the model refuses is set back: a refused call changes no value
+        let tunable = self.state == State::StepComplete
+            && vrs
+                .iter()
+                .any(|&vr| M::variables()[vr as usize].causality == Causality::Parameter);
+        let before = tunable.then(|| self.model.clone());
         for (&vr, &x) in vrs.iter().zip(vals) {
             let v = &M::variables()[vr as usize];
             match check(&v.kind, x) {
@@ -318,7 +325,11 @@ impl<M: Fmi2Model> Instance<M> {
                 }
             }
         }
-        self.after_set(vrs)
+        let r = self.after_set(vrs);
+        if let (Err(_), Some(m)) = (&r, before) {
+            self.model = m;
+        }
+        r
     }
 
     pub fn set_real(&mut self, vrs: &[u32], vals: &[f64]) -> OpResult {

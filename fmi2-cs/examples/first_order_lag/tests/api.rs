@@ -923,6 +923,10 @@ fn a_discard_where_the_standard_has_none_is_answered_as_an_error() {
         "logStatusError",
         "fmi2SetBoolean: change discarded (a discard"
     ));
+    assert!(
+        !p.inst().model.discard_tunable,
+        "a refused call changes no value"
+    );
 }
 
 #[test]
