@@ -495,6 +495,20 @@ fn non_finite_and_out_of_range_inputs_are_survived_and_reported() {
                 );
                 assert_eq!(i.step(t, 0.005), OK, "{}: {}", lib.id, i.log.text());
                 t += 0.005;
+                if lib.id == "DrillStringController" {
+                    // the controller was told (Fmi2Model::input_rejected) and says so after
+                    // the step (logEvents)
+                    let m = i.log.msgs.lock().unwrap()[n..].to_vec();
+                    let told = format!(
+                        "1 input sample(s) rejected before this step, the last {}",
+                        v.name
+                    );
+                    assert!(
+                        m.iter()
+                            .any(|(_, c, t)| c == "logEvents" && t.starts_with(&told)),
+                        "{m:?}"
+                    );
+                }
                 for o in lib.outputs(Ty::Real) {
                     assert!(i.real(o.name).is_finite(), "{}.{}", lib.id, o.name);
                 }
