@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DrillStringController" guid="{005bffc4-7a48-2ba8-d1fd-b91cba3a83aa}" description="Drill-string active damping: PI speed controller with estimator-based drill-string torque feedback, damping-optimum tuning, back-spin prevention and auto-tuning" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DrillStringController" guid="{3bd01f5a-92b6-793c-ee23-38419edeba17}" description="Drill-string active damping: PI speed controller with estimator-based drill-string torque feedback, damping-optimum tuning, back-spin prevention and auto-tuning" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DrillStringController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad/s">
@@ -56,6 +56,7 @@
   <LogCategories>
     <Category name="logEvents" description="Life-cycle events: instantiation, initialization, reset, state handling"/>
     <Category name="logStatusWarning" description="Calls that return fmi2Warning"/>
+    <Category name="logStatusDiscard" description="Calls that return fmi2Discard (steps not taken)"/>
     <Category name="logStatusError" description="Calls that return fmi2Error (refused calls, bad values)"/>
     <Category name="logStatusFatal" description="Calls that return fmi2Fatal (internal faults)"/>
     <Category name="logCalls" description="Every API call (verbose)"/>
@@ -403,8 +404,12 @@
       <Integer min="0" max="1"/>
     </ScalarVariable>
     <!-- index 86 -->
-    <ScalarVariable name="identify_speed" valueReference="85" description="Least speed the identification window ramps to: a start whose reference is lower when the motor leaves rest (a ramp, a staircase) is taken to it, then joins the operator&apos;s reference" causality="parameter" variability="fixed">
-      <Real unit="rad/s" start="2.0" min="0.1" max="100.0"/>
+    <ScalarVariable name="on_bottom" valueReference="85" description="0 off bottom, else on bottom as the controller takes it, by: 1 bit_on_bottom (wired: seen true once), 2 the WoB reading (wired: seen at 1 t once; on from 1 t, off below 0.5 t), 3 the torque signature (string torque 3 % of M_max_op above the off-bottom torque learned at the reference, off below 1.5 %)" causality="output" variability="discrete" initial="calculated">
+      <Integer min="0" max="3"/>
+    </ScalarVariable>
+    <!-- index 87 -->
+    <ScalarVariable name="identify_speed" valueReference="86" description="Least speed the identification window ramps to: a start whose reference is lower when the motor leaves rest (a ramp, a staircase) is taken to it, then joins the operator&apos;s reference" causality="parameter" variability="fixed">
+      <Real unit="rad/s" start="4.0" min="0.1" max="100.0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
@@ -434,6 +439,7 @@
       <Unknown index="79" dependencies=""/>
       <Unknown index="83" dependencies=""/>
       <Unknown index="85" dependencies=""/>
+      <Unknown index="86" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="7"/>
@@ -463,6 +469,7 @@
       <Unknown index="79"/>
       <Unknown index="83"/>
       <Unknown index="85"/>
+      <Unknown index="86"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>
