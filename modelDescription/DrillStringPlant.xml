@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DrillStringPlant" guid="{fc438b51-bbad-d1bb-fcf8-4d4dbd47f22b}" description="Distributed (lumped-chain) drill string with top drive, torque and braking-power limits, and stick-slip bit friction" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DrillStringPlant" guid="{f464c5b7-acc9-2159-6c05-2c3680a9aa60}" description="Distributed (lumped-chain) drill string with top drive, torque and braking-power limits, and stick-slip bit friction" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DrillStringPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad/s">
@@ -39,6 +39,9 @@
     </Unit>
     <Unit name="Pa">
       <BaseUnit kg="1" m="-1" s="-2"/>
+    </Unit>
+    <Unit name="N/m">
+      <BaseUnit kg="1" s="-2"/>
     </Unit>
     <Unit name="kg/m3">
       <BaseUnit kg="1" m="-3"/>
@@ -204,7 +207,7 @@
       <Integer start="4" min="1" max="2000"/>
     </ScalarVariable>
     <!-- index 36 -->
-    <ScalarVariable name="zeta_s" valueReference="35" description="Structural damping ratio of the first fixed-top mode" causality="parameter" variability="fixed">
+    <ScalarVariable name="zeta_s" valueReference="35" description="Stiffness-proportional damping ratio of the first fixed-top mode (damping_model 0 and 3)" causality="parameter" variability="fixed">
       <Real unit="1" start="0.01" min="0.0" max="0.99"/>
     </ScalarVariable>
     <!-- index 37 -->
@@ -230,6 +233,34 @@
     <!-- index 42 -->
     <ScalarVariable name="omega_init" valueReference="41" description="Initial speed of the whole string" causality="parameter" variability="fixed">
       <Real unit="rad/s" start="0.0" min="-100.0" max="100.0"/>
+    </ScalarVariable>
+    <!-- index 43 -->
+    <ScalarVariable name="damping_model" valueReference="42" description="Damping model: 0 stiffness-proportional (zeta_s), 1 constant modal (zeta_modal), 2 mass-proportional drag (zeta_mass), 3 Rayleigh (zeta_s + zeta_mass)" causality="parameter" variability="fixed">
+      <Integer start="0" min="0" max="3"/>
+    </ScalarVariable>
+    <!-- index 44 -->
+    <ScalarVariable name="zeta_modal" valueReference="43" description="Damping ratio of every flexible free-free mode (damping_model 1)" causality="parameter" variability="fixed">
+      <Real unit="1" start="0.01" min="0.0" max="0.99"/>
+    </ScalarVariable>
+    <!-- index 45 -->
+    <ScalarVariable name="zeta_mass" valueReference="44" description="Mass-proportional damping ratio of the first fixed-top mode (damping_model 2 and 3)" causality="parameter" variability="fixed">
+      <Real unit="1" start="0.01" min="0.0" max="0.99"/>
+    </ScalarVariable>
+    <!-- index 46 -->
+    <ScalarVariable name="mu_wall" valueReference="45" description="Sliding friction coefficient of the string on the borehole wall" causality="parameter" variability="fixed">
+      <Real unit="1" start="0.25" min="0.0" max="10.0"/>
+    </ScalarVariable>
+    <!-- index 47 -->
+    <ScalarVariable name="mu_wall_s" valueReference="46" description="Static friction coefficient of the string on the borehole wall (&gt;= mu_wall)" causality="parameter" variability="fixed">
+      <Real unit="1" start="0.3" min="0.0" max="10.0"/>
+    </ScalarVariable>
+    <!-- index 48 -->
+    <ScalarVariable name="w_side" valueReference="47" description="Side force of the string on the wall per length (0: vertical, no wall contact)" causality="parameter" variability="fixed">
+      <Real unit="N/m" start="0.0" min="0.0" max="1000000.0"/>
+    </ScalarVariable>
+    <!-- index 49 -->
+    <ScalarVariable name="c_off" valueReference="48" description="Viscous off-bottom torque of the whole string per unit speed" causality="parameter" variability="fixed">
+      <Real unit="N.m.s/rad" start="0.0" min="0.0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -2,7 +2,9 @@
 //! dev-dependency of `drillstring`, never shipped in an FMU):
 //! - [`Rig`]: the plant and the controller blocks (`drillstring::plant::Plant`,
 //!   `drillstring::control::controller::Controller`) coupled sample by sample, as the
-//!   masters couple the FMUs, with the driller's inputs of every sample ([`Operator`]);
+//!   masters couple the FMUs, with the driller's inputs of every sample ([`Operator`]); the
+//!   plant's [`Damping`] model is chosen in its parameters (`PlantParams::with_damping`,
+//!   the set to test on: [`damping_variants`]);
 //! - [`ClosedLoop`]: the two FMU models of `drillstring::fmus` stepped by a Gauss-Seidel or
 //!   Jacobi master, with measurement noise and a recorder;
 //! - [`CApiLoop`]: the same exchange over the FMI 2.0 C functions of two [`Slave`]s, the
@@ -33,12 +35,13 @@ pub mod two_mass;
 
 pub use c_api::{vr, CApiLoop, InProcess, Slave};
 pub use coupling::{Operator, Scheme};
+pub use drillstring::plant::Damping;
 pub use fmu_loop::{
     largest_passing, s2_drilling, s2_envelope, s2_envelope_wired, s2_record, s2_record_coupled,
     s2_record_next_stand, s2_record_wired,
     startup_operator, ClosedLoop, Health, Point, Wiring, HEALTHY_M_1R_P2P,
 };
 pub use rig::{
-    bit_torque_per_tonne, freeing_weight, known_plant, known_rig, other_strings_and_bits, Rig,
-    StepEstimate, FREEING_START,
+    bit_torque_per_tonne, damping_variants, freeing_weight, known_plant, known_rig,
+    other_strings_and_bits, Rig, StepEstimate, FREEING_START,
 };

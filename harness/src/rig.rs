@@ -6,7 +6,7 @@ use drillstring::control::controller::{
 };
 use drillstring::geometry::Geometry;
 use drillstring::plant::friction::{friction_levels, slip_magnitude};
-use drillstring::plant::{Plant, PlantOutputs, PlantParams};
+use drillstring::plant::{Damping, Plant, PlantOutputs, PlantParams};
 
 /// Plant and controller of one rig, stepped at the controller's sample time `h`.
 ///
@@ -35,6 +35,12 @@ impl Rig {
             h: cp.T,
             m_1R: 0.0,
         })
+    }
+
+    /// The plant's damping model (design §1.2): chosen in the plant's parameters,
+    /// `Rig::new(&pp.with_damping(Damping::Modal(0.01)), &cp, scheme)`.
+    pub fn damping(&self) -> Damping {
+        self.plant.params().damping()
     }
 
     /// What the controller samples: the plant's motor speed and drive torque, the operator's
@@ -163,6 +169,30 @@ pub fn other_strings_and_bits() -> Vec<(&'static str, PlantParams)> {
     ]
 }
 
+/// The damping models a controller is to be healthy on (design §1.2), each with the first
+/// fixed-top mode's or every mode's ratio: today's stiffness-proportional 1 %, constant modal
+/// 0.5 %, 1 % and 3 %, mass-proportional 1 %, Rayleigh 0.5 % + 0.5 %. Apply one with
+/// [`PlantParams::with_damping`].
+pub fn damping_variants() -> [(&'static str, Damping); 6] {
+    [
+        (
+            "stiffness-proportional 1 %",
+            Damping::StiffnessProportional(0.01),
+        ),
+        ("modal 0.5 %", Damping::Modal(0.005)),
+        ("modal 1 %", Damping::Modal(0.01)),
+        ("modal 3 %", Damping::Modal(0.03)),
+        ("mass-proportional 1 %", Damping::MassProportional(0.01)),
+        (
+            "Rayleigh 0.5 % + 0.5 %",
+            Damping::Rayleigh {
+                zeta_s: 0.005,
+                zeta_mass: 0.005,
+            },
+        ),
+    ]
+}
+
 /// The plant of a rig: a drill pipe of `length` m, a top drive of inertia `J_1` (kg.m^2), the
 /// rest default.
 pub fn known_plant(length: f64, J_1: f64) -> PlantParams {
@@ -185,4 +215,45 @@ pub fn known_rig(length: f64, J_1: f64, mode: ControlMode) -> (PlantParams, Cont
         ..ControllerParams::default()
     };
     (pp, cp)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ClosedLoop;
+    use drillstring::control::controller::ControlMode;
+    use std::f64::consts::PI;
+
+    /// Rigs and FMU loops on each damping model of [`damping_variants`]: the plant carries
+    /// the model it was built with, and mode 1 turns the string off bottom on it.
+    #[test]
+    fn loops_are_built_on_each_damping_model() {
+        let (pp, cp) = known_rig(3000.0, 3000.0, ControlMode::PiTorqueFeedback);
+        let op = Operator::drilling(2.0 * PI, 0.0, 50e3);
+        for (name, d) in damping_variants() {
+            let pd = pp.with_damping(d);
+            let mut rig = Rig::new(&pd, &cp, Scheme::Jacobi).unwrap();
+            assert_eq!(rig.damping(), d, "{name}");
+            let mut w_sum = 0.0;
+            let n = (5.0 / rig.h) as usize;
+            for k in 0..4 * n {
+                let (y, _) = rig.step(&op);
+                if k >= 3 * n {
+                    w_sum += y.omega_1;
+                }
+            }
+            let w_mean = w_sum / n as f64;
+            assert!((w_mean / (2.0 * PI) - 1.0).abs() < 0.05, "{name}: {w_mean}");
+            let cl = ClosedLoop::new(&pd, &cp, cp.T, Scheme::Jacobi).unwrap();
+            assert_eq!(cl.plant.p.damping(), d, "{name}");
+        }
+        // the models differ in the plant
+        let C = |d: Damping| {
+            drillstring::plant::Plant::new(&pp.with_damping(d))
+                .unwrap()
+                .damping_matrix()
+        };
+        let [a, b, ..] = damping_variants().map(|(_, d)| C(d));
+        assert!((a - b).amax() > 0.0);
+    }
 }

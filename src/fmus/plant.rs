@@ -5,7 +5,7 @@ use super::{INF, NM, RAD_S};
 use crate::fmi2::{
     Causality::*, DefaultExperiment, Fmi2Model, Fmi2Result, UnitDef, Variability::*, Variable as V,
 };
-use crate::plant::{NaturalFrequencies, Plant, PlantOutputs, PlantParams};
+use crate::plant::{DampingModel, NaturalFrequencies, Plant, PlantOutputs, PlantParams};
 use crate::state_io::{StateReader, StateWriter};
 
 #[derive(Clone)]
@@ -74,6 +74,23 @@ macro_rules! count {
     };
 }
 
+/// Row `damping(name, field, min, max, description)`: the fixed Integer parameter of the
+/// [`DampingModel`] at `m.p.<field>`, start value `$D.<field>`. (The layer refuses a code
+/// outside `[min, max]` before the setter; the setter's fallback is never reached.)
+macro_rules! damping {
+    ($M:ty, $D:expr; $name:literal, $f:ident, $lo:expr, $hi:expr, $desc:literal) => {
+        V::integer($name, $desc, Parameter, Fixed, |m: &$M| m.p.$f.code()).start_integer(
+            $D.$f.code(),
+            $lo,
+            $hi,
+            |m: &mut $M, v| {
+                m.p.$f =
+                    DampingModel::from_code(v.into()).unwrap_or(DampingModel::StiffnessProportional)
+            },
+        )
+    };
+}
+
 #[rustfmt::skip]
 static VARIABLES: &[V<PlantFmu>] = variable_table!(PlantFmu, PlantParams::DEFAULT;
 [
@@ -110,7 +127,7 @@ rig;
     count(       "n_dp",        n_dp,              1,      2000,           "Number of drill-pipe elements"),
     count(       "n_hw",        n_hw,              1,      2000,           "Number of HWDP elements"),
     count(       "n_c",         n_c,               1,      2000,           "Number of drill-collar elements"),
-    param(       "zeta_s",      zeta_s,            0.0,    0.99,  "1",     "Structural damping ratio of the first fixed-top mode"),
+    param(       "zeta_s",      zeta_s,            0.0,    0.99,  "1",     "Stiffness-proportional damping ratio of the first fixed-top mode (damping_model 0 and 3)"),
     param(       "h_max",       h_max,             1e-6,   0.1,   "s",     "Upper bound of the fixed internal integration step"),
     // bit friction (design §1.4)
     param(       "mu_s",        mu_s,              0.0,    10.0,  "1",     "Static friction coefficient"),
@@ -118,6 +135,14 @@ rig;
     param(       "r_bit",       r_bit,             1e-4,   10.0,  "m",     "Effective bit radius"),
     param(       "omega_str",   omega_str,         1e-6,   INF,   "rad/s", "Stribeck velocity"),
     param(       "omega_init",  omega_init,        -100.0, 100.0, "rad/s", "Initial speed of the whole string"),
+    // damping models (design §1.2), wall contact and off-bottom torque (design §1.7)
+    damping(     "damping_model", damping_model,   0,      3,              "Damping model: 0 stiffness-proportional (zeta_s), 1 constant modal (zeta_modal), 2 mass-proportional drag (zeta_mass), 3 Rayleigh (zeta_s + zeta_mass)"),
+    param(       "zeta_modal",  zeta_modal,        0.0,    0.99,  "1",     "Damping ratio of every flexible free-free mode (damping_model 1)"),
+    param(       "zeta_mass",   zeta_mass,         0.0,    0.99,  "1",     "Mass-proportional damping ratio of the first fixed-top mode (damping_model 2 and 3)"),
+    param(       "mu_wall",     mu_wall,           0.0,    10.0,  "1",     "Sliding friction coefficient of the string on the borehole wall"),
+    param(       "mu_wall_s",   mu_wall_s,         0.0,    10.0,  "1",     "Static friction coefficient of the string on the borehole wall (>= mu_wall)"),
+    param(       "w_side",      w_side,            0.0,    1e6,   "N/m",   "Side force of the string on the wall per length (0: vertical, no wall contact)"),
+    param(       "c_off",       c_off,             0.0,    INF,   "N.m.s/rad", "Viscous off-bottom torque of the whole string per unit speed"),
 ]);
 
 const ZERO_OUT: PlantOutputs = PlantOutputs {

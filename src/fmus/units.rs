@@ -48,6 +48,7 @@ pub static UNITS: &[UnitDef] = &[
     unit("1/s", 0, 0, -1, 0),
     unit("W", 1, 2, -3, 0),
     unit("Pa", 1, -1, -2, 0),
+    unit("N/m", 1, 0, -2, 0),
     unit("kg/m3", 1, -3, 0, 0),
     // weight on bit is given in tonnes (design §1.4); 1 t = 1000 kg
     UnitDef {

@@ -20,6 +20,56 @@ pub struct Chain {
     pub J: Vec<f64>,
     /// element stiffnesses `k_e` between node `e` and `e + 1`, N.m/rad
     pub k: Vec<f64>,
+    /// element lengths `l_e` (m)
+    pub l: Vec<f64>,
+    /// element outer radii `d_o / 2` (m): the radius at which the string touches the wall
+    pub r_o: Vec<f64>,
+}
+
+/// The free-free modes of a chain, mass-normalized: `K Phi = J Phi diag(omega^2)`,
+/// `Phi^T J Phi = I`, ascending frequencies, index 0 the rigid-body mode.
+#[derive(Clone, Debug)]
+pub struct Modes {
+    /// modal frequencies (rad/s), `omega[0] = 0`
+    pub omega: Vec<f64>,
+    /// mode shapes, one per column
+    pub phi: DMatrix<f64>,
+}
+
+impl Modes {
+    /// `J Phi diag(f_i) Phi^T J`, with `f_0 = 0` for the rigid-body mode.
+    fn modal_matrix(&self, J: &[f64], f: impl Fn(f64) -> f64) -> DMatrix<f64> {
+        let n = J.len();
+        let mut jp = self.phi.clone();
+        for (i, &j) in J.iter().enumerate() {
+            jp.row_mut(i).scale_mut(j);
+        }
+        let mut scaled = jp.clone();
+        scaled.column_mut(0).fill(0.0);
+        for m in 1..n {
+            scaled.column_mut(m).scale_mut(f(self.omega[m]));
+        }
+        scaled * jp.transpose()
+    }
+
+    /// Constant modal damping matrix `C = J Phi diag(2 zeta omega_i) Phi^T J` (design (1.5a)):
+    /// every flexible mode gets the damping ratio `zeta`, the rigid-body mode none.
+    pub fn modal_damping(&self, J: &[f64], zeta: f64) -> DMatrix<f64> {
+        self.modal_matrix(J, |w| 2.0 * zeta * w)
+    }
+
+    /// The exact solution operator over `dt` of the damping alone, `J omega' = -C omega`:
+    /// `E = exp(-J^-1 C dt) = I + Phi diag(exp(-2 zeta omega_i dt) - 1) Phi^T J` (design §1.5).
+    pub fn modal_decay(&self, J: &[f64], zeta: f64, dt: f64) -> DMatrix<f64> {
+        let n = J.len();
+        let mut E = self.modal_matrix(J, |w| (-2.0 * zeta * w * dt).exp_m1());
+        // E = I + Phi diag(..) Phi^T J: J Phi diag Phi^T J is that times J on the left
+        for i in 0..n {
+            E.row_mut(i).scale_mut(1.0 / J[i]);
+            E[(i, i)] += 1.0;
+        }
+        E
+    }
 }
 
 /// Which node, if any, is held fixed for an eigenvalue problem.
@@ -36,7 +86,7 @@ impl Chain {
     /// Builds the chain of design §1.2 for the geometry and element counts `[n_dp, n_hw, n_c]`.
     pub fn new(g: &Geometry, J_1: f64, counts: [usize; 3]) -> Chain {
         let mut J = vec![J_1];
-        let mut k = Vec::new();
+        let (mut k, mut l, mut r_o) = (Vec::new(), Vec::new(), Vec::new());
         for (s, &n) in g.sections().iter().zip(counts.iter()) {
             if s.length <= 0.0 || n == 0 {
                 continue;
@@ -48,10 +98,46 @@ impl Chain {
                 *J.last_mut().expect("chain has a top node") += 0.5 * j_e;
                 J.push(0.5 * j_e);
                 k.push(k_e);
+                l.push(l_e);
+                r_o.push(0.5 * s.d_o);
             }
         }
         *J.last_mut().expect("chain has a bit node") += g.J_tool;
-        Chain { J, k }
+        Chain { J, k, l, r_o }
+    }
+
+    /// The shares of the nodes in a quantity `f(l_e, r_o)` of the elements, lumped like the
+    /// inertias (half of each element to each of its end nodes), but with the top-drive node's
+    /// half moved to node 1 and the bit node's half to the node above it (design §1.7): the
+    /// distribution of the wall contact and of the viscous drag along the string. Zero at the
+    /// top and bit nodes; sums to the string's total.
+    pub fn along_string(&self, f: impl Fn(f64, f64) -> f64) -> Vec<f64> {
+        let n = self.n_nodes();
+        let mut w = vec![0.0; n];
+        for (e, (&l_e, &r)) in self.l.iter().zip(&self.r_o).enumerate() {
+            let half = 0.5 * f(l_e, r);
+            w[e.max(1)] += half;
+            w[(e + 1).min(n - 2)] += half;
+        }
+        w
+    }
+
+    /// The free-free modes ([`Modes`]).
+    pub fn free_free_modes(&self) -> Modes {
+        let (A, _) = self.normalized_stiffness(Boundary::FreeFree);
+        let eig = A.symmetric_eigen();
+        let mut order: Vec<usize> = (0..eig.eigenvalues.len()).collect();
+        order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
+        let n = self.n_nodes();
+        let phi = DMatrix::from_fn(n, n, |i, m| {
+            eig.eigenvectors[(i, order[m])] / self.J[i].sqrt()
+        });
+        let mut omega: Vec<f64> = order
+            .iter()
+            .map(|&m| eig.eigenvalues[m].max(0.0).sqrt())
+            .collect();
+        omega[0] = 0.0;
+        Modes { omega, phi }
     }
 
     /// The chain of a parameter set.

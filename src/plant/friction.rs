@@ -10,6 +10,8 @@
 //! the step is always caught. Otherwise it slips in the direction of `omega_free` with the
 //! slip friction evaluated at the old speed (`M_S` when starting from rest), which cannot
 //! reverse the speed within the step.
+//!
+//! The wall contact along the string (design §1.7) is [`wall_step`].
 
 /// Static and Coulomb friction torques `(M_S, M_C)` for `WoB` in tonnes (design §1.4);
 /// a negative `WoB` (bit lifted) gives no friction.
@@ -71,6 +73,22 @@ pub fn bit_step(
         omega_2: omega_2 + h * (m_net - m_f2) / J_b,
         m_f2,
         stuck: false,
+    }
+}
+
+/// One wall-friction step of a node (design (1.19)): the backward-Euler step of Coulomb
+/// friction of limit `F` (N.m) on a node of inertia `J` from the speed `omega_free` the
+/// rest of the step gave it, i.e. `J (omega' - omega_free) = -h F sgn(omega')` with the
+/// sign set-valued at rest. The node stops (`omega' = 0`) when friction can stop it within
+/// the step, `|omega_free| <= h F / J`; otherwise friction takes `h F / J` off its speed. It
+/// never reverses the speed nor raises the node's kinetic energy.
+#[inline]
+pub fn wall_step(omega_free: f64, J: f64, h: f64, F: f64) -> f64 {
+    let dw = h * F / J;
+    if omega_free.abs() <= dw {
+        0.0
+    } else {
+        omega_free - dw.copysign(omega_free)
     }
 }
 
@@ -151,5 +169,15 @@ mod tests {
         // no weight on bit: no friction
         let r = bit_step(0.0, 5.0, J_b, h, 0.0, 0.0, 1.1);
         assert!(!r.stuck && r.m_f2 == 0.0 && r.omega_2 > 0.0);
+    }
+
+    #[test]
+    fn wall_step_stops_or_slows_and_never_reverses() {
+        let (J, h, F) = (10.0, 1e-3, 200.0); // h F / J = 0.02 rad/s
+        assert_eq!(wall_step(0.015, J, h, F), 0.0);
+        assert_eq!(wall_step(-0.02, J, h, F), 0.0);
+        assert!((wall_step(0.5, J, h, F) - 0.48).abs() < 1e-15);
+        assert!((wall_step(-0.5, J, h, F) + 0.48).abs() < 1e-15);
+        assert_eq!(wall_step(0.3, J, h, 0.0), 0.3);
     }
 }

@@ -1,9 +1,11 @@
 //! Drill-string plant (design §1): distributed lumped chain, top drive, bit friction. No FMI here.
 //!
-//! - [`chain`]: the lumped element chain (design §1.2) and its eigenfrequencies (design §1.6).
+//! - [`chain`]: the lumped element chain (design §1.2), its eigenfrequencies (design §1.6)
+//!   and free-free modes (the constant modal damping of design §1.2).
 //! - [`analytic`]: distributed-parameter (wave-equation) frequencies by transfer matrices.
 //! - [`drive`]: top-drive torque loop and drive limits (design §1.3).
-//! - [`friction`]: bit-rock Stribeck friction with Karnopp-type sticking (design §1.4).
+//! - [`friction`]: bit-rock Stribeck friction with Karnopp-type sticking (design §1.4), and
+//!   the wall contact along the string (design §1.7).
 //! - [`model`]: [`Plant`], the time integrator (design §1.5) and state serialization.
 //!
 //! Sign conventions: angles and speeds positive in the drilling direction; the string torque
@@ -37,6 +39,38 @@ pub const MAX_ELEMENTS: usize = 1000;
 /// is in range and needs steps of ~1e-77 s, so a 10 ms communication step would never end.
 pub const MAX_WORK_PER_SECOND: f64 = (MAX_ELEMENTS + 1) as f64 / 1e-6;
 
+crate::int_enum! {
+    /// Damping model of the string (design §1.2, plant parameter `damping_model`).
+    pub enum DampingModel: i32 {
+        /// 0: stiffness-proportional `D = beta K`, `zeta_s` at the first fixed-top mode (1.5)
+        StiffnessProportional = 0,
+        /// 1: constant modal damping, `zeta_modal` at every flexible free-free mode (1.5a)
+        Modal = 1,
+        /// 2: mass-proportional drag of the string to the borehole, `zeta_mass` at the first
+        /// fixed-top mode (1.5b)
+        MassProportional = 2,
+        /// 3: Rayleigh, the sum of 0 and 2: `zeta_s + zeta_mass` at the first fixed-top mode
+        /// (1.5c)
+        Rayleigh = 3,
+    }
+}
+
+/// A damping model with its damping ratios: a view of the fields `damping_model`, `zeta_s`,
+/// `zeta_modal` and `zeta_mass` of [`PlantParams`] ([`PlantParams::with_damping`],
+/// [`PlantParams::damping`]), design §1.2.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Damping {
+    /// `zeta_s` at the first fixed-top mode, `zeta_i = zeta_s omega_i / Omega_02` (1.5)
+    StiffnessProportional(f64),
+    /// `zeta_modal` at every flexible mode of the free-free chain (1.5a)
+    Modal(f64),
+    /// `zeta_mass` at the first fixed-top mode, `zeta_i = zeta_mass Omega_02 / omega_i` (1.5b)
+    MassProportional(f64),
+    /// the stiffness-proportional share `zeta_s` plus the mass-proportional share
+    /// `zeta_mass` at the first fixed-top mode (1.5c)
+    Rayleigh { zeta_s: f64, zeta_mass: f64 },
+}
+
 /// Parameters of the plant FMU (design §8, DrillStringPlant parameters). All SI.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlantParams {
@@ -60,8 +94,27 @@ pub struct PlantParams {
     pub n_hw: usize,
     /// collar element count (design §1.2)
     pub n_c: usize,
-    /// structural damping ratio of the first fixed-top mode `zeta_s` (design §1.2)
+    /// damping model (design §1.2)
+    pub damping_model: DampingModel,
+    /// stiffness-proportional damping ratio of the first fixed-top mode `zeta_s` (design
+    /// §1.2; models 0 and 3)
     pub zeta_s: f64,
+    /// damping ratio of every flexible mode `zeta_modal` (design §1.2; model 1)
+    pub zeta_modal: f64,
+    /// mass-proportional damping ratio of the first fixed-top mode `zeta_mass` (design §1.2;
+    /// models 2 and 3)
+    pub zeta_mass: f64,
+    /// sliding (Coulomb) friction coefficient of the string on the borehole wall `mu_wall`
+    /// (design §1.7)
+    pub mu_wall: f64,
+    /// static friction coefficient of the string on the wall `mu_wall_s` (design §1.7)
+    pub mu_wall_s: f64,
+    /// side (normal) force of the string on the wall per length `w_side` (N/m), design §1.7;
+    /// 0 is a vertical well without wall contact
+    pub w_side: f64,
+    /// viscous off-bottom torque coefficient `c_off` of the whole string (N.m.s/rad), design
+    /// §1.7: a rigid rotation at `Omega` costs `c_off Omega`
+    pub c_off: f64,
     /// static friction coefficient `mu_s` (design §1.4)
     pub mu_s: f64,
     /// Coulomb friction coefficient `mu_c` (design §1.4)
@@ -89,7 +142,14 @@ impl PlantParams {
         n_dp: 40,
         n_hw: 4,
         n_c: 4,
+        damping_model: DampingModel::StiffnessProportional,
         zeta_s: 0.01,
+        zeta_modal: 0.01,
+        zeta_mass: 0.01,
+        mu_wall: 0.25,
+        mu_wall_s: 0.3,
+        w_side: 0.0,
+        c_off: 0.0,
         mu_s: 0.8,
         mu_c: 0.5,
         r_bit: 0.108,
@@ -97,6 +157,46 @@ impl PlantParams {
         omega_init: 0.0,
         h_max: 1e-3,
     };
+}
+
+impl PlantParams {
+    /// These parameters with the damping model and ratio(s) of `d` (the other ratios kept).
+    pub fn with_damping(self, d: Damping) -> PlantParams {
+        let mut p = self;
+        match d {
+            Damping::StiffnessProportional(z) => {
+                p.damping_model = DampingModel::StiffnessProportional;
+                p.zeta_s = z;
+            }
+            Damping::Modal(z) => {
+                p.damping_model = DampingModel::Modal;
+                p.zeta_modal = z;
+            }
+            Damping::MassProportional(z) => {
+                p.damping_model = DampingModel::MassProportional;
+                p.zeta_mass = z;
+            }
+            Damping::Rayleigh { zeta_s, zeta_mass } => {
+                p.damping_model = DampingModel::Rayleigh;
+                p.zeta_s = zeta_s;
+                p.zeta_mass = zeta_mass;
+            }
+        }
+        p
+    }
+
+    /// The damping model and the ratio(s) it uses.
+    pub fn damping(&self) -> Damping {
+        match self.damping_model {
+            DampingModel::StiffnessProportional => Damping::StiffnessProportional(self.zeta_s),
+            DampingModel::Modal => Damping::Modal(self.zeta_modal),
+            DampingModel::MassProportional => Damping::MassProportional(self.zeta_mass),
+            DampingModel::Rayleigh => Damping::Rayleigh {
+                zeta_s: self.zeta_s,
+                zeta_mass: self.zeta_mass,
+            },
+        }
+    }
 }
 
 impl Default for PlantParams {
@@ -143,10 +243,26 @@ impl PlantParams {
                 "n_dp + n_hw + n_c must be <= {MAX_ELEMENTS} (got {total})"
             ));
         }
-        non_negative("zeta_s", self.zeta_s)?;
-        if self.zeta_s >= 1.0 {
-            return Err(format!("zeta_s must be < 1 (got {})", self.zeta_s));
+        for (name, z) in [
+            ("zeta_s", self.zeta_s),
+            ("zeta_modal", self.zeta_modal),
+            ("zeta_mass", self.zeta_mass),
+        ] {
+            non_negative(name, z)?;
+            if z >= 1.0 {
+                return Err(format!("{name} must be < 1 (got {z})"));
+            }
         }
+        non_negative("mu_wall", self.mu_wall)?;
+        non_negative("mu_wall_s", self.mu_wall_s)?;
+        if self.mu_wall > self.mu_wall_s {
+            return Err(format!(
+                "mu_wall must not exceed mu_wall_s (got mu_wall={}, mu_wall_s={})",
+                self.mu_wall, self.mu_wall_s
+            ));
+        }
+        non_negative("w_side", self.w_side)?;
+        non_negative("c_off", self.c_off)?;
         non_negative("mu_s", self.mu_s)?;
         non_negative("mu_c", self.mu_c)?;
         if self.mu_c > self.mu_s {

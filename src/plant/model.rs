@@ -29,11 +29,20 @@
 //! The internal step is the largest `<= h_max` with a 20 % margin on the stability limit
 //! of the highest mode ([`super::chain::stable_step`]), set in [`Plant::new`]: for the
 //! default rig `omega_max h = 0.17` at 48 elements and 0.68 at 4 x 48, limit 1.6.
+//!
+//! The other damping models and the wall contact (design §1.2, 1.7) are parts of the same
+//! step, compiled in only where a plant needs them (`Plant::step`): the node damping of the
+//! mass-proportional model and of the viscous off-bottom torque is diagonal and enters the
+//! trapezoidal factors beside the element damping; the constant modal damping is dense and
+//! is applied exactly, as the decay operator `E = exp(-J^-1 C dt)` of the damping alone,
+//! between the first drift and the kick (design (1.14a)); the wall friction of each node is a
+//! backward-Euler step after the kick ([`super::friction::wall_step`]). The default model
+//! without wall contact takes the step above, unchanged.
 
-use super::chain::{stable_step, Boundary, Chain};
+use super::chain::{stable_step, Boundary, Chain, Modes};
 use super::drive::{delivered_torque, lag_factor};
-use super::friction::{bit_friction_now, bit_step, friction_levels};
-use super::{NaturalFrequencies, PlantOutputs, PlantParams, MAX_WORK_PER_SECOND};
+use super::friction::{bit_friction_now, bit_step, friction_levels, wall_step};
+use super::{DampingModel, NaturalFrequencies, PlantOutputs, PlantParams, MAX_WORK_PER_SECOND};
 use crate::codec::{self, Field};
 use crate::state_io::{StateReader, StateWriter};
 
@@ -73,8 +82,9 @@ impl Factor {
         }
     }
 
-    /// Factorizes `J + dt/2 D` (node inertias `J`, element damping `d`) in place.
-    fn factorize(&mut self, dt: f64, J: &[f64], d: &[f64]) {
+    /// Factorizes `J + dt/2 D` (node inertias `J`, element damping `d`, node damping `b`)
+    /// in place.
+    fn factorize(&mut self, dt: f64, J: &[f64], d: &[f64], b: &[f64]) {
         let hh = 0.5 * dt;
         let last = J.len() - 1;
         let mut c_above = 0.0; // c_(i-1)
@@ -84,7 +94,7 @@ impl Factor {
             let d_dn = if i < last { d[i] } else { 0.0 };
             // p_i = A_ii - A_(i,i-1) A_(i-1,i) / p_(i-1); >= J_i > 0 (A is SPD, diagonally
             // dominant), so no pivoting is needed
-            piv = J[i] + hh * (d_up + d_dn) - hh * d_up * c_above;
+            piv = J[i] + hh * (d_up + d_dn + b[i]) - hh * d_up * c_above;
             let inv = 1.0 / piv;
             self.g[i] = dt * inv;
             self.a[i] = hh * d_up * inv;
@@ -108,6 +118,74 @@ impl Factor {
     }
 }
 
+/// Constant modal damping (design (1.5a)): the free-free modes, the decay operator of the
+/// damping alone over the last internal step, and the rows of the damping matrix at the top
+/// and the bit (their damping torques, for the outputs).
+#[derive(Clone, Debug)]
+struct ModalDamping {
+    modes: Modes,
+    zeta: f64,
+    /// the step `E` is for (NaN: none yet)
+    dt: f64,
+    /// `E = exp(-J^-1 C dt)`, column-major, each column padded with zeros to `n_pad` rows
+    E: Vec<f64>,
+    /// the node count rounded up to a multiple of [`LANES`]
+    n_pad: usize,
+    /// rows 0 and N of `C`
+    c_top: Vec<f64>,
+    c_bit: Vec<f64>,
+}
+
+/// Rows of `E omega` computed together (independent accumulators: vectorizes).
+const LANES: usize = 8;
+
+impl ModalDamping {
+    fn new(modes: Modes, J: &[f64], zeta: f64) -> ModalDamping {
+        let C = modes.modal_damping(J, zeta);
+        let n = J.len();
+        let n_pad = n.div_ceil(LANES) * LANES;
+        ModalDamping {
+            c_top: C.row(0).iter().copied().collect(),
+            c_bit: C.row(n - 1).iter().copied().collect(),
+            modes,
+            zeta,
+            dt: f64::NAN,
+            E: vec![0.0; n * n_pad],
+            n_pad,
+        }
+    }
+
+    fn set_step(&mut self, dt: f64, J: &[f64]) {
+        let E = self.modes.modal_decay(J, self.zeta, dt);
+        let n = J.len();
+        for (j, col) in self.E.chunks_exact_mut(self.n_pad).enumerate() {
+            col[..n].copy_from_slice(E.column(j).as_slice());
+        }
+        self.dt = dt;
+    }
+
+    /// `omega <- E omega`, with `w` (`n_pad` long) as scratch.
+    #[inline]
+    fn apply(&self, omega: &mut [f64], w: &mut [f64]) {
+        let n = omega.len();
+        for r0 in (0..self.n_pad).step_by(LANES) {
+            let mut acc = [0.0f64; LANES];
+            for (col, &o) in self.E.chunks_exact(self.n_pad).zip(omega.iter()) {
+                let e: &[f64; LANES] = col[r0..r0 + LANES].try_into().expect("LANES rows");
+                for (a, &e) in acc.iter_mut().zip(e) {
+                    *a += e * o;
+                }
+            }
+            w[r0..r0 + LANES].copy_from_slice(&acc);
+        }
+        omega.copy_from_slice(&w[..n]);
+    }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
 /// The drill-string plant (design §1).
 #[derive(Clone, Debug)]
 pub struct Plant {
@@ -118,14 +196,32 @@ pub struct Plant {
     pub(super) k: Vec<f64>,
     /// element damping coefficients `d_e = beta k_e`
     d: Vec<f64>,
-    /// stiffness-proportional damping factor `beta = 2 zeta_s / Omega_02` (s)
+    /// stiffness-proportional damping factor `beta = 2 zeta_s / Omega_02` (s); 0 for the
+    /// models without a stiffness-proportional share
     beta: f64,
+    /// node damping (N.m.s/rad): mass-proportional drag `alpha J_i` and viscous off-bottom
+    /// torque (design (1.5b), (1.18))
+    b: Vec<f64>,
+    /// mass-proportional damping factor `alpha = 2 zeta_mass Omega_02` (1/s), or 0
+    alpha: f64,
+    /// constant modal damping (design (1.5a)), if that is the model
+    modal: Option<ModalDamping>,
+    /// wall friction limits of the nodes, sliding and static (N.m), design (1.17); empty
+    /// without wall contact
+    wall_c: Vec<f64>,
+    wall_s: Vec<f64>,
+    /// some node damping is not 0
+    node_damped: bool,
     /// internal step bound from stability (<= h_max)
     h_int: f64,
     /// factors of `J + dt/2 D` for the last internal step used (derived, not state)
     fac: Factor,
     /// scratch of the forward elimination, one per node
     y: Vec<f64>,
+    /// scratch of the modal decay, one per node
+    w: Vec<f64>,
+    /// scratch: the nodes at rest at the start of the step (wall friction)
+    rest: Vec<bool>,
     nf: NaturalFrequencies,
     /// highest free-free eigenfrequency of the chain (rad/s)
     omega_max: f64,
@@ -157,9 +253,26 @@ impl Plant {
         if !(nf.Omega_01 > 0.0 && nf.Omega_02 > 0.0 && nf.Omega_0 > 0.0) {
             return Err(format!("chain eigenfrequencies not positive: {nf:?}"));
         }
-        // design §1.2: C = beta K gives modal damping ratios zeta_i = beta omega_i / 2 for the
-        // fixed-top modes, so beta = 2 zeta_s / Omega_02 makes the first one zeta_s.
-        let beta = 2.0 * p.zeta_s / nf.Omega_02;
+        // design (1.5): C = beta K gives modal damping ratios zeta_i = beta omega_i / 2 for
+        // the fixed-top modes, so beta = 2 zeta_s / Omega_02 makes the first one zeta_s;
+        // design (1.5b): C = alpha J gives zeta_i = alpha / (2 omega_i), alpha = 2 zeta_mass
+        // Omega_02.
+        let (stiffness, mass) = match p.damping_model {
+            DampingModel::StiffnessProportional => (true, false),
+            DampingModel::Modal => (false, false),
+            DampingModel::MassProportional => (false, true),
+            DampingModel::Rayleigh => (true, true),
+        };
+        let beta = if stiffness {
+            2.0 * p.zeta_s / nf.Omega_02
+        } else {
+            0.0
+        };
+        let alpha = if mass {
+            2.0 * p.zeta_mass * nf.Omega_02
+        } else {
+            0.0
+        };
         let free = chain.eigenvalues(Boundary::FreeFree);
         let omega_max = free.last().copied().unwrap_or(0.0).max(0.0).sqrt();
         // design §1.5: stable for the highest mode of the free chain (any damping, module
@@ -188,17 +301,49 @@ impl Plant {
             ));
         }
         let d: Vec<f64> = chain.k.iter().map(|k| beta * k).collect();
+        // design (1.5b): the drag of the string's inertia, not of the top drive's J_1
+        let mut b: Vec<f64> = chain.J.iter().map(|J| alpha * J).collect();
+        b[0] = alpha * (chain.J[0] - p.J_1);
+        // design (1.18): the viscous off-bottom torque along the string, shares l r_o^2
+        if p.c_off > 0.0 {
+            let w = chain.along_string(|l, r| l * r * r);
+            let total: f64 = w.iter().sum();
+            for (b_i, w_i) in b.iter_mut().zip(&w) {
+                *b_i += p.c_off * w_i / total;
+            }
+        }
+        // design (1.17): the wall contact, shares l r_o
+        let (wall_c, wall_s) = if p.w_side > 0.0 && p.mu_wall_s > 0.0 {
+            let w = chain.along_string(|l, r| p.w_side * l * r);
+            (
+                w.iter().map(|w| p.mu_wall * w).collect(),
+                w.iter().map(|w| p.mu_wall_s * w).collect(),
+            )
+        } else {
+            (Vec::new(), Vec::new())
+        };
+        let modal = (p.damping_model == DampingModel::Modal)
+            .then(|| ModalDamping::new(chain.free_free_modes(), &chain.J, p.zeta_modal));
+        let node_damped = b.iter().any(|&b| b != 0.0);
         let mut fac = Factor::new(n);
-        fac.factorize(h_int, &chain.J, &d);
+        fac.factorize(h_int, &chain.J, &d, &b);
         let mut plant = Plant {
             p: *p,
             J: chain.J,
             k: chain.k,
             d,
             beta,
+            b,
+            alpha,
+            modal,
+            wall_c,
+            wall_s,
+            node_damped,
             h_int,
             fac,
             y: vec![0.0; n],
+            w: vec![0.0; n.div_ceil(LANES) * LANES],
+            rest: vec![false; n],
             nf,
             omega_max,
             theta: vec![0.0; n],
@@ -234,7 +379,10 @@ impl Plant {
     /// otherwise those of the last internal step.
     pub fn settle_friction(&mut self) {
         let last = self.J.len() - 1;
-        let m_net = self.element_torque(last - 1);
+        let mut m_net = self.element_torque(last - 1);
+        if self.node_damped || self.modal.is_some() {
+            m_net -= self.end_damping_torque(true);
+        }
         let (m_f2, stuck) = bit_friction_now(
             self.omega[last],
             m_net,
@@ -259,6 +407,65 @@ impl Plant {
     /// Stiffness-proportional damping factor `beta` (s): `d_e = beta k_e`.
     pub fn beta(&self) -> f64 {
         self.beta
+    }
+
+    /// Mass-proportional damping factor `alpha` (1/s): the drag `alpha J_i` of the string's
+    /// nodes (design (1.5b)).
+    pub fn alpha(&self) -> f64 {
+        self.alpha
+    }
+
+    /// The damping matrix `C` of the chain's equations of motion (1.4), dense (N.m.s/rad):
+    /// the element damping `beta K`, the node damping and the modal damping (design §1.2,
+    /// 1.7). The wall friction is not in it.
+    pub fn damping_matrix(&self) -> nalgebra::DMatrix<f64> {
+        let n = self.J.len();
+        let mut C = match &self.modal {
+            Some(md) => md.modes.modal_damping(&self.J, md.zeta),
+            None => nalgebra::DMatrix::zeros(n, n),
+        };
+        for (e, &d) in self.d.iter().enumerate() {
+            C[(e, e)] += d;
+            C[(e + 1, e + 1)] += d;
+            C[(e, e + 1)] -= d;
+            C[(e + 1, e)] -= d;
+        }
+        for (i, &b) in self.b.iter().enumerate() {
+            C[(i, i)] += b;
+        }
+        C
+    }
+
+    /// The wall friction limits of the nodes, sliding and static (N.m), design (1.17); all 0
+    /// without wall contact.
+    pub fn wall_limits(&self) -> (Vec<f64>, Vec<f64>) {
+        let n = self.J.len();
+        if self.wall_c.is_empty() {
+            (vec![0.0; n], vec![0.0; n])
+        } else {
+            (self.wall_c.clone(), self.wall_s.clone())
+        }
+    }
+
+    /// The damping torque on the top (`bit = false`) or the bit node that is not in its
+    /// element's torque: the node damping (drag and viscous off-bottom torque) and the modal
+    /// damping, `(C omega)_i` (N.m); 0 for the default model.
+    fn end_damping_torque(&self, bit: bool) -> f64 {
+        let i = if bit { self.J.len() - 1 } else { 0 };
+        let modal = match &self.modal {
+            Some(md) => dot(if bit { &md.c_bit } else { &md.c_top }, &self.omega),
+            None => 0.0,
+        };
+        self.b[i] * self.omega[i] + modal
+    }
+
+    /// The string torque on the top node, elastic and damping (N.m), design §8 output `m`.
+    fn top_torque(&self) -> f64 {
+        if self.node_damped || self.modal.is_some() {
+            self.element_torque(0) + self.end_damping_torque(false)
+        } else {
+            self.element_torque(0)
+        }
     }
 
     /// Number of nodes of the chain (elements + 1).
@@ -321,24 +528,79 @@ impl Plant {
         let m_1R = self.m_1R.clamp(-self.p.M_max_drive, self.p.M_max_drive);
         // the factors depend on dt only: refactorize when the communication step changes it
         if self.fac.dt != dt {
-            self.fac.factorize(dt, &self.J, &self.d);
+            self.fac.factorize(dt, &self.J, &self.d, &self.b);
         }
-        for _ in 0..n as u64 {
-            self.step(dt, m_1R, e_half, e_full);
+        if let Some(md) = self.modal.as_mut() {
+            if md.dt != dt {
+                md.set_step(dt, &self.J);
+            }
+        }
+        macro_rules! run {
+            ($N:literal, $W:literal, $M:literal) => {
+                for _ in 0..n as u64 {
+                    self.step::<$N, $W, $M>(dt, m_1R, e_half, e_full);
+                }
+            };
+        }
+        match (
+            self.node_damped,
+            !self.wall_c.is_empty(),
+            self.modal.is_some(),
+        ) {
+            (false, false, false) => run!(false, false, false),
+            (true, false, false) => run!(true, false, false),
+            (false, true, false) => run!(false, true, false),
+            (true, true, false) => run!(true, true, false),
+            (false, false, true) => run!(false, false, true),
+            (true, false, true) => run!(true, false, true),
+            (false, true, true) => run!(false, true, true),
+            (true, true, true) => run!(true, true, true),
         }
     }
 
     /// One internal step `dt` (drift-kick-drift with trapezoidal damping, module comment),
-    /// with the factors of `J + dt/2 D` for this `dt` in `self.fac`.
+    /// with the factors of `J + dt/2 D` for this `dt` in `self.fac`. `NODE`: node damping
+    /// (design (1.5b), (1.18)) in the kick; `WALL`: the wall friction (1.19) of each node
+    /// after its kick; `MODAL`: the modal decay `E` (1.14a) between the first half drift and
+    /// the kick. Without them this is the step of the default model.
     #[inline]
-    fn step(&mut self, dt: f64, m_1R: f64, e_half: f64, e_full: f64) {
+    fn step<const NODE: bool, const WALL: bool, const MODAL: bool>(
+        &mut self,
+        dt: f64,
+        m_1R: f64,
+        e_half: f64,
+        e_full: f64,
+    ) {
         // design §1.3: exact lag; the kick uses the mid-step torque
         let m_mid = m_1R + (self.m_1 - m_1R) * e_half;
         self.m_1 = m_1R + (self.m_1 - m_1R) * e_full;
         let last = self.J.len() - 1;
+        let hh = 0.5 * dt;
+        // design §1.3: delivered torque at the speed at the start of the step
+        let mut ext = self.p.k_T
+            * delivered_torque(
+                m_mid,
+                self.omega[0],
+                self.p.M_max_drive,
+                self.p.P_brake / self.p.k_T,
+            );
+        if MODAL {
+            // first half drift, then the exact decay of the modal damping (design (1.14a));
+            // design (1.19): the nodes at rest at the start of the step hold by static friction
+            for ((t, w), r) in self.theta.iter_mut().zip(&self.omega).zip(&mut self.rest) {
+                *t += hh * w;
+                if WALL {
+                    *r = *w == 0.0;
+                }
+            }
+            if let Some(md) = &self.modal {
+                md.apply(&mut self.omega, &mut self.w);
+            }
+        }
         let theta = &mut self.theta[..=last];
         let omega = &mut self.omega[..=last];
         let y = &mut self.y[..=last];
+        let rest = &mut self.rest[..=last];
         let (g, a, c) = (
             &self.fac.g[..=last],
             &self.fac.a[..=last],
@@ -346,15 +608,13 @@ impl Plant {
         );
         let k = &self.k[..last];
         let d = &self.d[..last];
-        let hh = 0.5 * dt;
-        // design §1.3: delivered torque at the old speed
-        let mut ext = self.p.k_T
-            * delivered_torque(
-                m_mid,
-                omega[0],
-                self.p.M_max_drive,
-                self.p.P_brake / self.p.k_T,
-            );
+        let b = &self.b[..=last];
+        let (J, F_c, F_s) = (&self.J[..], &self.wall_c[..], &self.wall_s[..]);
+        // design (1.19): backward-Euler wall friction of node j from its speed after the kick
+        let wall = |j: usize, w: f64, rest: &[bool]| {
+            let F = if rest[j] { F_s[j] } else { F_c[j] };
+            wall_step(w, J[j], dt, F)
+        };
         // forward pass: first half drift, element torques r_i, forward elimination
         // y_i = g_i r_i + a_i y_(i-1). The recurrence is latency-bound, so it is taken two
         // nodes per link of its dependency chain:
@@ -362,18 +622,35 @@ impl Plant {
         let (aa, cc) = (&self.fac.aa[..=last], &self.fac.cc[..=last]);
         let mut tau_above = 0.0;
         let mut y_above = 0.0;
-        theta[0] += hh * omega[0];
+        if !MODAL {
+            if WALL {
+                rest[0] = omega[0] == 0.0;
+            }
+            theta[0] += hh * omega[0];
+        }
         let mut i = 0;
         while i + 1 < last {
-            theta[i + 1] += hh * omega[i + 1];
-            theta[i + 2] += hh * omega[i + 2];
+            if !MODAL {
+                if WALL {
+                    rest[i + 1] = omega[i + 1] == 0.0;
+                    rest[i + 2] = omega[i + 2] == 0.0;
+                }
+                theta[i + 1] += hh * omega[i + 1];
+                theta[i + 2] += hh * omega[i + 2];
+            }
             // element torque: elastic at mid-step angles, damping at old speeds (design §1.2);
             // the implicit half of the damping is in the factors
             let tau0 = k[i] * (theta[i] - theta[i + 1]) + d[i] * (omega[i] - omega[i + 1]);
             let tau1 =
                 k[i + 1] * (theta[i + 1] - theta[i + 2]) + d[i + 1] * (omega[i + 1] - omega[i + 2]);
-            let t0 = g[i] * (tau_above - tau0 + ext);
-            let t1 = g[i + 1] * (tau0 - tau1);
+            let mut r0 = tau_above - tau0 + ext;
+            let mut r1 = tau0 - tau1;
+            if NODE {
+                r0 -= b[i] * omega[i];
+                r1 -= b[i + 1] * omega[i + 1];
+            }
+            let t0 = g[i] * r0;
+            let t1 = g[i + 1] * r1;
             y[i] = t0 + a[i] * y_above;
             y_above = (t1 + a[i + 1] * t0) + aa[i + 1] * y_above;
             y[i + 1] = y_above;
@@ -382,16 +659,28 @@ impl Plant {
             i += 2;
         }
         if i < last {
-            theta[i + 1] += hh * omega[i + 1];
+            if !MODAL {
+                if WALL {
+                    rest[i + 1] = omega[i + 1] == 0.0;
+                }
+                theta[i + 1] += hh * omega[i + 1];
+            }
             let tau = k[i] * (theta[i] - theta[i + 1]) + d[i] * (omega[i] - omega[i + 1]);
-            y_above = g[i] * (tau_above - tau + ext) + a[i] * y_above;
+            let mut r = tau_above - tau + ext;
+            if NODE {
+                r -= b[i] * omega[i];
+            }
+            y_above = g[i] * r + a[i] * y_above;
             y[i] = y_above;
             tau_above = tau;
         }
         // bit node, design §1.4: the eliminated bit row is
-        // J_eff (omega_2' - omega_2) = dt (tau_above + d/2 y_above - m_f2)
-        let m_net = tau_above + 0.5 * d[last - 1] * y_above;
-        let b = bit_step(
+        // J_eff (omega_2' - omega_2) = dt (tau_above + d/2 y_above - b_N omega_2 - m_f2)
+        let mut m_net = tau_above + 0.5 * d[last - 1] * y_above;
+        if NODE {
+            m_net -= b[last] * omega[last];
+        }
+        let bs = bit_step(
             omega[last],
             m_net,
             self.fac.J_eff,
@@ -401,9 +690,10 @@ impl Plant {
             self.p.omega_str,
         );
         // backward pass: back substitution dv_i = y_i + c_i dv_(i+1), two nodes per link
-        // (dv_(i-1) = y_(i-1) + c_(i-1) y_i + cc_(i-1) dv_(i+1)), second half drift
-        let mut dv = b.omega_2 - omega[last];
-        omega[last] = b.omega_2;
+        // (dv_(i-1) = y_(i-1) + c_(i-1) y_i + cc_(i-1) dv_(i+1)), wall friction, second half
+        // drift
+        let mut dv = bs.omega_2 - omega[last];
+        omega[last] = bs.omega_2;
         theta[last] += hh * omega[last];
         let mut i = last;
         while i >= 2 {
@@ -411,8 +701,15 @@ impl Plant {
             let dv0 = y0 + c[i - 1] * dv;
             dv = (y1 + c[i - 2] * y0) + cc[i - 2] * dv;
             omega[i - 1] += dv0;
+            if WALL {
+                omega[i - 1] = wall(i - 1, omega[i - 1], rest);
+            }
             theta[i - 1] += hh * omega[i - 1];
             omega[i - 2] += dv;
+            if WALL {
+                // no wall friction at the top node (F = 0 there): a no-op
+                omega[i - 2] = wall(i - 2, omega[i - 2], rest);
+            }
             theta[i - 2] += hh * omega[i - 2];
             i -= 2;
         }
@@ -421,8 +718,8 @@ impl Plant {
             omega[0] += dv;
             theta[0] += hh * omega[0];
         }
-        self.m_f2 = b.m_f2;
-        self.bit_stuck = b.stuck;
+        self.m_f2 = bs.m_f2;
+        self.bit_stuck = bs.stuck;
     }
 
     /// Torque in element `e` (elastic + damping) at the current state (N.m).
@@ -440,7 +737,7 @@ impl Plant {
         PlantOutputs {
             omega_1,
             omega_2: self.omega[last],
-            m: self.element_torque(0),
+            m: self.top_torque(),
             m_1,
             m_f2: self.m_f2,
             delta_alpha: self.theta[0] - self.theta[last],

@@ -786,23 +786,41 @@ fn partial_communication_steps_are_integrated_exactly() {
     assert!((plant.outputs().theta_1 - 2.5e-3).abs() < 1e-15);
 }
 
-/// Throughput of the default rig (run with `--release --ignored --nocapture`).
+/// Throughput of the default rig under each damping model and with wall contact (run with
+/// `--release --ignored --nocapture`).
 #[test]
 #[ignore]
 fn throughput_of_default_rig() {
-    let p = PlantParams {
+    let base = PlantParams {
         omega_init: 2.0 * PI,
         ..Default::default()
     };
-    let mut plant = Plant::new(&p).unwrap();
-    plant.set_inputs(9e3, 15.0);
-    let t0 = std::time::Instant::now();
-    let sim = 200.0;
-    for _ in 0..(sim / 5e-3) as usize {
-        plant.advance(5e-3);
+    let mut cases: Vec<(String, PlantParams)> = damping_cases()
+        .into_iter()
+        .map(|d| (format!("{d:?}"), base.with_damping(d)))
+        .collect();
+    cases.push((
+        "wall contact and c_off".into(),
+        PlantParams {
+            w_side: 200.0,
+            c_off: 500.0,
+            ..base
+        },
+    ));
+    for (name, p) in cases {
+        let mut plant = Plant::new(&p).unwrap();
+        plant.set_inputs(9e3, 15.0);
+        let t0 = std::time::Instant::now();
+        let sim = 200.0;
+        for _ in 0..(sim / 5e-3) as usize {
+            plant.advance(5e-3);
+        }
+        let real = t0.elapsed().as_secs_f64();
+        println!(
+            "{name}: {sim} s simulated in {real} s: {}x real time",
+            sim / real
+        );
     }
-    let real = t0.elapsed().as_secs_f64();
-    println!("{sim} s simulated in {real} s: {}x real time", sim / real);
 }
 
 #[test]
@@ -885,4 +903,348 @@ fn torque_constant_scales_the_shaft_torque_only() {
         P_min < -39.9e3,
         "braking power never reached its limit: {P_min} W"
     );
+}
+
+// ---- damping models (design §1.2) and wall contact (design §1.7) --------------------------
+
+use nalgebra::{Complex, DMatrix};
+
+/// `(omega_n, zeta)` of the oscillatory modes of the linear chain
+/// `J theta'' + C theta' + K theta = 0` on the nodes `keep` (the others held fixed), from the
+/// eigenvalues `s` of its first-order form: `omega_n = |s|`, `zeta = -Re s / |s|`, ascending.
+fn chain_modes(J: &[f64], K: &DMatrix<f64>, C: &DMatrix<f64>, keep: &[usize]) -> Vec<(f64, f64)> {
+    let m = keep.len();
+    let mut A = DMatrix::zeros(2 * m, 2 * m);
+    for (i, &a) in keep.iter().enumerate() {
+        A[(i, m + i)] = 1.0;
+        for (j, &c) in keep.iter().enumerate() {
+            A[(m + i, j)] = -K[(a, c)] / J[a];
+            A[(m + i, m + j)] = -C[(a, c)] / J[a];
+        }
+    }
+    oscillatory(A.complex_eigenvalues().iter().copied(), |s| s)
+}
+
+/// `(omega_n, zeta)` of the eigenvalues with a positive imaginary part, mapped by `to_s`,
+/// without the rigid-body pair (`|s| < 1e-3 rad/s`, split by the eigen-solve of its Jordan
+/// block).
+fn oscillatory(
+    ev: impl Iterator<Item = Complex<f64>>,
+    to_s: impl Fn(Complex<f64>) -> Complex<f64>,
+) -> Vec<(f64, f64)> {
+    let mut modes: Vec<(f64, f64)> = ev
+        .map(to_s)
+        .filter(|s| s.im > 1e-9 * s.norm() && s.norm() > 1e-3)
+        .map(|s| (s.norm(), -s.re / s.norm()))
+        .collect();
+    modes.sort_by(|a, b| a.0.total_cmp(&b.0));
+    modes
+}
+
+/// The damping models of the "done when" and stiffer variants.
+fn damping_cases() -> Vec<Damping> {
+    vec![
+        Damping::StiffnessProportional(0.01),
+        Damping::StiffnessProportional(0.03),
+        Damping::Modal(0.005),
+        Damping::Modal(0.01),
+        Damping::Modal(0.03),
+        Damping::MassProportional(0.01),
+        Damping::MassProportional(0.1),
+        Damping::Rayleigh {
+            zeta_s: 0.005,
+            zeta_mass: 0.01,
+        },
+    ]
+}
+
+#[test]
+fn damping_models_give_the_requested_modal_damping_ratios() {
+    // design (1.5)-(1.5c): the ratios of the chain's modes, from the eigenvalues of the damped
+    // chain, against the requested ones: models 0, 2, 3 on the fixed-top modes (their
+    // definition), model 1 on every flexible free-free mode
+    for base in [PlantParams::default(), refined(1000.0, 2)] {
+        let chain = Chain::from_params(&base);
+        let K = chain.stiffness_matrix();
+        let n = chain.n_nodes();
+        let sqrt = |ev: Vec<f64>| ev.iter().map(|l| l.max(0.0).sqrt()).collect::<Vec<_>>();
+        let fixed_top = sqrt(chain.eigenvalues(Boundary::FixedTop));
+        let free = sqrt(chain.eigenvalues(Boundary::FreeFree))[1..].to_vec();
+        let O2 = fixed_top[0];
+        for d in damping_cases() {
+            let plant = Plant::new(&base.with_damping(d)).unwrap();
+            let C = plant.damping_matrix();
+            let (keep, omegas): (Vec<usize>, &[f64]) = match d {
+                Damping::Modal(_) => ((0..n).collect(), free.as_slice()),
+                _ => ((1..n).collect(), fixed_top.as_slice()),
+            };
+            let requested = |w: f64| match d {
+                Damping::StiffnessProportional(z) => z * w / O2,
+                Damping::Modal(z) => z,
+                Damping::MassProportional(z) => z * O2 / w,
+                Damping::Rayleigh { zeta_s, zeta_mass } => zeta_s * w / O2 + zeta_mass * O2 / w,
+            };
+            let modes = chain_modes(&chain.J, &K, &C, &keep);
+            let mut checked = 0;
+            for &w in omegas {
+                let z = requested(w);
+                if z >= 0.9 {
+                    continue; // overdamped or nearly: no clean pair to compare
+                }
+                let &(wn, zeta) = modes
+                    .iter()
+                    .min_by(|a, b| (a.0 - w).abs().total_cmp(&(b.0 - w).abs()))
+                    .unwrap();
+                assert!(rel(wn, w) < 1e-6, "{d:?}: |s| = {wn} vs omega = {w}");
+                assert!(rel(zeta, z) < 0.01, "{d:?}, omega {w}: zeta {zeta} vs {z}");
+                checked += 1;
+            }
+            assert!(checked >= 5, "{d:?}: {checked} modes checked");
+            if let Damping::Modal(z) = d {
+                // the same damping matrix seen with the top held: what the fixed-top modes get
+                let ft = chain_modes(&chain.J, &K, &C, &(1..n).collect::<Vec<_>>());
+                let worst = ft.iter().map(|m| rel(m.1, z)).fold(0.0, f64::max);
+                println!(
+                    "modal {z}: fixed-top modes within {:.1} % of zeta_modal",
+                    100.0 * worst
+                );
+            }
+        }
+    }
+}
+
+/// The spectral radius of a step map of the chain without its rigid-body pair: the
+/// eigenvalues within 1e-6 of 1 (the undamped rigid rotation is a Jordan block at 1, which a
+/// numerical eigen-solve splits by ~sqrt(eps)); at most two of them.
+fn radius_without_rigid_pair(A: &DMatrix<f64>) -> f64 {
+    let ev = A.complex_eigenvalues();
+    let rigid = ev.iter().filter(|l| (*l - 1.0).norm() < 1e-6).count();
+    assert!(rigid <= 2, "{rigid} eigenvalues at 1");
+    ev.iter()
+        .filter(|l| (*l - 1.0).norm() >= 1e-6)
+        .map(|l| l.norm())
+        .fold(0.0, f64::max)
+}
+
+/// The one-step map of the plant's integrator at its internal step on `continuous_state`
+/// (no friction, ideal torque loop, no command): a linear map, built column by column.
+fn step_matrix(p: &PlantParams) -> (DMatrix<f64>, f64) {
+    let p = PlantParams { T_sigma: 0.0, ..*p };
+    let plant = Plant::new(&p).unwrap();
+    let h = plant.internal_step();
+    let m = plant.continuous_state().len();
+    let mut A = DMatrix::zeros(m, m);
+    for j in 0..m {
+        let mut q = plant.clone();
+        let mut x = vec![0.0; m];
+        x[j] = 1.0;
+        q.set_continuous_state(&x).unwrap();
+        q.advance(h);
+        for (i, v) in q.continuous_state().iter().enumerate() {
+            A[(i, j)] = *v;
+        }
+    }
+    (A, h)
+}
+
+#[test]
+fn integrator_implements_each_damping_model_and_stays_stable() {
+    // design (1.14), (1.14a): the scheme's own modes (eigenvalues of its one-step map,
+    // s = ln(lambda) / h) against the continuous chain's, for the low modes; spectral radius
+    // <= 1 for every model, also at 4x elements with heavy damping
+    let mut cases: Vec<PlantParams> = damping_cases()
+        .into_iter()
+        .map(|d| PlantParams::default().with_damping(d))
+        .collect();
+    cases.push(PlantParams {
+        c_off: 2e3,
+        ..PlantParams::default()
+    });
+    for p in &cases {
+        let (A, h) = step_matrix(p);
+        let ev = A.complex_eigenvalues();
+        let rho = radius_without_rigid_pair(&A);
+        assert!(
+            rho <= 1.0 + 1e-12,
+            "{:?}: spectral radius {rho}",
+            p.damping()
+        );
+        let discrete = oscillatory(ev.iter().copied(), |l| l.ln() / h);
+        let plant = Plant::new(p).unwrap();
+        let chain = Chain::from_params(p);
+        let n = chain.n_nodes();
+        let continuous = chain_modes(
+            &chain.J,
+            &chain.stiffness_matrix(),
+            &plant.damping_matrix(),
+            &(0..n).collect::<Vec<_>>(),
+        );
+        for (c, d) in continuous.iter().zip(&discrete).take(6) {
+            assert!(
+                rel(d.0, c.0) < 1e-3,
+                "{:?}: omega {} vs {}",
+                p.damping(),
+                d.0,
+                c.0
+            );
+            assert!(
+                rel(d.1, c.1) < 0.01,
+                "{:?}: zeta {} vs {}",
+                p.damping(),
+                d.1,
+                c.1
+            );
+        }
+    }
+    for d in [
+        Damping::Modal(0.9),
+        Damping::MassProportional(0.9),
+        Damping::Rayleigh {
+            zeta_s: 0.3,
+            zeta_mass: 0.5,
+        },
+    ] {
+        let p = refined(3000.0, 4).with_damping(d);
+        let (A, _) = step_matrix(&p);
+        let rho = radius_without_rigid_pair(&A);
+        assert!(rho <= 1.0 + 1e-12, "4x, {d:?}: spectral radius {rho}");
+    }
+}
+
+#[test]
+fn every_damping_model_dissipates() {
+    // design §1.2: C symmetric positive semi-definite (the damping power -omega^T C omega is
+    // never positive); a rigid rotation is damped by the drag only; a released wound string
+    // loses energy under every model and under wall friction
+    let mut cases: Vec<PlantParams> = damping_cases()
+        .into_iter()
+        .map(|d| PlantParams::default().with_damping(d))
+        .collect();
+    cases.push(PlantParams {
+        w_side: 200.0,
+        zeta_s: 0.0,
+        ..PlantParams::default()
+    });
+    for p in &cases {
+        let p = PlantParams { T_sigma: 0.0, ..*p };
+        let mut plant = Plant::new(&p).unwrap();
+        let C = plant.damping_matrix();
+        let n = plant.n_nodes();
+        assert!((&C - C.transpose()).amax() <= 1e-12 * C.amax().max(1e-300));
+        let lmin = C.clone().symmetric_eigenvalues().min();
+        assert!(
+            lmin >= -1e-9 * C.amax(),
+            "{:?}: eigenvalue {lmin}",
+            p.damping()
+        );
+        let ones = nalgebra::DVector::from_element(n, 1.0);
+        let rigid = (ones.transpose() * &C * &ones)[0];
+        let J_string: f64 = plant.J.iter().sum::<f64>() - p.J_1;
+        let expected = plant.alpha() * J_string;
+        assert!(
+            (rigid - expected).abs() <= 1e-9 * C.amax() * n as f64,
+            "{:?}: rigid-body damping {rigid} vs {expected}",
+            p.damping()
+        );
+        wind_up(&mut plant, 8e3);
+        let E0 = plant.energy();
+        let mut prev = E0;
+        for _ in 0..4000 {
+            plant.advance(5e-3);
+            let E = plant.energy();
+            assert!(
+                E <= prev + 1e-5 * E0,
+                "{:?}: energy rose {prev} -> {E}",
+                p.damping()
+            );
+            prev = E;
+        }
+        assert!(prev < 0.9 * E0, "{:?}: {prev} of {E0} left", p.damping());
+    }
+}
+
+#[test]
+fn wall_contact_holds_below_its_static_limit_and_breaks_loose_above() {
+    // design (1.17), (1.19): the string twisted so that every interior node carries a torque
+    // imbalance `ratio` times its static wall limit, top held (J_1 = 1e9), no damping (the
+    // kick is then exactly J^-1 r): below the limit every node stays exactly at rest (held by
+    // static friction, although the imbalance exceeds the sliding limit), above it they move
+    let base = PlantParams {
+        J_1: 1e9,
+        zeta_s: 0.0,
+        w_side: 300.0,
+        mu_wall: 0.25,
+        mu_wall_s: 0.35,
+        ..PlantParams::default()
+    };
+    for (ratio, holds) in [(0.97, true), (1.03, false)] {
+        let mut plant = Plant::new(&base).unwrap();
+        let (F_c, F_s) = plant.wall_limits();
+        let n = plant.n_nodes();
+        // element torques tau_e = ratio * sum of the static limits below element e
+        let mut tau = vec![0.0; n - 1];
+        let mut below = 0.0;
+        for e in (0..n - 1).rev() {
+            below += F_s[e + 1];
+            tau[e] = ratio * below;
+        }
+        assert!(ratio * F_s[1] > F_c[1]);
+        plant.theta[n - 1] = 0.0;
+        for e in (0..n - 1).rev() {
+            plant.theta[e] = plant.theta[e + 1] + tau[e] / plant.k[e];
+        }
+        plant.omega.iter_mut().for_each(|w| *w = 0.0);
+        plant.advance(0.2);
+        let moving = plant.omega[1..n - 1].iter().filter(|w| **w != 0.0).count();
+        if holds {
+            assert_eq!(moving, 0, "ratio {ratio}: {moving} nodes moved");
+        } else {
+            assert!(moving > n / 2, "ratio {ratio}: only {moving} nodes moved");
+        }
+    }
+}
+
+#[test]
+fn off_bottom_torque_is_the_wall_and_viscous_torque_of_the_string() {
+    // design (1.17), (1.18): off bottom at a steady 60 rpm the top drive carries the sliding
+    // wall torque of the whole string plus c_off Omega
+    let omega_R = 2.0 * PI;
+    let p = PlantParams {
+        w_side: 200.0,
+        mu_wall: 0.25,
+        mu_wall_s: 0.35,
+        c_off: 500.0,
+        ..PlantParams::default()
+    };
+    let mut plant = Plant::new(&p).unwrap();
+    let (F_c, _) = plant.wall_limits();
+    let g = p.geometry;
+    let contact: f64 = g.sections().iter().map(|s| s.length * 0.5 * s.d_o).sum();
+    let wall: f64 = F_c.iter().sum();
+    assert!(rel(wall, p.mu_wall * p.w_side * contact) < 1e-12);
+    let (K_R, T_I) = (2.0 * p.J_1 / 0.05, 0.5);
+    let h = 1e-3;
+    let mut x_I = 0.0;
+    let (mut m_sum, mut w_sum, mut k) = (0.0, 0.0, 0usize);
+    for i in 0..(40.0 / h) as usize {
+        let t = i as f64 * h;
+        let y = plant.outputs();
+        let w_R = omega_R * (t / 2.0).min(1.0);
+        let e = w_R - y.omega_1;
+        let m_1R = K_R * e + x_I;
+        x_I += K_R * h / T_I * e;
+        plant.set_inputs(m_1R, 0.0);
+        plant.advance(h);
+        if t >= 30.0 {
+            let y = plant.outputs();
+            m_sum += y.m;
+            w_sum += y.omega_2;
+            k += 1;
+        }
+    }
+    let (m_mean, w_mean) = (m_sum / k as f64, w_sum / k as f64);
+    let expected = wall + p.c_off * w_mean;
+    println!("off-bottom torque {m_mean} N.m at {w_mean} rad/s, expected {expected}");
+    assert!(rel(w_mean, omega_R) < 0.01, "{w_mean}");
+    assert!(rel(m_mean, expected) < 0.01, "{m_mean} vs {expected}");
 }
