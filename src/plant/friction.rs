@@ -9,7 +9,10 @@
 //! speed change static friction can produce in one step: a bit that would cross zero within
 //! the step is always caught. Otherwise it slips in the direction of `omega_free` with the
 //! slip friction evaluated at the old speed (`M_S` when starting from rest), which cannot
-//! reverse the speed within the step.
+//! reverse the speed within the step. A bit whose speed reverses within the step (a net
+//! torque beyond `M_S` against its motion) has the step split at the zero crossing: friction
+//! against the old motion until the bit rests, then against the new one (`M_S`, breaking
+//! away), so the friction does no positive work in any part of the step (design (1.13a)).
 //!
 //! The wall contact along the string (design §1.7) is [`wall_step`].
 
@@ -63,6 +66,9 @@ pub fn bit_step(
         };
     }
     let s = m_req.signum();
+    if omega_2 * s < 0.0 {
+        return reversing_step(omega_2, m_net, J_b, h, M_S, M_C, omega_str);
+    }
     let F = if omega_2 * s > 0.0 {
         slip_magnitude(omega_2, M_S, M_C, omega_str)
     } else {
@@ -71,6 +77,33 @@ pub fn bit_step(
     let m_f2 = s * F;
     BitStep {
         omega_2: omega_2 + h * (m_net - m_f2) / J_b,
+        m_f2,
+        stuck: false,
+    }
+}
+
+/// The step of [`bit_step`] in which the bit's speed reverses (`m_req` beyond `M_S` against
+/// the motion), split at the zero crossing (design (1.13a)): until `tau_1 = J_b omega_2 /
+/// (s_0 F_1 - m_net)` the friction `s_0 F_1` (slip friction at the old speed, `s_0` the old
+/// direction) opposes the motion; from rest, `|m_net| > M_S` breaks the bit away the other
+/// way against `M_S` for the rest of the step. `m_f2` is the mean friction over the step.
+fn reversing_step(
+    omega_2: f64,
+    m_net: f64,
+    J_b: f64,
+    h: f64,
+    M_S: f64,
+    M_C: f64,
+    omega_str: f64,
+) -> BitStep {
+    let s_0 = omega_2.signum();
+    let F_1 = slip_magnitude(omega_2, M_S, M_C, omega_str);
+    // |m_req| > M_S against the motion: m_net < -(M_S + J_b |omega_2| / h) in the direction
+    // of the motion, so s_0 F_1 - m_net has the sign of omega_2 and 0 < tau_1 < h
+    let tau_1 = (J_b * omega_2 / (s_0 * F_1 - m_net)).clamp(0.0, h);
+    let m_f2 = (tau_1 * s_0 * F_1 - (h - tau_1) * s_0 * M_S) / h;
+    BitStep {
+        omega_2: (h - tau_1) * (m_net + s_0 * M_S) / J_b,
         m_f2,
         stuck: false,
     }
@@ -169,6 +202,50 @@ mod tests {
         // no weight on bit: no friction
         let r = bit_step(0.0, 5.0, J_b, h, 0.0, 0.0, 1.1);
         assert!(!r.stuck && r.m_f2 == 0.0 && r.omega_2 > 0.0);
+    }
+
+    /// The step in which the bit reverses, integrated finely in time with the same law
+    /// (friction against the motion, `M_S` from rest), against the split step: the same end
+    /// speed and the same friction impulse, and the friction's work is negative.
+    #[test]
+    fn reversing_step_is_split_at_the_zero_crossing() {
+        let (J_b, h, M_S, M_C, w_s) = (300.0, 1e-3, 1000.0, 600.0, 1.1);
+        for (omega_2, m_net) in [(0.01, -5e3), (0.002, -2e4), (-0.01, 6e3), (0.5, -5e5)] {
+            let r = bit_step(omega_2, m_net, J_b, h, M_S, M_C, w_s);
+            assert!(!r.stuck);
+            assert!(r.omega_2 * omega_2 < 0.0, "{omega_2}, {m_net}: {r:?}");
+            // the split step in closed form
+            let s_0 = omega_2.signum();
+            let F_1 = slip_magnitude(omega_2, M_S, M_C, w_s);
+            let tau_1 = J_b * omega_2 / (s_0 * F_1 - m_net);
+            assert!(tau_1 > 0.0 && tau_1 < h);
+            // the friction's work: -F_1 |omega| over the first part (mean speed omega_2 / 2),
+            // -M_S |omega| over the second; both negative
+            let work =
+                -F_1 * 0.5 * omega_2.abs() * tau_1 - M_S * 0.5 * r.omega_2.abs() * (h - tau_1);
+            assert!(work < 0.0);
+            // a fine integration of the same law: speed and impulse agree
+            let n = 100_000;
+            let dt = h / n as f64;
+            let (mut w, mut impulse) = (omega_2, 0.0);
+            for _ in 0..n {
+                let f = if w * s_0 > 0.0 { s_0 * F_1 } else { -s_0 * M_S };
+                w += dt * (m_net - f) / J_b;
+                impulse += dt * f;
+            }
+            assert!(
+                (w - r.omega_2).abs() < 1e-4 * r.omega_2.abs(),
+                "{w} vs {}",
+                r.omega_2
+            );
+            assert!(
+                (impulse - h * r.m_f2).abs() < 1e-4 * (h * M_S),
+                "{impulse} vs {}",
+                h * r.m_f2
+            );
+            // not the friction of the new direction over the whole step
+            assert!((r.m_f2 + s_0 * M_S).abs() > 1e-3 * M_S);
+        }
     }
 
     #[test]
