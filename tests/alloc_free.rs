@@ -72,6 +72,7 @@ fn allocations(f: impl FnOnce()) -> u64 {
 /// (after a short warm-up outside the counted region) and the bit speed at the end.
 fn closed_loop(
     mode: i32,
+    plant_ints: &[(&str, i32)],
     plant_reals: &[(&str, f64)],
     ctrl_reals: &[(&str, f64)],
     h: f64,
@@ -81,7 +82,7 @@ fn closed_loop(
     let w = 2.0 * PI;
     let mut pr = vec![("omega_init", w)];
     pr.extend_from_slice(plant_reals);
-    let plant = InProcess::<PlantFmu>::initialized(&pr, &[], Some(120.0));
+    let plant = InProcess::<PlantFmu>::initialized(&pr, plant_ints, Some(120.0));
     let ctrl = InProcess::<ControllerFmu>::initialized(ctrl_reals, &[("mode", mode)], Some(120.0));
     let mut cl = CApiLoop::new(plant, ctrl, h, Scheme::Jacobi);
     let p_rec = [vr::<PlantFmu>("omega_2"), vr::<PlantFmu>("m")];
@@ -145,7 +146,7 @@ fn the_counter_sees_allocations() {
 #[test]
 fn default_rig_closed_loop_does_not_allocate_in_any_mode() {
     for mode in [0, 1, 2] {
-        let (n, omega_2) = closed_loop(mode, &[], &[], 0.005, 45.0, 35.0);
+        let (n, omega_2) = closed_loop(mode, &[], &[], &[], 0.005, 45.0, 35.0);
         assert!(omega_2.is_finite());
         assert_eq!(
             n, 0,
@@ -169,12 +170,30 @@ fn other_rigs_and_steps_do_not_allocate() {
         (&[("J_1", 3600.0)], &[("J_1", 3600.0)], 0.02),
     ];
     for (pr, cr, h) in cases {
-        let (n, omega_2) = closed_loop(1, pr, cr, h, 30.0, 25.0);
+        let (n, omega_2) = closed_loop(1, &[], pr, cr, h, 30.0, 25.0);
         assert!(omega_2.is_finite());
         assert_eq!(
             n, 0,
             "{pr:?} h = {h}: {n} heap allocations in the stepping loop"
         );
+    }
+}
+
+#[test]
+fn damping_models_and_wall_contact_do_not_allocate() {
+    // design §1.2, 1.7: each damping model, with wall contact and the viscous off-bottom
+    // torque, at the default step and at 2.5 ms steps (internal step 0.83 ms)
+    let wall: &[(&str, f64)] = &[("w_side", 150.0), ("c_off", 300.0)];
+    for model in 0..4 {
+        for h in [0.005, 0.0025] {
+            let (n, omega_2) =
+                closed_loop(1, &[("damping_model", model)], wall, &[], h, 30.0, 25.0);
+            assert!(omega_2.is_finite());
+            assert_eq!(
+                n, 0,
+                "damping_model {model}, h = {h}: {n} heap allocations in the stepping loop"
+            );
+        }
     }
 }
 

@@ -45,6 +45,7 @@ use super::friction::{bit_friction_now, bit_step, friction_levels, wall_step};
 use super::{DampingModel, NaturalFrequencies, PlantOutputs, PlantParams, MAX_WORK_PER_SECOND};
 use crate::codec::{self, Field};
 use crate::state_io::{StateReader, StateWriter};
+use nalgebra::DMatrix;
 
 /// Tag at the start of a serialized plant state ("PLANT", version 1).
 const STATE_TAG: u64 = 0x504C_414E_5400_0001;
@@ -124,6 +125,8 @@ impl Factor {
 #[derive(Clone, Debug)]
 struct ModalDamping {
     modes: Modes,
+    /// `J Phi`, the mass-weighted mode shapes
+    jp: DMatrix<f64>,
     zeta: f64,
     /// the step `E` is for (NaN: none yet)
     dt: f64,
@@ -131,6 +134,8 @@ struct ModalDamping {
     E: Vec<f64>,
     /// the node count rounded up to a multiple of [`LANES`]
     n_pad: usize,
+    /// scratch: `exp(-2 zeta omega_m dt) - 1` per mode
+    f: Vec<f64>,
     /// rows 0 and N of `C`
     c_top: Vec<f64>,
     c_bit: Vec<f64>,
@@ -144,22 +149,49 @@ impl ModalDamping {
         let C = modes.modal_damping(J, zeta);
         let n = J.len();
         let n_pad = n.div_ceil(LANES) * LANES;
+        let mut jp = modes.phi.clone();
+        for (i, &j) in J.iter().enumerate() {
+            jp.row_mut(i).scale_mut(j);
+        }
         ModalDamping {
             c_top: C.row(0).iter().copied().collect(),
             c_bit: C.row(n - 1).iter().copied().collect(),
             modes,
+            jp,
             zeta,
             dt: f64::NAN,
             E: vec![0.0; n * n_pad],
             n_pad,
+            f: vec![0.0; n],
         }
     }
 
+    /// `E` for the step `dt` (design (1.14a)), in place:
+    /// `E_ij = delta_ij + sum_m (J Phi)_im f_m (J Phi)_jm / J_i`, the rigid-body mode
+    /// (`m = 0`) left out. The same operator as [`Modes::modal_decay`], without allocating.
     fn set_step(&mut self, dt: f64, J: &[f64]) {
-        let E = self.modes.modal_decay(J, self.zeta, dt);
         let n = J.len();
-        for (j, col) in self.E.chunks_exact_mut(self.n_pad).enumerate() {
-            col[..n].copy_from_slice(E.column(j).as_slice());
+        let ModalDamping {
+            modes,
+            jp,
+            zeta,
+            E,
+            n_pad,
+            f,
+            ..
+        } = self;
+        for (f, &w) in f.iter_mut().zip(&modes.omega).skip(1) {
+            *f = (-2.0 * *zeta * w * dt).exp_m1();
+        }
+        f[0] = 0.0;
+        for (j, col) in E.chunks_exact_mut(*n_pad).enumerate() {
+            for i in 0..n {
+                let mut s = 0.0;
+                for m in 1..n {
+                    s += jp[(i, m)] * f[m] * jp[(j, m)];
+                }
+                col[i] = s / J[i] + if i == j { 1.0 } else { 0.0 };
+            }
         }
         self.dt = dt;
     }
@@ -291,8 +323,20 @@ impl Plant {
         // the work of a communication step is proportional to h / h_int: refuse a chain whose
         // stiffness-to-inertia ratio needs so small an internal step that the steps would not
         // end in reasonable time (an in-range but extreme G, rho, length or inertia)
-        let work = n as f64 / h_int;
+        // (1.14a): the modal decay is a dense product, n multiply-adds per node and step,
+        // about n / 16 node updates (the default rig's modal step costs ~4 default steps)
+        let per_node = if p.damping_model == DampingModel::Modal {
+            1.0 + n as f64 / 16.0
+        } else {
+            1.0
+        };
+        let work = per_node * n as f64 / h_int;
         if work > MAX_WORK_PER_SECOND {
+            if per_node > 1.0 {
+                return Err(format!(
+                    "constant modal damping (damping_model 1) on {n} nodes at an internal step                      of {h_int:e} s needs {work:e} node updates per simulated second, more than                      {MAX_WORK_PER_SECOND:e}; use fewer elements or a larger h_max"
+                ));
+            }
             return Err(format!(
                 "the chain needs an internal step of {h_int:e} s (highest eigenfrequency \
                  {omega_max:e} rad/s): {n} nodes need {work:e} node updates per simulated \
@@ -322,8 +366,11 @@ impl Plant {
         } else {
             (Vec::new(), Vec::new())
         };
-        let modal = (p.damping_model == DampingModel::Modal)
+        let mut modal = (p.damping_model == DampingModel::Modal)
             .then(|| ModalDamping::new(chain.free_free_modes(), &chain.J, p.zeta_modal));
+        if let Some(md) = modal.as_mut() {
+            md.set_step(h_int, &chain.J);
+        }
         let node_damped = b.iter().any(|&b| b != 0.0);
         let mut fac = Factor::new(n);
         fac.factorize(h_int, &chain.J, &d, &b);
@@ -418,11 +465,11 @@ impl Plant {
     /// The damping matrix `C` of the chain's equations of motion (1.4), dense (N.m.s/rad):
     /// the element damping `beta K`, the node damping and the modal damping (design §1.2,
     /// 1.7). The wall friction is not in it.
-    pub fn damping_matrix(&self) -> nalgebra::DMatrix<f64> {
+    pub fn damping_matrix(&self) -> DMatrix<f64> {
         let n = self.J.len();
         let mut C = match &self.modal {
             Some(md) => md.modes.modal_damping(&self.J, md.zeta),
-            None => nalgebra::DMatrix::zeros(n, n),
+            None => DMatrix::zeros(n, n),
         };
         for (e, &d) in self.d.iter().enumerate() {
             C[(e, e)] += d;
@@ -807,4 +854,34 @@ impl Plant {
 crate::state_codec! {
     Plant, tag STATE_TAG, "plant state", check Plant::check_state;
     theta, omega, m_1, m_1R, WoB, m_f2, bit_stuck
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plant::Damping;
+
+    #[test]
+    fn in_place_decay_operator_is_the_modal_decay() {
+        // ModalDamping::set_step (no allocation) against Modes::modal_decay (design (1.14a))
+        let zeta = 0.02;
+        let p = PlantParams::default().with_damping(Damping::Modal(zeta));
+        let mut plant = Plant::new(&p).unwrap();
+        let (J, md) = (&plant.J, plant.modal.as_mut().unwrap());
+        let n = J.len();
+        for dt in [1e-3, 2.5e-4] {
+            md.set_step(dt, J);
+            let E = md.modes.modal_decay(J, zeta, dt);
+            for i in 0..n {
+                for j in 0..n {
+                    let e = md.E[j * md.n_pad + i];
+                    assert!(
+                        (e - E[(i, j)]).abs() < 1e-14,
+                        "{i} {j}: {e} vs {}",
+                        E[(i, j)]
+                    );
+                }
+            }
+        }
+    }
 }

@@ -595,6 +595,26 @@ fn chains_needing_endless_sub_steps_are_refused() {
     assert!(plant.internal_step() < 1e-5);
     let work = work_per_simulated_second(&p);
     assert!(work > 1e6 && work <= MAX_WORK_PER_SECOND, "{work}");
+    // the dense modal decay (design (1.14a)) counts: the largest chain at a fine step is
+    // integrated with the banded models, refused with constant modal damping
+    let fine = PlantParams {
+        n_dp: 320,
+        n_hw: 40,
+        n_c: 40,
+        h_max: 2e-6,
+        ..d
+    };
+    assert!(Plant::new(&fine).is_ok());
+    let e = Plant::new(&fine.with_damping(Damping::Modal(0.01))).unwrap_err();
+    assert!(e.contains("constant modal damping"), "{e}");
+    assert!(Plant::new(
+        &PlantParams {
+            h_max: 1e-3,
+            ..fine
+        }
+        .with_damping(Damping::Modal(0.01))
+    )
+    .is_ok());
 }
 
 #[test]
