@@ -220,3 +220,57 @@ impl Fmi2Model for PlantFmu {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fmi2::model::Kind;
+    use crate::plant::Damping;
+
+    fn set(m: &mut PlantFmu, name: &str, v: f64) {
+        let var = VARIABLES.iter().find(|v| v.name == name).expect(name);
+        match var.kind {
+            Kind::Real { set: Some(s), .. } => s(m, v),
+            Kind::Integer { set: Some(s), .. } => s(m, v as i32),
+            _ => panic!("{name} is not a settable Real or Integer"),
+        }
+    }
+
+    /// The damping and wall parameters (design §1.2, 1.7) set through the variable table reach
+    /// the plant's parameters, and they come after the variables that existed before them
+    /// (whose value references are their positions: unchanged).
+    #[test]
+    fn damping_and_wall_parameters_reach_the_plant() {
+        let mut m = PlantFmu::blank();
+        let new = [
+            ("damping_model", 3.0),
+            ("zeta_modal", 0.03),
+            ("zeta_mass", 0.02),
+            ("mu_wall", 0.2),
+            ("mu_wall_s", 0.4),
+            ("w_side", 120.0),
+            ("c_off", 50.0),
+        ];
+        for (name, v) in new {
+            set(&mut m, name, v);
+        }
+        set(&mut m, "zeta_s", 0.004);
+        assert_eq!(
+            m.p.damping(),
+            Damping::Rayleigh {
+                zeta_s: 0.004,
+                zeta_mass: 0.02
+            }
+        );
+        let p = m.p;
+        assert_eq!(
+            (p.zeta_modal, p.mu_wall, p.mu_wall_s, p.w_side, p.c_off),
+            (0.03, 0.2, 0.4, 120.0, 50.0)
+        );
+        m.initialize().unwrap();
+        assert!(m.plant.as_ref().unwrap().alpha() > 0.0);
+        let names: Vec<&str> = VARIABLES.iter().map(|v| v.name).collect();
+        let tail: Vec<&str> = new.iter().map(|(n, _)| *n).collect();
+        assert_eq!(names[names.len() - tail.len()..], tail[..]);
+    }
+}
