@@ -151,7 +151,22 @@ fn fixed_top_ring_down_has_damping_ratio_zeta_s() {
 
 #[test]
 fn stuck_bit_holds_until_string_torque_exceeds_static_friction() {
-    let p = PlantParams::default();
+    // under every damping model (design (1.14a): the modal decay leaves a stuck bit at rest)
+    for d in [
+        Damping::StiffnessProportional(0.01),
+        Damping::Modal(0.01),
+        Damping::MassProportional(0.01),
+        Damping::Rayleigh {
+            zeta_s: 0.005,
+            zeta_mass: 0.005,
+        },
+    ] {
+        stuck_bit_holds(&PlantParams::default().with_damping(d));
+    }
+}
+
+fn stuck_bit_holds(p: &PlantParams) {
+    let p = *p;
     let mut plant = Plant::new(&p).unwrap();
     let WoB = 10.0;
     let (M_S, _) = friction::friction_levels(WoB, p.mu_s, p.mu_c, p.r_bit);
@@ -175,14 +190,18 @@ fn stuck_bit_holds_until_string_torque_exceeds_static_friction() {
             } else {
                 assert!(
                     tau_bit > 0.99 * M_S,
-                    "broke away at {tau_bit} N.m < M_S = {M_S} (t = {t})"
+                    "{:?}: broke away at {tau_bit} N.m < M_S = {M_S} (t = {t})",
+                    p.damping()
                 );
                 breakaway = Some(t);
             }
         }
     }
     let t_b = breakaway.expect("bit never broke away");
-    println!("held up to {max_held} N.m (M_S = {M_S}), breakaway at t = {t_b} s");
+    println!(
+        "{:?}: held up to {max_held} N.m (M_S = {M_S}), breakaway at t = {t_b} s",
+        p.damping()
+    );
     assert!(max_held > 0.99 * M_S);
     // after breakaway the bit really turns
     assert!(plant.outputs().omega_2 > 0.5, "{:?}", plant.outputs());
