@@ -256,4 +256,28 @@ mod tests {
         let [a, b, ..] = damping_variants().map(|(_, d)| C(d));
         assert!((a - b).amax() > 0.0);
     }
+
+    /// The sampled open plant (`linearize`, one 5 ms step) on constant modal damping: its
+    /// first free-free modes have the requested damping ratio, on a short and a long string
+    /// (design (1.5a), (1.14a)); the tool a controller's eigenvalue test on the chain uses.
+    #[test]
+    fn the_linearized_plant_has_the_requested_modal_damping() {
+        use crate::linearize::Linearization;
+        for l in [1000.0, 6000.0] {
+            for zeta in [0.005, 0.01, 0.03] {
+                let pp = known_plant(l, 3000.0).with_damping(Damping::Modal(zeta));
+                let plant = Plant::new(&pp).unwrap();
+                let lin = Linearization::of_plant(&plant, 0.0, 0.0, 0.005).unwrap();
+                let modes = lin.oscillatory();
+                for m in modes.iter().take(4) {
+                    assert!(
+                        (m.zeta() / zeta - 1.0).abs() < 0.01,
+                        "{l} m, zeta_modal {zeta}: mode at {} rad/s has zeta {}",
+                        m.omega_n(),
+                        m.zeta()
+                    );
+                }
+            }
+        }
+    }
 }
