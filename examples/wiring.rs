@@ -23,7 +23,14 @@ fn rpm(v: f64) -> f64 {
 }
 
 /// The S2 run of one wiring (`m_1` connected or not): its health over `50..70 s` and IAE.
-fn s2(pp: &PlantParams, cp: &ControllerParams, omega: f64, WoB: f64, w: Wiring, m_1: bool) -> (bool, f64) {
+fn s2(
+    pp: &PlantParams,
+    cp: &ControllerParams,
+    omega: f64,
+    WoB: f64,
+    w: Wiring,
+    m_1: bool,
+) -> (bool, f64) {
     let p = PlantParams {
         omega_init: omega,
         ..*pp
@@ -39,7 +46,10 @@ fn s2(pp: &PlantParams, cp: &ControllerParams, omega: f64, WoB: f64, w: Wiring, 
             ..harness::Operator::default()
         })
         .unwrap();
-    let iae = rec.iter().map(|p| (p.plant.omega_1 - omega).abs() * cp.T).sum();
+    let iae = rec
+        .iter()
+        .map(|p| (p.plant.omega_1 - omega).abs() * cp.T)
+        .sum();
     (Health::of(&rec, 50.0, 70.0, omega).stick_slip_free(), iae)
 }
 

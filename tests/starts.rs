@@ -123,7 +123,9 @@ fn identifies_J_1_within_two_per_cent_on_every_start_profile() {
                         _ => 0.0,
                     };
                     if result != [IdentResult::Accepted as i32] || e.abs() > 0.02 {
-                        failures.push(format!("{l} m {err:+} {scheme:?} {start:?}: {result:?} {e:+.4}"));
+                        failures.push(format!(
+                            "{l} m {err:+} {scheme:?} {start:?}: {result:?} {e:+.4}"
+                        ));
                     } else if bump > click + 0.05 {
                         failures.push(format!("{l} m {err:+} {scheme:?} {start:?}: step {bump}"));
                     } else {
@@ -163,7 +165,10 @@ fn a_restart_after_a_stop_identifies_again_or_says_why() {
                     start,
                 };
                 let (results, e, _) = run(&c, Some(rest));
-                println!("{l} m, rest {rest} s, {start:?}: J_1_ident {results:?}, error {:+.3} %", 100.0 * e);
+                println!(
+                    "{l} m, rest {rest} s, {start:?}: J_1_ident {results:?}, error {:+.3} %",
+                    100.0 * e
+                );
                 let second_ok = [
                     IdentResult::Accepted,
                     IdentResult::Ringing,

@@ -105,7 +105,12 @@ pub enum Segment {
     /// the bit picked up off bottom (turning at `omega`)
     PickUp { omega: f64 },
     /// the speed reference moved from `from` to `to` over `T_ramp` while drilling at `W`
-    SpeedChange { from: f64, to: f64, T_ramp: f64, W: f64 },
+    SpeedChange {
+        from: f64,
+        to: f64,
+        T_ramp: f64,
+        W: f64,
+    },
     /// the rotation stopped (bit off bottom), then restarted by `start` to `omega`
     StopRestart { omega: f64, rest: f64, start: Start },
 }
@@ -126,17 +131,17 @@ pub struct Protocol {
 }
 
 impl Protocol {
-    /// A random protocol within `W_max` (t) of final weight: a rest, a start from rest,
-    /// turning off bottom, the weight on, then two or three of: a pick-up and back on, a
-    /// speed change while drilling, a stop and a restart off bottom; the driller then holds
-    /// still for at least 40 s.
-    pub fn random(seed: u64, W_max: f64) -> Protocol {
+    /// A random protocol within `W_max` (t) of final weight and speeds within `rpm` (rpm): a
+    /// rest, a start from rest, turning off bottom, the weight on, then two or three of: a
+    /// pick-up and back on, a speed change while drilling, a stop and a restart off bottom;
+    /// the driller then holds still for at least 40 s.
+    pub fn random(seed: u64, W_max: f64, rpm: (f64, f64)) -> Protocol {
         let r = &mut Lcg::new(seed);
         let random_start = |r: &mut Lcg| {
             let every = Start::every();
             every[r.pick(every.len())]
         };
-        let mut omega = r.range(40.0, 80.0) * RPM;
+        let mut omega = r.range(rpm.0, rpm.1) * RPM;
         let mut W = r.range(3.0, W_max);
         let mut t = 0.0;
         let mut segments = vec![(t, Segment::Rest)];
@@ -157,7 +162,7 @@ impl Protocol {
                     t += how.duration(W) + r.range(10.0, 20.0);
                 }
                 1 => {
-                    let to = r.range(40.0, 80.0) * RPM;
+                    let to = r.range(rpm.0, rpm.1) * RPM;
                     let T_ramp = r.range(0.0, 10.0);
                     segments.push((
                         t,

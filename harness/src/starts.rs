@@ -20,7 +20,11 @@ pub enum Start {
     /// a smooth start over `T_s` (s): `omega (1 - cos(pi t / T_s)) / 2`
     SCurve { T_s: f64 },
     /// a ramp over `T_ramp` that the operator holds at `fraction` of `omega` for `pause` s
-    Paused { T_ramp: f64, fraction: f64, pause: f64 },
+    Paused {
+        T_ramp: f64,
+        fraction: f64,
+        pause: f64,
+    },
 }
 
 impl Start {
@@ -104,7 +108,10 @@ mod tests {
             assert_eq!(s.reference(omega, -1e-3), 0.0, "{s:?}");
             assert!(s.reference(omega, 1e-3) > 0.0, "{s:?}");
             let d = s.duration(omega);
-            assert!((s.reference(omega, d + 1e-9) - omega).abs() < 1e-12, "{s:?}");
+            assert!(
+                (s.reference(omega, d + 1e-9) - omega).abs() < 1e-12,
+                "{s:?}"
+            );
             if d > 0.3 {
                 assert!(s.reference(omega, d - 0.25) < omega, "{s:?}");
             }

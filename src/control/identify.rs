@@ -600,7 +600,8 @@ impl Identifier {
     /// Rate of the window's ramp to `target` (rad/s^2): reached at 0.8 of the window, never
     /// faster than `a_max`.
     fn window_rate(&self, target: f64) -> f64 {
-        self.a_max.min((target - self.omega_0).abs() / (0.8 * self.window()))
+        self.a_max
+            .min((target - self.omega_0).abs() / (0.8 * self.window()))
     }
 
     /// The ramp turns at sample `k` (where it is then) towards `target` at `rate`.
@@ -634,7 +635,8 @@ impl Identifier {
     ) -> (IdentDrive, Option<Identified>) {
         // the operator stops or reverses: the window ends (a reference that moves on in the
         // same direction does not end it)
-        let stopped = omega_R_op.abs() <= REST_BAND || omega_R_op.signum() != self.omega_target.signum();
+        let stopped =
+            omega_R_op.abs() <= REST_BAND || omega_R_op.signum() != self.omega_target.signum();
         if bit_on_bottom || !allowed || stopped {
             self.running = false;
             self.result = IdentResult::Interrupted;

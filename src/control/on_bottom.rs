@@ -10,8 +10,9 @@
 //! `m_off` by [`SIGNATURE_ON`] of the torque limit (a sliding bit's torque or a stuck bit's
 //! wind-up), off again below [`SIGNATURE_OFF`]. `m_off` is the mean of `m_hat` over
 //! [`LEARN_PERIODS`] first-mode periods of steady turning at one reference with the bit off
-//! bottom, learned anew after every change of the reference off bottom and frozen on bottom
-//! (a tracking filter would follow a slow weight ramp and never see it). At rest with a
+//! bottom, learned anew after every change of the reference off bottom (the last one stays in
+//! use until the new one is complete) and frozen on bottom (a tracking filter would follow a
+//! slow weight ramp and never see it). At rest with a
 //! relaxed string (`|m_hat|` below [`SIGNATURE_OFF`] of the limit) the signature says off
 //! bottom: a stuck bit keeps the string wound.
 
@@ -68,10 +69,13 @@ pub struct OnBottom {
     /// the weight reading through `W_LAG` (t) and its hysteresis state
     W_f: f64,
     weight_on: bool,
-    /// the signature's state, its off-bottom torque (N.m), the steady time that went into it
-    /// (s) and the reference it was learned at (rad/s)
+    /// the signature's state and the off-bottom torque it compares with (N.m), once one has
+    /// been learned (`have`); the mean being learned at the present reference (N.m), the
+    /// steady time that went into it (s) and that reference (rad/s)
     signature_on: bool,
     m_off: f64,
+    have: bool,
+    m_new: f64,
     learned: f64,
     omega_learned: f64,
     on: bool,
@@ -108,7 +112,7 @@ impl OnBottom {
             return;
         }
         let learning = LEARN_PERIODS * u.period;
-        if self.learned >= learning {
+        if self.have {
             let excess = s * (u.m_hat - self.m_off);
             let threshold = if self.signature_on {
                 SIGNATURE_OFF
@@ -121,14 +125,19 @@ impl OnBottom {
             return;
         }
         if u.omega_R != self.omega_learned {
-            // a new reference off bottom: its off-bottom torque is learned anew
+            // a new reference off bottom: its off-bottom torque is learned anew (the last one
+            // stays in use meanwhile)
             self.learned = 0.0;
             self.omega_learned = u.omega_R;
         }
         if u.steady && self.learned < learning {
             // (11.9): the running mean of m_hat over the learning time
             self.learned += u.T;
-            self.m_off += (u.m_hat - self.m_off) * u.T / self.learned;
+            self.m_new += (u.m_hat - self.m_new) * u.T / self.learned;
+            if self.learned >= learning {
+                self.m_off = self.m_new;
+                self.have = true;
+            }
         }
     }
 
@@ -147,15 +156,25 @@ impl OnBottom {
         }
     }
 
-    /// The signature's off-bottom torque (N.m) and whether it has been learned at the
-    /// present reference.
+    /// The signature's off-bottom torque in use (N.m).
     pub fn m_off(&self) -> f64 {
         self.m_off
     }
 
+    /// Steady turning that went into `m_off` at the present reference (s).
+    pub fn learned(&self) -> f64 {
+        self.learned
+    }
+
     /// A state read is consistent: finite and no negative times or weights.
     pub fn check(&self) -> Result<(), String> {
-        let v = [self.W_f, self.m_off, self.learned, self.omega_learned];
+        let v = [
+            self.W_f,
+            self.m_off,
+            self.m_new,
+            self.learned,
+            self.omega_learned,
+        ];
         if !v.iter().all(|x| x.is_finite()) || self.W_f < 0.0 || self.learned < 0.0 {
             return Err("controller state: on-bottom state".into());
         }
@@ -165,7 +184,10 @@ impl OnBottom {
 
 crate::state_codec! {
     OnBottom;
-    [input_seen, weight_seen, W_f, weight_on, signature_on, m_off, learned, omega_learned, on]
+    [
+        input_seen, weight_seen, W_f, weight_on, signature_on, m_off, have, m_new, learned,
+        omega_learned, on
+    ]
 }
 
 #[cfg(test)]
@@ -234,7 +256,11 @@ mod tests {
         // stopped with the string wound: still on; relaxed: off
         assert!(run(&mut ob, &inputs(false, 0.0, 10e3, 0.0), 1.0));
         assert!(!run(&mut ob, &inputs(false, 0.0, 100.0, 0.0), 0.01));
-        // a new reference is learned anew before the signature speaks
-        assert!(!run(&mut ob, &inputs(false, 0.0, 10e3, 4.0), 4.9));
+        // a new reference is learned anew; the last off-bottom torque is in use meanwhile
+        assert!(!run(&mut ob, &inputs(false, 0.0, 2.5e3, 4.0), 4.9));
+        assert!((ob.m_off() - 2e3).abs() < 1e-9);
+        assert!(!run(&mut ob, &inputs(false, 0.0, 2.5e3, 4.0), 0.2));
+        assert!((ob.m_off() - 2.5e3).abs() < 1e-6);
+        assert!(run(&mut ob, &inputs(false, 0.0, 4.1e3, 4.0), 0.005));
     }
 }
