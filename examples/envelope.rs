@@ -13,15 +13,7 @@ fn main() {
     let l = g("l", "3000")[0];
     let J1 = g("J1", "3000")[0];
     for &mode in &g("mode", "0,1") {
-        let (pp, mut cp) = known_rig(
-            l,
-            J1,
-            match mode as i32 {
-                0 => ControlMode::StiffPi,
-                2 => ControlMode::SoftSpeed,
-                _ => ControlMode::PiTorqueFeedback,
-            },
-        );
+        let (pp, mut cp) = known_rig(l, J1, ControlMode::from_i32(mode as i32).unwrap());
         cp.identify.enabled = false;
         let mut line = format!("l={l} J1={J1} mode={mode}:");
         for &rpm in &g("rpm", "40,60,80") {

@@ -85,11 +85,7 @@ fn run_case(a: &Args, c: &Case) {
     let mut cp = ControllerParams {
         geometry,
         J_1: c.J1 * (1.0 + c.err),
-        mode: match c.mode as i32 {
-            0 => ControlMode::StiffPi,
-            2 => ControlMode::SoftSpeed,
-            _ => ControlMode::PiTorqueFeedback,
-        },
+        mode: ControlMode::from_i32(c.mode as i32).unwrap(),
         watchdog: on(a, "wd"),
         ..ControllerParams::default()
     };

@@ -145,7 +145,7 @@ fn the_counter_sees_allocations() {
 
 #[test]
 fn default_rig_closed_loop_does_not_allocate_in_any_mode() {
-    for mode in [0, 1, 2] {
+    for mode in 0..=5 {
         let (n, omega_2) = closed_loop(mode, &[], &[], &[], 0.005, 45.0, 35.0);
         assert!(omega_2.is_finite());
         assert_eq!(

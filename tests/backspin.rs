@@ -258,7 +258,7 @@ fn check_s4(pp: PlantParams, d: &S4Drive, t_stop: f64, t_end: f64, label: &str) 
         })
         .max()
         .unwrap_or(0);
-    // (mode 0 latches with the motor still at speed; the stop is fast enough that the
+    // (mode 4 latches with the motor still at speed; the stop is fast enough that the
     // string stays below the limit: no touching it again)
     assert!(
         chatter <= 4,
@@ -301,7 +301,7 @@ fn s4_stuck_bit_stop_other_top_drive() {
     );
 }
 
-/// S4 with the stiff PI (mode 0) and the soft-speed baseline (mode 2) as the drilling
+/// S4 with the stiff PI (mode 4) and the soft-speed baseline (mode 5) as the drilling
 /// controller: the same prevention contract.
 #[test]
 fn s4_stuck_bit_stop_other_modes() {
@@ -566,7 +566,7 @@ fn start_on_bottom(mode: ControlMode, pp: PlantParams, WoB: f64) -> (f64, i32) {
 }
 
 /// When the bit frees by itself, drilling resumes at `omega_R_op`; the motor stays
-/// within 110 % in mode 0, and in modes 1 and 2 no worse than without prevention (the
+/// within 110 % in mode 4, and in modes 1 and 5 no worse than without prevention (the
 /// known limit, docs/backspin.md). On the default rig and three other top drives and
 /// string lengths.
 #[test]
@@ -706,7 +706,7 @@ fn freeing_during_a_release() {
     .unwrap();
 }
 
-/// Found by the property test once it varied the rig (docs/backspin.md): mode 0 latches at
+/// Found by the property test once it varied the rig (docs/backspin.md): mode 4 latches at
 /// full speed on a short, stiff string (1923 m, J_1 3418) with a 20 kW drive. Stopping the
 /// motor at `a` wound the string 7 kN.m further, beyond the 43.7 kN.m limit; the drive
 /// could not hold it and ran away backwards.
@@ -797,7 +797,7 @@ fn soft_speed_latched_late_with_weak_braking() {
     .unwrap();
 }
 
-/// Found by the property test once it sampled `T` (docs/backspin.md): mode 2 at 10 ms on
+/// Found by the property test once it sampled `T` (docs/backspin.md): mode 5 at 10 ms on
 /// the stiffest string with a 20 kW drive, the operator restarting before the release
 /// was over. The soft loop's output stayed just below the drilling limit while its
 /// turning motor wound the string beyond it, so the saturation latch came late (1.1 kN.m

@@ -3,7 +3,7 @@
 //! - the plant FMU through the importer reproduces the in-process plant bit for bit;
 //! - the calculated natural frequencies converge to the distributed-parameter values;
 //! - the two FMUs in closed loop (default rig, 60 rpm, WoB ramped to 15 t): the stiff PI
-//!   (mode 0) stick-slips, the paper's controller (mode 1) does not.
+//!   (mode 4) stick-slips, the paper's controller (mode 1) does not.
 
 mod common;
 
@@ -109,12 +109,12 @@ fn drilling(mode: i32) -> (Vec<f64>, f64) {
 
 #[test]
 fn stiff_pi_stick_slips_and_the_torque_feedback_controller_does_not() {
-    let (w0, _) = drilling(0);
+    let (w0, _) = drilling(4);
     let (w1, rms1) = drilling(1);
     let sss0 = stick_slip_severity(&w0);
     let sss1 = stick_slip_severity(&w1);
-    eprintln!("SSS mode 0 = {sss0:.3}, mode 1 = {sss1:.4}; m_hat RMS error {rms1:.1} N.m");
-    assert!(sss0 > 0.8, "mode 0 must stick-slip: SSS {sss0}");
+    eprintln!("SSS mode 4 = {sss0:.3}, mode 1 = {sss1:.4}; m_hat RMS error {rms1:.1} N.m");
+    assert!(sss0 > 0.8, "mode 4 must stick-slip: SSS {sss0}");
     assert!(sss1 < 0.05, "mode 1 must not: SSS {sss1}");
     // drilling torque at 15 t: M_C = 0.5 * 15e3 * 9.81 * 0.108 = 7946 N.m
     assert!(rms1 < 0.02 * 7946.0, "estimator RMS error {rms1}");
@@ -190,11 +190,11 @@ fn off_bottom_step(mode: i32) -> Vec<(f64, f64, f64)> {
 
 #[test]
 fn first_mode_damping_of_an_off_bottom_speed_step() {
-    let m0 = off_bottom_step(0);
+    let m0 = off_bottom_step(4);
     let m1 = off_bottom_step(1);
-    let m2 = off_bottom_step(2);
+    let m2 = off_bottom_step(5);
     eprintln!(
-        "modes (rad/s, zeta, amplitude): mode 0 {:?}\nmode 1 {:?}\nmode 2 {:?}",
+        "modes (rad/s, zeta, amplitude): mode 4 {:?}\nmode 1 {:?}\nmode 5 {:?}",
         &m0[..2],
         &m1[..2],
         &m2[..2]
@@ -203,9 +203,9 @@ fn first_mode_damping_of_an_off_bottom_speed_step() {
     assert!(m1[0].1 >= 0.5, "mode 1 first-mode damping {:?}", m1[0]);
     assert!(
         m0[0].1 < 0.1,
-        "mode 0 rings at the fixed-top mode: {:?}",
+        "mode 4 rings at the fixed-top mode: {:?}",
         m0[0]
     );
-    // mode 0's ringing mode is the string's fixed-top mode (Omega_02 = 0.917 rad/s)
+    // mode 4's ringing mode is the string's fixed-top mode (Omega_02 = 0.917 rad/s)
     assert!((m0[0].0 / 0.9169 - 1.0).abs() < 0.02, "{:?}", m0[0]);
 }

@@ -187,7 +187,7 @@ fn refuses_an_implausible_identification_and_changes_nothing() {
     let o = run(&c, &mut |t| (if t < 1.0 { 0.0 } else { OMEGA }, true), 4.0);
     assert_eq!(o.J_1_ident, IdentResult::BitOnBottom as i32);
     assert_eq!(o.J_1_hat, 3600.0);
-    // the string still rings: the stiff PI (mode 0) stops from 60 rpm within 0.5 s, the
+    // the string still rings: the stiff PI (mode 4) stops from 60 rpm within 0.5 s, the
     // string swings on against the held top, the driller restarts 1.7 s after the stop
     let (pp, mut cp) = rig(&Case { err: 0.0, ..c });
     cp.mode = ControlMode::StiffPi;

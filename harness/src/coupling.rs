@@ -69,6 +69,7 @@ pub(crate) fn exchange(
         autotune: op.autotune,
         bit_on_bottom: op.bit_on_bottom,
         WoB: WoB_read,
+        ..ControllerInputs::DEFAULT
     })?;
     match scheme {
         Scheme::GaussSeidel => {

@@ -42,6 +42,7 @@ pub use fmu_loop::{
     startup_operator, ClosedLoop, Health, Point, Wiring, HEALTHY_M_1R_P2P,
 };
 pub use rig::{
-    bit_torque_per_tonne, damping_variants, freeing_weight, known_plant, known_rig,
-    other_strings_and_bits, Rig, StepEstimate, FREEING_START,
+    bit_torque_per_tonne, damping_variants, freeing_weight, known_plant, known_rig, named_plant,
+    named_rig, other_strings_and_bits, well_a, well_b, Rig, StepEstimate, AARSNES_J_1,
+    FREEING_START,
 };

@@ -4,7 +4,7 @@ use crate::coupling::{Operator, Scheme};
 use drillstring::control::controller::{
     ControlMode, Controller, ControllerInputs, ControllerOutputs, ControllerParams,
 };
-use drillstring::geometry::Geometry;
+use drillstring::geometry::{Geometry, Section};
 use drillstring::plant::friction::{friction_levels, slip_magnitude};
 use drillstring::plant::{Damping, Plant, PlantOutputs, PlantParams};
 
@@ -54,6 +54,7 @@ impl Rig {
             bit_on_bottom: op.bit_on_bottom,
             autotune: op.autotune,
             WoB: op.WoB,
+            ..ControllerInputs::DEFAULT
         }
     }
 
@@ -215,6 +216,130 @@ pub fn known_rig(length: f64, J_1: f64, mode: ControlMode) -> (PlantParams, Cont
         ..ControllerParams::default()
     };
     (pp, cp)
+}
+
+/// The drill pipe of the wells of Aarsnes and Shor (J. Petroleum Sci. Eng. 163, 2018, and
+/// their published model `parameters_WellA.m`, `parameters_WellB.m`): OD 146.529 mm,
+/// ID 123.024 mm, shear modulus 61 GPa, density 7850 kg/m3.
+const AARSNES_PIPE: (f64, f64) = (0.146529, 0.123024);
+const AARSNES_G: f64 = 61e9;
+/// Their top drive's measured inertia (kg.m^2).
+pub const AARSNES_J_1: f64 = 2900.0;
+
+/// One section of the length and the summed polar moment and area of `parts`
+/// (`(length, OD, ID)`, m): the same inertia and weight per metre on average.
+fn averaged_section(parts: &[(f64, f64, f64)]) -> Section {
+    let l: f64 = parts.iter().map(|p| p.0).sum();
+    let area = |p: &(f64, f64, f64)| std::f64::consts::PI / 4.0 * (p.1 * p.1 - p.2 * p.2);
+    let moment = |p: &(f64, f64, f64)| {
+        Section {
+            length: p.0,
+            d_o: p.1,
+            d_i: p.2,
+        }
+        .polar_moment()
+    };
+    let A = parts.iter().map(|p| p.0 * area(p)).sum::<f64>() / l;
+    let I_p = parts.iter().map(|p| p.0 * moment(p)).sum::<f64>() / l;
+    // d_o^2 - d_i^2 = 4 A / pi and d_o^4 - d_i^4 = 32 I_p / pi, so d_o^2 + d_i^2 = 8 I_p / A
+    let (dif, sum) = (4.0 * A / std::f64::consts::PI, 8.0 * I_p / A);
+    Section {
+        length: l,
+        d_o: (0.5 * (sum + dif)).sqrt(),
+        d_i: (0.5 * (sum - dif)).sqrt(),
+    }
+}
+
+/// A well of Aarsnes and Shor at measured depth `MD` (m) with the BHA `hwdp` (the thin-walled
+/// parts, above) and `collars` (the rest) of their model; see [`well_a`].
+fn aarsnes_well(MD: f64, hwdp: &[(f64, f64, f64)], collars: &[(f64, f64, f64)]) -> PlantParams {
+    let (hwdp, collars) = (averaged_section(hwdp), averaged_section(collars));
+    let pipe = Section {
+        length: MD - hwdp.length - collars.length,
+        d_o: AARSNES_PIPE.0,
+        d_i: AARSNES_PIPE.1,
+    };
+    PlantParams {
+        geometry: Geometry {
+            drill_pipe: pipe,
+            hwdp,
+            collars,
+            G: AARSNES_G,
+            ..Geometry::DEFAULT
+        },
+        J_1: AARSNES_J_1,
+        ..PlantParams::default()
+    }
+}
+
+/// Well A of Aarsnes and Shor (2018, §4, Fig. 4), the synthetic well the benchmark of Aarsnes,
+/// di Meglio and Shor (IFAC-PapersOnLine 51(8), 2018) runs its controllers on: vertical to
+/// 1500 m, built at 3 deg/30 m to 60 deg, a 1000 m lateral, so MD 3100 m (TVD 2500 m); their
+/// pipe and top drive; their 230 m BHA (`parameters_Synthetic_Case.m`), its 6" parts
+/// (OD 150.2 mm, ID 96.8 mm, 171.7 m) as the HWDP section, its 8" and 8.75" parts (58.7 m)
+/// as one collar section of their averaged polar moment and area. Assumed where the source
+/// has no counterpart in this plant (design §1): one shear modulus for the whole string (the
+/// pipe's 61 GPa; the BHA's 67 GPa makes its small compliance 9 % smaller), the default
+/// tool inertia, structural damping and drive (lag, limits); the wall friction their model
+/// distributes along the string is not in this plant (its friction is at the bit).
+pub fn well_a() -> PlantParams {
+    aarsnes_well(
+        3100.0,
+        &[
+            (19.080, 0.150167, 0.096799),
+            (57.240, 0.150167, 0.096799),
+            (95.400, 0.150167, 0.096799),
+        ],
+        &[
+            (10.240, 0.206375, 0.076200),
+            (9.750, 0.206248, 0.069850),
+            (38.750, 0.222392, 0.095964),
+        ],
+    )
+}
+
+/// Well B of Aarsnes and Shor (2018, §5.3), a field well, at the deeper of the two depths of
+/// their field data (2235 m MD); the BHA of `parameters_WellB.m` (its 5.9" part of 48.7 m as
+/// the HWDP section, its 7.4" to 9.7" parts of 210.4 m as the collars; the 259 m of the
+/// listed parts stand for the 230 m BHA their model uses, so the pipe is 1976 m). The
+/// assumptions of [`well_a`].
+pub fn well_b() -> PlantParams {
+    aarsnes_well(
+        2235.0,
+        &[(48.700, 0.150473, 0.096207)],
+        &[
+            (114.800, 0.187322, 0.098912),
+            (56.700, 0.209550, 0.071438),
+            (38.880, 0.247280, 0.123391),
+        ],
+    )
+}
+
+/// The rigs by name: `default` (design §8), `well_a`, `well_b` ([`well_a`], [`well_b`]),
+/// `l<length>_J<J_1>` ([`known_plant`], e.g. `l2000_J4000`).
+pub fn named_plant(name: &str) -> Option<PlantParams> {
+    match name {
+        "default" => Some(PlantParams::default()),
+        "well_a" => Some(well_a()),
+        "well_b" => Some(well_b()),
+        _ => {
+            let (l, J_1) = name.strip_prefix('l')?.split_once("_J")?;
+            Some(known_plant(l.parse().ok()?, J_1.parse().ok()?))
+        }
+    }
+}
+
+/// Plant and controller parameters of the named rig ([`named_plant`]) whose controller knows
+/// the string and the drive, in mode `mode`, the rest default.
+pub fn named_rig(name: &str, mode: ControlMode) -> Option<(PlantParams, ControllerParams)> {
+    let pp = named_plant(name)?;
+    let cp = ControllerParams {
+        geometry: pp.geometry,
+        J_1: pp.J_1,
+        mode,
+        ..ControllerParams::default()
+    };
+    Some((pp, cp))
 }
 
 #[cfg(test)]

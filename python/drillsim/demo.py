@@ -207,9 +207,9 @@ def envelope_point(args) -> Dict[str, float]:
 
 
 def comm_step_check(pool) -> List[dict]:
-    """S2, mode 1 and mode 0 at 60 rpm, for several communication steps and schemes."""
+    """S2, mode 1 and mode 4 at 60 rpm, for several communication steps and schemes."""
     sc = S.load("S2")
-    base = [c for c in S.cases(sc) if c["label"] in ("mode 1, 60 rpm", "mode 0, 60 rpm")]
+    base = [c for c in S.cases(sc) if c["label"] in ("mode 1, 60 rpm", "mode 4, 60 rpm")]
     base.sort(key=lambda c: not c["label"].startswith("mode 1"))
     variants = []
     for c in base:

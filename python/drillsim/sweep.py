@@ -16,7 +16,7 @@ Case keys (SI, names as in the FMUs where they exist):
   (mu_c / mu_s, plant), J_1 (plant, kg.m2), J_1_error (relative error of the controller's
   J_1: J_1_ctrl = J_1 (1 + J_1_error)), k_T (the drive's torque constant relative to the
   controller's model, plant: the shaft torque is k_T times the command), T_sigma (plant
-  torque lag, s), T_sigma_ctrl (the controller's model of it; null = T_sigma), T (controller sample time, s), mode (0/1/2),
+  torque lag, s), T_sigma_ctrl (the controller's model of it; null = T_sigma), T (controller sample time, s), mode (0-5, design §3.3),
   autotune (bool), plant / controller (dicts of further FMU parameters, e.g. n_dp, h_max).
 Settings: duration (s of drilling), comm_step (s; the communication step used is
   min(comm_step, T)), scheme, wob_ramp ([t0, t1] s after the drilling start: WoB from 0

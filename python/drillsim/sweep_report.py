@@ -28,8 +28,8 @@ import numpy as np
 from . import metrics as M
 from .metrics import M_CMD_P2P_MAX, SPEED_TOL, SSS_FREE
 
-MODE_NAMES = {0: "mode 0 (stiff PI)", 1: "mode 1 (PI + torque feedback)",
-              2: "mode 2 (soft speed)"}
+MODE_NAMES = {4: "mode 4 (stiff PI)", 1: "mode 1 (PI + torque feedback)",
+              5: "mode 5 (soft speed)"}
 SSS_CLIP = 2.0  # colour scale top; stuck bits (SSS -> inf) show at the top colour
 
 

@@ -9,7 +9,7 @@
 //!
 //! # Experiments
 //! (a) `Omega_02` (state 1), bit off bottom: the controller switches to the stiff speed PI
-//!     (design §9 mode 0, the top is then practically fixed: motor impedance ~1e6 N.m.s/rad
+//!     (design §9 mode 4, the top is then practically fixed: motor impedance ~1e6 N.m.s/rad
 //!     against the pipe's ~300) and adds a speed step `delta_omega_a` (in the direction of
 //!     rotation), ramped over a quarter of the expected period so that the higher string
 //!     modes are hardly excited. The tool-side mode rings at `Omega_02`; the estimated string
@@ -213,7 +213,7 @@ impl AutotuneFailure {
 pub enum Drive {
     /// normal operation: the mode's gains, the supervisor's speed reference
     Normal,
-    /// experiment (a): stiff speed PI (mode 0 gains) with this speed reference
+    /// experiment (a): stiff speed PI (mode 4 gains) with this speed reference
     StiffSpeed { omega_R: f64 },
     /// experiment (b): this torque command, speed loop open
     Torque { m_1R: f64 },

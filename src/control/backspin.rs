@@ -386,7 +386,7 @@ impl Backspin {
         let target = u.omega_R_op.min(self.omega_1s).max(0.0);
         // the stop ends in an exponential approach (time constant 2 T_e, down to a tenth of
         // a) instead of a corner: the torque step at standstill made the stiff loop touch the
-        // limit (mode 0 in S4)
+        // limit (mode 4 in S4)
         let tail = self.omega_R.max(0.0) * self.T / (TAIL_TIME_CONSTANT * u.T_e.max(self.T));
         let down = dw_dec.min(tail.max(TAIL_MIN_RATE * k.dw));
         self.omega_R + (target - self.omega_R).clamp(-down, k.dw)

@@ -24,6 +24,7 @@ use super::design::TwoMass;
 use super::estimator::{tune_estimator, EstimatorGains, TorqueEstimator};
 use super::identify::{IdentDrive, IdentResult, Identifier, IdentifyConfig};
 use super::on_bottom::{OnBottom, OnBottomInputs};
+use super::peers::{pipe_torque, tune_soft_torque, tune_stiff_published, ZTorque};
 use super::pi_controller::PiController;
 use super::stuck_bit::{StuckBit, StuckBitInputs, HOLD_ACCEL_FRACTION};
 use super::tuning::{tune_pi_m, tune_soft_speed, tune_stiff_pi, DampingRatios, PiGains};
@@ -34,20 +35,28 @@ use crate::geometry::{Geometry, J_1_DEFAULT, T_SIGMA_DEFAULT};
 use crate::state_io::{StateReader, StateWriter};
 
 crate::int_enum! {
-    /// Control mode (design §8 parameter `mode`).
+    /// Control mode (design §8 parameter `mode`, §3.3).
     pub enum ControlMode: i32 {
-        /// 0: pure PI tuned as a stiff speed loop (today's rig default; baseline)
-        StiffPi = 0,
+        /// 0: the stiff speed PI as published (Aarsnes, di Meglio & Shor 2018), design §4.7
+        StiffPublished = 0,
         /// 1: PI + estimator-based torque feedback, damping-optimum tuning (the paper)
         PiTorqueFeedback = 1,
-        /// 2: industrial "soft speed" PI (baseline, design §9)
-        SoftSpeed = 2,
+        /// 2: SoftTorque as published, design §4.7
+        SoftTorque = 2,
+        /// 3: ZTorque as published: the stiff PI of mode 0 with the reference lowered by the
+        /// band-passed pipe torque over `Z`, design §4.7
+        ZTorque = 3,
+        /// 4: pure PI tuned by the damping optimum as a stiff speed loop, design §4.6 (the
+        /// loop the supervisors hold the string with in every mode)
+        StiffPi = 4,
+        /// 5: "soft speed" PI with `K_R = Z`, design §4.6 (the watchdog's last fallback)
+        SoftSpeed = 5,
     }
 }
 
 impl ControlMode {
     pub fn from_i32(v: i32) -> Result<Self, String> {
-        Self::from_code(v as i64).ok_or_else(|| format!("mode must be 0, 1 or 2 (got {v})"))
+        Self::from_code(v as i64).ok_or_else(|| format!("mode must be 0 to 5 (got {v})"))
     }
 }
 
@@ -238,6 +247,9 @@ pub struct ControllerInputs {
     pub autotune: bool,
     pub bit_on_bottom: bool,
     pub WoB: f64,
+    /// pipe torque at the top measured by a torque sub (N.m), for ZTorque (design §4.7);
+    /// `None` or not finite: not measured, ZTorque takes (4.18)
+    pub m_pipe: Option<f64>,
 }
 
 impl ControllerInputs {
@@ -251,6 +263,7 @@ impl ControllerInputs {
         autotune: false,
         bit_on_bottom: false,
         WoB: 0.0,
+        m_pipe: None,
     };
 }
 
@@ -326,6 +339,14 @@ pub fn mode_gains(
             model.J_1,
             model.Omega_02(),
         ),
+        ControlMode::StiffPublished | ControlMode::ZTorque => {
+            tune_stiff_published(p.geometry.drill_pipe_impedance(), model.J_1)
+        }
+        ControlMode::SoftTorque => tune_soft_torque(
+            p.geometry.drill_pipe_impedance(),
+            model.J_1,
+            model.Omega_02(),
+        ),
     }
 }
 
@@ -340,7 +361,7 @@ const BOUND_LAG_PERIODS: f64 = 3.0;
 /// tool-side period (design §11.2).
 const BREAKAWAY_SHARE: f64 = 0.3;
 
-const STATE_TAG: u64 = 0x4453_4354_524c_000b; // "DSCTRL" v11: identification on any start
+const STATE_TAG: u64 = 0x4453_4354_524c_000c; // "DSCTRL" v12: ZTorque's band-pass
 
 #[derive(Clone, Debug)]
 pub struct Controller {
@@ -395,6 +416,8 @@ pub struct Controller {
     /// sample (the WoB feedforward's condition)
     ob: OnBottom,
     steady_last: bool,
+    /// ZTorque's pipe-torque band-pass (design §4.7)
+    zt: ZTorque,
     id_torque: bool,
     /// loop-health watchdog; `fallback` while the fallback tuning runs, `J_1_full` the
     /// inertia of the full design then
@@ -486,6 +509,7 @@ impl Controller {
             breakaway: BreakawaySchedule::default(),
             ob: OnBottom::default(),
             steady_last: false,
+            zt: ZTorque::default(),
             id_torque: false,
             wd: Watchdog::new(p.T),
             fallback: Fallback::Full,
@@ -536,6 +560,7 @@ impl Controller {
         self.m_1_model_late = m_0;
         self.m_1R_late = m_0;
         self.pi.reinit(m_0, 0.0, m_0);
+        self.zt.reset(u.omega_1);
         self.initialized = true;
     }
 
@@ -676,6 +701,26 @@ impl Controller {
         omega_R
     }
 
+    /// ZTorque (design §4.7): the pipe torque of the sample that ended now, measured or from
+    /// the top's momentum balance (4.18), through the band-pass (4.19), lowers the stiff
+    /// PI's reference by its ratio to `Z` (4.20) while mode 3's tuning runs (a supervisor
+    /// holding the string runs its own loop). The band-pass runs in every mode.
+    fn z_torque_reference(&mut self, u: &ControllerInputs, omega_R: f64) -> f64 {
+        let m_p = match u.m_pipe.filter(|m| m.is_finite()) {
+            Some(m) => m,
+            None => {
+                let w_last = self.zt.omega_1_last();
+                pipe_torque(self.m_1_avg(), self.model.J_1, u.omega_1, w_last, self.p.T)
+            }
+        };
+        let m_f = self.zt.step(m_p, u.omega_1, self.p.T);
+        if self.active == ControlMode::ZTorque {
+            omega_R - m_f / self.p.geometry.drill_pipe_impedance()
+        } else {
+            omega_R
+        }
+    }
+
     /// One controller sample at period `T`. Allocation-free. Non-finite speed/torque
     /// inputs hold the previous outputs and leave the state untouched.
     pub fn sample(&mut self, u: &ControllerInputs) -> &ControllerOutputs {
@@ -714,6 +759,7 @@ impl Controller {
         // design §7.2: during its experiments the auto-tuner overrides the drive
         let (omega_R, m_1R_torque_mode) = self.autotune_drive(u, omega_R, m_hat);
         let (omega_R, m_1R_identify) = self.identify(u, omega_R, m_hat, M_max);
+        let omega_R = self.z_torque_reference(u, omega_R);
         // design §3: m_1R = K_R (1 + 1/(T_I s)) (omega_R - omega_1) - K_m m_hat, clipped
         let e = omega_R - u.omega_1;
         // design §6: with back-spin prevention the braking side is limited to P_brake_ctrl

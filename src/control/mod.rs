@@ -8,6 +8,7 @@ pub mod estimator;
 pub mod freq_estimator;
 pub mod identify;
 pub mod on_bottom;
+pub mod peers;
 pub mod pi_controller;
 pub mod stuck_bit;
 pub mod tuning;

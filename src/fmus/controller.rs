@@ -182,7 +182,7 @@ rig;
     param(           "D_2o",                        D_2o,                        0.05,    2.0,    "1",           "Damping-optimum ratio D_2 of the estimator"),
     param(           "D_3o",                        D_3o,                        0.05,    2.0,    "1",           "Damping-optimum ratio D_3 of the estimator"),
     param(           "r_EM",                        r_EM,                        0.5,     100.0,  "1",           "Estimator-to-drive frequency ratio"),
-    mode(            "mode",                        mode,                        0,       2,                     "0 pure PI (stiff), 1 PI + torque feedback, 2 soft-speed baseline"),
+    mode(            "mode",                        mode,                        0,       5,                     "0 stiff PI (published), 1 PI + torque feedback, 2 SoftTorque (published), 3 ZTorque (published), 4 stiff PI (damping optimum), 5 soft speed (K_R = Z)"),
     param(           "M_res",                       M_res,                       0.0,     1e7,    "N.m",         "Safe torque reserve kept for holding the string"),
     param(           "P_brake_ctrl",                P_brake_ctrl,                1e-3,    INF,    "W",           "Braking power the controller may use: reverse-speed bound and braking-torque limit"),
     flag(            "backspin_prevention",         backspin_prevention,                                         "Back-spin prevention on"),

@@ -156,7 +156,7 @@ def test_with_prevention_the_release_stays_within_the_braking_power(s4_pair):
     assert on["states"] == [0, 1, 2, 3, 0], name
 
 
-@pytest.mark.parametrize("mode", [0, 1, 2])
+@pytest.mark.parametrize("mode", [4, 1, 5])
 def test_bit_freeing_by_itself_resumes_drilling(mode):
     res = {p: run(free_operator, 200.0, p, mode=mode) for p in (True, False)}
     r = res[True]
@@ -174,9 +174,9 @@ def test_bit_freeing_by_itself_resumes_drilling(mode):
     assert np.max(omega_R) <= RPM60 * (1 + 1e-12)
     ret = st == 3
     assert np.all(np.diff(omega_R[ret]) >= -1e-12)
-    if mode != 2:  # the soft-speed baseline stick-slips at 15 t: no steady final speed
+    if mode != 5:  # the soft-speed baseline stick-slips at 15 t: no steady final speed
         assert abs(final - 1.0) < 0.02
-    if mode == 0:
+    if mode == 4:
         # the stiff loop follows the reference: no overshoot above 110 %
         assert peak[True] <= 1.10
     else:
@@ -217,7 +217,7 @@ def test_normal_drilling_unchanged():
 
 def test_short_stiff_string_weak_drive_mode_0():
     """The case the Rust property test found once it varied the rig
-    (`stiff_string_latched_at_full_speed`), through both FMUs: mode 0 latches at full speed
+    (`stiff_string_latched_at_full_speed`), through both FMUs: mode 4 latches at full speed
     on a 1923 m string (c = 476 N.m/rad) with a 20 kW drive and a 43.7 kN.m limit; WoB
     80.7 t (stuck), stop at 70.4 s for 10.7 s, then 60 rpm again. Without prevention the
     drive runs away backwards; with it, never, and the command keeps the braking-power bound.
@@ -235,14 +235,14 @@ def test_short_stiff_string_weak_drive_mode_0():
     for p in (False, True):
         res[p] = simulate(
             operator, 160.0, H, plant_params={**rig, "P_brake": P_brake},
-            controller_params={**rig, "mode": 0, "backspin_prevention": p,
+            controller_params={**rig, "mode": 4, "backspin_prevention": p,
                                "P_brake_ctrl": 0.8 * P_brake, "M_res": 0.1 * M_max_op},
             record=RECORD)
     runaway = {p: bool(np.any((r["plant.omega_1"] < 0) & (r["plant.P_1"] <= -0.999 * P_brake)))
                for p, r in res.items()}
     on = res[True]
     bound = 0.8 * P_brake / (np.abs(on["controller.m_hat"]) + M_acc)
-    print(f"\nshort stiff string, mode 0, 20 kW: runaway without {runaway[False]}, with "
+    print(f"\nshort stiff string, mode 4, 20 kW: runaway without {runaway[False]}, with "
           f"{runaway[True]}; peak reverse {M.backspin_peak_speed(res[False]['plant.omega_1']):.2f}"
           f" -> {M.backspin_peak_speed(on['plant.omega_1']):.2f} rad/s")
     assert runaway[False]

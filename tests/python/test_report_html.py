@@ -98,7 +98,7 @@ def test_figures_are_grids_a_person_can_read(report):
     from drillsim.figures import case_grid
     from drillsim import scenarios as S
     labels = [c["label"] for c in S.cases(S.load("S2"))]
-    assert case_grid(labels) == (["mode 0", "mode 1", "mode 2"],
+    assert case_grid(labels) == (["mode 4", "mode 1", "mode 5"],
                                  ["40 rpm", "60 rpm", "80 rpm"])
     assert case_grid(labels[:3]) is None
     w, h = Image.open(report / "S2.png").size

@@ -75,7 +75,7 @@ def test_run_case_rows_agree_between_backends(fmus):
 
 @pytest.mark.parametrize("sid,label,kw", [
     ("S1", "mode 1 (PI + torque feedback)", {}),
-    ("S2", "mode 0, 60 rpm", {"h": 0.02, "record_step": 0.02}),  # h = 4 T, as given
+    ("S2", "mode 4, 60 rpm", {"h": 0.02, "record_step": 0.02}),  # h = 4 T, as given
     ("S2", "mode 1, 60 rpm", {"h": 0.00125, "record_step": 0.005, "scheme": "jacobi"}),
 ])
 def test_scenario_runs_agree_between_backends(sid, label, kw):

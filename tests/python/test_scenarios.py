@@ -29,25 +29,25 @@ def metrics(scenario: str, label: str) -> dict:
 
 def test_S1_first_mode_damping_per_mode():
     z = {m: metrics("S1", lab)["zeta_modal"] for m, lab in
-         [(0, "mode 0 (stiff PI)"), (1, "mode 1 (PI + torque feedback)"),
-          (2, "mode 2 (soft speed)")]}
+         [(4, "mode 4 (stiff PI)"), (1, "mode 1 (PI + torque feedback)"),
+          (5, "mode 5 (soft speed)")]}
     print("S1 modal zeta:", z)
     assert z[1] >= 0.5
-    assert z[0] < 0.1
-    assert z[2] < z[1]
+    assert z[4] < 0.1
+    assert z[5] < z[1]
 
 
 # --- S2 ---------------------------------------------------------------------------------
 
 
 def test_S2_stick_slip_severity_at_60_rpm():
-    m1, m0 = metrics("S2", "mode 1, 60 rpm"), metrics("S2", "mode 0, 60 rpm")
+    m1, m0 = metrics("S2", "mode 1, 60 rpm"), metrics("S2", "mode 4, 60 rpm")
     s1, s0 = m1["SSS"], m0["SSS"]
-    print(f"S2 60 rpm 15 t: SSS mode 1 {s1:.4f}, mode 0 {s0:.3f}; mode 1 bit speed error "
+    print(f"S2 60 rpm 15 t: SSS mode 1 {s1:.4f}, mode 4 {s0:.3f}; mode 1 bit speed error "
           f"{m1['speed_error']:.2e}, command p-p {m1['m_1R_p2p']:.0f} N.m")
     assert s1 < 0.05
     assert s0 > 0.8
-    # the verdict: mode 1 stick-slip-free with a healthy loop, mode 0 not
+    # the verdict: mode 1 stick-slip-free with a healthy loop, mode 4 not
     assert m1["stick_slip_free"] == 1.0 and m0["stick_slip_free"] == 0.0
     assert m1["speed_error"] < 0.01 and m1["m_1R_p2p"] < 5e3
 
@@ -61,16 +61,16 @@ def envelope_probe(mode: int, wob: float) -> dict:
 
 def test_S2_envelope_ratios_at_60_rpm():
     """`make demo`'s bisection (20 s WoB ramp) gives at 60 rpm envelopes of about 10 t
-    (mode 0), 7.7 t (mode 2) and 15.6 t (mode 1). Three runs bound them: modes 0 and 2
+    (mode 4), 7.7 t (mode 5) and 15.6 t (mode 1). Three runs bound them: modes 4 and 5
     stick-slip at 10.5 t and 10 t, mode 1 does not at 15 t, so mode 1's envelope is at least
-    1.5x mode 2's and 1.43x mode 0's; the 3x asked of mode 0 does not hold with this ramp
-    (docs/validation.md: mode 1 is limited by the stick the ramp provokes, mode 0 by the
+    1.5x mode 5's and 1.43x mode 4's; the 3x asked of mode 4 does not hold with this ramp
+    (docs/validation.md: mode 1 is limited by the stick the ramp provokes, mode 4 by the
     linear instability); with an 80 s ramp mode 1 is free of stick-slip at 25 t."""
     thr = 0.1
-    p0, p2 = envelope_probe(0, 10.5), envelope_probe(2, 10.0)
+    p0, p2 = envelope_probe(4, 10.5), envelope_probe(5, 10.0)
     p1 = metrics("S2", "mode 1, 60 rpm")  # 15 t
     s0, s2, s1 = p0["SSS"], p2["SSS"], p1["SSS"]
-    print(f"SSS mode 0 @ 10.5 t {s0:.3f}, mode 2 @ 10 t {s2:.3f}, mode 1 @ 15 t {s1:.4f}")
+    print(f"SSS mode 4 @ 10.5 t {s0:.3f}, mode 5 @ 10 t {s2:.3f}, mode 1 @ 15 t {s1:.4f}")
     assert s0 >= thr and s2 >= thr
     assert s1 < thr
     assert (p0["stick_slip_free"], p2["stick_slip_free"], p1["stick_slip_free"]) == (0, 0, 1)
@@ -155,8 +155,8 @@ def test_stiff_pi_tolerates_a_communication_step_of_4T():
     """Mode 0 with h = 4 T = 20 ms (the controller then runs one sample designed for h)
     stays within 2 %; mode 1 does not (its estimator needs a fresh omega_1 every sample,
     docs/validation.md), which is why the runner never uses h > T."""
-    a = comm_run("mode 0, 60 rpm", 0.005, 0.000625)
-    b = comm_run("mode 0, 60 rpm", 0.02, 0.000625)
+    a = comm_run("mode 4, 60 rpm", 0.005, 0.000625)
+    b = comm_run("mode 4, 60 rpm", 0.02, 0.000625)
     keys = ("SSS", "m_peak")
     assert max(abs(a[k] - b[k]) / abs(a[k]) for k in keys) < 0.02
     sc = S.load("S5")

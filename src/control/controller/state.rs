@@ -76,10 +76,14 @@ impl Controller {
         if !(0..=3).contains(&self.out.on_bottom) {
             return Err("controller state: on-bottom output".into());
         }
+        if !self.zt.magnitudes().iter().all(|v| v.is_finite()) {
+            return Err("controller state: non-finite ZTorque band-pass".into());
+        }
         if internal
             .iter()
             .chain(&self.est.state())
             .chain(&self.ff.magnitudes())
+            .chain(&self.zt.magnitudes())
             .chain(&outputs)
             .any(implausible)
         {
@@ -196,5 +200,7 @@ crate::state_codec! {
     // design §11.7: the breakaway schedule
     breakaway,
     // design §11.8: the on-bottom state
-    ob, steady_last, out.on_bottom
+    ob, steady_last, out.on_bottom,
+    // design §4.7: ZTorque's band-pass
+    zt
 }

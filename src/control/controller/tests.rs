@@ -166,8 +166,9 @@ fn validate_names_the_offending_parameter() {
     };
     let e = Controller::new(&slow).unwrap_err();
     assert!(e.contains("T_sigma"), "{e}");
-    assert_eq!(ControlMode::from_i32(2).unwrap(), ControlMode::SoftSpeed);
-    assert!(ControlMode::from_i32(3).unwrap_err().contains("mode"));
+    assert_eq!(ControlMode::from_i32(2).unwrap(), ControlMode::SoftTorque);
+    assert_eq!(ControlMode::from_i32(5).unwrap(), ControlMode::SoftSpeed);
+    assert!(ControlMode::from_i32(6).unwrap_err().contains("mode"));
 }
 
 #[test]
