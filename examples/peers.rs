@@ -30,7 +30,11 @@ fn main() {
     ];
     println!(
         "wiring: {}",
-        if wiring == Wiring::ALL { "every input" } else { "speed and torque" }
+        if wiring == Wiring::ALL {
+            "every input"
+        } else {
+            "speed and torque"
+        }
     );
     println!(
         "| rig, speed | stiff (0) | SoftTorque (2) | ZTorque (3) | PI_m (1) | 1 / best peer |"

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DrillStringController" guid="{2987783a-83ac-1c20-c91f-817431f7e287}" description="Drill-string active damping: PI speed controller with estimator-based drill-string torque feedback, damping-optimum tuning, back-spin prevention and auto-tuning" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DrillStringController" guid="{e344f023-81b2-0fe8-b70d-02437a8bee43}" description="Drill-string active damping: PI speed controller with estimator-based drill-string torque feedback, damping-optimum tuning, back-spin prevention and auto-tuning" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DrillStringController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad/s">
@@ -275,8 +275,8 @@
       <Real unit="1" start="8.0" min="0.5" max="100.0"/>
     </ScalarVariable>
     <!-- index 53 -->
-    <ScalarVariable name="mode" valueReference="52" description="0 pure PI (stiff), 1 PI + torque feedback, 2 soft-speed baseline" causality="parameter" variability="fixed">
-      <Integer start="1" min="0" max="2"/>
+    <ScalarVariable name="mode" valueReference="52" description="0 stiff PI (published), 1 PI + torque feedback, 2 SoftTorque (published), 3 ZTorque (published), 4 stiff PI (damping optimum), 5 soft speed (K_R = Z)" causality="parameter" variability="fixed">
+      <Integer start="1" min="0" max="5"/>
     </ScalarVariable>
     <!-- index 54 -->
     <ScalarVariable name="M_res" valueReference="53" description="Safe torque reserve kept for holding the string" causality="parameter" variability="fixed">

@@ -196,12 +196,17 @@ fn the_autotune_golden_holds_a_running_frequency_estimator() {
 }
 
 /// Controller states of the previous layouts (v9, before the breakaway schedule; v10, before
-/// the identification on any start; kept under `tests/golden/v9/` and `tests/golden/v10/`) are
+/// the identification on any start; v11, before ZTorque's band-pass; kept under
+/// `tests/golden/v9/`, `tests/golden/v10/` and `tests/golden/v11/`) are
 /// refused with a message naming both versions (the instance-level all-or-nothing of a refused
 /// state is `tests/reliability.rs`'s).
 #[test]
 fn controller_states_of_the_previous_layouts_are_refused_by_version() {
-    for (dir, tag) in [("v9", "0x44534354524c0009"), ("v10", "0x44534354524c000a")] {
+    for (dir, tag) in [
+        ("v9", "0x44534354524c0009"),
+        ("v10", "0x44534354524c000a"),
+        ("v11", "0x44534354524c000b"),
+    ] {
         let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
             .join(format!("tests/golden/{dir}/drilling_controller.state"));
         let old = std::fs::read(&p).unwrap();
@@ -213,7 +218,7 @@ fn controller_states_of_the_previous_layouts_are_refused_by_version() {
             .expect_err(dir);
         assert!(
             e.contains(&format!(
-                "wrong tag/version {tag} (this build reads 0x44534354524c000b)"
+                "wrong tag/version {tag} (this build reads 0x44534354524c000c)"
             )),
             "{e}"
         );

@@ -25,11 +25,11 @@
 pub mod breakaway;
 mod c_api;
 mod coupling;
+pub mod driller;
 mod fmu_loop;
 pub mod fuzzing;
 pub mod linearize;
 mod rig;
-pub mod driller;
 pub mod starts;
 pub mod two_mass;
 
@@ -38,8 +38,8 @@ pub use coupling::{Operator, Scheme};
 pub use drillstring::plant::Damping;
 pub use fmu_loop::{
     largest_passing, s2_drilling, s2_envelope, s2_envelope_wired, s2_record, s2_record_coupled,
-    s2_record_next_stand, s2_record_wired,
-    startup_operator, ClosedLoop, Health, Point, Wiring, HEALTHY_M_1R_P2P,
+    s2_record_next_stand, s2_record_wired, startup_operator, ClosedLoop, Health, Point, Wiring,
+    HEALTHY_M_1R_P2P,
 };
 pub use rig::{
     bit_torque_per_tonne, damping_variants, freeing_weight, known_plant, known_rig, named_plant,
