@@ -10,9 +10,10 @@
 //! `m_off` by [`SIGNATURE_ON`] of the torque limit (a sliding bit's torque or a stuck bit's
 //! wind-up), off again below [`SIGNATURE_OFF`]. `m_off` is the mean of `m_hat` over
 //! [`LEARN_PERIODS`] first-mode periods of steady turning at one reference with the bit off
-//! bottom, learned anew after every change of the reference off bottom (the last one stays in
+//! bottom (in use from [`LEARN_MIN`] periods on), learned anew after every change of the reference off bottom (the last one stays in
 //! use until the new one is complete) and frozen on bottom (a tracking filter would follow a
-//! slow weight ramp and never see it). At rest with a
+//! slow weight ramp and never see it). Off bottom it speaks only once a quarter period of
+//! the present turning has been learned from. At rest with a
 //! relaxed string (`|m_hat|` below [`SIGNATURE_OFF`] of the limit) the signature says off
 //! bottom: a stuck bit keeps the string wound.
 
@@ -27,8 +28,11 @@ pub const W_LAG: f64 = 0.1;
 /// signature says on bottom, and below which it says off again.
 pub const SIGNATURE_ON: f64 = 0.03;
 pub const SIGNATURE_OFF: f64 = 0.015;
-/// First-mode periods of steady turning over which the off-bottom torque is learned.
+/// First-mode periods of steady turning over which the off-bottom torque is learned, and
+/// after which the mean so far is put in use (a weight that comes on soon after the string
+/// reached its speed stops the steady turning within a period).
 pub const LEARN_PERIODS: f64 = 1.0;
+pub const LEARN_MIN: f64 = 0.25;
 
 crate::int_enum! {
     /// What the on-bottom state comes from (`on_bottom` output).
@@ -112,7 +116,10 @@ impl OnBottom {
             return;
         }
         let learning = LEARN_PERIODS * u.period;
-        if self.have {
+        // off bottom, the signature speaks again once the turning since the last rest or
+        // change of the reference has been learned from (a string still swinging after a
+        // stop, or a start's transient, is no bit on bottom)
+        if self.have && (self.signature_on || self.learned >= LEARN_MIN * u.period) {
             let excess = s * (u.m_hat - self.m_off);
             let threshold = if self.signature_on {
                 SIGNATURE_OFF
@@ -134,7 +141,7 @@ impl OnBottom {
             // (11.9): the running mean of m_hat over the learning time
             self.learned += u.T;
             self.m_new += (u.m_hat - self.m_new) * u.T / self.learned;
-            if self.learned >= learning {
+            if self.learned >= LEARN_MIN * u.period {
                 self.m_off = self.m_new;
                 self.have = true;
             }
@@ -256,10 +263,11 @@ mod tests {
         // stopped with the string wound: still on; relaxed: off
         assert!(run(&mut ob, &inputs(false, 0.0, 10e3, 0.0), 1.0));
         assert!(!run(&mut ob, &inputs(false, 0.0, 100.0, 0.0), 0.01));
-        // a new reference is learned anew; the last off-bottom torque is in use meanwhile
-        assert!(!run(&mut ob, &inputs(false, 0.0, 2.5e3, 4.0), 4.9));
+        // a new reference is learned anew; the last off-bottom torque is in use until a
+        // quarter period has been learned
+        assert!(!run(&mut ob, &inputs(false, 0.0, 2.5e3, 4.0), 1.2));
         assert!((ob.m_off() - 2e3).abs() < 1e-9);
-        assert!(!run(&mut ob, &inputs(false, 0.0, 2.5e3, 4.0), 0.2));
+        assert!(!run(&mut ob, &inputs(false, 0.0, 2.5e3, 4.0), 0.1));
         assert!((ob.m_off() - 2.5e3).abs() < 1e-6);
         assert!(run(&mut ob, &inputs(false, 0.0, 4.1e3, 4.0), 0.005));
     }
