@@ -1,8 +1,8 @@
 //! What each of the driller's signals buys (design §11.8): the S2 envelope (t) at 40, 60 and
 //! 80 rpm and the S2 IAE at 15 t and 60 rpm of mode 1 on four rigs, first stand (the bit torque
 //! per weight unknown), for each wiring: speed only (`m_1` not connected), speed and torque,
-//! + `bit_on_bottom`, + `WoB`. Stiffness-proportional string damping (the plant's default),
-//! the string turning at the reference from the start (the S2 protocol).
+//! then `bit_on_bottom` and `WoB` added. Stiffness-proportional string damping (the plant's
+//! default), the string turning at the reference from the start (the S2 protocol).
 //!
 //! `cargo run --release --example wiring`
 #![allow(non_snake_case)]
