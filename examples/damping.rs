@@ -29,7 +29,11 @@ fn main() {
                         "{:.3}, {:.1}{}",
                         h.SSS,
                         h.m_1R_p2p / 1e3,
-                        if h.stick_slip_free() { "" } else { " (unhealthy)" }
+                        if h.stick_slip_free() {
+                            ""
+                        } else {
+                            " (unhealthy)"
+                        }
                     )
                 })
                 .collect();
