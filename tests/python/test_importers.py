@@ -3,7 +3,9 @@
 (ecospy: in-process, from the SSP package, and through its proxyfmu server, one process per
 FMU instance). Every run is the default drilling scenario S2 (60 rpm, WoB ramp to 15 t over
 20 s, controller mode 1, 30 s at h = 5 ms) and must reproduce the fmpy master
-(drillsim.master.simulate) step by step.
+(drillsim.master.simulate) step by step. The drivable package (the one the CLI writes, with
+system connectors) is driven through those connectors alone, in S2 with every operator input
+moving (DRIVER), by fmpy.ssp and by libcosim.
 
 Start-up semantics of the importers, as measured here:
 - master, libcosim, Ecos: the inputs of the first step are the FMUs' outputs after
@@ -14,6 +16,12 @@ Start-up semantics of the importers, as measured here:
   as f(t) reaches the FMU one step late, and its row labelled t holds the values after the step
   to t + h. The test feeds WoB(t + h) and gives the constant operator inputs as an SSP parameter
   set (start values): then the runs agree (WoB(0) = 0 = the connector's start value).
+  Driven through the system connectors alone, every operator input is 0 (false) in the first
+  step: the master reproduces that with the same operator, zero at t = 0 (delayed_operator).
+- libcosim 0.0.6 refuses an SSD whose connections start or end at the system (its
+  ssp_parser requires startElement and endElement): the drivable package is run by libcosim
+  from the package's FMUs and component connections, with the system connectors resolved from
+  the SSD by this test (run_libcosim_system).
 """
 from __future__ import annotations
 
@@ -67,11 +75,11 @@ def reference():
     return {s: r[s][1:] for s in SIGNALS}
 
 
-def assert_agrees(name: str, got: dict, ref: dict, first: int = 0) -> None:
+def assert_agrees(name: str, got: dict, ref: dict, first: int = 0, signals=SIGNALS) -> None:
     """Each signal within REL of the master's from step `first` on, relative to the sample
     (with a floor of 1e-3 of the signal's peak, for zero crossings)."""
     worst = {}
-    for s in SIGNALS:
+    for s in signals:
         a = np.asarray(got[s], dtype=float)[first:N]
         b = ref[s][first:N]
         assert a.shape == b.shape, f"{name}: {s} has {a.shape} samples, master {b.shape}"
@@ -99,11 +107,12 @@ def vr():
 
 @pytest.fixture(scope="module")
 def ssp(tmp_path_factory) -> Path:
-    """The S2 package for libcosim and Ecos: operator inputs are start values (component
-    parameter sets named S2) and WoB is set by the importer's own API."""
+    """The closed S2 package for libcosim and Ecos (no system connectors, which both refuse):
+    operator inputs are start values (component parameter sets named S2) and WoB is set by
+    the importer's own API."""
     return structure.write_ssp(
-        tmp_path_factory.mktemp("ssp") / "S2.ssp", observe=SIGNALS, parameters=START,
-        parameter_set_name="S2", stop_time=T_END)
+        tmp_path_factory.mktemp("ssp") / "S2.ssp", system_inputs=(), system_outputs=(),
+        observe=SIGNALS, parameters=START, parameter_set_name="S2", stop_time=T_END)
 
 
 @pytest.fixture(scope="module")
@@ -112,7 +121,58 @@ def ssp_with_input(tmp_path_factory) -> Path:
     WoB is a system input connector."""
     return structure.write_ssp(
         tmp_path_factory.mktemp("ssp") / "S2_input.ssp", system_inputs=("WoB",),
-        observe=SIGNALS, parameters=START, parameter_set_name="S2", stop_time=T_END)
+        system_outputs=(), observe=SIGNALS, parameters=START, parameter_set_name="S2",
+        stop_time=T_END)
+
+
+@pytest.fixture(scope="module")
+def drivable_ssp(tmp_path_factory) -> Path:
+    """The package `python -m drillsim.structure OUT` writes (default FMUs and parameters)."""
+    out = tmp_path_factory.mktemp("cli")
+    structure.main([str(out)])
+    return out / f"{structure.SYSTEM_NAME}.ssp"
+
+
+# S2 with every operator input moving, through the system connectors: the speed reference
+# stepped to 60 rpm, the S2 weight ramp, the bit on bottom from 0.5 s (the stuck-bit hold
+# engaged), the operator's torque limit lowered from 50 to 35 kN.m at 22 s and an auto-tune
+# request (a rising edge) at 26 s
+M_MAX_LOW, T_M_MAX, T_AUTOTUNE = 35e3, 22.0, 26.0
+
+
+def driver(t: float) -> dict:
+    return {"omega_R_op": OMEGA_R_OP, "WoB": wob(t), "bit_on_bottom": t >= 0.5,
+            "M_max_op": 50e3 if t < T_M_MAX else M_MAX_LOW, "autotune": t >= T_AUTOTUNE}
+
+
+def delayed_operator(t: float) -> dict:
+    """`driver` as fmpy.ssp's system inputs deliver it when fed driver(t + h): every
+    connector is 0 (false) in the first step."""
+    return {k: type(v)(0) for k, v in driver(t).items()} if t == 0.0 else driver(t)
+
+
+OUTPUTS = [".".join(structure.SYSTEM_OUTPUTS[n]) for n in structure.SYSTEM_OUTPUTS]
+
+
+def master_driven(operator) -> dict:
+    r = master.simulate(operator, T_END, H, record=OUTPUTS)
+    assert len(r.t) == N + 1
+    return {s: r[s][1:] for s in OUTPUTS}
+
+
+def assert_every_input_acts(name: str, got: dict) -> None:
+    """What a dead wire would leave at its start value shows in the outputs: the speed
+    reference in use is the operator's until the bit is put on bottom, then the stuck-bit
+    hold takes it down to the motor speed; the weight loads the bit; the lowered torque limit
+    is the one in use (less the reserve M_res); the auto-tune request leaves state 0."""
+    k = lambda t: int(round(t / H))  # noqa: E731  (row k: after the step to (k + 1) h)
+    assert (got["controller.omega_R"][1:k(0.5) - 1] == OMEGA_R_OP).all(), name
+    assert got["controller.omega_R"][k(0.5) + 1] < 0.8 * OMEGA_R_OP, name
+    assert got["plant.m_f2"][k(20.0):].max() > 5e3, name
+    assert got["controller.M_max"][k(T_M_MAX) - 2] > M_MAX_LOW, name
+    assert got["controller.M_max"][k(T_M_MAX) + 2:].max() < M_MAX_LOW, name
+    assert (got["controller.autotune_state"][:k(T_AUTOTUNE) - 1] == 0).all(), name
+    assert (got["controller.autotune_state"][k(T_AUTOTUNE) + 2:] != 0).all(), name
 
 
 # --- the structure files themselves -----------------------------------------------------------
@@ -120,8 +180,7 @@ def ssp_with_input(tmp_path_factory) -> Path:
 def test_ssp_package_follows_the_master_connections_and_validates(tmp_path):
     from fmpy.ssp.ssd import get_connections, read_ssd
 
-    inputs = tuple(master.OPERATOR_INPUTS)
-    p = structure.write_ssp(tmp_path / "a.ssp", system_inputs=inputs)
+    p = structure.write_ssp(tmp_path / "a.ssp")  # by default: the drivable package
     ssd = read_ssd(str(p))  # validates against the SSP 1.0 schema shipped with fmpy
     got = {((a.parent.name, a.name), (b.parent.name, b.name))
            for a, b in get_connections(ssd.system)}
@@ -132,13 +191,69 @@ def test_ssp_package_follows_the_master_connections_and_validates(tmp_path):
     expected |= {((structure.SYSTEM_NAME, op), target)
                  for op, target in master.OPERATOR_INPUTS_ALSO.items()}
     assert ((structure.SYSTEM_NAME, "WoB"), ("controller", "WoB")) in expected
+    # every main output (the master's default record) is a system output
+    expected |= {((inst, var), (structure.SYSTEM_NAME, var))
+                 for inst, var in (r.split(".", 1) for r in master.DEFAULT_RECORD)}
     assert got == expected
     with zipfile.ZipFile(p) as z:
         for fmu in (master.PLANT_FMU, master.CONTROLLER_FMU):
             assert z.read(f"resources/{fmu.name}") == fmu.read_bytes()
     # deterministic: the same inputs give a byte-identical package
-    q = structure.write_ssp(tmp_path / "b.ssp", system_inputs=inputs)
+    q = structure.write_ssp(tmp_path / "b.ssp")
     assert p.read_bytes() == q.read_bytes()
+
+
+def system_connectors(ssp: Path) -> dict:
+    """name -> (kind, type, unit) of the system's own connectors, and the SSD's units as
+    name -> {attribute: value} of their BaseUnit."""
+    ns = {"ssd": structure.NS_SSD, "ssc": structure.NS_SSC}
+    with zipfile.ZipFile(ssp) as z:
+        root = ET.fromstring(z.read("SystemStructure.ssd"))
+    conns = {}
+    for c in root.findall("ssd:System/ssd:Connectors/ssd:Connector", ns):
+        (ty,) = list(c)
+        conns[c.get("name")] = (c.get("kind"), ty.tag.split("}")[1], ty.get("unit"))
+    units = {u.get("name"): dict(u.find("ssc:BaseUnit", ns).attrib)
+             for u in root.findall("ssd:Units/ssc:Unit", ns)}
+    return conns, units
+
+
+def test_the_cli_package_has_the_operator_inputs_and_main_outputs_with_units(drivable_ssp):
+    from fmpy import read_model_description
+
+    conns, units = system_connectors(drivable_ssp)
+    inputs = {n for n, (kind, *_) in conns.items() if kind == "input"}
+    assert inputs == {"omega_R_op", "WoB", "bit_on_bottom", "M_max_op", "autotune"}
+    outputs = {n for n, (kind, *_) in conns.items() if kind == "output"}
+    assert outputs == {r.split(".", 1)[1] for r in master.DEFAULT_RECORD}
+    # the contract's units (README variable tables), in SI base units with their factor
+    assert conns["omega_R_op"] == ("input", "Real", "rad/s")
+    assert conns["WoB"] == ("input", "Real", "t")
+    assert conns["M_max_op"] == ("input", "Real", "N.m")
+    assert conns["bit_on_bottom"] == ("input", "Boolean", None)
+    assert conns["autotune"] == ("input", "Boolean", None)
+    assert conns["m_1R"] == ("output", "Real", "N.m")
+    assert conns["omega_2"] == ("output", "Real", "rad/s")
+    assert conns["backspin_state"] == ("output", "Integer", None)
+    assert units["t"] == {"kg": "1", "factor": "1000.0"}
+    assert units["rad/s"] == {"rad": "1", "s": "-1"}
+    assert units["N.m"] == {"kg": "1", "m": "2", "s": "-2"}
+    # each connector has its variable's type and unit, and every unit used is defined
+    vars_ = {inst: {v.name: v for v in read_model_description(str(f)).modelVariables}
+             for inst, f in (("plant", master.PLANT_FMU), ("controller", master.CONTROLLER_FMU))}
+    for name, (kind, ty, unit) in conns.items():
+        targets = (structure.input_targets(name) if kind == "input"
+                   else [structure.SYSTEM_OUTPUTS[name]])
+        for inst, var in targets:
+            v = vars_[inst][var]
+            assert (v.type, v.unit if v.type == "Real" else None) == (ty, unit), (name, inst)
+        assert unit is None or unit in units, name
+
+
+def test_the_cli_closed_package_has_no_system_connectors(tmp_path):
+    structure.main([str(tmp_path), "--closed"])
+    conns, _ = system_connectors(tmp_path / f"{structure.SYSTEM_NAME}.ssp")
+    assert conns == {}
 
 
 def test_ssp_parameter_sets_are_valid_ssv_bound_to_components(ssp):
@@ -198,6 +313,24 @@ def test_fmpy_ssp_runner(ssp_with_input, reference):
     # its loop `while time < stop_time` with time accumulated by += h may add a step
     assert len(r) in (N, N + 1)
     assert_agrees("fmpy.ssp", {s: r[s] for s in SIGNALS}, reference)
+
+
+def test_fmpy_ssp_drives_the_cli_package_through_its_system_connectors(drivable_ssp):
+    from fmpy.ssp.simulation import simulate_ssp
+
+    # no parameter set: every operator input through the system input connectors (fed one
+    # step ahead, module docstring), every result read from the system output connectors;
+    # the runner's time is a sum of steps, the driver gets the grid point k h it stands for
+    r = simulate_ssp(str(drivable_ssp), stop_time=T_END, step_size=H,
+                     input={name: (lambda t, name=name: driver((round(t / H) + 1) * H)[name])
+                            for name in master.OPERATOR_INPUTS})
+    assert len(r) in (N, N + 1)
+    got = {o: np.asarray(r[o.split(".", 1)[1]][:N], dtype=float) for o in OUTPUTS}
+    assert_every_input_acts("fmpy.ssp (system connectors)", got)
+    # the same calls in the same order as the master's: the same result to the bit
+    ref = master_driven(delayed_operator)
+    for o in OUTPUTS:
+        assert np.array_equal(got[o], ref[o]), o
 
 
 # --- libcosim ---------------------------------------------------------------------------------
@@ -262,6 +395,79 @@ def test_libcosim_from_ssp_package(cosim, ssp, vr, reference):
     ex = E.CosimExecution.from_ssp_file(str(ssp), int(round(H * 1e9)))
     assert ex.num_slaves() == 2
     assert_agrees("libcosim (SSP)", run_cosim(cosim, ex, vr), reference)
+
+
+def run_libcosim_system(cosim, ssp: Path, workdir: Path, operator) -> dict:
+    """The SSP's system, as the SSD describes it, in libcosim: its components (the package's
+    FMUs) and component-to-component connections as libcosim's SSP loader makes them; the
+    system connectors, which that loader refuses, resolved here: each input's value at t is
+    set on every component connector the SSD connects it to (override manipulator) before
+    the step from t, and each output is read after the step from the component connector
+    connected to it. Returns {"instance.variable": samples} of the system outputs."""
+    from fmpy import read_model_description
+    from fmpy.ssp.ssd import get_connections, read_ssd
+
+    E, M, O, S = cosim
+    ssd = read_ssd(str(ssp))
+    system = ssd.system
+    with zipfile.ZipFile(ssp) as z:
+        z.extractall(workdir)
+    ex = E.CosimExecution.from_step_size(int(round(H * 1e9)))
+    idx, var = {}, {}
+    for c in system.elements:
+        idx[c.name] = ex.add_local_slave(S.CosimLocalSlave(str(workdir / c.source), c.name))
+        assert idx[c.name] >= 0
+        var[c.name] = {v.name: v for v in
+                       read_model_description(str(workdir / c.source)).modelVariables}
+    drives, shows = {}, {}
+    for a, b in get_connections(system):
+        if a.parent is system:
+            drives.setdefault(a.name, []).append((b.parent.name, b.name))
+        elif b.parent is system:
+            shows[b.name] = (a.parent.name, a.name)
+        else:
+            va, vb = var[a.parent.name][a.name], var[b.parent.name][b.name]
+            connect = {"Real": ex.connect_real_variables, "Integer": ex.connect_integer_variables,
+                       "Boolean": ex.connect_boolean_variables}[va.type]
+            assert connect(idx[a.parent.name], va.valueReference,
+                           idx[b.parent.name], vb.valueReference) == 0
+    assert set(drives) == {c.name for c in system.connectors if c.kind == "input"}
+    assert set(shows) == {c.name for c in system.connectors if c.kind == "output"}
+    man = M.CosimManipulator.create_override()
+    obs = O.CosimObserver.create_last_value()
+    assert ex.add_manipulator(man) and ex.add_observer(obs)
+    setter = {"Real": man.slave_real_values, "Integer": man.slave_integer_values,
+              "Boolean": man.slave_boolean_values}
+    getter = {"Real": obs.last_real_values, "Integer": obs.last_integer_values,
+              "Boolean": obs.last_boolean_values}
+    rows = {name: [] for name in shows}
+    for k in range(N):
+        for name, value in operator(k * H).items():
+            for inst, v in drives[name]:
+                vv = var[inst][v]
+                setter[vv.type](idx[inst], [vv.valueReference], [value])
+        assert ex.step(1), f"libcosim step {k} failed"
+        for name, (inst, v) in shows.items():
+            vv = var[inst][v]
+            rows[name].append(getter[vv.type](idx[inst], [vv.valueReference])[0])
+    return {f"{shows[n][0]}.{shows[n][1]}": np.array(rows[n], dtype=float) for n in shows}
+
+
+def test_libcosim_drives_the_cli_package_through_its_system_connectors(
+        cosim, drivable_ssp, tmp_path):
+    got = run_libcosim_system(cosim, drivable_ssp, tmp_path, driver)
+    assert set(got) == set(OUTPUTS)
+    assert_every_input_acts("libcosim (system connectors)", got)
+    assert_agrees("libcosim (system connectors)", got, master_driven(driver), signals=OUTPUTS)
+
+
+def test_libcosim_0_0_6_refuses_connections_to_the_system_connectors(cosim, drivable_ssp):
+    """Why run_libcosim_system resolves the system connectors itself: libcosim's own SSP
+    loader does not load the drivable package (if a later libcosim does, this fails and the
+    test above can load it with from_ssp_file)."""
+    E = cosim[0]
+    with pytest.raises(AssertionError, match="Unable to create execution"):
+        E.CosimExecution.from_ssp_file(str(drivable_ssp), int(round(H * 1e9)))
 
 
 # --- Ecos -------------------------------------------------------------------------------------
