@@ -43,8 +43,8 @@ _TYPES = {"Real": "Real", "Integer": "Integer", "Boolean": "Boolean"}
 # The system's output connectors: the master's default record, each named by its variable
 # (system connector name -> (instance, variable))
 SYSTEM_OUTPUTS = {r.split(".", 1)[1]: tuple(r.split(".", 1)) for r in DEFAULT_RECORD}
-assert len(SYSTEM_OUTPUTS) == len(DEFAULT_RECORD), "system output names must be unique"
-assert not set(SYSTEM_OUTPUTS) & set(OPERATOR_INPUTS), "a system connector name is used twice"
+if len(SYSTEM_OUTPUTS) != len(DEFAULT_RECORD) or set(SYSTEM_OUTPUTS) & set(OPERATOR_INPUTS):
+    raise ValueError("system connector names must be unique")
 
 # the SI base units of ssc:BaseUnit, as in FMI 2.0's BaseUnit
 _BASE = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
