@@ -16,7 +16,7 @@ WIN64_TARGET := x86_64-pc-windows-gnu
 # foreign target by itself (expanded when a recipe runs, after `deps` installed it)
 export BINDGEN_EXTRA_CLANG_ARGS_x86_64_pc_windows_gnu = -I$(lastword $(sort $(wildcard /usr/lib/llvm-*/lib/clang/*/include)))
 
-.PHONY: all deps browser venv fmus runner xml readme refs test test-rust test-python lint demo bench sweep clean fuzz
+.PHONY: all deps browser venv fmus runner xml readme refs goldens test test-rust test-python lint demo bench sweep clean fuzz
 
 all: fmus
 
@@ -87,6 +87,12 @@ lint: deps
 # <id>_ref.csv (python/drillsim/refs.py); tests/python/test_reference_results.py compares them
 refs: fmus venv
 	$(PY) -m drillsim.refs
+
+# the golden model states (tests/golden/) and the api_sequence fuzz regression corpus
+# (fuzz/regressions/api_sequence/), written by harness::golden; tests/state_golden.rs and
+# tests/fuzz_regressions.rs check that what is checked in is what it writes
+goldens: deps
+	$(CARGO) run --release --locked -p drillstring-harness --bin goldens
 
 test-rust: fmus
 	$(CARGO) test --workspace --release --locked

@@ -93,8 +93,9 @@ fn reproducers(target: &str) -> Vec<PathBuf> {
     files
 }
 
-/// Replays one reproducer in a thread (a hang fails the test instead of blocking it).
-fn replay(target: Target, path: &PathBuf) {
+/// Replays one reproducer in a thread (a hang fails the test instead of blocking it); returns
+/// the calls made on each FMU.
+fn replay(target: Target, path: &PathBuf) -> [Vec<Call>; 2] {
     let name = path.file_name().unwrap().to_string_lossy().into_owned();
     let data = std::fs::read(path).unwrap();
     let (tx, rx) = mpsc::channel();
@@ -147,6 +148,7 @@ fn replay(target: Target, path: &PathBuf) {
     for (_, m) in msgs.iter().filter(|(s, _)| *s == b::fmi2Status_fmi2Error) {
         println!("  refused: {m}");
     }
+    calls
 }
 
 #[test]
@@ -159,11 +161,58 @@ fn deserialize_state_reproducers_are_refused_or_run_in_bounded_time() {
     }
 }
 
+/// The corpus is `harness::fuzzing::api_cases()` as written by `make goldens`: every case
+/// a file, byte for byte, and no other file.
+#[test]
+fn the_api_sequence_corpus_is_the_designed_cases() {
+    let files = reproducers("api_sequence");
+    let cases = fuzzing::api_cases();
+    assert!(cases.len() >= 10, "{} cases", cases.len());
+    let names: Vec<String> = files
+        .iter()
+        .map(|f| f.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    let mut expected: Vec<String> = cases.iter().map(|c| c.name.to_string()).collect();
+    expected.sort();
+    assert_eq!(
+        names, expected,
+        "fuzz/regressions/api_sequence: run `make goldens`"
+    );
+    for case in &cases {
+        let f = files.iter().find(|f| f.ends_with(case.name)).unwrap();
+        assert_eq!(
+            std::fs::read(f).unwrap(),
+            case.bytes(),
+            "{}: not what api_cases() encodes (run `make goldens`)",
+            case.name
+        );
+    }
+}
+
+/// Every file of the corpus replays under the fuzz checks (`replay`), and every call returns
+/// the status its case expects of each FMU: the FMI 2.0 rules these sequences reach are
+/// asserted by themselves, not only through the state table the fuzz check reads.
 #[test]
 fn api_sequence_reproducers_are_refused_or_run_in_bounded_time() {
-    for f in &reproducers("api_sequence") {
-        replay(fuzzing::api_sequence_both, f);
+    let files = reproducers("api_sequence");
+    assert!(!files.is_empty(), "no api_sequence reproducers");
+    let mut wrong = Vec::new();
+    for f in &files {
+        let name = f.file_name().unwrap().to_string_lossy().into_owned();
+        let case = fuzzing::api_cases()
+            .into_iter()
+            .find(|c| c.name == name)
+            .unwrap_or_else(|| panic!("{name}: not a case of api_cases()"));
+        let calls = replay(fuzzing::api_sequence_both, f);
+        for (k, (fmu, calls)) in ["plant", "controller"].iter().zip(&calls).enumerate() {
+            let got: Vec<b::fmi2Status> = calls.iter().map(|(_, s)| *s).collect();
+            let want: Vec<b::fmi2Status> = case.calls.iter().map(|(_, e)| e[k]).collect();
+            if got != want {
+                wrong.push(format!("{name} ({fmu}): {calls:?}, expected {want:?}"));
+            }
+        }
     }
+    assert!(wrong.is_empty(), "{}", wrong.join("\n"));
 }
 
 /// The edit scripts of the reproducers edit the seed, a valid state after 20 steps: that

@@ -6,82 +6,14 @@
 //! - the same closed loop today writes the same bytes (the layout and the behaviour);
 //! - a model restored from the golden bytes continues exactly as the loop that wrote them.
 //!
-//! After an intended change of behaviour or of the layout (then with a new tag/version),
-//! rewrite the files with `DRILLSTRING_WRITE_GOLDEN=1 cargo test --release --test state_golden`.
+//! The cases are `harness::golden::CASES`. After an intended change of behaviour or of the
+//! layout (then with a new tag/version), rewrite the files with `make goldens`.
 
-use drillstring::control::controller::{ControllerOutputs, ControllerParams};
 use drillstring::fmi2::Fmi2Model;
-use drillstring::plant::PlantParams;
-use drillstring::state_io::{StateReader, StateWriter};
-use harness::{startup_operator, ClosedLoop, Operator, Scheme};
+use drillstring::state_io::StateReader;
+use harness::golden::{new_loop, run_to_save, state, state_path, Case, CASES};
+use harness::ClosedLoop;
 use std::path::PathBuf;
-
-const H: f64 = 0.005;
-const RPM: f64 = std::f64::consts::PI / 30.0;
-
-/// A closed loop after a fixed run, and its operator for the continuation.
-struct Case {
-    name: &'static str,
-    t_save: f64,
-    ctrl: fn() -> ControllerParams,
-    plant: fn() -> PlantParams,
-    op: fn(f64, &ControllerOutputs) -> Operator,
-}
-
-fn drilling_op(t: f64, c: &ControllerOutputs) -> Operator {
-    startup_operator(60.0 * RPM, 15.0)(t, c)
-}
-
-/// Off bottom at 60 rpm, autotune pressed at 2 s: at the save point the auto-tuner's
-/// frequency estimator runs (experiment (a)).
-fn autotune_op(t: f64, _: &ControllerOutputs) -> Operator {
-    Operator {
-        omega_R_op: 60.0 * RPM,
-        autotune: t >= 2.0,
-        ..Operator::default()
-    }
-}
-
-fn spinning_plant() -> PlantParams {
-    PlantParams {
-        omega_init: 60.0 * RPM,
-        ..PlantParams::default()
-    }
-}
-
-fn mode_1() -> ControllerParams {
-    ControllerParams {
-        mode: drillstring::control::controller::ControlMode::PiTorqueFeedback,
-        ..ControllerParams::default()
-    }
-}
-
-const CASES: [Case; 2] = [
-    Case {
-        name: "drilling",
-        t_save: 40.0,
-        ctrl: ControllerParams::default,
-        plant: PlantParams::default,
-        op: drilling_op,
-    },
-    Case {
-        name: "autotune",
-        t_save: 6.0,
-        ctrl: mode_1,
-        plant: spinning_plant,
-        op: autotune_op,
-    },
-];
-
-fn new_loop(c: &Case) -> ClosedLoop {
-    ClosedLoop::new(&(c.plant)(), &(c.ctrl)(), H, Scheme::Jacobi).expect("closed loop")
-}
-
-fn state<M: Fmi2Model>(m: &M) -> Vec<u8> {
-    let mut w = StateWriter::default();
-    m.write_state(&mut w);
-    w.bytes
-}
 
 fn restore<M: Fmi2Model>(m: &mut M, bytes: &[u8]) {
     let mut r = StateReader::new(bytes);
@@ -89,22 +21,13 @@ fn restore<M: Fmi2Model>(m: &mut M, bytes: &[u8]) {
     r.finish().expect("golden state read to its end");
 }
 
-fn path(case: &str, model: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/golden")
-        .join(format!("{case}_{model}.state"))
-}
-
 fn golden(case: &str, model: &str) -> Vec<u8> {
-    let p = path(case, model);
+    let p = state_path(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")),
+        case,
+        model,
+    );
     std::fs::read(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
-}
-
-/// The closed loop run to the save point.
-fn run_to_save(c: &Case) -> ClosedLoop {
-    let mut cl = new_loop(c);
-    cl.run(c.t_save, 1, c.op).expect("run");
-    cl
 }
 
 /// Every output of both models over `seconds` of continuation, as text (f64 `Debug` is the
@@ -114,18 +37,6 @@ fn continuation(cl: &mut ClosedLoop, c: &Case, seconds: f64) -> Vec<String> {
     rec.iter()
         .map(|p| format!("{} {:?} {:?}", p.t, p.plant, p.ctrl))
         .collect()
-}
-
-#[test]
-fn write_golden_states_when_asked() {
-    if std::env::var_os("DRILLSTRING_WRITE_GOLDEN").is_none() {
-        return;
-    }
-    for c in &CASES {
-        let cl = run_to_save(c);
-        std::fs::write(path(c.name, "plant"), state(&cl.plant)).unwrap();
-        std::fs::write(path(c.name, "controller"), state(&cl.ctrl)).unwrap();
-    }
 }
 
 #[test]

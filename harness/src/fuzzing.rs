@@ -428,3 +428,326 @@ pub fn api_sequence_both(
         api_sequence::<ControllerFmu>(cb, logging, data),
     ]
 }
+
+// ---------------------------------------------------------------------------------------------
+// the api_sequence regression corpus: designed call sequences with their expected statuses
+
+/// One call of an [`ApiCase`], encoded as [`api_sequence`] decodes it: the op byte, the f64
+/// argument and the value-reference byte.
+#[derive(Clone, Copy, Debug)]
+pub struct ApiCall {
+    op: u8,
+    x: f64,
+    vr: u8,
+}
+
+/// The statuses a case expects, one per FMU (plant, controller).
+pub type Expect = [b::fmi2Status; 2];
+/// `fmi2OK` from both FMUs.
+pub const OK: Expect = [a::OK, a::OK];
+/// `fmi2Error` from both FMUs.
+pub const ERR: Expect = [a::ERROR, a::ERROR];
+
+impl ApiCall {
+    const fn new(op: u8, x: f64, vr: u8) -> Self {
+        Self { op, x, vr }
+    }
+    /// `fmi2SetupExperiment` from t = 0, with the stop time if given.
+    pub const fn setup(stop: Option<f64>) -> Self {
+        match stop {
+            Some(t) => Self::new(0x20, t, 0),
+            None => Self::new(0, 0.0, 0),
+        }
+    }
+    pub const fn enter_init() -> Self {
+        Self::new(1, 0.0, 0)
+    }
+    pub const fn exit_init() -> Self {
+        Self::new(2, 0.0, 0)
+    }
+    pub const fn terminate() -> Self {
+        Self::new(3, 0.0, 0)
+    }
+    pub const fn reset() -> Self {
+        Self::new(4, 0.0, 0)
+    }
+    /// `fmi2DoStep` of 5 ms from the FMU's own time.
+    pub const fn step() -> Self {
+        Self::new(11, 0.0, 0)
+    }
+    /// `fmi2DoStep` of 5 ms from the communication point `t`.
+    pub const fn step_at(t: f64) -> Self {
+        Self::new(11 | 0x20, t, 0)
+    }
+    /// `fmi2DoStep` of `h` (capped at 10 s) from the FMU's own time.
+    pub const fn step_of(h: f64) -> Self {
+        Self::new(11 | 0x40, h, 0)
+    }
+    /// `fmi2GetReal` with the value-reference byte `vr` (see [`value_reference`]).
+    pub const fn get_real(vr: u8) -> Self {
+        Self::new(5, 0.0, vr)
+    }
+    /// `fmi2GetReal` with NULL arrays and the value-reference byte `vr`.
+    pub const fn get_real_null(vr: u8) -> Self {
+        Self::new(5 | 0x80, 0.0, vr)
+    }
+    /// `fmi2SetReal` of `x` with the value-reference byte `vr`.
+    pub const fn set_real(vr: u8, x: f64) -> Self {
+        Self::new(8, x, vr)
+    }
+    pub const fn get_state() -> Self {
+        Self::new(12, 0.0, 0)
+    }
+    pub const fn set_state() -> Self {
+        Self::new(13, 0.0, 0)
+    }
+    pub const fn free_state() -> Self {
+        Self::new(14, 0.0, 0)
+    }
+    /// Serialize the snapshot and deserialize it into the snapshot.
+    pub const fn serialize_round_trip() -> Self {
+        Self::new(15, 0.0, 0)
+    }
+    pub const fn get_status() -> Self {
+        Self::new(16, 0.0, 0)
+    }
+    pub const fn debug_logging(on: bool) -> Self {
+        Self::new(17 | if on { 0x20 } else { 0 }, 0.0, 0)
+    }
+    pub const fn cancel_step() -> Self {
+        Self::new(18, 0.0, 0)
+    }
+    /// `fmi2SetTime` (Model Exchange only).
+    pub const fn set_time() -> Self {
+        Self::new(19, 0.0, 0)
+    }
+}
+
+/// Value-reference bytes of [`value_reference`] for the cases, each with nvr 1 (bits 3-4):
+/// index 8, the plant's `theta_1` and the controller's `omega_R` (Real outputs); byte 42, the
+/// plant's index 0 (`m_1R`, a Real input: 42 is the length of its table) and the
+/// controller's index 42 (`J_1`, a fixed Real parameter); just past the table; huge.
+pub const VR_OUTPUT: u8 = 8;
+pub const VR_PLANT_INPUT: u8 = 42;
+pub const VR_PAST_TABLE: u8 = 0x80 | 0x08;
+pub const VR_HUGE: u8 = 0xc0 | 0x08;
+
+/// A designed input of the `api_sequence` target and the status it expects of each call.
+pub struct ApiCase {
+    /// the file name under `fuzz/regressions/api_sequence/`
+    pub name: &'static str,
+    /// logging on (byte 0 of the input): on in every case, so that the replay's check that
+    /// each fmi2Error comes with its log line applies
+    pub logging: bool,
+    pub calls: Vec<(ApiCall, Expect)>,
+}
+
+impl ApiCase {
+    /// The fuzz input: byte 0 the logging flag, then 10 bytes per call.
+    pub fn bytes(&self) -> Vec<u8> {
+        let mut out = vec![self.logging as u8];
+        for (c, _) in &self.calls {
+            out.push(c.op);
+            out.extend_from_slice(&c.x.to_le_bytes());
+            out.push(c.vr);
+        }
+        out
+    }
+}
+
+/// The checked-in corpus of the `api_sequence` target (`fuzz/regressions/api_sequence/`,
+/// written by `make goldens`): minimal sequences that each reach one rule of the FMI 2.0
+/// co-simulation contract (the state table of `fmi2-cs/src/state_machine.rs`, the doStep
+/// contract, value-reference and value checks, the FMU state functions), with the status the
+/// standard requires of every call. `make fuzz` starts from them as well.
+pub fn api_cases() -> Vec<ApiCase> {
+    use ApiCall as C;
+    let init = || {
+        vec![
+            (C::setup(None), OK),
+            (C::enter_init(), OK),
+            (C::exit_init(), OK),
+        ]
+    };
+    let case = |name, logging, calls: Vec<(ApiCall, Expect)>| ApiCase {
+        name,
+        logging,
+        calls,
+    };
+    let then = |mut a: Vec<(ApiCall, Expect)>, b: Vec<(ApiCall, Expect)>| {
+        a.extend(b);
+        a
+    };
+    vec![
+        case(
+            "lifecycle-terminate-reset-again",
+            true,
+            then(
+                init(),
+                vec![
+                    (C::step(), OK),
+                    (C::step(), OK),
+                    (C::get_real(VR_OUTPUT), OK),
+                    (C::terminate(), OK),
+                    (C::reset(), OK),
+                    (C::setup(Some(1.0)), OK),
+                    (C::enter_init(), OK),
+                    (C::exit_init(), OK),
+                    // from t = 0 again (the decoder's own time stays at the last step's end)
+                    (C::step(), ERR),
+                    (C::reset(), OK),
+                    (C::setup(None), OK),
+                    (C::enter_init(), OK),
+                    (C::exit_init(), OK),
+                    (C::step_at(0.0), OK),
+                ],
+            ),
+        ),
+        case(
+            "step-before-initialization-then-reset",
+            true,
+            vec![
+                (C::step(), ERR),
+                // the error state takes nothing but reset (and free)
+                (C::setup(None), ERR),
+                (C::reset(), OK),
+                (C::setup(None), OK),
+                (C::enter_init(), OK),
+                (C::exit_init(), OK),
+                (C::step(), OK),
+            ],
+        ),
+        case(
+            "step-in-initialization-mode",
+            true,
+            vec![
+                (C::setup(None), OK),
+                (C::enter_init(), OK),
+                (C::step(), ERR),
+            ],
+        ),
+        case(
+            "step-from-a-wrong-communication-point",
+            true,
+            then(
+                init(),
+                vec![(C::step(), OK), (C::step_at(0.0), ERR), (C::step(), ERR)],
+            ),
+        ),
+        case(
+            "step-of-zero-negative-from-nan",
+            true,
+            then(
+                init(),
+                vec![
+                    (C::step_of(0.0), ERR),
+                    (C::reset(), OK),
+                    (C::setup(None), OK),
+                    (C::enter_init(), OK),
+                    (C::exit_init(), OK),
+                    (C::step_of(-0.005), ERR),
+                    (C::reset(), OK),
+                    (C::setup(None), OK),
+                    (C::enter_init(), OK),
+                    (C::exit_init(), OK),
+                    // (a NaN step size decodes as 10 s: f64::min): a NaN point
+                    (C::step_at(f64::NAN), ERR),
+                ],
+            ),
+        ),
+        case(
+            "step-past-the-stop-time",
+            true,
+            vec![
+                (C::setup(Some(0.01)), OK),
+                (C::enter_init(), OK),
+                (C::exit_init(), OK),
+                (C::step(), OK),
+                (C::step(), OK),
+                (C::step(), ERR),
+            ],
+        ),
+        case(
+            "longest-step-in-bounded-time",
+            true,
+            then(init(), vec![(C::step_of(10.0), OK), (C::step_of(10.0), OK)]),
+        ),
+        case(
+            "unknown-and-huge-value-references",
+            true,
+            then(
+                init(),
+                vec![
+                    (C::get_real(VR_PAST_TABLE), ERR),
+                    (C::reset(), OK),
+                    (C::setup(None), OK),
+                    (C::enter_init(), OK),
+                    (C::exit_init(), OK),
+                    (C::get_real(VR_HUGE), ERR),
+                ],
+            ),
+        ),
+        case(
+            "null-arrays",
+            true,
+            then(init(), vec![(C::get_real_null(VR_OUTPUT), ERR)]),
+        ),
+        case(
+            "set-nan-and-out-of-range",
+            true,
+            then(
+                init(),
+                vec![
+                    // the plant's input m_1R: NaN and 1e300 refused; the controller's
+                    // fixed parameter J_1 cannot be set after initialization
+                    (C::set_real(VR_PLANT_INPUT, f64::NAN), ERR),
+                    (C::reset(), OK),
+                    (C::setup(None), OK),
+                    (C::enter_init(), OK),
+                    (C::exit_init(), OK),
+                    (C::set_real(VR_PLANT_INPUT, 1e300), ERR),
+                ],
+            ),
+        ),
+        case(
+            "set-an-output",
+            true,
+            then(init(), vec![(C::set_real(VR_OUTPUT, 1.0), ERR)]),
+        ),
+        case(
+            "state-get-step-set-round-trip-free",
+            true,
+            then(
+                init(),
+                vec![
+                    (C::step(), OK),
+                    (C::get_state(), OK),
+                    (C::step(), OK),
+                    (C::step(), OK),
+                    (C::set_state(), OK),
+                    (C::step(), OK),
+                    (C::serialize_round_trip(), OK),
+                    (C::set_state(), OK),
+                    (C::step(), OK),
+                    (C::free_state(), OK),
+                    (C::step(), OK),
+                ],
+            ),
+        ),
+        case(
+            "model-exchange-and-async-calls-refused",
+            true,
+            then(
+                init(),
+                vec![
+                    (C::debug_logging(true), OK),
+                    (C::cancel_step(), ERR),
+                    (C::reset(), OK),
+                    (C::set_time(), ERR),
+                    (C::reset(), OK),
+                    (C::get_status(), ERR),
+                ],
+            ),
+        ),
+    ]
+}

@@ -28,6 +28,7 @@ mod coupling;
 pub mod driller;
 mod fmu_loop;
 pub mod fuzzing;
+pub mod golden;
 pub mod linearize;
 mod rig;
 pub mod starts;
