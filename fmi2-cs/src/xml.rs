@@ -296,7 +296,13 @@ fn write<M: Fmi2Model>(guid: &str) -> Vec<u8> {
 
 /// The GUID: SHA-256 of the document written with an empty GUID, formatted as a UUID.
 pub fn guid<M: Fmi2Model>() -> String {
-    let digest = Sha256::digest(write::<M>(""));
+    guid_of(&write::<M>(""))
+}
+
+/// The GUID of a modelDescription document written with an empty GUID (`guid=""`): its
+/// SHA-256, formatted as a UUID.
+pub fn guid_of(document: &[u8]) -> String {
+    let digest = Sha256::digest(document);
     let h: String = digest.iter().take(16).map(|b| format!("{b:02x}")).collect();
     format!(
         "{{{}-{}-{}-{}-{}}}",
