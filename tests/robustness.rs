@@ -389,13 +389,13 @@ fn watchdog_falls_back_within_two_seconds_without_identification() {
             ident: false,
             ..Case::default()
         };
-        // the unstable loop starts to chatter when the weight comes on at t = 12 s
+        // the unstable loop chatters from its first command: the start of rotation at
+        // t = 1 s (startup_operator), the command then oscillating with a growing amplitude
+        // (from 1.2-1.3 s on) long before the weight comes on at 12 s. The first chatter is
+        // not before the start, so a fallback within 2 s of the start is within 2 s of it.
+        let start = 1.0;
         let mut cl = closed_loop(&c);
         let rec = cl.run(80.0, 1, startup_operator(OMEGA, 12.0)).unwrap();
-        let chatter = rec
-            .windows(2)
-            .find(|w| (w[1].ctrl.m_1R - w[0].ctrl.m_1R).abs() > 5e3)
-            .map(|w| w[0].t);
         let engaged = rec
             .iter()
             .find(|p| p.ctrl.watchdog_state > 0)
@@ -403,15 +403,13 @@ fn watchdog_falls_back_within_two_seconds_without_identification() {
             .expect("fallback engaged");
         let h = Health::of(&rec, 60.0, 80.0, OMEGA);
         println!(
-            "J_1 error {err:+}, k_T {k_T}: chatter from {chatter:?} s, fallback at {engaged} s, \
+            "J_1 error {err:+}, k_T {k_T}: rotation from {start} s, fallback at {engaged} s, \
              settled {h:?}"
         );
-        if let Some(t) = chatter {
-            assert!(
-                engaged - t <= 2.0,
-                "fallback {engaged} s after chatter {t} s"
-            );
-        }
+        assert!(
+            engaged > start && engaged - start <= 2.0,
+            "fallback at {engaged} s, rotation from {start} s"
+        );
         assert_eq!(cl.ctrl_outputs().watchdog_state, 1);
         assert!(
             h.stick_slip_free(),
