@@ -27,15 +27,12 @@ T_PRESS, T_STOP, T_LAND = 40.0, 150.0, 180.0  # steady rotation at T_PRESS; (a) 
 T_DONE = 360.0                                  # (b) ends before this
 
 
-def procedure(t_drill: float | None = None):
+def procedure(t_drill: float | None = None, omega: float = W60, wob_max: float = 15.0):
     """The driller of docs/autotune.md; from `t_drill` on, the S2/S3 drilling scenario:
-    lift off, 60 rpm for 30 s, WoB ramped 0 -> 15 t over 20 s, held."""
+    lift off, `omega` (60 rpm) for 30 s, WoB ramped 0 -> `wob_max` (15 t) over 20 s, held."""
     def op(t: float):
         if t_drill is not None and t >= t_drill:
-            tr = t - t_drill
-            wob = 15.0 * min(max((tr - 30.0) / 20.0, 0.0), 1.0)
-            return {"omega_R_op": W60, "WoB": wob, "bit_on_bottom": tr >= 30.0,
-                    "autotune": True}
+            return dict(drilling_only(t - t_drill, omega, wob_max), autotune=True)
         on_bottom = t >= T_LAND
         return {
             "omega_R_op": W60 if t < T_STOP else 0.0,
@@ -46,10 +43,9 @@ def procedure(t_drill: float | None = None):
     return op
 
 
-def drilling_only(t: float):
-    tr = t
-    return {"omega_R_op": W60, "WoB": 15.0 * min(max((tr - 30.0) / 20.0, 0.0), 1.0),
-            "bit_on_bottom": tr >= 30.0}
+def drilling_only(t: float, omega: float = W60, wob_max: float = 15.0):
+    return {"omega_R_op": omega, "WoB": wob_max * min(max((t - 30.0) / 20.0, 0.0), 1.0),
+            "bit_on_bottom": t >= 30.0}
 
 
 def state_durations(r) -> dict[int, float]:
@@ -98,21 +94,26 @@ def test_identifies_the_plant_eigenfrequencies(l_plant, l_ctrl):
 
 
 def test_s3_autotuning_from_a_wrong_geometry():
-    """design §9 S3: 1000 m assumed, 3000 m real."""
+    """design §9 S3: 1000 m assumed, 3000 m real; §7.3: the retuned loop suppresses
+    stick-slip where the wrong geometry's tuning does not. Drilling at 40 rpm with the WoB
+    ramped to 10 t, an operating point where the wrong tuning stick-slips (at 60 rpm / 15 t
+    neither does: SSS 0.007 before)."""
     geo = dict(plant_params={"l_dp": 3000.0}, controller_params={"l_dp": 1000.0})
     rec = ["plant.omega_2", "controller.autotune_state", "controller.K_m",
            "controller.Omega_02_hat"]
-    before = simulate(drilling_only, 90.0, record=rec, **geo)
+    w40, wob = 40.0 * math.pi / 30.0, 10.0
+    before = simulate(lambda t: drilling_only(t, w40, wob), 90.0, record=rec, **geo)
     t_drill = T_DONE
-    after = simulate(procedure(t_drill), t_drill + 90.0, record=rec, **geo)
+    after = simulate(procedure(t_drill, w40, wob), t_drill + 90.0, record=rec, **geo)
     assert after["controller.autotune_state"][-1] == 4
     sss_0 = stick_slip_severity(window(before.t, before["plant.omega_2"], 70.0, 90.0))
     sss_1 = stick_slip_severity(window(after.t, after["plant.omega_2"], t_drill + 70.0,
                                        t_drill + 90.0))
     d = state_durations(after)
     print(f"\nS3: K_m {before['controller.K_m'][-1]:.2f} -> {after['controller.K_m'][-1]:.2f}; "
-          f"SSS (60 rpm, 15 t, t 70-90 s) {sss_0:.4f} -> {sss_1:.4f}; "
+          f"SSS (40 rpm, 10 t, t 70-90 s) {sss_0:.4f} -> {sss_1:.4f}; "
           f"experiments (a) {d[1]:.1f} s, (b) {d[3]:.1f} s")
+    assert sss_0 > 1.0, "the wrong tuning should stick-slip here"
     assert sss_1 < 0.05
 
 
