@@ -6,6 +6,9 @@ while the operator keeps asking for 60 rpm; at t = 80 s (string at the torque li
 operator stops rotation (omega_R_op -> 0). Plant braking power P_brake = 150 kW (default),
 controller budget P_brake_ctrl = 120 kW (80 %, default).
 
+Every operator sets `bit_on_bottom` while the bit is on bottom, as a driller wires it, so the
+stuck-bit hold (design §11.2, mode 1) is engaged wherever the bit sticks.
+
 Run with `-s` to see the figures (docs/backspin.md quotes them):
     PYTHONPATH=python .venv/bin/python -m pytest -q -s tests/python/test_backspin.py
 """
@@ -38,28 +41,32 @@ T_STOP = 80.0
 
 
 def s4_operator(t: float) -> dict:
+    """S4: the bit on bottom (the driller's indication) from t = 0, when the weight comes on."""
     return {"omega_R_op": RPM60 if t < T_STOP else 0.0, "WoB": min(t / 10.0, 1.0) * 70.0,
-            "M_max_op": M_MAX_OP}
+            "M_max_op": M_MAX_OP, "bit_on_bottom": True}
 
 
 def free_operator(t: float) -> dict:
     """Stuck as in S4, the operator keeps asking for 60 rpm; from t = 100 s the driller
     lowers WoB to 15 t within 5 s and the bit breaks free by itself."""
     wob = min(t / 10.0, 1.0) * 70.0 if t < 100.0 else 70.0 - 55.0 * min((t - 100.0) / 5.0, 1.0)
-    return {"omega_R_op": RPM60, "WoB": wob, "M_max_op": M_MAX_OP}
+    return {"omega_R_op": RPM60, "WoB": wob, "M_max_op": M_MAX_OP, "bit_on_bottom": True}
 
 
 def s2_operator(t: float) -> dict:
-    """S2: 60 rpm, WoB ramped 0 -> 15 t between 5 and 25 s (scenarios/S2_drilling.json)."""
+    """S2: 60 rpm, WoB ramped 0 -> 15 t between 5 and 25 s (scenarios/S2_drilling.json); the
+    bit put on bottom when the weight starts to come on."""
     return {"omega_R_op": RPM60, "WoB": 15.0 * min(max((t - 5.0) / 20.0, 0.0), 1.0),
-            "M_max_op": M_MAX_OP}
+            "M_max_op": M_MAX_OP, "bit_on_bottom": t >= 5.0}
 
 
-def run(operator, t_end, prevention, rig=None, mode=1, plant_extra=None):
+def run(operator, t_end, prevention, rig=None, mode=1, plant_extra=None, hold=True):
+    """The closed loop; `hold`: the stuck-bit hold (on by default, engaged by the operator's
+    bit_on_bottom)."""
     fmu_path("DrillStringPlant"), fmu_path("DrillStringController")
     rig = rig or {}
     plant = {**rig, **(plant_extra or {})}
-    ctrl = {**rig, "backspin_prevention": prevention, "mode": mode}
+    ctrl = {**rig, "backspin_prevention": prevention, "mode": mode, "stuck_bit_hold": hold}
     return simulate(operator, t_end, H, plant_params=plant, controller_params=ctrl,
                     record=RECORD)
 
@@ -112,8 +119,13 @@ RIGS = {
 
 @pytest.fixture(scope="module", params=list(RIGS))
 def s4_pair(request):
+    """S4 with the supervisor (back-spin prevention and the stuck-bit hold, the defaults) and
+    without any supervisory logic, the hazard it exists for (as tests/backspin.rs): with
+    the hold on and prevention off, the J_1 2400 rig holds the wound string after the stop
+    instead of running away (2.7 rad/s reverse, 47.8 kN.m still in the string at 200 s)."""
     rig = RIGS[request.param]
-    off = s4_figures(run(s4_operator, 200.0, False, rig), f"{request.param}, without prevention")
+    off = s4_figures(run(s4_operator, 200.0, False, rig, hold=False),
+                     f"{request.param}, without prevention")
     on = s4_figures(run(s4_operator, 200.0, True, rig), f"{request.param}, with prevention")
     return request.param, rig, off, on
 
@@ -179,40 +191,58 @@ def test_bit_freeing_by_itself_resumes_drilling(mode):
     if mode == 4:
         # the stiff loop follows the reference: no overshoot above 110 %
         assert peak[True] <= 1.10
-    else:
+    elif mode == 5:
         # known limit (docs/backspin.md): the slip throws the bit, it sticks again, and the
         # damping loop's own stuck-bit response (speed sag, then whip) follows; the
         # supervisor does not make it worse
         assert peak[True] <= peak[False] * 1.02
     if mode == 1:
+        # the stuck-bit hold has wound the string at the reference: PI_m whips the motor at
+        # the breakaway higher than without the supervisor (253.5 % against 214.2 %,
+        # docs/backspin.md), as on a start-up on bottom; no more than 10 % above the larger
+        # of the two (the claim of docs/backspin.md and tests/backspin.rs)
         # ... and it is PI_m's own breakaway of a bit stuck at 15 t: starting rotation with
         # the bit on bottom (breakaway below the drilling limit, supervisor in state 0)
         # gives the same motor peak
-        r0 = run(lambda t: {"omega_R_op": RPM60, "WoB": 15.0, "M_max_op": M_MAX_OP},
+        r0 = run(lambda t: {"omega_R_op": RPM60, "WoB": 15.0, "M_max_op": M_MAX_OP,
+                            "bit_on_bottom": True},
                  100.0, True, mode=1)
         peak_0 = float(np.max(r0["plant.omega_1"])) / RPM60
         print(f"start-up on bottom at 15 t, mode 1: motor peak {100 * peak_0:.1f} %")
         assert int(np.max(r0["controller.backspin_state"])) == 0
         assert peak_0 > 1.10
         assert abs(peak[True] - peak_0) <= 0.02 * peak_0
+        assert peak[True] <= 1.10 * max(peak_0, peak[False])
 
 
-def test_normal_drilling_unchanged():
-    figs = {}
+@pytest.mark.parametrize("mode", [4, 1, 5])
+def test_normal_drilling_unchanged(mode):
+    """S2 (bit on bottom from 5 s, the stuck-bit hold engaged in mode 1) with back-spin
+    prevention off and on: modes 4 and 5 bit-identical; mode 1, whose stuck-bit hold the
+    braking limit touches, 0.8 % more IAE (43.1 -> 43.5 rad), SSS 0.0002 both."""
+    figs, rs = {}, {}
     for p in (False, True):
         r = simulate(s2_operator, 70.0, H, plant_params={"omega_init": RPM60},
-                     controller_params={"backspin_prevention": p, "mode": 1}, record=RECORD)
+                     controller_params={"backspin_prevention": p, "mode": mode}, record=RECORD)
         t = r.t
         win = (t >= 50.0) & (t <= 70.0)
+        rs[p] = r
         figs[p] = (M.stick_slip_severity(r["plant.omega_2"][win]),
                    M.iae(t, RPM60 - r["plant.omega_1"]),
                    int(np.max(r["controller.backspin_state"])))
     (sss0, iae0, _), (sss1, iae1, st1) = figs[False], figs[True]
-    print(f"\nS2 mode 1, 60 rpm: SSS {sss0:.5f} -> {sss1:.5f}, IAE {iae0:.4f} -> {iae1:.4f} "
-          f"rad (prevention off -> on)")
+    print(f"\nS2 mode {mode}, 60 rpm: SSS {sss0:.5f} -> {sss1:.5f}, IAE {iae0:.4f} -> "
+          f"{iae1:.4f} rad (prevention off -> on, {100 * (iae1 / iae0 - 1):+.2f} %)")
     assert st1 == 0
-    assert abs(iae1 - iae0) <= 0.01 * iae0
-    assert abs(sss1 - sss0) <= 0.01 * sss0
+    if mode == 1:
+        assert abs((iae1 / iae0 - 1) - 0.008) <= 0.001
+        assert round(iae0, 1) == 43.1 and round(iae1, 1) == 43.5
+        assert max(sss0, sss1) < 0.00025
+    else:
+        # every signal but the limit in use (M_max: the reserve M_res with prevention on)
+        for s in RECORD:
+            if s != "controller.M_max":
+                assert np.array_equal(rs[False][s], rs[True][s]), s
 
 
 def test_short_stiff_string_weak_drive_mode_0():
@@ -228,7 +258,7 @@ def test_short_stiff_string_weak_drive_mode_0():
     def operator(t):
         stopped = t_stop <= t < t_stop + t_off
         return {"omega_R_op": 0.0 if stopped else RPM60, "WoB": min(t / 10.0, 1.0) * 80.66,
-                "M_max_op": M_max_op}
+                "M_max_op": M_max_op, "bit_on_bottom": True}
 
     rig = {"J_1": 3417.77, "l_dp": 1923.46}
     res = {}
