@@ -5,8 +5,9 @@
 //!
 //! - not panic (the fuzz checks: no `fmi2Fatal`, i.e. no panic caught at the FFI boundary, no
 //!   call the state table forbids accepted, no non-finite value read or accepted);
-//! - get `fmi2OK` or `fmi2Error` from every call, and a logged error message for every
-//!   `fmi2Error`;
+//! - get `fmi2OK`, `fmi2Warning`, `fmi2Discard` or `fmi2Error` from every call (never
+//!   `fmi2Fatal` or `fmi2Pending`), and a logged message for every `fmi2Error` and
+//!   `fmi2Warning`;
 //! - finish within a wall-time bound (the timeout reproducers ran for ever before their fix).
 
 use drillstring::fmi2::types as b;
@@ -124,7 +125,13 @@ fn replay(target: Target, path: &PathBuf) -> [Vec<Call>; 2] {
         assert!(!calls.is_empty(), "{name} ({fmu}): no call made");
         for (f, s) in calls {
             assert!(
-                *s == b::fmi2Status_fmi2OK || *s == b::fmi2Status_fmi2Error,
+                [
+                    b::fmi2Status_fmi2OK,
+                    b::fmi2Status_fmi2Warning,
+                    b::fmi2Status_fmi2Discard,
+                    b::fmi2Status_fmi2Error
+                ]
+                .contains(s),
                 "{name} ({fmu}): {f:?} returned status {s}"
             );
         }
@@ -133,18 +140,14 @@ fn replay(target: Target, path: &PathBuf) -> [Vec<Call>; 2] {
         !msgs.iter().any(|(_, m)| m.starts_with(BAD_FORMAT)),
         "{name}: {msgs:?}"
     );
-    let errors = calls
-        .iter()
-        .flatten()
-        .filter(|(_, s)| *s == b::fmi2Status_fmi2Error);
-    let logged = msgs
-        .iter()
-        .filter(|(s, _)| *s == b::fmi2Status_fmi2Error)
-        .count();
-    assert!(
-        logged >= errors.count(),
-        "{name}: an fmi2Error without its log line: {msgs:?}"
-    );
+    for status in [b::fmi2Status_fmi2Error, b::fmi2Status_fmi2Warning] {
+        let returned = calls.iter().flatten().filter(|(_, s)| *s == status).count();
+        let logged = msgs.iter().filter(|(s, _)| *s == status).count();
+        assert!(
+            logged >= returned,
+            "{name}: a status {status} without its log line: {msgs:?}"
+        );
+    }
     for (_, m) in msgs.iter().filter(|(s, _)| *s == b::fmi2Status_fmi2Error) {
         println!("  refused: {m}");
     }

@@ -698,14 +698,18 @@ pub fn api_cases() -> Vec<ApiCase> {
             then(
                 init(),
                 vec![
-                    // the plant's input m_1R: NaN and 1e300 refused; the controller's
-                    // fixed parameter J_1 cannot be set after initialization
-                    (C::set_real(VR_PLANT_INPUT, f64::NAN), ERR),
+                    // the plant's input m_1R: NaN and 1e300 not taken, fmi2Warning (a
+                    // sensor fault, design §8); the controller's fixed parameter J_1
+                    // cannot be set after initialization: fmi2Error
+                    (
+                        C::set_real(VR_PLANT_INPUT, f64::NAN),
+                        [a::WARNING, a::ERROR],
+                    ),
                     (C::reset(), OK),
                     (C::setup(None), OK),
                     (C::enter_init(), OK),
                     (C::exit_init(), OK),
-                    (C::set_real(VR_PLANT_INPUT, 1e300), ERR),
+                    (C::set_real(VR_PLANT_INPUT, 1e300), [a::WARNING, a::ERROR]),
                 ],
             ),
         ),
