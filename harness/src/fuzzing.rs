@@ -524,13 +524,41 @@ impl ApiCall {
 }
 
 /// Value-reference bytes of [`value_reference`] for the cases, each with nvr 1 (bits 3-4):
-/// index 8, the plant's `theta_1` and the controller's `omega_R` (Real outputs); byte 42, the
-/// plant's index 0 (`m_1R`, a Real input: 42 is the length of its table) and the
-/// controller's index 42 (`J_1`, a fixed Real parameter); just past the table; huge.
+/// index 8, the plant's `theta_1` and the controller's `omega_R` (Real outputs); just past
+/// the table; huge. The byte that reaches a Real input depends on the lengths of the tables:
+/// [`vr_plant_input`].
 pub const VR_OUTPUT: u8 = 8;
-pub const VR_PLANT_INPUT: u8 = 42;
 pub const VR_PAST_TABLE: u8 = 0x80 | 0x08;
 pub const VR_HUGE: u8 = 0xc0 | 0x08;
+
+/// Whether every variable of `M` that a value-reference byte decodes to (nvr of them, from
+/// bits 3-4; at least one) is a Real input.
+fn real_inputs<M: Fmi2Model>(byte: u8) -> bool {
+    let vars = M::variables();
+    let nvars = vars.len() as u32;
+    let vr = value_reference(byte, nvars);
+    let n = (byte as u32 >> 3) & 3;
+    n > 0
+        && (0..n).all(|k| {
+            let v = &vars[((vr + k) % nvars) as usize];
+            v.causality == Causality::Input && matches!(v.kind, Kind::Real { .. })
+        })
+}
+
+/// The first value-reference byte that [`value_reference`] decodes to Real inputs of the
+/// plant only, and the status design §8 gives NaN or out-of-range Reals set there after
+/// initialization in each FMU: inputs' values are not taken (`fmi2Warning`), any other
+/// variable's is refused (`fmi2Error`).
+pub fn vr_plant_input() -> (u8, Expect) {
+    let status = |inputs: bool| if inputs { a::WARNING } else { a::ERROR };
+    let byte = (0..128u8)
+        .find(|&b| real_inputs::<PlantFmu>(b))
+        .expect("a byte that reaches Real inputs of the plant");
+    (
+        byte,
+        [status(true), status(real_inputs::<ControllerFmu>(byte))],
+    )
+}
 
 /// A designed input of the `api_sequence` target and the status it expects of each call.
 pub struct ApiCase {
@@ -698,18 +726,15 @@ pub fn api_cases() -> Vec<ApiCase> {
             then(
                 init(),
                 vec![
-                    // the plant's input m_1R: NaN and 1e300 not taken, fmi2Warning (a
-                    // sensor fault, design §8); the controller's fixed parameter J_1
-                    // cannot be set after initialization: fmi2Error
+                    // a Real input of the plant: NaN and 1e300 not taken, fmi2Warning (a
+                    // sensor fault, design §8; the controller as its variable there says);
+                    // a Real output: fmi2Error
                     (
-                        C::set_real(VR_PLANT_INPUT, f64::NAN),
-                        [a::WARNING, a::ERROR],
+                        C::set_real(vr_plant_input().0, f64::NAN),
+                        vr_plant_input().1,
                     ),
-                    (C::reset(), OK),
-                    (C::setup(None), OK),
-                    (C::enter_init(), OK),
-                    (C::exit_init(), OK),
-                    (C::set_real(VR_PLANT_INPUT, 1e300), [a::WARNING, a::ERROR]),
+                    (C::set_real(vr_plant_input().0, 1e300), vr_plant_input().1),
+                    (C::set_real(VR_OUTPUT, f64::NAN), ERR),
                 ],
             ),
         ),
