@@ -11,12 +11,7 @@ use harness::{damping_variants, known_rig, s2_drilling};
 fn main() {
     println!("| rig | damping | 40 rpm SSS, p2p (kN.m) | 60 rpm | 80 rpm |");
     println!("|---|---|---|---|---|");
-    for (length, J_1) in [
-        (3000.0, 3000.0),
-        (1500.0, 2000.0),
-        (2000.0, 5000.0),
-        (5000.0, 3000.0),
-    ] {
+    for (length, J_1) in harness::FOUR_RIGS {
         let (pp, cp) = known_rig(length, J_1, ControlMode::PiTorqueFeedback);
         for (name, d) in damping_variants() {
             let p = pp.with_damping(d);

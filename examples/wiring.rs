@@ -11,12 +11,7 @@ use drillstring::control::controller::{ControlMode, ControllerParams};
 use drillstring::plant::PlantParams;
 use harness::{known_rig, Health, Scheme, Wiring};
 
-const RIGS: [(f64, f64); 4] = [
-    (3000.0, 3000.0),
-    (1500.0, 2000.0),
-    (2000.0, 5000.0),
-    (5000.0, 3000.0),
-];
+const RIGS: [(f64, f64); 4] = harness::FOUR_RIGS;
 
 fn rpm(v: f64) -> f64 {
     v * std::f64::consts::PI / 30.0

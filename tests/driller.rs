@@ -12,12 +12,7 @@ use harness::driller::{Lcg, Protocol};
 use harness::{known_rig, ClosedLoop, Health, Scheme, Wiring};
 
 /// The rigs the protocols run on: string length (m) and top-drive inertia (kg.m^2).
-const RIGS: [(f64, f64); 4] = [
-    (3000.0, 3000.0),
-    (1500.0, 2000.0),
-    (2000.0, 5000.0),
-    (5000.0, 3000.0),
-];
+const RIGS: [(f64, f64); 4] = harness::FOUR_RIGS;
 
 struct Outcome {
     health: Health,

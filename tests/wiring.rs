@@ -12,12 +12,7 @@ use harness::{known_rig, s2_envelope_wired, Wiring};
 #[test]
 fn speed_and_torque_alone_keep_the_envelope_of_every_input() {
     let mut failures = Vec::new();
-    for (length, J_1) in [
-        (3000.0, 3000.0),
-        (1500.0, 2000.0),
-        (2000.0, 5000.0),
-        (5000.0, 3000.0),
-    ] {
+    for (length, J_1) in harness::FOUR_RIGS {
         let (pp, cp) = known_rig(length, J_1, ControlMode::PiTorqueFeedback);
         for rpm in [40.0, 60.0, 80.0] {
             let omega = rpm * std::f64::consts::PI / 30.0;

@@ -44,6 +44,6 @@ pub use fmu_loop::{
 };
 pub use rig::{
     bit_torque_per_tonne, damping_variants, freeing_weight, known_plant, known_rig, named_plant,
-    named_rig, other_strings_and_bits, well_a, well_b, Rig, StepEstimate, AARSNES_J_1,
+    named_rig, other_strings_and_bits, well_a, well_b, Rig, StepEstimate, AARSNES_J_1, FOUR_RIGS,
     FREEING_START,
 };

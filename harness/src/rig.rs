@@ -342,6 +342,16 @@ pub fn named_rig(name: &str, mode: ControlMode) -> Option<(PlantParams, Controll
     Some((pp, cp))
 }
 
+/// The four rigs of the large-signal and wiring tests (string length m, top-drive inertia
+/// kg.m^2): the default rig, a short string with a light drive, a short one with a heavy
+/// drive, a long one.
+pub const FOUR_RIGS: [(f64, f64); 4] = [
+    (3000.0, 3000.0),
+    (1500.0, 2000.0),
+    (2000.0, 5000.0),
+    (5000.0, 3000.0),
+];
+
 #[cfg(test)]
 mod tests {
     use super::*;
