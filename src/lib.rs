@@ -20,6 +20,7 @@ pub mod codec;
 pub mod control;
 pub use fmi2_cs as fmi2;
 pub use fmi2_cs::export_fmi2;
+pub use fmi2_cs::export_fmi3;
 pub mod fmus;
 pub mod geometry;
 pub mod plant;

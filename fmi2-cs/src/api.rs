@@ -16,9 +16,7 @@
 use crate::instance::Instance;
 use crate::logging::{LogCategory, Logger};
 use crate::model::Fmi2Model;
-use crate::state_machine::{
-    answer, ignored_because, is_supported, may_discard, Answer, Func, State,
-};
+use crate::state_machine::{ignored_because, is_supported, Answer, Call, Func, State};
 use crate::status::{Fmi2Error, Fmi2Result};
 use crate::types::*;
 use crate::xml;
@@ -35,7 +33,7 @@ pub const ERROR: fmi2Status = fmi2Status_fmi2Error;
 pub const FATAL: fmi2Status = fmi2Status_fmi2Fatal;
 
 /// The refusal of a function the modelDescription declares unsupported.
-const NOT_SUPPORTED: &str = "not supported by this FMU (see its modelDescription)";
+pub(crate) const NOT_SUPPORTED: &str = "not supported by this FMU (see its modelDescription)";
 
 /// The live instances of this library: (address, model type). A component is used only if
 /// its address is here with the model type of the function called, so a NULL, freed or
@@ -48,7 +46,7 @@ fn key<M: Fmi2Model>(c: fmi2Component) -> (usize, TypeId) {
     (c as usize, TypeId::of::<M>())
 }
 
-fn register<M: Fmi2Model>(c: fmi2Component) {
+pub(crate) fn register<M: Fmi2Model>(c: fmi2Component) {
     LIVE.write()
         .unwrap_or_else(|e| e.into_inner())
         .insert(key::<M>(c));
@@ -91,14 +89,14 @@ fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
 /// `c` as for `instance`.
 pub unsafe fn guard<M: Fmi2Model>(
     c: fmi2Component,
-    func: Func,
+    func: impl Call,
     body: impl FnOnce(&mut Instance<M>) -> Fmi2Result<fmi2Status>,
 ) -> fmi2Status {
     let Some(inst) = (unsafe { instance::<M>(c) }) else {
         return ERROR;
     };
     let name = func.name();
-    match answer(func, inst.state) {
+    match func.answer(inst.state) {
         Answer::Fatal => {
             let msg = format!("{name}: instance is in state fatal");
             inst.logger.log(FATAL, LogCategory::StatusFatal, &msg);
@@ -110,12 +108,12 @@ pub unsafe fn guard<M: Fmi2Model>(
         }
         Answer::Illegal => {
             inst.log_call(name);
-            let why = format!("illegal call sequence in state {}", inst.state.name());
+            let why = format!("illegal call sequence in state {}", func.state_name(inst.state));
             return fail(inst, func, Fmi2Error::Error(why));
         }
         Answer::Ignored => {
             inst.log_call(name);
-            let why = ignored_because(func).unwrap_or("ignored");
+            let why = func.ignored_because().unwrap_or("ignored");
             return fail(inst, func, Fmi2Error::Discard(why.into()));
         }
         Answer::Runs => inst.log_call(name),
@@ -129,7 +127,7 @@ pub unsafe fn guard<M: Fmi2Model>(
     }
     match result {
         Ok(Ok(s)) => s.max(status),
-        Ok(Err(Fmi2Error::Discard(m))) if !may_discard(func) => {
+        Ok(Err(Fmi2Error::Discard(m))) if !func.may_discard() => {
             // a hook's discard where the standard has none: the call failed
             let msg = format!("{m} (a discard, which {name} may not return)");
             fail(inst, func, Fmi2Error::Error(msg))
@@ -146,7 +144,7 @@ pub unsafe fn guard<M: Fmi2Model>(
 /// A failed call: logged in the category of its status with the call's name, the instance
 /// moved to the error or fatal state (a discard leaves the state to the operation: a
 /// discarded step is in `stepFailed`).
-fn fail<M: Fmi2Model>(inst: &mut Instance<M>, func: Func, e: Fmi2Error) -> fmi2Status {
+fn fail<M: Fmi2Model>(inst: &mut Instance<M>, func: impl Call, e: Fmi2Error) -> fmi2Status {
     let (category, next) = match e {
         Fmi2Error::Discard(_) => (LogCategory::StatusDiscard, None),
         Fmi2Error::Error(_) => (LogCategory::StatusError, Some(State::Error)),
@@ -196,7 +194,7 @@ fn check_array(null: bool, n: usize, size: usize, what: &str) -> Fmi2Result {
 
 /// # Safety
 /// `s` must be NULL or a NUL-terminated string.
-unsafe fn c_str<'a>(s: *const c_char) -> Option<&'a str> {
+pub(crate) unsafe fn c_str<'a>(s: *const c_char) -> Option<&'a str> {
     if s.is_null() {
         None
     } else {
@@ -277,8 +275,8 @@ pub unsafe fn instantiate<M: Fmi2Model>(
 
 /// # Safety
 /// `c` as for [`guard`].
-pub unsafe fn free_instance<M: Fmi2Model>(c: fmi2Component) {
-    let allowed = unsafe { guard::<M>(c, Func::FreeInstance, |_| Ok(OK)) };
+pub unsafe fn free_instance<M: Fmi2Model>(c: fmi2Component, func: impl Call) {
+    let allowed = unsafe { guard::<M>(c, func, |_| Ok(OK)) };
     if allowed == OK && unregister::<M>(c) {
         // SAFETY: created by Box::into_raw in instantiate and live until just now; no
         // reference to it remains. Its FMU states go with it.
@@ -296,18 +294,31 @@ pub unsafe fn set_debug_logging<M: Fmi2Model>(
     n: usize,
     categories: *const fmi2String,
 ) -> fmi2Status {
-    let func = Func::SetDebugLogging;
+    unsafe { set_debug_logging_as::<M>(c, Func::SetDebugLogging, on != 0, n, categories) }
+}
+
+/// fmi2SetDebugLogging and fmi3SetDebugLogging (`func`).
+///
+/// # Safety
+/// `categories` must point to `n` C strings when `n > 0`.
+pub unsafe fn set_debug_logging_as<M: Fmi2Model>(
+    c: fmi2Component,
+    func: impl Call,
+    on: bool,
+    n: usize,
+    categories: *const fmi2String,
+) -> fmi2Status {
     unsafe {
         guard::<M>(c, func, |i| {
             let cats = slice(categories, n, "categories")?;
             if cats.is_empty() {
-                i.logger.set_all(on != 0);
+                i.logger.set_all(on);
                 return Ok(OK);
             }
             let mut status = OK;
             for &cat in cats {
                 let name = c_str(cat).ok_or("NULL category")?;
-                if !i.logger.set_category(name, on != 0) {
+                if !i.logger.set_category(name, on) {
                     let msg = format!("{}: unknown log category '{name}' ignored", func.name());
                     i.logger.log(WARNING, LogCategory::StatusWarning, &msg);
                     status = WARNING;
@@ -342,7 +353,7 @@ pub unsafe fn setup_experiment<M: Fmi2Model>(
 /// `c` as for [`guard`].
 pub unsafe fn simple<M: Fmi2Model>(
     c: fmi2Component,
-    func: Func,
+    func: impl Call,
     op: fn(&mut Instance<M>) -> Fmi2Result,
 ) -> fmi2Status {
     unsafe {
@@ -556,14 +567,18 @@ fn foreign_state(h: fmi2FMUstate) -> Fmi2Error {
     ))
 }
 
+/// The FMU-state functions serve both versions: `func` is the call of the version's table
+/// (FMI 2.0's `GetFMUstate`, FMI 3.0's `GetFMUState`, ...).
+///
 /// # Safety
 /// `state` must be NULL or point to an `fmi2FMUstate`.
 pub unsafe fn get_fmu_state<M: Fmi2Model>(
     c: fmi2Component,
+    func: impl Call,
     state: *mut fmi2FMUstate,
 ) -> fmi2Status {
     unsafe {
-        guard::<M>(c, Func::GetFMUstate, |i| {
+        guard::<M>(c, func, |i| {
             let slot = state.as_mut().ok_or("FMUstate is NULL")?;
             let s = i.snapshot();
             i.hold(slot, s);
@@ -574,9 +589,13 @@ pub unsafe fn get_fmu_state<M: Fmi2Model>(
 
 /// # Safety
 /// `state` as made by this FMU.
-pub unsafe fn set_fmu_state<M: Fmi2Model>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
+pub unsafe fn set_fmu_state<M: Fmi2Model>(
+    c: fmi2Component,
+    func: impl Call,
+    state: fmi2FMUstate,
+) -> fmi2Status {
     unsafe {
-        guard::<M>(c, Func::SetFMUstate, |i| {
+        guard::<M>(c, func, |i| {
             let s = i.held(state).ok_or_else(|| foreign_state(state))?.clone();
             i.restore(&s);
             Ok(OK)
@@ -588,10 +607,11 @@ pub unsafe fn set_fmu_state<M: Fmi2Model>(c: fmi2Component, state: fmi2FMUstate)
 /// `state` must be NULL or point to an `fmi2FMUstate`.
 pub unsafe fn free_fmu_state<M: Fmi2Model>(
     c: fmi2Component,
+    func: impl Call,
     state: *mut fmi2FMUstate,
 ) -> fmi2Status {
     unsafe {
-        guard::<M>(c, Func::FreeFMUstate, |i| {
+        guard::<M>(c, func, |i| {
             let Some(slot) = state.as_mut() else {
                 return Ok(OK);
             };
@@ -611,11 +631,12 @@ pub unsafe fn free_fmu_state<M: Fmi2Model>(
 /// `size` must be NULL or writable.
 pub unsafe fn serialized_size<M: Fmi2Model>(
     c: fmi2Component,
+    func: impl Call,
     state: fmi2FMUstate,
     size: *mut usize,
 ) -> fmi2Status {
     unsafe {
-        guard::<M>(c, Func::SerializedFMUstateSize, |i| {
+        guard::<M>(c, func, |i| {
             let out = size.as_mut().ok_or("size is NULL")?;
             let s = i.held(state).ok_or_else(|| foreign_state(state))?;
             *out = i.serialize(s).len();
@@ -628,12 +649,13 @@ pub unsafe fn serialized_size<M: Fmi2Model>(
 /// `bytes` must point to `size` writable bytes.
 pub unsafe fn serialize_state<M: Fmi2Model>(
     c: fmi2Component,
+    func: impl Call,
     state: fmi2FMUstate,
     bytes: *mut fmi2Byte,
     size: usize,
 ) -> fmi2Status {
     unsafe {
-        guard::<M>(c, Func::SerializeFMUstate, |i| {
+        guard::<M>(c, func, |i| {
             let s = i.held(state).ok_or_else(|| foreign_state(state))?;
             let data = i.serialize(s);
             let out = slice_mut(bytes as *mut u8, data.len(), "serializedState")?;
@@ -654,12 +676,13 @@ pub unsafe fn serialize_state<M: Fmi2Model>(
 /// `bytes` must point to `size` readable bytes; `state` NULL or writable.
 pub unsafe fn deserialize_state<M: Fmi2Model>(
     c: fmi2Component,
+    func: impl Call,
     bytes: *const fmi2Byte,
     size: usize,
     state: *mut fmi2FMUstate,
 ) -> fmi2Status {
     unsafe {
-        guard::<M>(c, Func::DeSerializeFMUstate, |i| {
+        guard::<M>(c, func, |i| {
             let slot = state.as_mut().ok_or("FMUstate is NULL")?;
             let data = slice(bytes as *const u8, size, "serializedState")?;
             let snap = i.deserialize(data)?;

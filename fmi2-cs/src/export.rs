@@ -45,7 +45,7 @@ macro_rules! export_fmi2 {
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
-                unsafe { a::free_instance::<M>(c) }
+                unsafe { a::free_instance::<M>(c, Func::FreeInstance) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetupExperiment(
@@ -159,21 +159,21 @@ macro_rules! export_fmi2 {
                 c: fmi2Component,
                 s: *mut fmi2FMUstate,
             ) -> fmi2Status {
-                unsafe { a::get_fmu_state::<M>(c, s) }
+                unsafe { a::get_fmu_state::<M>(c, Func::GetFMUstate, s) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetFMUstate(
                 c: fmi2Component,
                 s: fmi2FMUstate,
             ) -> fmi2Status {
-                unsafe { a::set_fmu_state::<M>(c, s) }
+                unsafe { a::set_fmu_state::<M>(c, Func::SetFMUstate, s) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2FreeFMUstate(
                 c: fmi2Component,
                 s: *mut fmi2FMUstate,
             ) -> fmi2Status {
-                unsafe { a::free_fmu_state::<M>(c, s) }
+                unsafe { a::free_fmu_state::<M>(c, Func::FreeFMUstate, s) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
@@ -181,7 +181,7 @@ macro_rules! export_fmi2 {
                 s: fmi2FMUstate,
                 size: *mut usize,
             ) -> fmi2Status {
-                unsafe { a::serialized_size::<M>(c, s, size) }
+                unsafe { a::serialized_size::<M>(c, Func::SerializedFMUstateSize, s, size) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SerializeFMUstate(
@@ -190,7 +190,7 @@ macro_rules! export_fmi2 {
                 b: *mut fmi2Byte,
                 size: usize,
             ) -> fmi2Status {
-                unsafe { a::serialize_state::<M>(c, s, b, size) }
+                unsafe { a::serialize_state::<M>(c, Func::SerializeFMUstate, s, b, size) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
@@ -199,7 +199,7 @@ macro_rules! export_fmi2 {
                 size: usize,
                 s: *mut fmi2FMUstate,
             ) -> fmi2Status {
-                unsafe { a::deserialize_state::<M>(c, b, size, s) }
+                unsafe { a::deserialize_state::<M>(c, Func::DeSerializeFMUstate, b, size, s) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetDirectionalDerivative(

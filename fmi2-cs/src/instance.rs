@@ -389,6 +389,31 @@ impl<M: Fmi2Model> Instance<M> {
         )
     }
 
+    /// Booleans as C `bool` (FMI 3.0's `fmi3Boolean`).
+    pub fn get_bool(&mut self, vrs: &[u32], out: &mut [bool]) -> OpResult {
+        self.get_values(ValueType::Boolean, vrs, out, |k, m| match k {
+            Kind::Boolean { get, .. } => Some(get(m)),
+            _ => None,
+        })
+    }
+
+    /// Booleans as C `bool` (FMI 3.0's `fmi3Boolean`), with the rules of the other setters.
+    pub fn set_bool(&mut self, vrs: &[u32], vals: &[bool]) -> OpResult {
+        let no_check = |_: &Kind<M>, _: bool| Ok(());
+        self.set_values(
+            ValueType::Boolean,
+            vrs,
+            vals,
+            no_check,
+            |x| f64::from(u8::from(x)),
+            |k, m, x| {
+                if let Kind::Boolean { set: Some(f), .. } = k {
+                    f(m, x);
+                }
+            },
+        )
+    }
+
     /// One communication step. Arguments that break the doStep contract are refused
     /// (`Error`); a step longer than the FMU takes is discarded before any work (`Discard`),
     /// and so is a step the model discards: the time stays at the last successful

@@ -1,9 +1,12 @@
 //! A generic FMI 2.0 co-simulation layer. It knows nothing of the models it serves: a model
 //! implements [`Fmi2Model`] (one variable table plus life-cycle hooks) and a cdylib calls
-//! [`export_fmi2!`](crate::export_fmi2) to get every FMI 2.0 C function.
+//! [`export_fmi2!`](crate::export_fmi2) to get every FMI 2.0 C function, or
+//! [`export_fmi3!`](crate::export_fmi3) (in another cdylib) to get every FMI 3.0 one from the
+//! same model ([`fmi3`]).
 
 pub mod api;
 pub mod docs;
+pub mod fmi3;
 mod export;
 pub mod instance;
 pub mod logging;

@@ -7,6 +7,7 @@
 //! shown that message to the user; `loggingOn` and the categories switch the debug logging:
 //! `logEvents`, `logCalls` and `logStatusDiscard` (a discard is shown in debug mode only).
 
+use crate::fmi3::types::fmi3LogMessageCallback;
 use crate::types::{
     fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2Status, fmi2Status_fmi2Error,
     fmi2Status_fmi2Fatal, fmi2Status_fmi2Warning,
@@ -82,9 +83,17 @@ impl LogCategory {
     }
 }
 
+/// The host's callback: FMI 2.0's variadic logger (given the instance name and a format) or
+/// FMI 3.0's `fmi3LogMessageCallback` (the message as it is).
+#[derive(Clone, Copy)]
+enum Callback {
+    Fmi2(fmi2CallbackLogger),
+    Fmi3(fmi3LogMessageCallback),
+}
+
 /// The logger of one instance.
 pub struct Logger {
-    callback: fmi2CallbackLogger,
+    callback: Callback,
     env: fmi2ComponentEnvironment,
     instance_name: CString,
     /// the categories the model declares (bits of [`LogCategory`])
@@ -101,6 +110,25 @@ impl Logger {
     /// A logger of the [`LogCategory::DEFAULT`] categories, all on or all off.
     pub fn new(
         callback: fmi2CallbackLogger,
+        env: fmi2ComponentEnvironment,
+        instance_name: &str,
+        logging_on: bool,
+    ) -> Self {
+        Self::with(Callback::Fmi2(callback), env, instance_name, logging_on)
+    }
+
+    /// The same for an FMI 3.0 host's callback (NULL: nothing is logged).
+    pub fn new_fmi3(
+        callback: fmi3LogMessageCallback,
+        env: fmi2ComponentEnvironment,
+        instance_name: &str,
+        logging_on: bool,
+    ) -> Self {
+        Self::with(Callback::Fmi3(callback), env, instance_name, logging_on)
+    }
+
+    fn with(
+        callback: Callback,
         env: fmi2ComponentEnvironment,
         instance_name: &str,
         logging_on: bool,
@@ -159,12 +187,13 @@ impl Logger {
         if !self.wants(status, category) {
             return;
         }
-        if let Some(cb) = self.callback {
-            let cat = to_cstring(category.name());
-            let msg = to_cstring(msg);
-            // SAFETY: the callback was supplied by the host in fmi2Instantiate; all string
-            // arguments are valid NUL-terminated strings that outlive the call.
-            unsafe {
+        let cat = to_cstring(category.name());
+        let msg = to_cstring(msg);
+        // SAFETY: the callback was supplied by the host at instantiation; all string
+        // arguments are valid NUL-terminated strings that outlive the call (FMI 2.0's is
+        // variadic: the message is passed as the argument of "%s", never as the format).
+        match self.callback {
+            Callback::Fmi2(Some(cb)) => unsafe {
                 cb(
                     self.env,
                     self.instance_name.as_ptr(),
@@ -173,7 +202,9 @@ impl Logger {
                     c"%s".as_ptr(),
                     msg.as_ptr(),
                 )
-            };
+            },
+            Callback::Fmi3(Some(cb)) => unsafe { cb(self.env, status, cat.as_ptr(), msg.as_ptr()) },
+            Callback::Fmi2(None) | Callback::Fmi3(None) => {}
         }
     }
 }

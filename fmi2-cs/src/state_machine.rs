@@ -262,6 +262,35 @@ impl Answer {
     }
 }
 
+/// What the one guard of the API (`api::guard`) asks of a call, whichever FMI version's table
+/// it comes from: its C name, the table's answer in the instance's state, the reason it is
+/// ignored, whether it may discard, and the name of the state as that version names it.
+pub trait Call: Copy {
+    fn name(self) -> &'static str;
+    fn answer(self, s: State) -> Answer;
+    fn ignored_because(self) -> Option<&'static str>;
+    fn may_discard(self) -> bool;
+    fn state_name(self, s: State) -> &'static str;
+}
+
+impl Call for Func {
+    fn name(self) -> &'static str {
+        Func::name(self)
+    }
+    fn answer(self, s: State) -> Answer {
+        answer(self, s)
+    }
+    fn ignored_because(self) -> Option<&'static str> {
+        ignored_because(self)
+    }
+    fn may_discard(self) -> bool {
+        may_discard(self)
+    }
+    fn state_name(self, s: State) -> &'static str {
+        s.name()
+    }
+}
+
 /// The answer to `f` in state `s`: the one decision of the guard.
 pub fn answer(f: Func, s: State) -> Answer {
     if s == State::Fatal && !is_allowed(f, s) {

@@ -337,3 +337,153 @@ pub fn model_description<M: Fmi2Model>() -> Result<String, String> {
     check::<M>()?;
     Ok(String::from_utf8(write::<M>(&guid::<M>())).expect("quick-xml writes UTF-8"))
 }
+
+// ---- FMI 3.0 -------------------------------------------------------------------------------
+//
+// The FMI 3.0 modelDescription of the same variable table: the units, log categories and
+// default experiment are written as for FMI 2.0 (the elements are the same); the variables are
+// `Float64`, `Int32` and `Boolean` elements with the value reference of FMI 2.0 (the index in
+// the table); `instantiationToken` is the FMI 2.0 GUID, so one table has one identity.
+
+impl Doc {
+    fn header_fmi3<M: Fmi2Model>(&mut self, token: &str) {
+        self.open(
+            "fmiModelDescription",
+            &[
+                ("fmiVersion", "3.0".into()),
+                ("modelName", M::MODEL_NAME.into()),
+                ("instantiationToken", token.into()),
+                ("description", M::DESCRIPTION.into()),
+                ("version", M::VERSION.into()),
+                ("generationTool", M::GENERATION_TOOL.into()),
+                ("variableNamingConvention", "flat".into()),
+            ],
+        );
+        // what FMI 3.0 adds to co-simulation is declared absent: no event mode, no early
+        // return, no intermediate update, no output derivatives (the refusals of
+        // `fmi3::state_machine`)
+        self.empty(
+            "CoSimulation",
+            &[
+                ("modelIdentifier", M::MODEL_IDENTIFIER.into()),
+                ("needsExecutionTool", "false".into()),
+                ("canBeInstantiatedOnlyOncePerProcess", "false".into()),
+                ("canGetAndSetFMUState", "true".into()),
+                ("canSerializeFMUState", "true".into()),
+                ("providesDirectionalDerivatives", "false".into()),
+                ("providesAdjointDerivatives", "false".into()),
+                ("providesPerElementDependencies", "false".into()),
+                ("canHandleVariableCommunicationStepSize", "true".into()),
+                ("maxOutputDerivativeOrder", "0".into()),
+                ("providesIntermediateUpdate", "false".into()),
+                ("mightReturnEarlyFromDoStep", "false".into()),
+                ("canReturnEarlyAfterIntermediateUpdate", "false".into()),
+                ("hasEventMode", "false".into()),
+                ("providesEvaluateDiscreteStates", "false".into()),
+            ],
+        );
+    }
+
+    fn model_variables_fmi3<M: Fmi2Model>(&mut self) {
+        self.open("ModelVariables", &[]);
+        for (vr, v) in M::variables().iter().enumerate() {
+            let mut a = vec![
+                ("name", v.name.to_string()),
+                ("valueReference", vr.to_string()),
+                ("description", v.description.to_string()),
+                ("causality", causality(v.causality).into()),
+                ("variability", variability(v.variability).into()),
+            ];
+            // `initial` as for FMI 2.0 (FMI 3.0.1 section 2.4.7.5 has the same table)
+            if matches!(
+                v.causality,
+                Causality::CalculatedParameter | Causality::Output | Causality::Local
+            ) {
+                let initial = match v.initial() {
+                    Some(Initial::Exact) => "exact",
+                    Some(Initial::Approx) => "approx",
+                    _ => "calculated",
+                };
+                a.push(("initial", initial.into()));
+            }
+            let tag = match v.kind {
+                Kind::Real {
+                    start,
+                    min,
+                    max,
+                    unit,
+                    display_unit,
+                    ..
+                } => {
+                    a.extend(unit.map(|u| ("unit", u.to_string())));
+                    a.extend(display_unit.map(|u| ("displayUnit", u.to_string())));
+                    a.extend(start.map(|x| ("start", num(x))));
+                    a.extend(min.map(|x| ("min", num(x))));
+                    a.extend(max.map(|x| ("max", num(x))));
+                    "Float64"
+                }
+                Kind::Integer {
+                    start, min, max, ..
+                } => {
+                    a.extend(start.map(|x| ("start", x.to_string())));
+                    a.extend(min.map(|x| ("min", x.to_string())));
+                    a.extend(max.map(|x| ("max", x.to_string())));
+                    "Int32"
+                }
+                Kind::Boolean { start, .. } => {
+                    a.extend(start.map(|b| ("start", b.to_string())));
+                    "Boolean"
+                }
+            };
+            self.empty(tag, &a);
+        }
+        self.close("ModelVariables");
+    }
+
+    /// Outputs (no direct feedthrough: they change only in `fmi3DoStep`) and the initial
+    /// unknowns, chosen as for FMI 2.0, by value reference.
+    fn model_structure_fmi3<M: Fmi2Model>(&mut self) {
+        self.open("ModelStructure", &[]);
+        let vars = M::variables();
+        for (vr, v) in vars.iter().enumerate() {
+            if v.causality == Causality::Output {
+                self.empty(
+                    "Output",
+                    &[
+                        ("valueReference", vr.to_string()),
+                        ("dependencies", String::new()),
+                    ],
+                );
+            }
+        }
+        for (vr, v) in vars.iter().enumerate() {
+            let unknown = v.causality == Causality::CalculatedParameter
+                || (v.causality == Causality::Output
+                    && matches!(v.initial(), Some(Initial::Calculated | Initial::Approx)));
+            if unknown {
+                self.empty("InitialUnknown", &[("valueReference", vr.to_string())]);
+            }
+        }
+        self.close("ModelStructure");
+    }
+}
+
+/// The complete FMI 3.0 modelDescription.xml of the same variable table, or why it cannot
+/// have one (the checks of FMI 2.0, whose rules FMI 3.0 keeps for these types).
+pub fn model_description_fmi3<M: Fmi2Model>() -> Result<String, String> {
+    check::<M>()?;
+    let mut d = Doc {
+        w: Writer::new_with_indent(Vec::new(), b' ', 2),
+    };
+    d.w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))
+        .expect("write to Vec");
+    d.header_fmi3::<M>(&guid::<M>());
+    d.unit_definitions::<M>();
+    d.log_categories_and_experiment::<M>();
+    d.model_variables_fmi3::<M>();
+    d.model_structure_fmi3::<M>();
+    d.close("fmiModelDescription");
+    let mut out = d.w.into_inner();
+    out.push(b'\n');
+    Ok(String::from_utf8(out).expect("quick-xml writes UTF-8"))
+}

@@ -1,0 +1,4 @@
+//! The DrillStringPlant FMU binary for FMI 3.0: the generic FMI 3.0 API over the plant's
+//! variable table, the same model as the FMI 2.0 binary (fmus/DrillStringPlant).
+#![allow(non_snake_case)]
+drillstring::export_fmi3!(drillstring::fmus::plant::PlantFmu);
