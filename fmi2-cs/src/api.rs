@@ -108,7 +108,10 @@ pub unsafe fn guard<M: Fmi2Model>(
         }
         Answer::Illegal => {
             inst.log_call(name);
-            let why = format!("illegal call sequence in state {}", func.state_name(inst.state));
+            let why = format!(
+                "illegal call sequence in state {}",
+                func.state_name(inst.state)
+            );
             return fail(inst, func, Fmi2Error::Error(why));
         }
         Answer::Ignored => {
@@ -275,7 +278,15 @@ pub unsafe fn instantiate<M: Fmi2Model>(
 
 /// # Safety
 /// `c` as for [`guard`].
-pub unsafe fn free_instance<M: Fmi2Model>(c: fmi2Component, func: impl Call) {
+pub unsafe fn free_instance<M: Fmi2Model>(c: fmi2Component) {
+    unsafe { free_instance_as::<M>(c, Func::FreeInstance) }
+}
+
+/// fmi2FreeInstance and fmi3FreeInstance (`func`).
+///
+/// # Safety
+/// `c` as for [`guard`].
+pub unsafe fn free_instance_as<M: Fmi2Model>(c: fmi2Component, func: impl Call) {
     let allowed = unsafe { guard::<M>(c, func, |_| Ok(OK)) };
     if allowed == OK && unregister::<M>(c) {
         // SAFETY: created by Box::into_raw in instantiate and live until just now; no
@@ -572,7 +583,7 @@ fn foreign_state(h: fmi2FMUstate) -> Fmi2Error {
 ///
 /// # Safety
 /// `state` must be NULL or point to an `fmi2FMUstate`.
-pub unsafe fn get_fmu_state<M: Fmi2Model>(
+pub unsafe fn get_fmu_state_as<M: Fmi2Model>(
     c: fmi2Component,
     func: impl Call,
     state: *mut fmi2FMUstate,
@@ -589,7 +600,7 @@ pub unsafe fn get_fmu_state<M: Fmi2Model>(
 
 /// # Safety
 /// `state` as made by this FMU.
-pub unsafe fn set_fmu_state<M: Fmi2Model>(
+pub unsafe fn set_fmu_state_as<M: Fmi2Model>(
     c: fmi2Component,
     func: impl Call,
     state: fmi2FMUstate,
@@ -605,7 +616,7 @@ pub unsafe fn set_fmu_state<M: Fmi2Model>(
 
 /// # Safety
 /// `state` must be NULL or point to an `fmi2FMUstate`.
-pub unsafe fn free_fmu_state<M: Fmi2Model>(
+pub unsafe fn free_fmu_state_as<M: Fmi2Model>(
     c: fmi2Component,
     func: impl Call,
     state: *mut fmi2FMUstate,
@@ -629,7 +640,7 @@ pub unsafe fn free_fmu_state<M: Fmi2Model>(
 
 /// # Safety
 /// `size` must be NULL or writable.
-pub unsafe fn serialized_size<M: Fmi2Model>(
+pub unsafe fn serialized_size_as<M: Fmi2Model>(
     c: fmi2Component,
     func: impl Call,
     state: fmi2FMUstate,
@@ -647,7 +658,7 @@ pub unsafe fn serialized_size<M: Fmi2Model>(
 
 /// # Safety
 /// `bytes` must point to `size` writable bytes.
-pub unsafe fn serialize_state<M: Fmi2Model>(
+pub unsafe fn serialize_state_as<M: Fmi2Model>(
     c: fmi2Component,
     func: impl Call,
     state: fmi2FMUstate,
@@ -674,7 +685,7 @@ pub unsafe fn serialize_state<M: Fmi2Model>(
 
 /// # Safety
 /// `bytes` must point to `size` readable bytes; `state` NULL or writable.
-pub unsafe fn deserialize_state<M: Fmi2Model>(
+pub unsafe fn deserialize_state_as<M: Fmi2Model>(
     c: fmi2Component,
     func: impl Call,
     bytes: *const fmi2Byte,
@@ -690,4 +701,72 @@ pub unsafe fn deserialize_state<M: Fmi2Model>(
             Ok(OK)
         })
     }
+}
+
+/// fmi2GetFMUstate (see [`get_fmu_state_as`]).
+///
+/// # Safety
+/// As for [`get_fmu_state_as`].
+pub unsafe fn get_fmu_state<M: Fmi2Model>(
+    c: fmi2Component,
+    state: *mut fmi2FMUstate,
+) -> fmi2Status {
+    unsafe { get_fmu_state_as::<M>(c, Func::GetFMUstate, state) }
+}
+
+/// fmi2SetFMUstate (see [`set_fmu_state_as`]).
+///
+/// # Safety
+/// As for [`set_fmu_state_as`].
+pub unsafe fn set_fmu_state<M: Fmi2Model>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
+    unsafe { set_fmu_state_as::<M>(c, Func::SetFMUstate, state) }
+}
+
+/// fmi2FreeFMUstate (see [`free_fmu_state_as`]).
+///
+/// # Safety
+/// As for [`free_fmu_state_as`].
+pub unsafe fn free_fmu_state<M: Fmi2Model>(
+    c: fmi2Component,
+    state: *mut fmi2FMUstate,
+) -> fmi2Status {
+    unsafe { free_fmu_state_as::<M>(c, Func::FreeFMUstate, state) }
+}
+
+/// fmi2SerializedFMUstateSize (see [`serialized_size_as`]).
+///
+/// # Safety
+/// As for [`serialized_size_as`].
+pub unsafe fn serialized_size<M: Fmi2Model>(
+    c: fmi2Component,
+    state: fmi2FMUstate,
+    size: *mut usize,
+) -> fmi2Status {
+    unsafe { serialized_size_as::<M>(c, Func::SerializedFMUstateSize, state, size) }
+}
+
+/// fmi2SerializeFMUstate (see [`serialize_state_as`]).
+///
+/// # Safety
+/// As for [`serialize_state_as`].
+pub unsafe fn serialize_state<M: Fmi2Model>(
+    c: fmi2Component,
+    state: fmi2FMUstate,
+    bytes: *mut fmi2Byte,
+    size: usize,
+) -> fmi2Status {
+    unsafe { serialize_state_as::<M>(c, Func::SerializeFMUstate, state, bytes, size) }
+}
+
+/// fmi2DeSerializeFMUstate (see [`deserialize_state_as`]).
+///
+/// # Safety
+/// As for [`deserialize_state_as`].
+pub unsafe fn deserialize_state<M: Fmi2Model>(
+    c: fmi2Component,
+    bytes: *const fmi2Byte,
+    size: usize,
+    state: *mut fmi2FMUstate,
+) -> fmi2Status {
+    unsafe { deserialize_state_as::<M>(c, Func::DeSerializeFMUstate, bytes, size, state) }
 }

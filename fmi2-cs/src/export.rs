@@ -45,7 +45,7 @@ macro_rules! export_fmi2 {
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
-                unsafe { a::free_instance::<M>(c, Func::FreeInstance) }
+                unsafe { a::free_instance::<M>(c) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetupExperiment(
@@ -60,27 +60,19 @@ macro_rules! export_fmi2 {
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
-                unsafe {
-                    a::simple::<M>(c, Func::EnterInitializationMode, |i| {
-                        i.enter_initialization_mode()
-                    })
-                }
+                unsafe { a::simple::<M>(c, |i| i.enter_initialization_mode()) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
-                unsafe {
-                    a::simple::<M>(c, Func::ExitInitializationMode, |i| {
-                        i.exit_initialization_mode()
-                    })
-                }
+                unsafe { a::simple::<M>(c, |i| i.exit_initialization_mode()) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
-                unsafe { a::simple::<M>(c, Func::Terminate, |i| i.terminate()) }
+                unsafe { a::simple::<M>(c, |i| i.terminate()) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
-                unsafe { a::simple::<M>(c, Func::Reset, |i| i.reset()) }
+                unsafe { a::simple::<M>(c, |i| i.reset()) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetReal(
@@ -116,7 +108,7 @@ macro_rules! export_fmi2 {
                 n: usize,
                 _v: *mut fmi2String,
             ) -> fmi2Status {
-                unsafe { a::get_set_string::<M>(c, Func::GetString, vr, n) }
+                unsafe { a::get_set_string::<M>(c, vr, n) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetReal(
@@ -152,28 +144,28 @@ macro_rules! export_fmi2 {
                 n: usize,
                 _v: *const fmi2String,
             ) -> fmi2Status {
-                unsafe { a::get_set_string::<M>(c, Func::SetString, vr, n) }
+                unsafe { a::get_set_string::<M>(c, vr, n) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetFMUstate(
                 c: fmi2Component,
                 s: *mut fmi2FMUstate,
             ) -> fmi2Status {
-                unsafe { a::get_fmu_state::<M>(c, Func::GetFMUstate, s) }
+                unsafe { a::get_fmu_state::<M>(c, s) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetFMUstate(
                 c: fmi2Component,
                 s: fmi2FMUstate,
             ) -> fmi2Status {
-                unsafe { a::set_fmu_state::<M>(c, Func::SetFMUstate, s) }
+                unsafe { a::set_fmu_state::<M>(c, s) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2FreeFMUstate(
                 c: fmi2Component,
                 s: *mut fmi2FMUstate,
             ) -> fmi2Status {
-                unsafe { a::free_fmu_state::<M>(c, Func::FreeFMUstate, s) }
+                unsafe { a::free_fmu_state::<M>(c, s) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
@@ -181,7 +173,7 @@ macro_rules! export_fmi2 {
                 s: fmi2FMUstate,
                 size: *mut usize,
             ) -> fmi2Status {
-                unsafe { a::serialized_size::<M>(c, Func::SerializedFMUstateSize, s, size) }
+                unsafe { a::serialized_size::<M>(c, s, size) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SerializeFMUstate(
@@ -190,7 +182,7 @@ macro_rules! export_fmi2 {
                 b: *mut fmi2Byte,
                 size: usize,
             ) -> fmi2Status {
-                unsafe { a::serialize_state::<M>(c, Func::SerializeFMUstate, s, b, size) }
+                unsafe { a::serialize_state::<M>(c, s, b, size) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
@@ -199,7 +191,7 @@ macro_rules! export_fmi2 {
                 size: usize,
                 s: *mut fmi2FMUstate,
             ) -> fmi2Status {
-                unsafe { a::deserialize_state::<M>(c, Func::DeSerializeFMUstate, b, size, s) }
+                unsafe { a::deserialize_state::<M>(c, b, size, s) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetDirectionalDerivative(

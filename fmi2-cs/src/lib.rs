@@ -6,8 +6,8 @@
 
 pub mod api;
 pub mod docs;
-pub mod fmi3;
 mod export;
+pub mod fmi3;
 pub mod instance;
 pub mod logging;
 pub mod model;

@@ -4,7 +4,12 @@
 //! binaries/win64/<id>.dll, documentation/index.html and, for the drill-string FMUs,
 //! documentation/design.md, the design document the page cites), the two drill-string FMUs
 //! and the example of the FMI layer (`FirstOrderLag`, fmi2-cs/examples/first_order_lag).
-//! Also writes or checks the golden modelDescription files under `modelDescription/`.
+//! The FMI 3.0 FMUs of the two drill-string models are built from their own cdylibs
+//! (`fmus/fmi3/<id>`, the same model type under `export_fmi3!`) and written to
+//! `target/fmu/fmi3/<id>.fmu` (FMI 3.0 modelDescription.xml, binaries/x86_64-linux/<id>.so,
+//! the same documentation).
+//! Also writes or checks the golden modelDescription files under `modelDescription/` (FMI 3.0:
+//! `modelDescription/fmi3/`).
 //!
 //! Usage:
 //!   fmu_build                 build both FMUs
@@ -16,7 +21,7 @@
 //! The archive is byte-identical for identical input: fixed entry order, fixed timestamps and
 //! permissions, no host-dependent metadata.
 
-use drillstring::fmi2::{docs, state_machine, xml, Fmi2Model};
+use drillstring::fmi2::{docs, fmi3, state_machine, xml, Fmi2Model};
 use drillstring::fmus::{controller::ControllerFmu, plant::PlantFmu};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -30,17 +35,28 @@ struct Fmu {
     id: &'static str,
     package: &'static str,
     xml: String,
+    /// the FMI 3.0 cdylib of the same model and its modelDescription, if it has one
+    fmi3: Option<(&'static str, String)>,
     doc: String,
     /// ships docs/design.md, which its documentation page and variable descriptions cite
     design: bool,
 }
 
 /// An FMU's files, or why its variable table cannot be written as a modelDescription.
-fn fmu<M: Fmi2Model>(package: &'static str, design: bool) -> Result<Fmu, String> {
+fn fmu<M: Fmi2Model>(
+    package: &'static str,
+    fmi3_package: Option<&'static str>,
+    design: bool,
+) -> Result<Fmu, String> {
+    let fmi3 = match fmi3_package {
+        Some(p) => Some((p, xml::model_description_fmi3::<M>()?)),
+        None => None,
+    };
     Ok(Fmu {
         id: M::MODEL_IDENTIFIER,
         package,
         xml: xml::model_description::<M>()?,
+        fmi3,
         doc: documentation::<M>(design),
         design,
     })
@@ -77,7 +93,8 @@ fn documentation<M: Fmi2Model>(design: bool) -> String {
          <h2>Variables</h2>\n<table>\n<tr><th>vr</th>\
          <th>name</th><th>causality</th><th>type</th><th>start</th>\
          <th>unit (display)</th><th>range</th><th>description</th></tr>\n{rows}</table>\n\
-         <p>FMI 2.0 co-simulation; GUID <code>{guid}</code>.</p>\n</body></html>\n",
+         <p>FMI 2.0 and FMI 3.0 co-simulation (one model, two FMUs); GUID and \
+         instantiationToken <code>{guid}</code>.</p>\n</body></html>\n",
         id = M::MODEL_IDENTIFIER,
         desc = esc(M::DESCRIPTION),
         refs = if design { DESIGN_REFS } else { "" },
@@ -132,22 +149,54 @@ fn package(f: &Fmu, so: &Path, dll: &Path, out: &Path) -> Result<(), String> {
     Ok(())
 }
 
+/// The FMI 3.0 FMU: its modelDescription, the host's library under FMI 3.0's platform name,
+/// the same documentation as the FMI 2.0 FMU.
+fn package_fmi3(f: &Fmu, xml3: &str, so: &Path, out: &Path) -> Result<(), String> {
+    let linux = std::fs::read(so).map_err(|e| format!("{}: {e}", so.display()))?;
+    let file = std::fs::File::create(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let mut z = zip::ZipWriter::new(file);
+    let opts = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated)
+        .last_modified_time(zip::DateTime::default())
+        .unix_permissions(0o644);
+    let mut entries: Vec<(String, &[u8])> = vec![
+        ("modelDescription.xml".into(), xml3.as_bytes()),
+        (format!("binaries/x86_64-linux/{}.so", f.id), &linux),
+        ("documentation/index.html".into(), f.doc.as_bytes()),
+    ];
+    if f.design {
+        entries.push(("documentation/design.md".into(), DESIGN.as_bytes()));
+    }
+    for (name, data) in entries {
+        z.start_file(name, opts).map_err(|e| e.to_string())?;
+        z.write_all(data).map_err(|e| e.to_string())?;
+    }
+    z.finish().map_err(|e| e.to_string())?;
+    Ok(())
+}
+
 fn run() -> Result<(), String> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let fmus = [
-        fmu::<PlantFmu>("fmu-plant", true)?,
-        fmu::<ControllerFmu>("fmu-controller", true)?,
-        fmu::<Lag>("first-order-lag", false)?,
+        fmu::<PlantFmu>("fmu-plant", Some("fmu-plant-fmi3"), true)?,
+        fmu::<ControllerFmu>("fmu-controller", Some("fmu-controller-fmi3"), true)?,
+        fmu::<Lag>("first-order-lag", None, false)?,
     ];
     let md_dir = root().join("modelDescription");
     if args.iter().any(|a| a == "--readme") {
         return update_readme(args.iter().any(|a| a == "--check"));
     }
     if args.iter().any(|a| a == "--check-xml") {
-        for f in &fmus {
-            let path = md_dir.join(format!("{}.xml", f.id));
+        let all = fmus
+            .iter()
+            .map(|f| (md_dir.join(format!("{}.xml", f.id)), &f.xml));
+        let fmi3 = fmus.iter().filter_map(|f| {
+            let (_, x) = f.fmi3.as_ref()?;
+            Some((md_dir.join("fmi3").join(format!("{}.xml", f.id)), x))
+        });
+        for (path, xml) in all.chain(fmi3) {
             let golden = std::fs::read_to_string(&path).unwrap_or_default();
-            if golden != f.xml {
+            if golden != *xml {
                 return Err(format!(
                     "{} is stale: run `cargo run -p fmu_build -- --xml-only` and commit it",
                     path.display()
@@ -158,8 +207,13 @@ fn run() -> Result<(), String> {
         return Ok(());
     }
     std::fs::create_dir_all(&md_dir).map_err(|e| e.to_string())?;
+    std::fs::create_dir_all(md_dir.join("fmi3")).map_err(|e| e.to_string())?;
     for f in &fmus {
         std::fs::write(md_dir.join(format!("{}.xml", f.id)), &f.xml).map_err(|e| e.to_string())?;
+        if let Some((_, x)) = &f.fmi3 {
+            std::fs::write(md_dir.join("fmi3").join(format!("{}.xml", f.id)), x)
+                .map_err(|e| e.to_string())?;
+        }
     }
     if args.iter().any(|a| a == "--xml-only") {
         return Ok(());
@@ -175,6 +229,10 @@ fn run() -> Result<(), String> {
         }
         for f in &fmus {
             cmd.args(["-p", f.package]);
+            // the FMI 3.0 libraries: the host's only (x86_64-linux)
+            if let (None, Some((p, _))) = (target, &f.fmi3) {
+                cmd.args(["-p", p]);
+            }
         }
         let status = cmd.status().map_err(|e| format!("cargo: {e}"))?;
         if !status.success() {
@@ -195,6 +253,15 @@ fn run() -> Result<(), String> {
         let out = out_dir.join(format!("{}.fmu", f.id));
         package(f, &so, &dll, &out)?;
         println!("wrote {}", out.display());
+        if let Some((_, xml3)) = &f.fmi3 {
+            std::fs::create_dir_all(out_dir.join("fmi3")).map_err(|e| e.to_string())?;
+            let so = target_dir()
+                .join("release")
+                .join(format!("lib{}_fmi3.so", f.id));
+            let out = out_dir.join("fmi3").join(format!("{}.fmu", f.id));
+            package_fmi3(f, xml3, &so, &out)?;
+            println!("wrote {}", out.display());
+        }
     }
     Ok(())
 }
@@ -216,11 +283,18 @@ fn update_readme(check: bool) -> Result<(), String> {
             docs::variables_markdown::<ControllerFmu>(),
         ),
     ];
-    let calls = [(
-        "<!-- call-table -->\n".to_string(),
-        "<!-- /call-table -->",
-        state_machine::call_table_markdown(),
-    )];
+    let calls = [
+        (
+            "<!-- call-table -->\n".to_string(),
+            "<!-- /call-table -->",
+            state_machine::call_table_markdown(),
+        ),
+        (
+            "<!-- call-table-fmi3 -->\n".to_string(),
+            "<!-- /call-table-fmi3 -->",
+            fmi3::state_machine::call_table_markdown(),
+        ),
+    ];
     for (file, tables) in [
         ("README.md", &variables[..]),
         ("fmi2-cs/README.md", &calls[..]),
@@ -271,7 +345,7 @@ mod tests {
         let (so, dll) = (dir.join("fake.so"), dir.join("fake.dll"));
         std::fs::write(&so, b"\x7fELF not really a library").unwrap();
         std::fs::write(&dll, b"MZ not really a library either").unwrap();
-        let f = fmu::<PlantFmu>("fmu-plant", true).unwrap();
+        let f = fmu::<PlantFmu>("fmu-plant", None, true).unwrap();
         let (a, b) = (dir.join("a.fmu"), dir.join("b.fmu"));
         package(&f, &so, &dll, &a).unwrap();
         std::thread::sleep(std::time::Duration::from_millis(1100)); // a later mtime changes nothing

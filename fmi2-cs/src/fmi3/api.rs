@@ -62,7 +62,9 @@ pub unsafe fn instantiate_co_simulation<M: Fmi2Model>(
             return fail("instanceName must be a non-empty string".into());
         }
         if event_mode_used {
-            return fail("eventModeUsed = true: this FMU has no event mode (hasEventMode = false)".into());
+            return fail(
+                "eventModeUsed = true: this FMU has no event mode (hasEventMode = false)".into(),
+            );
         }
         if n_required > 0 {
             return fail(format!(
@@ -139,7 +141,10 @@ pub unsafe fn enter_initialization_mode<M: Fmi2Model>(
 /// variables they are equal.
 fn check_n_values(nvr: usize, n_values: usize) -> Fmi2Result {
     if nvr != n_values {
-        return Err(format!("nValues = {n_values} but nValueReferences = {nvr} (scalar variables only)").into());
+        return Err(format!(
+            "nValues = {n_values} but nValueReferences = {nvr} (scalar variables only)"
+        )
+        .into());
     }
     Ok(())
 }
@@ -156,7 +161,10 @@ pub unsafe fn get_float64<M: Fmi2Model>(
     unsafe {
         guard::<M>(c, Func3::GetFloat64, |i| {
             check_n_values(nvr, n_values)?;
-            i.get_real(slice(vr, nvr, "valueReferences")?, slice_mut(values, nvr, "values")?)?;
+            i.get_real(
+                slice(vr, nvr, "valueReferences")?,
+                slice_mut(values, nvr, "values")?,
+            )?;
             Ok(OK)
         })
     }
@@ -174,7 +182,10 @@ pub unsafe fn set_float64<M: Fmi2Model>(
     unsafe {
         guard::<M>(c, Func3::SetFloat64, |i| {
             check_n_values(nvr, n_values)?;
-            i.set_real(slice(vr, nvr, "valueReferences")?, slice(values, nvr, "values")?)?;
+            i.set_real(
+                slice(vr, nvr, "valueReferences")?,
+                slice(values, nvr, "values")?,
+            )?;
             Ok(OK)
         })
     }
@@ -192,7 +203,10 @@ pub unsafe fn get_int32<M: Fmi2Model>(
     unsafe {
         guard::<M>(c, Func3::GetInt32, |i| {
             check_n_values(nvr, n_values)?;
-            i.get_integer(slice(vr, nvr, "valueReferences")?, slice_mut(values, nvr, "values")?)?;
+            i.get_integer(
+                slice(vr, nvr, "valueReferences")?,
+                slice_mut(values, nvr, "values")?,
+            )?;
             Ok(OK)
         })
     }
@@ -210,7 +224,10 @@ pub unsafe fn set_int32<M: Fmi2Model>(
     unsafe {
         guard::<M>(c, Func3::SetInt32, |i| {
             check_n_values(nvr, n_values)?;
-            i.set_integer(slice(vr, nvr, "valueReferences")?, slice(values, nvr, "values")?)?;
+            i.set_integer(
+                slice(vr, nvr, "valueReferences")?,
+                slice(values, nvr, "values")?,
+            )?;
             Ok(OK)
         })
     }
@@ -228,7 +245,10 @@ pub unsafe fn get_boolean<M: Fmi2Model>(
     unsafe {
         guard::<M>(c, Func3::GetBoolean, |i| {
             check_n_values(nvr, n_values)?;
-            i.get_bool(slice(vr, nvr, "valueReferences")?, slice_mut(values, nvr, "values")?)?;
+            i.get_bool(
+                slice(vr, nvr, "valueReferences")?,
+                slice_mut(values, nvr, "values")?,
+            )?;
             Ok(OK)
         })
     }
@@ -246,7 +266,10 @@ pub unsafe fn set_boolean<M: Fmi2Model>(
     unsafe {
         guard::<M>(c, Func3::SetBoolean, |i| {
             check_n_values(nvr, n_values)?;
-            i.set_bool(slice(vr, nvr, "valueReferences")?, slice(values, nvr, "values")?)?;
+            i.set_bool(
+                slice(vr, nvr, "valueReferences")?,
+                slice(values, nvr, "values")?,
+            )?;
             Ok(OK)
         })
     }
@@ -266,9 +289,13 @@ pub unsafe fn no_variables_of_type<M: Fmi2Model>(
     nvr: usize,
 ) -> fmi3Status {
     unsafe {
-        guard::<M>(c, func, |_| match slice(vr, nvr, "valueReferences")?.first() {
-            None => Ok(OK),
-            Some(v) => Err(format!("unknown value reference {v} (no {type_name} variables)").into()),
+        guard::<M>(c, func, |_| {
+            match slice(vr, nvr, "valueReferences")?.first() {
+                None => Ok(OK),
+                Some(v) => {
+                    Err(format!("unknown value reference {v} (no {type_name} variables)").into())
+                }
+            }
         })
     }
 }
@@ -299,9 +326,11 @@ pub unsafe fn do_step<M: Fmi2Model>(
                 early_return.as_mut(),
                 last_successful_time.as_mut(),
             ) else {
-                return Err("an output argument (eventHandlingNeeded, terminateSimulation, \
+                return Err(
+                    "an output argument (eventHandlingNeeded, terminateSimulation, \
                             earlyReturn or lastSuccessfulTime) is NULL"
-                    .into());
+                        .into(),
+                );
             };
             let r = i.do_step(t, h);
             if let Err(Fmi2Error::Discard(_)) = r {

@@ -51,8 +51,18 @@ macro_rules! export_fmi3 {
             ) -> fmi3Instance {
                 unsafe {
                     a::instantiate_co_simulation::<M>(
-                        name, token, res, visible, log, event_mode_used, early_return_allowed,
-                        required, n_required, env, log_message, intermediate_update,
+                        name,
+                        token,
+                        res,
+                        visible,
+                        log,
+                        event_mode_used,
+                        early_return_allowed,
+                        required,
+                        n_required,
+                        env,
+                        log_message,
+                        intermediate_update,
                     )
                 }
             }
@@ -67,7 +77,12 @@ macro_rules! export_fmi3 {
                 log_message: fmi3LogMessageCallback,
             ) -> fmi3Instance {
                 unsafe {
-                    a::instantiate_refused::<M>("fmi3InstantiateModelExchange", name, env, log_message)
+                    a::instantiate_refused::<M>(
+                        "fmi3InstantiateModelExchange",
+                        name,
+                        env,
+                        log_message,
+                    )
                 }
             }
             #[no_mangle]
@@ -85,13 +100,16 @@ macro_rules! export_fmi3 {
             ) -> fmi3Instance {
                 unsafe {
                     a::instantiate_refused::<M>(
-                        "fmi3InstantiateScheduledExecution", name, env, log_message,
+                        "fmi3InstantiateScheduledExecution",
+                        name,
+                        env,
+                        log_message,
                     )
                 }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi3FreeInstance(c: fmi3Instance) {
-                unsafe { a2::free_instance::<M>(c, Func3::FreeInstance) }
+                unsafe { a2::free_instance_as::<M>(c, Func3::FreeInstance) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi3EnterInitializationMode(
@@ -107,7 +125,9 @@ macro_rules! export_fmi3 {
             #[no_mangle]
             pub unsafe extern "C" fn fmi3ExitInitializationMode(c: fmi3Instance) -> fmi3Status {
                 unsafe {
-                    a2::simple::<M>(c, Func3::ExitInitializationMode, |i| i.exit_initialization_mode())
+                    a2::simple::<M>(c, Func3::ExitInitializationMode, |i| {
+                        i.exit_initialization_mode()
+                    })
                 }
             }
             #[no_mangle]
@@ -183,18 +203,21 @@ macro_rules! export_fmi3 {
                 c: fmi3Instance,
                 s: *mut fmi3FMUState,
             ) -> fmi3Status {
-                unsafe { a2::get_fmu_state::<M>(c, Func3::GetFMUState, s) }
+                unsafe { a2::get_fmu_state_as::<M>(c, Func3::GetFMUState, s) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3SetFMUState(c: fmi3Instance, s: fmi3FMUState) -> fmi3Status {
-                unsafe { a2::set_fmu_state::<M>(c, Func3::SetFMUState, s) }
+            pub unsafe extern "C" fn fmi3SetFMUState(
+                c: fmi3Instance,
+                s: fmi3FMUState,
+            ) -> fmi3Status {
+                unsafe { a2::set_fmu_state_as::<M>(c, Func3::SetFMUState, s) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi3FreeFMUState(
                 c: fmi3Instance,
                 s: *mut fmi3FMUState,
             ) -> fmi3Status {
-                unsafe { a2::free_fmu_state::<M>(c, Func3::FreeFMUState, s) }
+                unsafe { a2::free_fmu_state_as::<M>(c, Func3::FreeFMUState, s) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi3SerializedFMUStateSize(
@@ -202,7 +225,7 @@ macro_rules! export_fmi3 {
                 s: fmi3FMUState,
                 size: *mut usize,
             ) -> fmi3Status {
-                unsafe { a2::serialized_size::<M>(c, Func3::SerializedFMUStateSize, s, size) }
+                unsafe { a2::serialized_size_as::<M>(c, Func3::SerializedFMUStateSize, s, size) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi3SerializeFMUState(
@@ -211,7 +234,9 @@ macro_rules! export_fmi3 {
                 b: *mut fmi3Byte,
                 size: usize,
             ) -> fmi3Status {
-                unsafe { a2::serialize_state::<M>(c, Func3::SerializeFMUState, s, b.cast(), size) }
+                unsafe {
+                    a2::serialize_state_as::<M>(c, Func3::SerializeFMUState, s, b.cast(), size)
+                }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi3DeserializeFMUState(
@@ -220,7 +245,9 @@ macro_rules! export_fmi3 {
                 size: usize,
                 s: *mut fmi3FMUState,
             ) -> fmi3Status {
-                unsafe { a2::deserialize_state::<M>(c, Func3::DeserializeFMUState, b.cast(), size, s) }
+                unsafe {
+                    a2::deserialize_state_as::<M>(c, Func3::DeserializeFMUState, b.cast(), size, s)
+                }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi3DoStep(
@@ -237,83 +264,205 @@ macro_rules! export_fmi3 {
             }
             // the types this FMU has no variables of, and what it does not support
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetFloat32(c: fmi3Instance, vr: *const fmi3ValueReference, n: usize, _v: *mut fmi3Float32, _nv: usize) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3GetFloat32(
+                c: fmi3Instance,
+                vr: *const fmi3ValueReference,
+                n: usize,
+                _v: *mut fmi3Float32,
+                _nv: usize,
+            ) -> fmi3Status {
                 unsafe { a::no_variables_of_type::<M>(c, Func3::GetFloat32, "Float32", vr, n) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3SetFloat32(c: fmi3Instance, vr: *const fmi3ValueReference, n: usize, _v: *const fmi3Float32, _nv: usize) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3SetFloat32(
+                c: fmi3Instance,
+                vr: *const fmi3ValueReference,
+                n: usize,
+                _v: *const fmi3Float32,
+                _nv: usize,
+            ) -> fmi3Status {
                 unsafe { a::no_variables_of_type::<M>(c, Func3::SetFloat32, "Float32", vr, n) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetInt8(c: fmi3Instance, vr: *const fmi3ValueReference, n: usize, _v: *mut fmi3Int8, _nv: usize) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3GetInt8(
+                c: fmi3Instance,
+                vr: *const fmi3ValueReference,
+                n: usize,
+                _v: *mut fmi3Int8,
+                _nv: usize,
+            ) -> fmi3Status {
                 unsafe { a::no_variables_of_type::<M>(c, Func3::GetInt8, "Int8", vr, n) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3SetInt8(c: fmi3Instance, vr: *const fmi3ValueReference, n: usize, _v: *const fmi3Int8, _nv: usize) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3SetInt8(
+                c: fmi3Instance,
+                vr: *const fmi3ValueReference,
+                n: usize,
+                _v: *const fmi3Int8,
+                _nv: usize,
+            ) -> fmi3Status {
                 unsafe { a::no_variables_of_type::<M>(c, Func3::SetInt8, "Int8", vr, n) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetUInt8(c: fmi3Instance, vr: *const fmi3ValueReference, n: usize, _v: *mut fmi3UInt8, _nv: usize) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3GetUInt8(
+                c: fmi3Instance,
+                vr: *const fmi3ValueReference,
+                n: usize,
+                _v: *mut fmi3UInt8,
+                _nv: usize,
+            ) -> fmi3Status {
                 unsafe { a::no_variables_of_type::<M>(c, Func3::GetUInt8, "UInt8", vr, n) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3SetUInt8(c: fmi3Instance, vr: *const fmi3ValueReference, n: usize, _v: *const fmi3UInt8, _nv: usize) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3SetUInt8(
+                c: fmi3Instance,
+                vr: *const fmi3ValueReference,
+                n: usize,
+                _v: *const fmi3UInt8,
+                _nv: usize,
+            ) -> fmi3Status {
                 unsafe { a::no_variables_of_type::<M>(c, Func3::SetUInt8, "UInt8", vr, n) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetInt16(c: fmi3Instance, vr: *const fmi3ValueReference, n: usize, _v: *mut fmi3Int16, _nv: usize) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3GetInt16(
+                c: fmi3Instance,
+                vr: *const fmi3ValueReference,
+                n: usize,
+                _v: *mut fmi3Int16,
+                _nv: usize,
+            ) -> fmi3Status {
                 unsafe { a::no_variables_of_type::<M>(c, Func3::GetInt16, "Int16", vr, n) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3SetInt16(c: fmi3Instance, vr: *const fmi3ValueReference, n: usize, _v: *const fmi3Int16, _nv: usize) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3SetInt16(
+                c: fmi3Instance,
+                vr: *const fmi3ValueReference,
+                n: usize,
+                _v: *const fmi3Int16,
+                _nv: usize,
+            ) -> fmi3Status {
                 unsafe { a::no_variables_of_type::<M>(c, Func3::SetInt16, "Int16", vr, n) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetUInt16(c: fmi3Instance, vr: *const fmi3ValueReference, n: usize, _v: *mut fmi3UInt16, _nv: usize) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3GetUInt16(
+                c: fmi3Instance,
+                vr: *const fmi3ValueReference,
+                n: usize,
+                _v: *mut fmi3UInt16,
+                _nv: usize,
+            ) -> fmi3Status {
                 unsafe { a::no_variables_of_type::<M>(c, Func3::GetUInt16, "UInt16", vr, n) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3SetUInt16(c: fmi3Instance, vr: *const fmi3ValueReference, n: usize, _v: *const fmi3UInt16, _nv: usize) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3SetUInt16(
+                c: fmi3Instance,
+                vr: *const fmi3ValueReference,
+                n: usize,
+                _v: *const fmi3UInt16,
+                _nv: usize,
+            ) -> fmi3Status {
                 unsafe { a::no_variables_of_type::<M>(c, Func3::SetUInt16, "UInt16", vr, n) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetUInt32(c: fmi3Instance, vr: *const fmi3ValueReference, n: usize, _v: *mut fmi3UInt32, _nv: usize) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3GetUInt32(
+                c: fmi3Instance,
+                vr: *const fmi3ValueReference,
+                n: usize,
+                _v: *mut fmi3UInt32,
+                _nv: usize,
+            ) -> fmi3Status {
                 unsafe { a::no_variables_of_type::<M>(c, Func3::GetUInt32, "UInt32", vr, n) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3SetUInt32(c: fmi3Instance, vr: *const fmi3ValueReference, n: usize, _v: *const fmi3UInt32, _nv: usize) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3SetUInt32(
+                c: fmi3Instance,
+                vr: *const fmi3ValueReference,
+                n: usize,
+                _v: *const fmi3UInt32,
+                _nv: usize,
+            ) -> fmi3Status {
                 unsafe { a::no_variables_of_type::<M>(c, Func3::SetUInt32, "UInt32", vr, n) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetInt64(c: fmi3Instance, vr: *const fmi3ValueReference, n: usize, _v: *mut fmi3Int64, _nv: usize) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3GetInt64(
+                c: fmi3Instance,
+                vr: *const fmi3ValueReference,
+                n: usize,
+                _v: *mut fmi3Int64,
+                _nv: usize,
+            ) -> fmi3Status {
                 unsafe { a::no_variables_of_type::<M>(c, Func3::GetInt64, "Int64", vr, n) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3SetInt64(c: fmi3Instance, vr: *const fmi3ValueReference, n: usize, _v: *const fmi3Int64, _nv: usize) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3SetInt64(
+                c: fmi3Instance,
+                vr: *const fmi3ValueReference,
+                n: usize,
+                _v: *const fmi3Int64,
+                _nv: usize,
+            ) -> fmi3Status {
                 unsafe { a::no_variables_of_type::<M>(c, Func3::SetInt64, "Int64", vr, n) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetUInt64(c: fmi3Instance, vr: *const fmi3ValueReference, n: usize, _v: *mut fmi3UInt64, _nv: usize) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3GetUInt64(
+                c: fmi3Instance,
+                vr: *const fmi3ValueReference,
+                n: usize,
+                _v: *mut fmi3UInt64,
+                _nv: usize,
+            ) -> fmi3Status {
                 unsafe { a::no_variables_of_type::<M>(c, Func3::GetUInt64, "UInt64", vr, n) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3SetUInt64(c: fmi3Instance, vr: *const fmi3ValueReference, n: usize, _v: *const fmi3UInt64, _nv: usize) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3SetUInt64(
+                c: fmi3Instance,
+                vr: *const fmi3ValueReference,
+                n: usize,
+                _v: *const fmi3UInt64,
+                _nv: usize,
+            ) -> fmi3Status {
                 unsafe { a::no_variables_of_type::<M>(c, Func3::SetUInt64, "UInt64", vr, n) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetString(c: fmi3Instance, vr: *const fmi3ValueReference, n: usize, _v: *mut fmi3String, _nv: usize) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3GetString(
+                c: fmi3Instance,
+                vr: *const fmi3ValueReference,
+                n: usize,
+                _v: *mut fmi3String,
+                _nv: usize,
+            ) -> fmi3Status {
                 unsafe { a::no_variables_of_type::<M>(c, Func3::GetString, "String", vr, n) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3SetString(c: fmi3Instance, vr: *const fmi3ValueReference, n: usize, _v: *const fmi3String, _nv: usize) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3SetString(
+                c: fmi3Instance,
+                vr: *const fmi3ValueReference,
+                n: usize,
+                _v: *const fmi3String,
+                _nv: usize,
+            ) -> fmi3Status {
                 unsafe { a::no_variables_of_type::<M>(c, Func3::SetString, "String", vr, n) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetBinary(c: fmi3Instance, vr: *const fmi3ValueReference, n: usize, _s: *mut usize, _v: *mut fmi3Binary, _nv: usize) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3GetBinary(
+                c: fmi3Instance,
+                vr: *const fmi3ValueReference,
+                n: usize,
+                _s: *mut usize,
+                _v: *mut fmi3Binary,
+                _nv: usize,
+            ) -> fmi3Status {
                 unsafe { a::no_variables_of_type::<M>(c, Func3::GetBinary, "Binary", vr, n) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3SetBinary(c: fmi3Instance, vr: *const fmi3ValueReference, n: usize, _s: *const usize, _v: *const fmi3Binary, _nv: usize) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3SetBinary(
+                c: fmi3Instance,
+                vr: *const fmi3ValueReference,
+                n: usize,
+                _s: *const usize,
+                _v: *const fmi3Binary,
+                _nv: usize,
+            ) -> fmi3Status {
                 unsafe { a::no_variables_of_type::<M>(c, Func3::SetBinary, "Binary", vr, n) }
             }
             #[no_mangle]
@@ -341,67 +490,168 @@ macro_rules! export_fmi3 {
                 unsafe { a::refused::<M>(c, Func3::EnterStepMode) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetClock(c: fmi3Instance, _vr: *const fmi3ValueReference, _n: usize, _v: *mut fmi3Clock) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3GetClock(
+                c: fmi3Instance,
+                _vr: *const fmi3ValueReference,
+                _n: usize,
+                _v: *mut fmi3Clock,
+            ) -> fmi3Status {
                 unsafe { a::refused::<M>(c, Func3::GetClock) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3SetClock(c: fmi3Instance, _vr: *const fmi3ValueReference, _n: usize, _v: *const fmi3Clock) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3SetClock(
+                c: fmi3Instance,
+                _vr: *const fmi3ValueReference,
+                _n: usize,
+                _v: *const fmi3Clock,
+            ) -> fmi3Status {
                 unsafe { a::refused::<M>(c, Func3::SetClock) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetNumberOfVariableDependencies(c: fmi3Instance, _vr: fmi3ValueReference, _n: *mut usize) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3GetNumberOfVariableDependencies(
+                c: fmi3Instance,
+                _vr: fmi3ValueReference,
+                _n: *mut usize,
+            ) -> fmi3Status {
                 unsafe { a::refused::<M>(c, Func3::GetNumberOfVariableDependencies) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetVariableDependencies(c: fmi3Instance, _d: fmi3ValueReference, _ed: *mut usize, _i: *mut fmi3ValueReference, _ei: *mut usize, _k: *mut fmi3DependencyKind, _n: usize) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3GetVariableDependencies(
+                c: fmi3Instance,
+                _d: fmi3ValueReference,
+                _ed: *mut usize,
+                _i: *mut fmi3ValueReference,
+                _ei: *mut usize,
+                _k: *mut fmi3DependencyKind,
+                _n: usize,
+            ) -> fmi3Status {
                 unsafe { a::refused::<M>(c, Func3::GetVariableDependencies) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetDirectionalDerivative(c: fmi3Instance, _u: *const fmi3ValueReference, _nu: usize, _k: *const fmi3ValueReference, _nk: usize, _s: *const fmi3Float64, _ns: usize, _v: *mut fmi3Float64, _nv: usize) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3GetDirectionalDerivative(
+                c: fmi3Instance,
+                _u: *const fmi3ValueReference,
+                _nu: usize,
+                _k: *const fmi3ValueReference,
+                _nk: usize,
+                _s: *const fmi3Float64,
+                _ns: usize,
+                _v: *mut fmi3Float64,
+                _nv: usize,
+            ) -> fmi3Status {
                 unsafe { a::refused::<M>(c, Func3::GetDirectionalDerivative) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetAdjointDerivative(c: fmi3Instance, _u: *const fmi3ValueReference, _nu: usize, _k: *const fmi3ValueReference, _nk: usize, _s: *const fmi3Float64, _ns: usize, _v: *mut fmi3Float64, _nv: usize) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3GetAdjointDerivative(
+                c: fmi3Instance,
+                _u: *const fmi3ValueReference,
+                _nu: usize,
+                _k: *const fmi3ValueReference,
+                _nk: usize,
+                _s: *const fmi3Float64,
+                _ns: usize,
+                _v: *mut fmi3Float64,
+                _nv: usize,
+            ) -> fmi3Status {
                 unsafe { a::refused::<M>(c, Func3::GetAdjointDerivative) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetIntervalDecimal(c: fmi3Instance, _vr: *const fmi3ValueReference, _n: usize, _i: *mut fmi3Float64, _q: *mut fmi3IntervalQualifier) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3GetIntervalDecimal(
+                c: fmi3Instance,
+                _vr: *const fmi3ValueReference,
+                _n: usize,
+                _i: *mut fmi3Float64,
+                _q: *mut fmi3IntervalQualifier,
+            ) -> fmi3Status {
                 unsafe { a::refused::<M>(c, Func3::GetIntervalDecimal) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetIntervalFraction(c: fmi3Instance, _vr: *const fmi3ValueReference, _n: usize, _c: *mut fmi3UInt64, _r: *mut fmi3UInt64, _q: *mut fmi3IntervalQualifier) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3GetIntervalFraction(
+                c: fmi3Instance,
+                _vr: *const fmi3ValueReference,
+                _n: usize,
+                _c: *mut fmi3UInt64,
+                _r: *mut fmi3UInt64,
+                _q: *mut fmi3IntervalQualifier,
+            ) -> fmi3Status {
                 unsafe { a::refused::<M>(c, Func3::GetIntervalFraction) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetShiftDecimal(c: fmi3Instance, _vr: *const fmi3ValueReference, _n: usize, _s: *mut fmi3Float64) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3GetShiftDecimal(
+                c: fmi3Instance,
+                _vr: *const fmi3ValueReference,
+                _n: usize,
+                _s: *mut fmi3Float64,
+            ) -> fmi3Status {
                 unsafe { a::refused::<M>(c, Func3::GetShiftDecimal) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetShiftFraction(c: fmi3Instance, _vr: *const fmi3ValueReference, _n: usize, _c: *mut fmi3UInt64, _r: *mut fmi3UInt64) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3GetShiftFraction(
+                c: fmi3Instance,
+                _vr: *const fmi3ValueReference,
+                _n: usize,
+                _c: *mut fmi3UInt64,
+                _r: *mut fmi3UInt64,
+            ) -> fmi3Status {
                 unsafe { a::refused::<M>(c, Func3::GetShiftFraction) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3SetIntervalDecimal(c: fmi3Instance, _vr: *const fmi3ValueReference, _n: usize, _i: *const fmi3Float64) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3SetIntervalDecimal(
+                c: fmi3Instance,
+                _vr: *const fmi3ValueReference,
+                _n: usize,
+                _i: *const fmi3Float64,
+            ) -> fmi3Status {
                 unsafe { a::refused::<M>(c, Func3::SetIntervalDecimal) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3SetIntervalFraction(c: fmi3Instance, _vr: *const fmi3ValueReference, _n: usize, _c: *const fmi3UInt64, _r: *const fmi3UInt64) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3SetIntervalFraction(
+                c: fmi3Instance,
+                _vr: *const fmi3ValueReference,
+                _n: usize,
+                _c: *const fmi3UInt64,
+                _r: *const fmi3UInt64,
+            ) -> fmi3Status {
                 unsafe { a::refused::<M>(c, Func3::SetIntervalFraction) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3SetShiftDecimal(c: fmi3Instance, _vr: *const fmi3ValueReference, _n: usize, _s: *const fmi3Float64) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3SetShiftDecimal(
+                c: fmi3Instance,
+                _vr: *const fmi3ValueReference,
+                _n: usize,
+                _s: *const fmi3Float64,
+            ) -> fmi3Status {
                 unsafe { a::refused::<M>(c, Func3::SetShiftDecimal) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3SetShiftFraction(c: fmi3Instance, _vr: *const fmi3ValueReference, _n: usize, _c: *const fmi3UInt64, _r: *const fmi3UInt64) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3SetShiftFraction(
+                c: fmi3Instance,
+                _vr: *const fmi3ValueReference,
+                _n: usize,
+                _c: *const fmi3UInt64,
+                _r: *const fmi3UInt64,
+            ) -> fmi3Status {
                 unsafe { a::refused::<M>(c, Func3::SetShiftFraction) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3UpdateDiscreteStates(c: fmi3Instance, _a: *mut fmi3Boolean, _b: *mut fmi3Boolean, _c: *mut fmi3Boolean, _d: *mut fmi3Boolean, _e: *mut fmi3Boolean, _t: *mut fmi3Float64) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3UpdateDiscreteStates(
+                c: fmi3Instance,
+                _a: *mut fmi3Boolean,
+                _b: *mut fmi3Boolean,
+                _c: *mut fmi3Boolean,
+                _d: *mut fmi3Boolean,
+                _e: *mut fmi3Boolean,
+                _t: *mut fmi3Float64,
+            ) -> fmi3Status {
                 unsafe { a::refused::<M>(c, Func3::UpdateDiscreteStates) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3CompletedIntegratorStep(c: fmi3Instance, _n: fmi3Boolean, _e: *mut fmi3Boolean, _t: *mut fmi3Boolean) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3CompletedIntegratorStep(
+                c: fmi3Instance,
+                _n: fmi3Boolean,
+                _e: *mut fmi3Boolean,
+                _t: *mut fmi3Boolean,
+            ) -> fmi3Status {
                 unsafe { a::refused::<M>(c, Func3::CompletedIntegratorStep) }
             }
             #[no_mangle]
@@ -409,39 +659,76 @@ macro_rules! export_fmi3 {
                 unsafe { a::refused::<M>(c, Func3::SetTime) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3SetContinuousStates(c: fmi3Instance, _x: *const fmi3Float64, _n: usize) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3SetContinuousStates(
+                c: fmi3Instance,
+                _x: *const fmi3Float64,
+                _n: usize,
+            ) -> fmi3Status {
                 unsafe { a::refused::<M>(c, Func3::SetContinuousStates) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetContinuousStateDerivatives(c: fmi3Instance, _x: *mut fmi3Float64, _n: usize) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3GetContinuousStateDerivatives(
+                c: fmi3Instance,
+                _x: *mut fmi3Float64,
+                _n: usize,
+            ) -> fmi3Status {
                 unsafe { a::refused::<M>(c, Func3::GetContinuousStateDerivatives) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetEventIndicators(c: fmi3Instance, _x: *mut fmi3Float64, _n: usize) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3GetEventIndicators(
+                c: fmi3Instance,
+                _x: *mut fmi3Float64,
+                _n: usize,
+            ) -> fmi3Status {
                 unsafe { a::refused::<M>(c, Func3::GetEventIndicators) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetContinuousStates(c: fmi3Instance, _x: *mut fmi3Float64, _n: usize) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3GetContinuousStates(
+                c: fmi3Instance,
+                _x: *mut fmi3Float64,
+                _n: usize,
+            ) -> fmi3Status {
                 unsafe { a::refused::<M>(c, Func3::GetContinuousStates) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetNominalsOfContinuousStates(c: fmi3Instance, _x: *mut fmi3Float64, _n: usize) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3GetNominalsOfContinuousStates(
+                c: fmi3Instance,
+                _x: *mut fmi3Float64,
+                _n: usize,
+            ) -> fmi3Status {
                 unsafe { a::refused::<M>(c, Func3::GetNominalsOfContinuousStates) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetNumberOfEventIndicators(c: fmi3Instance, _n: *mut usize) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3GetNumberOfEventIndicators(
+                c: fmi3Instance,
+                _n: *mut usize,
+            ) -> fmi3Status {
                 unsafe { a::refused::<M>(c, Func3::GetNumberOfEventIndicators) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetNumberOfContinuousStates(c: fmi3Instance, _n: *mut usize) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3GetNumberOfContinuousStates(
+                c: fmi3Instance,
+                _n: *mut usize,
+            ) -> fmi3Status {
                 unsafe { a::refused::<M>(c, Func3::GetNumberOfContinuousStates) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetOutputDerivatives(c: fmi3Instance, _vr: *const fmi3ValueReference, _n: usize, _o: *const fmi3Int32, _v: *mut fmi3Float64, _nv: usize) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3GetOutputDerivatives(
+                c: fmi3Instance,
+                _vr: *const fmi3ValueReference,
+                _n: usize,
+                _o: *const fmi3Int32,
+                _v: *mut fmi3Float64,
+                _nv: usize,
+            ) -> fmi3Status {
                 unsafe { a::refused::<M>(c, Func3::GetOutputDerivatives) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi3ActivateModelPartition(c: fmi3Instance, _clock: fmi3ValueReference, _t: fmi3Float64) -> fmi3Status {
+            pub unsafe extern "C" fn fmi3ActivateModelPartition(
+                c: fmi3Instance,
+                _clock: fmi3ValueReference,
+                _t: fmi3Float64,
+            ) -> fmi3Status {
                 unsafe { a::refused::<M>(c, Func3::ActivateModelPartition) }
             }
         }

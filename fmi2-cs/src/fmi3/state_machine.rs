@@ -203,8 +203,12 @@ pub const fn allowed_states(f: Func3) -> u32 {
         | SetUInt32 | SetInt64 | SetUInt64 | SetBoolean | SetString | SetBinary => {
             INST | CONF | INIT | EVENT | STEP | IU | RECONF
         }
-        GetFMUState | SetFMUState | FreeFMUState | SerializedFMUStateSize
-        | SerializeFMUState | DeserializeFMUState => ALIVE,
+        GetFMUState
+        | SetFMUState
+        | FreeFMUState
+        | SerializedFMUStateSize
+        | SerializeFMUState
+        | DeserializeFMUState => ALIVE,
         // only from Event Mode, which this FMU never enters (hasEventMode = false)
         EnterStepMode => EVENT,
         DoStep => STEP,
@@ -328,7 +332,10 @@ mod tests {
     #[test]
     fn table_matches_the_standard_for_key_transitions() {
         use Func3::*;
-        assert_eq!(answer(EnterInitializationMode, State3::Instantiated), Answer::Runs);
+        assert_eq!(
+            answer(EnterInitializationMode, State3::Instantiated),
+            Answer::Runs
+        );
         assert_eq!(answer(DoStep, State3::InitializationMode), Answer::Illegal);
         assert_eq!(answer(DoStep, State3::StepMode), Answer::Runs);
         assert_eq!(answer(DoStep, State3::Fatal), Answer::Fatal);
@@ -336,18 +343,41 @@ mod tests {
         assert_eq!(answer(Reset, State3::Error), Answer::Runs);
         assert_eq!(answer(GetFloat64, State3::Instantiated), Answer::Illegal);
         // every FMU-state function wherever fmi3Reset may be called
-        for f in [GetFMUState, SetFMUState, FreeFMUState, SerializedFMUStateSize,
-            SerializeFMUState, DeserializeFMUState] {
+        for f in [
+            GetFMUState,
+            SetFMUState,
+            FreeFMUState,
+            SerializedFMUStateSize,
+            SerializeFMUState,
+            DeserializeFMUState,
+        ] {
             assert_eq!(allowed_states(f), allowed_states(Reset), "{}", f.name());
         }
         // Event Mode is never entered: fmi3EnterStepMode is legal nowhere an instance goes
-        for s in [State::Instantiated, State::InitializationMode, State::StepComplete,
-            State::Terminated, State::Error] {
+        for s in [
+            State::Instantiated,
+            State::InitializationMode,
+            State::StepComplete,
+            State::Terminated,
+            State::Error,
+        ] {
             assert_eq!(Call::answer(EnterStepMode, s), Answer::Illegal);
         }
-        for f in [EnterEventMode, GetClock, SetClock, EnterConfigurationMode,
-            UpdateDiscreteStates, ActivateModelPartition, SetTime] {
-            assert_eq!(answer(f, State3::StepMode), Answer::NotSupported, "{}", f.name());
+        for f in [
+            EnterEventMode,
+            GetClock,
+            SetClock,
+            EnterConfigurationMode,
+            UpdateDiscreteStates,
+            ActivateModelPartition,
+            SetTime,
+        ] {
+            assert_eq!(
+                answer(f, State3::StepMode),
+                Answer::NotSupported,
+                "{}",
+                f.name()
+            );
         }
     }
 
@@ -366,7 +396,10 @@ mod tests {
     fn the_instance_state_is_named_as_fmi3_names_it() {
         assert_eq!(State3::of(State::StepComplete), State3::StepMode);
         assert_eq!(State3::of(State::StepFailed), State3::StepMode);
-        assert_eq!(Func3::DoStep.state_name(State::Instantiated), "Instantiated");
+        assert_eq!(
+            Func3::DoStep.state_name(State::Instantiated),
+            "Instantiated"
+        );
     }
 
     #[test]

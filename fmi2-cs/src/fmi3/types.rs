@@ -71,22 +71,41 @@ mod tests {
     #[test]
     fn types_and_constants_are_those_of_the_headers() {
         // the same types: these assignments compile only if they are
-        let _: (super::fmi3ValueReference, super::fmi3Float64, super::fmi3Int32) = (
+        let _: (
+            super::fmi3ValueReference,
+            super::fmi3Float64,
+            super::fmi3Int32,
+        ) = (
             0 as sys::fmi3ValueReference,
             0.0 as sys::fmi3Float64,
             0 as sys::fmi3Int32,
         );
-        let _: (super::fmi3Boolean, super::fmi3Byte, super::fmi3Float32) =
-            (false as sys::fmi3Boolean, 0 as sys::fmi3Byte, 0.0 as sys::fmi3Float32);
-        let _: (super::fmi3Int8, super::fmi3UInt8, super::fmi3Int16, super::fmi3UInt16) = (
+        let _: (super::fmi3Boolean, super::fmi3Byte, super::fmi3Float32) = (
+            false as sys::fmi3Boolean,
+            0 as sys::fmi3Byte,
+            0.0 as sys::fmi3Float32,
+        );
+        let _: (
+            super::fmi3Int8,
+            super::fmi3UInt8,
+            super::fmi3Int16,
+            super::fmi3UInt16,
+        ) = (
             0 as sys::fmi3Int8,
             0 as sys::fmi3UInt8,
             0 as sys::fmi3Int16,
             0 as sys::fmi3UInt16,
         );
-        let _: (super::fmi3UInt32, super::fmi3Int64, super::fmi3UInt64) =
-            (0 as sys::fmi3UInt32, 0 as sys::fmi3Int64, 0 as sys::fmi3UInt64);
-        let _: (super::fmi3Instance, super::fmi3FMUState, super::fmi3InstanceEnvironment) = (
+        let _: (super::fmi3UInt32, super::fmi3Int64, super::fmi3UInt64) = (
+            0 as sys::fmi3UInt32,
+            0 as sys::fmi3Int64,
+            0 as sys::fmi3UInt64,
+        );
+        let _: (
+            super::fmi3Instance,
+            super::fmi3FMUState,
+            super::fmi3InstanceEnvironment,
+        ) = (
             std::ptr::null_mut() as sys::fmi3Instance,
             std::ptr::null_mut() as sys::fmi3FMUState,
             std::ptr::null_mut() as sys::fmi3InstanceEnvironment,
@@ -115,6 +134,9 @@ mod tests {
             ]
         );
         // the same codes as FMI 2.0: the layer's typed statuses serve both
-        assert_eq!(super::fmi3Status_fmi3Fatal, crate::types::fmi2Status_fmi2Fatal);
+        assert_eq!(
+            super::fmi3Status_fmi3Fatal,
+            crate::types::fmi2Status_fmi2Fatal
+        );
     }
 }
