@@ -60,19 +60,27 @@ macro_rules! export_fmi2 {
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
-                unsafe { a::simple::<M>(c, |i| i.enter_initialization_mode()) }
+                unsafe {
+                    a::simple::<M>(c, Func::EnterInitializationMode, |i| {
+                        i.enter_initialization_mode()
+                    })
+                }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
-                unsafe { a::simple::<M>(c, |i| i.exit_initialization_mode()) }
+                unsafe {
+                    a::simple::<M>(c, Func::ExitInitializationMode, |i| {
+                        i.exit_initialization_mode()
+                    })
+                }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
-                unsafe { a::simple::<M>(c, |i| i.terminate()) }
+                unsafe { a::simple::<M>(c, Func::Terminate, |i| i.terminate()) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
-                unsafe { a::simple::<M>(c, |i| i.reset()) }
+                unsafe { a::simple::<M>(c, Func::Reset, |i| i.reset()) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetReal(
@@ -108,7 +116,7 @@ macro_rules! export_fmi2 {
                 n: usize,
                 _v: *mut fmi2String,
             ) -> fmi2Status {
-                unsafe { a::get_set_string::<M>(c, vr, n) }
+                unsafe { a::get_set_string::<M>(c, Func::GetString, vr, n) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetReal(
@@ -144,7 +152,7 @@ macro_rules! export_fmi2 {
                 n: usize,
                 _v: *const fmi2String,
             ) -> fmi2Status {
-                unsafe { a::get_set_string::<M>(c, vr, n) }
+                unsafe { a::get_set_string::<M>(c, Func::SetString, vr, n) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetFMUstate(

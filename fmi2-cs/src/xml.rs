@@ -386,6 +386,18 @@ impl Doc {
 
     fn model_variables_fmi3<M: Fmi2Model>(&mut self) {
         self.open("ModelVariables", &[]);
+        // FMI 3.0 requires exactly one independent variable: the time, after the table's
+        // value references (it is read with fmi3GetFloat64 and never set)
+        self.empty(
+            "Float64",
+            &[
+                ("name", "time".into()),
+                ("valueReference", time_value_reference::<M>().to_string()),
+                ("description", "Simulation time".into()),
+                ("causality", "independent".into()),
+                ("variability", "continuous".into()),
+            ],
+        );
         for (vr, v) in M::variables().iter().enumerate() {
             let mut a = vec![
                 ("name", v.name.to_string()),
@@ -466,6 +478,11 @@ impl Doc {
         }
         self.close("ModelStructure");
     }
+}
+
+/// The value reference of FMI 3.0's independent variable `time`: the one after the table's.
+pub fn time_value_reference<M: Fmi2Model>() -> u32 {
+    M::variables().len() as u32
 }
 
 /// The complete FMI 3.0 modelDescription.xml of the same variable table, or why it cannot

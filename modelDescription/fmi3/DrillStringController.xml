@@ -63,6 +63,7 @@
   </LogCategories>
   <DefaultExperiment startTime="0.0" stopTime="60.0" stepSize="0.005"/>
   <ModelVariables>
+    <Float64 name="time" valueReference="87" description="Simulation time" causality="independent" variability="continuous"/>
     <Float64 name="omega_R_op" valueReference="0" description="Operator&apos;s speed reference" causality="input" variability="continuous" unit="rad/s" displayUnit="rpm" start="0.0" min="-100.0" max="100.0"/>
     <Float64 name="omega_1" valueReference="1" description="Measured motor speed" causality="input" variability="continuous" unit="rad/s" displayUnit="rpm" start="0.0" min="-1000.0" max="1000.0"/>
     <Float64 name="m_1" valueReference="2" description="Measured motor torque (used if use_measured_torque)" causality="input" variability="continuous" unit="N.m" displayUnit="kN.m" start="0.0" min="-10000000.0" max="10000000.0"/>

@@ -63,6 +63,7 @@
   </LogCategories>
   <DefaultExperiment startTime="0.0" stopTime="60.0" stepSize="0.005"/>
   <ModelVariables>
+    <Float64 name="time" valueReference="42" description="Simulation time" causality="independent" variability="continuous"/>
     <Float64 name="m_1R" valueReference="0" description="Motor torque command" causality="input" variability="continuous" unit="N.m" displayUnit="kN.m" start="0.0" min="-10000000.0" max="10000000.0"/>
     <Float64 name="WoB" valueReference="1" description="Weight on bit" causality="input" variability="continuous" unit="t" start="0.0" min="0.0" max="500.0"/>
     <Float64 name="omega_1" valueReference="2" description="Motor (top-drive) speed" causality="output" variability="continuous" initial="calculated" unit="rad/s" displayUnit="rpm"/>

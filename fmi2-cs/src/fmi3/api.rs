@@ -161,10 +161,21 @@ pub unsafe fn get_float64<M: Fmi2Model>(
     unsafe {
         guard::<M>(c, Func3::GetFloat64, |i| {
             check_n_values(nvr, n_values)?;
-            i.get_real(
-                slice(vr, nvr, "valueReferences")?,
-                slice_mut(values, nvr, "values")?,
-            )?;
+            let vrs = slice(vr, nvr, "valueReferences")?;
+            let out = slice_mut(values, nvr, "values")?;
+            let time = xml::time_value_reference::<M>();
+            if !vrs.contains(&time) {
+                i.get_real(vrs, out)?;
+                return Ok(OK);
+            }
+            // the independent variable among them: one by one
+            for (&r, o) in vrs.iter().zip(out.iter_mut()) {
+                if r == time {
+                    *o = i.time;
+                } else {
+                    i.get_real(&[r], std::slice::from_mut(o))?;
+                }
+            }
             Ok(OK)
         })
     }
