@@ -5,6 +5,8 @@
 //! sequences, unsupported functions, NULL and foreign instances, a wrong token, FMU states
 //! serialized by the other version).
 
+#![allow(non_snake_case)] // tests/ffi names variables by the paper's symbols
+
 mod common;
 mod ffi;
 
@@ -335,7 +337,12 @@ fn the_fmi3_closed_loop_is_bit_identical_to_the_fmi2_one() {
     // string spins up from rest, the bit turns, and the command is not constant
     let tail = &rows3[n - 1000..];
     let mean = |j: usize| tail.iter().map(|r| r[j]).sum::<f64>() / tail.len() as f64;
-    assert!(mean(1) > 0.5 * 6.283 && mean(2) > 0.5 * 6.283, "top {} bit {}", mean(1), mean(2));
+    assert!(
+        mean(1) > 0.5 * 6.283 && mean(2) > 0.5 * 6.283,
+        "top {} bit {}",
+        mean(1),
+        mean(2)
+    );
     assert!(
         rows3.iter().any(|r| r[0] != rows3[0][0]),
         "m_1R never moved"
@@ -363,5 +370,232 @@ fn the_fmi3_closed_loop_is_bit_identical_to_the_fmi2_one() {
             .collect();
         let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
         assert_eq!(bits(&outs3), bits(&outs2), "outputs of instance {k}");
+    }
+}
+
+#[test]
+fn refusals_are_clean_and_name_the_call() {
+    let lib = load3("DrillStringPlant");
+    // a wrong token, event mode requested: no instance, the reason logged
+    let (c, log) = Inst3::try_new(&lib, &CString::new("{wrong}").unwrap(), false);
+    assert!(c.is_null());
+    assert!(
+        log.text()
+            .contains("fmi3InstantiateCoSimulation: wrong instantiationToken"),
+        "{}",
+        log.text()
+    );
+    let (c, log) = Inst3::try_new(&lib, &lib.token, true);
+    assert!(c.is_null());
+    assert!(log.text().contains("eventModeUsed"), "{}", log.text());
+    // a NULL or foreign instance: fmi3Error, nothing read
+    let mut x = 0.0;
+    let foreign = &mut x as *mut f64 as b3::fmi3Instance;
+    for c in [null_instance(), foreign] {
+        assert_eq!(unsafe { lib.api.fmi3ExitInitializationMode(c) }, ERROR);
+        assert_eq!(
+            unsafe { lib.api.fmi3GetFloat64(c, &0, 1, &mut x, 1) },
+            ERROR
+        );
+    }
+    // an illegal call sequence: fmi3DoStep before initialization
+    let i = Inst3::new(&lib);
+    assert_eq!(i.step(0.0, 0.005), ERROR);
+    assert!(
+        i.log
+            .text()
+            .contains("fmi3DoStep: illegal call sequence in state Instantiated"),
+        "{}",
+        i.log.text()
+    );
+    // unsupported: event mode, clocks, and Step Mode entered from nowhere
+    let i = Inst3::new(&lib);
+    assert_eq!(i.enter(1.0), OK);
+    assert_eq!(i.exit(), OK);
+    assert_eq!(unsafe { lib.api.fmi3EnterEventMode(i.c) }, ERROR);
+    assert!(
+        i.log.text().contains("fmi3EnterEventMode: not supported"),
+        "{}",
+        i.log.text()
+    );
+    let i = Inst3::new(&lib);
+    assert_eq!(i.enter(1.0), OK);
+    assert_eq!(i.exit(), OK);
+    assert_eq!(unsafe { lib.api.fmi3EnterStepMode(i.c) }, ERROR);
+    assert!(
+        i.log
+            .text()
+            .contains("fmi3EnterStepMode: illegal call sequence in state Step Mode"),
+        "{}",
+        i.log.text()
+    );
+    // a type without variables: no value reference is fine, any is unknown
+    let i = Inst3::new(&lib);
+    assert_eq!(i.enter(1.0), OK);
+    let mut f = 0.0f32;
+    assert_eq!(
+        unsafe { lib.api.fmi3GetFloat32(i.c, std::ptr::null(), 0, &mut f, 0) },
+        OK
+    );
+    assert_eq!(
+        unsafe { lib.api.fmi3GetFloat32(i.c, &0, 1, &mut f, 1) },
+        ERROR
+    );
+    assert!(
+        i.log
+            .text()
+            .contains("fmi3GetFloat32: unknown value reference 0 (no Float32 variables)"),
+        "{}",
+        i.log.text()
+    );
+    // nValues must match for scalars; a Float64 read of an Int32 variable is refused
+    let i = Inst3::new(&lib);
+    assert_eq!(i.enter(1.0), OK);
+    let mut two = [0.0; 2];
+    assert_eq!(
+        unsafe { lib.api.fmi3GetFloat64(i.c, &0, 1, two.as_mut_ptr(), 2) },
+        ERROR
+    );
+    // the independent variable: the time, read-only
+    let i = Inst3::new(&lib);
+    assert_eq!(i.enter(1.0), OK);
+    assert_eq!(i.exit(), OK);
+    assert_eq!(i.step(0.0, 0.25), OK);
+    let time_vr = lib.vars.len() as u32;
+    let mut t = f64::NAN;
+    assert_eq!(
+        unsafe { lib.api.fmi3GetFloat64(i.c, &time_vr, 1, &mut t, 1) },
+        OK
+    );
+    assert_eq!(t, 0.25);
+    assert!(lib
+        .xml
+        .contains(&format!("name=\"time\" valueReference=\"{time_vr}\"")));
+    assert_eq!(
+        unsafe { lib.api.fmi3SetFloat64(i.c, &time_vr, 1, &1.0, 1) },
+        ERROR
+    );
+}
+
+fn null_instance() -> b3::fmi3Instance {
+    std::ptr::null_mut()
+}
+
+#[test]
+fn fmu_states_round_trip_and_serializations_do_not_cross_versions() {
+    let lib = load3("DrillStringPlant");
+    let i = Inst3::new(&lib);
+    assert_eq!(i.enter(10.0), OK);
+    i.set("m_1R", 5000.0);
+    assert_eq!(i.exit(), OK);
+    for k in 0..100 {
+        assert_eq!(i.step(k as f64 * 0.005, 0.005), OK);
+    }
+    // get, serialize, step on, deserialize, set: the same values as straight after the get
+    let mut s: b3::fmi3FMUState = std::ptr::null_mut();
+    assert_eq!(unsafe { lib.api.fmi3GetFMUState(i.c, &mut s) }, OK);
+    let mut n = 0usize;
+    assert_eq!(
+        unsafe { lib.api.fmi3SerializedFMUStateSize(i.c, s, &mut n) },
+        OK
+    );
+    let mut bytes = vec![0u8; n];
+    assert_eq!(
+        unsafe { lib.api.fmi3SerializeFMUState(i.c, s, bytes.as_mut_ptr(), n) },
+        OK
+    );
+    let before = i.outputs();
+    for k in 100..150 {
+        assert_eq!(i.step(k as f64 * 0.005, 0.005), OK);
+    }
+    assert_ne!(i.outputs(), before);
+    let mut s2: b3::fmi3FMUState = std::ptr::null_mut();
+    assert_eq!(
+        unsafe {
+            lib.api
+                .fmi3DeserializeFMUState(i.c, bytes.as_ptr(), n, &mut s2)
+        },
+        OK
+    );
+    assert_eq!(unsafe { lib.api.fmi3SetFMUState(i.c, s2) }, OK);
+    let bits = |v: Vec<f64>| v.into_iter().map(f64::to_bits).collect::<Vec<_>>();
+    assert_eq!(bits(i.outputs()), bits(before.clone()));
+    // the state continues from t = 0.5 as the original did
+    assert_eq!(i.step(0.5, 0.005), OK);
+    for p in [&mut s, &mut s2] {
+        assert_eq!(unsafe { lib.api.fmi3FreeFMUState(i.c, p) }, OK);
+        assert!(p.is_null());
+    }
+    // an FMI 2.0 instance of the same model refuses the FMI 3.0 bytes, and the reverse
+    let libs2 = ffi::both();
+    let i2 = ffi::Inst::stepping(&libs2[0]);
+    let mut s2: fmi_sys::fmi2::fmi2FMUstate = std::ptr::null_mut();
+    let st = unsafe {
+        libs2[0]
+            .api
+            .fmi2DeSerializeFMUstate(i2.c, bytes.as_ptr().cast(), n, &mut s2)
+    };
+    assert_eq!(st, ffi::ERROR, "FMI 2.0 took an FMI 3.0 state");
+    assert!(s2.is_null());
+    let i2 = ffi::Inst::stepping(&libs2[0]);
+    assert_eq!(
+        unsafe { libs2[0].api.fmi2GetFMUstate(i2.c, &mut s2) },
+        ffi::OK
+    );
+    let mut n2 = 0usize;
+    assert_eq!(
+        unsafe { libs2[0].api.fmi2SerializedFMUstateSize(i2.c, s2, &mut n2) },
+        ffi::OK
+    );
+    let mut b2 = vec![0u8; n2];
+    assert_eq!(
+        unsafe {
+            libs2[0]
+                .api
+                .fmi2SerializeFMUstate(i2.c, s2, b2.as_mut_ptr().cast(), n2)
+        },
+        ffi::OK
+    );
+    let i = Inst3::new(&lib);
+    let mut s3: b3::fmi3FMUState = std::ptr::null_mut();
+    assert_eq!(
+        unsafe {
+            lib.api
+                .fmi3DeserializeFMUState(i.c, b2.as_ptr(), n2, &mut s3)
+        },
+        ERROR
+    );
+    assert!(s3.is_null());
+    assert!(
+        i.log.text().contains("fmi3DeserializeFMUState:"),
+        "{}",
+        i.log.text()
+    );
+}
+
+#[test]
+fn the_library_exports_the_fmi3_functions_and_nothing_else() {
+    for id in ["DrillStringPlant", "DrillStringController"] {
+        let lib = load3(id);
+        let so = lib
+            ._dir
+            .path()
+            .join(format!("binaries/x86_64-linux/{id}.so"));
+        let out = std::process::Command::new("nm")
+            .args(["-D", "--defined-only"])
+            .arg(&so)
+            .output()
+            .expect("nm (binutils)");
+        let text = String::from_utf8_lossy(&out.stdout);
+        let funcs: Vec<&str> = text
+            .lines()
+            .filter(|l| l.contains(" T "))
+            .filter_map(|l| l.split_whitespace().last())
+            .collect();
+        assert_eq!(funcs.len(), 75, "{id}: {funcs:?}");
+        assert!(
+            funcs.iter().all(|f| f.starts_with("fmi3")),
+            "{id}: {funcs:?}"
+        );
     }
 }
