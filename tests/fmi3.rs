@@ -13,6 +13,7 @@ mod ffi;
 use drillstring::fmi2::xml;
 use drillstring::fmus::{controller::ControllerFmu, plant::PlantFmu};
 use fmi_sys::fmi3 as b3;
+use std::f64::consts::TAU; // 60 rpm in rad/s
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::path::PathBuf;
 use std::sync::Mutex;
@@ -210,7 +211,7 @@ impl Drop for Inst3<'_> {
 /// The operator of S2 (design §8): the string turning at 60 rpm from t = 0, the weight on bit
 /// ramped 0 → 15 t over 40 s.
 fn operator(t: f64) -> [(&'static str, f64); 2] {
-    [("omega_R_op", 6.283), ("WoB", (t * 15.0 / 40.0).min(15.0))]
+    [("omega_R_op", TAU), ("WoB", (t * 15.0 / 40.0).min(15.0))]
 }
 
 /// One version's two instances (plant 0, controller 1) as the closed loop drives them.
@@ -338,7 +339,7 @@ fn the_fmi3_closed_loop_is_bit_identical_to_the_fmi2_one() {
     let tail = &rows3[n - 1000..];
     let mean = |j: usize| tail.iter().map(|r| r[j]).sum::<f64>() / tail.len() as f64;
     assert!(
-        mean(1) > 0.5 * 6.283 && mean(2) > 0.5 * 6.283,
+        mean(1) > 0.5 * TAU && mean(2) > 0.5 * TAU,
         "top {} bit {}",
         mean(1),
         mean(2)
@@ -598,4 +599,33 @@ fn the_library_exports_the_fmi3_functions_and_nothing_else() {
             "{id}: {funcs:?}"
         );
     }
+}
+
+#[test]
+fn instances_stepped_at_once_from_threads_give_what_they_give_one_after_another() {
+    let lib = load3("DrillStringPlant");
+    // instance k: a different torque command, 400 steps; the final outputs
+    let run = |k: usize| {
+        let i = Inst3::new(&lib);
+        assert_eq!(i.enter(10.0), OK);
+        assert_eq!(i.exit(), OK);
+        i.set("m_1R", 2000.0 + 1000.0 * k as f64);
+        for s in 0..400 {
+            assert_eq!(i.step(s as f64 * 0.005, 0.005), OK);
+        }
+        i.outputs()
+            .into_iter()
+            .map(f64::to_bits)
+            .collect::<Vec<_>>()
+    };
+    let alone: Vec<_> = (0..4).map(run).collect();
+    let together: Vec<_> = std::thread::scope(|s| {
+        let hs: Vec<_> = (0..4).map(|k| s.spawn(move || run(k))).collect();
+        hs.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    assert_eq!(together, alone);
+    assert_ne!(
+        alone[0], alone[1],
+        "the instances differ: the comparison means something"
+    );
 }

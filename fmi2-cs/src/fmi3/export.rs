@@ -570,7 +570,7 @@ macro_rules! export_fmi3 {
                 c: fmi3Instance,
                 _vr: *const fmi3ValueReference,
                 _n: usize,
-                _c: *mut fmi3UInt64,
+                _counters: *mut fmi3UInt64,
                 _r: *mut fmi3UInt64,
                 _q: *mut fmi3IntervalQualifier,
             ) -> fmi3Status {
@@ -590,7 +590,7 @@ macro_rules! export_fmi3 {
                 c: fmi3Instance,
                 _vr: *const fmi3ValueReference,
                 _n: usize,
-                _c: *mut fmi3UInt64,
+                _counters: *mut fmi3UInt64,
                 _r: *mut fmi3UInt64,
             ) -> fmi3Status {
                 unsafe { a::refused::<M>(c, Func3::GetShiftFraction) }
@@ -609,7 +609,7 @@ macro_rules! export_fmi3 {
                 c: fmi3Instance,
                 _vr: *const fmi3ValueReference,
                 _n: usize,
-                _c: *const fmi3UInt64,
+                _counters: *const fmi3UInt64,
                 _r: *const fmi3UInt64,
             ) -> fmi3Status {
                 unsafe { a::refused::<M>(c, Func3::SetIntervalFraction) }
@@ -628,7 +628,7 @@ macro_rules! export_fmi3 {
                 c: fmi3Instance,
                 _vr: *const fmi3ValueReference,
                 _n: usize,
-                _c: *const fmi3UInt64,
+                _counters: *const fmi3UInt64,
                 _r: *const fmi3UInt64,
             ) -> fmi3Status {
                 unsafe { a::refused::<M>(c, Func3::SetShiftFraction) }
@@ -638,7 +638,7 @@ macro_rules! export_fmi3 {
                 c: fmi3Instance,
                 _a: *mut fmi3Boolean,
                 _b: *mut fmi3Boolean,
-                _c: *mut fmi3Boolean,
+                _changed: *mut fmi3Boolean,
                 _d: *mut fmi3Boolean,
                 _e: *mut fmi3Boolean,
                 _t: *mut fmi3Float64,
