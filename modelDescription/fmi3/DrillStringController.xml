@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="3.0" modelName="DrillStringController" instantiationToken="{3bd01f5a-92b6-793c-ee23-38419edeba17}" description="Drill-string active damping: PI speed controller with estimator-based drill-string torque feedback, damping-optimum tuning, back-spin prevention and auto-tuning" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat">
+<fmiModelDescription fmiVersion="3.0" modelName="DrillStringController" instantiationToken="{e344f023-81b2-0fe8-b70d-02437a8bee43}" description="Drill-string active damping: PI speed controller with estimator-based drill-string torque feedback, damping-optimum tuning, back-spin prevention and auto-tuning" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat">
   <CoSimulation modelIdentifier="DrillStringController" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="false" providesAdjointDerivatives="false" providesPerElementDependencies="false" canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" canReturnEarlyAfterIntermediateUpdate="false" hasEventMode="false" providesEvaluateDiscreteStates="false"/>
   <UnitDefinitions>
     <Unit name="rad/s">
@@ -39,6 +39,9 @@
     </Unit>
     <Unit name="Pa">
       <BaseUnit kg="1" m="-1" s="-2"/>
+    </Unit>
+    <Unit name="N/m">
+      <BaseUnit kg="1" s="-2"/>
     </Unit>
     <Unit name="kg/m3">
       <BaseUnit kg="1" m="-3"/>
@@ -116,7 +119,7 @@
     <Float64 name="D_2o" valueReference="49" description="Damping-optimum ratio D_2 of the estimator" causality="parameter" variability="fixed" unit="1" start="0.5" min="0.05" max="2.0"/>
     <Float64 name="D_3o" valueReference="50" description="Damping-optimum ratio D_3 of the estimator" causality="parameter" variability="fixed" unit="1" start="0.5" min="0.05" max="2.0"/>
     <Float64 name="r_EM" valueReference="51" description="Estimator-to-drive frequency ratio" causality="parameter" variability="fixed" unit="1" start="8.0" min="0.5" max="100.0"/>
-    <Int32 name="mode" valueReference="52" description="0 pure PI (stiff), 1 PI + torque feedback, 2 soft-speed baseline" causality="parameter" variability="fixed" start="1" min="0" max="2"/>
+    <Int32 name="mode" valueReference="52" description="0 stiff PI (published), 1 PI + torque feedback, 2 SoftTorque (published), 3 ZTorque (published), 4 stiff PI (damping optimum), 5 soft speed (K_R = Z)" causality="parameter" variability="fixed" start="1" min="0" max="5"/>
     <Float64 name="M_res" valueReference="53" description="Safe torque reserve kept for holding the string" causality="parameter" variability="fixed" unit="N.m" start="5000.0" min="0.0" max="10000000.0"/>
     <Float64 name="P_brake_ctrl" valueReference="54" description="Braking power the controller may use: reverse-speed bound and braking-torque limit" causality="parameter" variability="fixed" unit="W" start="120000.0" min="0.001"/>
     <Boolean name="backspin_prevention" valueReference="55" description="Back-spin prevention on" causality="parameter" variability="fixed" start="true"/>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="3.0" modelName="DrillStringPlant" instantiationToken="{fc438b51-bbad-d1bb-fcf8-4d4dbd47f22b}" description="Distributed (lumped-chain) drill string with top drive, torque and braking-power limits, and stick-slip bit friction" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat">
+<fmiModelDescription fmiVersion="3.0" modelName="DrillStringPlant" instantiationToken="{f464c5b7-acc9-2159-6c05-2c3680a9aa60}" description="Distributed (lumped-chain) drill string with top drive, torque and braking-power limits, and stick-slip bit friction" version="0.1.0" generationTool="drillstring 0.1.0" variableNamingConvention="flat">
   <CoSimulation modelIdentifier="DrillStringPlant" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="false" providesAdjointDerivatives="false" providesPerElementDependencies="false" canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" canReturnEarlyAfterIntermediateUpdate="false" hasEventMode="false" providesEvaluateDiscreteStates="false"/>
   <UnitDefinitions>
     <Unit name="rad/s">
@@ -40,6 +40,9 @@
     <Unit name="Pa">
       <BaseUnit kg="1" m="-1" s="-2"/>
     </Unit>
+    <Unit name="N/m">
+      <BaseUnit kg="1" s="-2"/>
+    </Unit>
     <Unit name="kg/m3">
       <BaseUnit kg="1" m="-3"/>
     </Unit>
@@ -63,7 +66,7 @@
   </LogCategories>
   <DefaultExperiment startTime="0.0" stopTime="60.0" stepSize="0.005"/>
   <ModelVariables>
-    <Float64 name="time" valueReference="42" description="Simulation time" causality="independent" variability="continuous"/>
+    <Float64 name="time" valueReference="49" description="Simulation time" causality="independent" variability="continuous"/>
     <Float64 name="m_1R" valueReference="0" description="Motor torque command" causality="input" variability="continuous" unit="N.m" displayUnit="kN.m" start="0.0" min="-10000000.0" max="10000000.0"/>
     <Float64 name="WoB" valueReference="1" description="Weight on bit" causality="input" variability="continuous" unit="t" start="0.0" min="0.0" max="500.0"/>
     <Float64 name="omega_1" valueReference="2" description="Motor (top-drive) speed" causality="output" variability="continuous" initial="calculated" unit="rad/s" displayUnit="rpm"/>
@@ -99,13 +102,20 @@
     <Int32 name="n_dp" valueReference="32" description="Number of drill-pipe elements" causality="parameter" variability="fixed" start="40" min="1" max="2000"/>
     <Int32 name="n_hw" valueReference="33" description="Number of HWDP elements" causality="parameter" variability="fixed" start="4" min="1" max="2000"/>
     <Int32 name="n_c" valueReference="34" description="Number of drill-collar elements" causality="parameter" variability="fixed" start="4" min="1" max="2000"/>
-    <Float64 name="zeta_s" valueReference="35" description="Structural damping ratio of the first fixed-top mode" causality="parameter" variability="fixed" unit="1" start="0.01" min="0.0" max="0.99"/>
+    <Float64 name="zeta_s" valueReference="35" description="Stiffness-proportional damping ratio of the first fixed-top mode (damping_model 0 and 3)" causality="parameter" variability="fixed" unit="1" start="0.01" min="0.0" max="0.99"/>
     <Float64 name="h_max" valueReference="36" description="Upper bound of the fixed internal integration step" causality="parameter" variability="fixed" unit="s" start="0.001" min="1e-6" max="0.1"/>
     <Float64 name="mu_s" valueReference="37" description="Static friction coefficient" causality="parameter" variability="fixed" unit="1" start="0.8" min="0.0" max="10.0"/>
     <Float64 name="mu_c" valueReference="38" description="Coulomb friction coefficient" causality="parameter" variability="fixed" unit="1" start="0.5" min="0.0" max="10.0"/>
     <Float64 name="r_bit" valueReference="39" description="Effective bit radius" causality="parameter" variability="fixed" unit="m" start="0.108" min="0.0001" max="10.0"/>
     <Float64 name="omega_str" valueReference="40" description="Stribeck velocity" causality="parameter" variability="fixed" unit="rad/s" start="1.1" min="1e-6"/>
     <Float64 name="omega_init" valueReference="41" description="Initial speed of the whole string" causality="parameter" variability="fixed" unit="rad/s" start="0.0" min="-100.0" max="100.0"/>
+    <Int32 name="damping_model" valueReference="42" description="Damping model: 0 stiffness-proportional (zeta_s), 1 constant modal (zeta_modal), 2 mass-proportional drag (zeta_mass), 3 Rayleigh (zeta_s + zeta_mass)" causality="parameter" variability="fixed" start="0" min="0" max="3"/>
+    <Float64 name="zeta_modal" valueReference="43" description="Damping ratio of every flexible free-free mode (damping_model 1)" causality="parameter" variability="fixed" unit="1" start="0.01" min="0.0" max="0.99"/>
+    <Float64 name="zeta_mass" valueReference="44" description="Mass-proportional damping ratio of the first fixed-top mode (damping_model 2 and 3)" causality="parameter" variability="fixed" unit="1" start="0.01" min="0.0" max="0.99"/>
+    <Float64 name="mu_wall" valueReference="45" description="Sliding friction coefficient of the string on the borehole wall" causality="parameter" variability="fixed" unit="1" start="0.25" min="0.0" max="10.0"/>
+    <Float64 name="mu_wall_s" valueReference="46" description="Static friction coefficient of the string on the borehole wall (&gt;= mu_wall)" causality="parameter" variability="fixed" unit="1" start="0.3" min="0.0" max="10.0"/>
+    <Float64 name="w_side" valueReference="47" description="Side force of the string on the wall per length (0: vertical, no wall contact)" causality="parameter" variability="fixed" unit="N/m" start="0.0" min="0.0" max="1000000.0"/>
+    <Float64 name="c_off" valueReference="48" description="Viscous off-bottom torque of the whole string per unit speed" causality="parameter" variability="fixed" unit="N.m.s/rad" start="0.0" min="0.0"/>
   </ModelVariables>
   <ModelStructure>
     <Output valueReference="2" dependencies=""/>
