@@ -1,6 +1,7 @@
-//! A generic FMI 2.0 co-simulation layer. It knows nothing of the models it serves: a model
-//! implements [`Fmi2Model`] (one variable table plus life-cycle hooks) and a cdylib calls
-//! [`export_fmi2!`](crate::export_fmi2) to get every FMI 2.0 C function, or
+//! A generic FMI 2.0 co-simulation layer, with FMI 3.0 beside it. It knows nothing of the
+//! models it serves: a model implements [`Fmi2Model`] (one variable table plus life-cycle
+//! hooks) and a cdylib calls [`export_fmi2!`](crate::export_fmi2) to get every FMI 2.0 C
+//! function, or
 //! [`export_fmi3!`](crate::export_fmi3) (in another cdylib) to get every FMI 3.0 one from the
 //! same model ([`fmi3`]).
 
