@@ -377,7 +377,8 @@ pub fn s2_drilling(
     Ok((Health::of(&rec, 50.0, 70.0, omega), iae))
 }
 
-/// The largest final WoB (t) of [`s2_drilling`] that is stick-slip-free (health criterion),
+/// The largest final WoB (t) of [`s2_drilling`] that is stick-slip-free (health criterion, the
+/// envelope of [`s2_envelope_wired`] with every input wired),
 /// by bisection on `[0, WoB_max]` to `tol` (t); `WoB_max` when even that is stick-slip-free.
 pub fn s2_envelope(
     plant: &PlantParams,
@@ -386,13 +387,7 @@ pub fn s2_envelope(
     WoB_max: f64,
     tol: f64,
 ) -> Result<f64, String> {
-    let ok = |wob_t: f64| -> Result<bool, String> {
-        Ok(s2_drilling(plant, ctrl, omega, wob_t)?.0.stick_slip_free())
-    };
-    if ok(WoB_max)? {
-        return Ok(WoB_max);
-    }
-    largest_passing(0.0, WoB_max, tol, ok)
+    s2_envelope_wired(plant, ctrl, omega, WoB_max, tol, Wiring::ALL)
 }
 
 /// Bisection on `[lo, hi]` to `tol` for the largest value that passes `ok`, assuming `lo`

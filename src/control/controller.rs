@@ -976,11 +976,6 @@ impl Controller {
         &self.out
     }
 
-    /// The on-bottom state (design §11.8).
-    pub fn on_bottom(&self) -> &OnBottom {
-        &self.ob
-    }
-
     /// The outputs at the start time, before the first sample, for the inputs `u` then:
     /// the start torque `m_0` of the bumpless start as command and estimate (no command has
     /// been given yet), and everything else as the first sample sets it for `u` (speed

@@ -168,11 +168,6 @@ impl OnBottom {
         self.m_off
     }
 
-    /// Steady turning that went into `m_off` at the present reference (s).
-    pub fn learned(&self) -> f64 {
-        self.learned
-    }
-
     /// A state read is consistent: finite and no negative times or weights.
     pub fn check(&self) -> Result<(), String> {
         let v = [
